@@ -1,0 +1,124 @@
+"""The error hierarchy: every error that ``parcc`` raises for bad input or misuse.
+
+All of them derive from :class:`ParccError`, so a caller (and the CLI) can catch
+one class.  Each message names the place: the file, the scene, the object and
+the field for scenes; the line and the column for specification text.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ParccError",
+    "ParseError",
+    "SceneError",
+    "InferenceError",
+    "PlanError",
+    "UsageError",
+]
+
+
+class ParccError(Exception):
+    """Base class of every error raised by ``parcc`` for bad input or misuse."""
+
+
+class UsageError(ParccError):
+    """A call that makes no sense, such as an option out of its range."""
+
+
+class ParseError(ParccError):
+    """Specification text that does not follow the grammar (SPEC.md §5).
+
+    ``str(err)`` is one located line; :meth:`pretty` adds the source line with
+    a caret under the offending column.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        line: int,
+        column: int,
+        source_line: str = "",
+        expected: tuple[str, ...] = (),
+        filename: str | None = None,
+    ) -> None:
+        self.message = message
+        self.line = line
+        self.column = column
+        self.source_line = source_line
+        self.expected = expected
+        self.filename = filename
+        super().__init__(self._located())
+
+    def _located(self) -> str:
+        where = f"{self.filename}:" if self.filename else ""
+        return f"{where}{self.line}:{self.column}: {self.message}"
+
+    def with_filename(self, filename: str) -> "ParseError":
+        """The same error, naming the file it came from."""
+        return ParseError(
+            self.message,
+            line=self.line,
+            column=self.column,
+            source_line=self.source_line,
+            expected=self.expected,
+            filename=filename,
+        )
+
+    def pretty(self) -> str:
+        """The located message, the source line, and a caret under the column."""
+        caret = " " * (max(self.column, 1) - 1) + "^"
+        return f"{self._located()}\n    {self.source_line}\n    {caret}"
+
+
+class SceneError(ParccError):
+    """A scene file or scene value that is not valid (SPEC.md §1).
+
+    The attributes say where: ``filename``, ``scene`` (index), ``obj`` (the
+    object's id, or its index), ``field``.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        filename: str | None = None,
+        scene: int | None = None,
+        obj: str | int | None = None,
+        field: str | None = None,
+    ) -> None:
+        self.message = message
+        self.filename = filename
+        self.scene = scene
+        self.obj = obj
+        self.field = field
+        super().__init__(self._located())
+
+    def _located(self) -> str:
+        parts = []
+        if self.filename:
+            parts.append(self.filename)
+        if self.scene is not None:
+            parts.append(f"scene {self.scene}")
+        if self.obj is not None:
+            parts.append(f"object {self.obj!r}" if isinstance(self.obj, str) else f"object #{self.obj}")
+        if self.field is not None:
+            parts.append(f"field {self.field!r}")
+        where = ", ".join(parts)
+        return f"{where}: {self.message}" if where else self.message
+
+    def with_filename(self, filename: str) -> "SceneError":
+        """The same error, naming the file it came from."""
+        return SceneError(self.message, filename=filename, scene=self.scene, obj=self.obj, field=self.field)
+
+
+class InferenceError(ParccError):
+    """Inference inputs that cannot be used (no demonstrations, mismatched spaces, …)."""
+
+
+class PlanError(ParccError):
+    """Planner inputs that cannot be used (an unknown class, a bad inventory, …).
+
+    An infeasible plan is *not* an error: it is a result with status
+    ``infeasible``.
+    """

@@ -1,0 +1,141 @@
+"""Plain English for formulas: one sentence per clause.
+
+>>> from parcc.logic.parser import parse
+>>> describe(parse("EC_N(O, O) | EC_S(O, O)"))
+'Every O touches another O on its north or its south side'
+>>> describe(parse("DR_E(C, O)"))
+'Every C lies east of every O'
+>>> describe(parse("!EC_W(Can, WallE)"))
+'No Can touches a WallE on its west side'
+
+For ``EC_d(A, B)`` "its" is the target's side: ``EC_N(Nut, Bolt)``, "Every Nut
+touches a Bolt on its north side", says that the nut sits on the bolt's north
+face.  ``DR`` allows touching: "lies east of" means no part of it is west of
+any part of the other.
+"""
+
+from __future__ import annotations
+
+from functools import singledispatch
+
+from .ast import And, Clause, Literal, Not, Or, Spec, _coerce
+
+__all__ = ["describe", "describe_lines", "DIRECTION_WORDS", "RELATION_PHRASES"]
+
+DIRECTION_WORDS = {"N": "north", "S": "south", "E": "east", "W": "west"}
+
+#: ``(kind, negated) -> phrase template``; ``{dirs}`` holds the direction words.
+RELATION_PHRASES = {
+    ("DR", False): "lies {dirs} of every {target}",
+    ("DR", True): "does not lie {dirs} of every {target}",
+    ("EC", False): "touches {a} {target} on {sides} side",
+    ("EC", True): "touches no {target} on {sides} side",
+}
+
+
+def _article(word: str) -> str:
+    return "an" if word[:1].lower() in "aeiou" else "a"
+
+
+def _target(lit: Literal) -> tuple[str, str]:
+    """(article, noun) of the target, "another O" for the related class itself."""
+    if lit.target == lit.related:
+        return "another", f"other {lit.target}" if lit.kind == "DR" or lit.negated else lit.target
+    return _article(lit.target), lit.target
+
+
+def _join(words: list[str]) -> str:
+    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " or " + words[-1]
+
+
+def _phrase(lits: list[Literal]) -> str:
+    """Verb phrase for literals that share kind, target and sign."""
+    first = lits[0]
+    art, noun = _target(first)
+    dirs = [DIRECTION_WORDS[l.direction] for l in lits]
+    template = RELATION_PHRASES[(first.kind, first.negated)]
+    if first.kind == "EC" and first.target == first.related and not first.negated:
+        art, noun = "another", first.target
+    return template.format(
+        dirs=_join(dirs),
+        target=noun,
+        a=art,
+        sides=_join([f"its {d}" for d in dirs]),
+    )
+
+
+def _group_phrases(lits: tuple[Literal, ...]) -> list[str]:
+    buckets: dict[tuple, list[Literal]] = {}
+    for l in lits:
+        # Negated literals are never merged: "touches no B on its north or south
+        # side" would read as a conjunction.
+        key = (l.kind, l.target, l.negated) + ((l.direction,) if l.negated else ())
+        buckets.setdefault(key, []).append(l)
+    return [_phrase(b) for b in buckets.values()]
+
+
+def _clause_sentence(c: Clause) -> str:
+    groups = c.groups()
+    parts = []
+    for cls, lits in groups.items():
+        if len(lits) == 1 and lits[0].negated:
+            pos = lits[0].positive
+            parts.append(f"no {cls} {_phrase([pos])}")
+        else:
+            parts.append(f"every {cls} " + " or ".join(_group_phrases(lits)))
+    if len(parts) == 1:
+        s = parts[0]
+    else:
+        s = "either " + ", or ".join(parts)
+    return s[0].upper() + s[1:]
+
+
+@singledispatch
+def _describe(f) -> str:
+    raise TypeError(f"not a PARCC formula: {f!r}")
+
+
+@_describe.register
+def _(f: Clause) -> str:
+    return _clause_sentence(f)
+
+
+@_describe.register
+def _(f: Spec) -> str:
+    if not f.clauses:
+        return "Anything goes (no rules)"
+    return "; ".join(_clause_sentence(c) if i == 0 else _lower(_clause_sentence(c)) for i, c in enumerate(f.clauses))
+
+
+def _lower(s: str) -> str:
+    return s[0].lower() + s[1:] if s[:5] in ("Every", "Eithe") or s[:3] == "No " else s
+
+
+@_describe.register
+def _(f: And) -> str:
+    return "all of: " + "; ".join(f"({_describe(a)})" for a in f.args)
+
+
+@_describe.register
+def _(f: Or) -> str:
+    return "at least one of: " + "; ".join(f"({_describe(a)})" for a in f.args)
+
+
+@_describe.register
+def _(f: Not) -> str:
+    return f"it is not the case that ({_describe(f.arg)})"
+
+
+def describe(f) -> str:
+    """One English sentence for a literal, clause or formula (no final period)."""
+    if isinstance(f, Literal):
+        f = Clause((f,))
+    s = _describe(_coerce(f))
+    return s[0].upper() + s[1:]
+
+
+def describe_lines(f) -> list[str]:
+    """One sentence per top-level conjunct (per clause of a specification)."""
+    f = _coerce(f)
+    items = f.clauses if isinstance(f, Spec) else f.args if isinstance(f, And) else (f,)
+    return [describe(i) for i in items]

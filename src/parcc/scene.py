@@ -1,0 +1,427 @@
+"""Scenes: a space and a list of classed boxes, their JSON form and its validation.
+
+SPEC.md §1.  A file holds one scene, a JSON list of scenes, or
+``{"scenes": [...]}``.  Coordinates are y-up; an object's ``x``, ``y`` is the
+centre of its box.
+
+Validation is written out here rather than delegated to a schema library: the
+rules are few, every message must name the file, the scene, the object and the
+field, and the command line must start fast (inference of a whole study runs in
+well under a second, imports included).
+
+>>> s = Scene.from_dict({"space": {"xmin": 0, "ymin": 0, "xmax": 10, "ymax": 10},
+...                      "objects": [{"class": "R", "x": 5, "y": 5, "width": 2, "height": 2}]})
+>>> s.objects[0].id, s.objects[0].xmin
+('o0', 4.0)
+>>> Scene.from_dict({"space": {"xmin": 0, "ymin": 0, "xmax": 10, "ymax": 10},
+...                  "objects": [{"class": "R", "x": 5, "y": 5, "width": -2, "height": 2}]})
+Traceback (most recent call last):
+...
+parcc.errors.SceneError: object #0, field 'width': must be positive, got -2
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections import Counter
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import IO, Any, Iterable, Mapping, Sequence
+
+from .errors import SceneError
+
+__all__ = [
+    "Space",
+    "Box",
+    "Scene",
+    "SceneReport",
+    "load_scenes",
+    "loads_scenes",
+    "scenes_from_json",
+    "scenes_to_json",
+    "dump_scenes",
+    "validate_scene",
+    "DEFAULT_TOLERANCE",
+]
+
+DEFAULT_TOLERANCE = 1e-9
+
+_OBJECT_FIELDS = {"id", "class", "x", "y", "width", "height", "fixed", "meta"}
+_SCENE_FIELDS = {"space", "tolerance", "objects", "meta"}
+_SPACE_FIELDS = ("xmin", "ymin", "xmax", "ymax")
+
+
+@dataclass(frozen=True, slots=True)
+class Space:
+    """The rectangle where objects may be placed."""
+
+    xmin: float
+    ymin: float
+    xmax: float
+    ymax: float
+
+    @property
+    def width(self) -> float:
+        return self.xmax - self.xmin
+
+    @property
+    def height(self) -> float:
+        return self.ymax - self.ymin
+
+    def to_dict(self) -> dict[str, float]:
+        return {"xmin": self.xmin, "ymin": self.ymin, "xmax": self.xmax, "ymax": self.ymax}
+
+
+@dataclass(frozen=True, slots=True)
+class Box:
+    """One object: an axis-aligned box with a class, given by centre and extent.
+
+    ``fixed`` marks parts of the environment (box walls) that are never moved.
+    ``meta`` is free data carried along unchanged; it takes no part in
+    comparisons.
+    """
+
+    id: str
+    cls: str
+    x: float
+    y: float
+    width: float
+    height: float
+    fixed: bool = False
+    meta: Mapping[str, Any] | None = field(default=None, compare=False, hash=False, repr=False)
+
+    @property
+    def xmin(self) -> float:
+        return self.x - self.width / 2
+
+    @property
+    def xmax(self) -> float:
+        return self.x + self.width / 2
+
+    @property
+    def ymin(self) -> float:
+        return self.y - self.height / 2
+
+    @property
+    def ymax(self) -> float:
+        return self.y + self.height / 2
+
+    def moved(self, x: float, y: float) -> "Box":
+        """The same object with its centre at (x, y)."""
+        return replace(self, x=x, y=y)
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {
+            "id": self.id,
+            "class": self.cls,
+            "x": _num_out(self.x),
+            "y": _num_out(self.y),
+            "width": _num_out(self.width),
+            "height": _num_out(self.height),
+        }
+        if self.fixed:
+            d["fixed"] = True
+        if self.meta:
+            d["meta"] = dict(self.meta)
+        return d
+
+
+@dataclass(frozen=True, slots=True)
+class Scene:
+    """A space, a tolerance and the objects in it."""
+
+    space: Space
+    objects: tuple[Box, ...]
+    tolerance: float = DEFAULT_TOLERANCE
+    meta: Mapping[str, Any] | None = field(default=None, compare=False, hash=False, repr=False)
+
+    # -- views ---------------------------------------------------------------
+    @property
+    def classes(self) -> tuple[str, ...]:
+        """The classes present, in order of first appearance."""
+        return tuple(dict.fromkeys(o.cls for o in self.objects))
+
+    def of_class(self, cls: str) -> tuple[Box, ...]:
+        """The objects of one class, in scene order."""
+        return tuple(o for o in self.objects if o.cls == cls)
+
+    def class_counts(self) -> dict[str, int]:
+        return dict(Counter(o.cls for o in self.objects))
+
+    def by_id(self, id: str) -> Box:
+        for o in self.objects:
+            if o.id == id:
+                return o
+        raise KeyError(id)
+
+    def with_objects(self, objects: Iterable[Box]) -> "Scene":
+        """The same space and tolerance with other objects."""
+        return replace(self, objects=tuple(objects))
+
+    # -- JSON ----------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"space": self.space.to_dict()}
+        if self.tolerance != DEFAULT_TOLERANCE:
+            d["tolerance"] = self.tolerance
+        d["objects"] = [o.to_dict() for o in self.objects]
+        if self.meta:
+            d["meta"] = dict(self.meta)
+        return d
+
+    @classmethod
+    def from_dict(
+        cls,
+        data: Any,
+        *,
+        index: int | None = None,
+        filename: str | None = None,
+        require_positions: bool = True,
+    ) -> "Scene":
+        """Validate one scene given as parsed JSON (SPEC.md §1)."""
+        return _scene_from_json(data, index, filename, require_positions)
+
+    # -- notebook display (rendering lives in parcc.io when present) ----------
+    def _repr_svg_(self) -> str | None:  # pragma: no cover - optional extra
+        try:
+            from .io.render import scene_svg  # type: ignore[import-not-found]
+        except ImportError:
+            return None
+        return scene_svg(self)
+
+
+def _num_out(v: float) -> float | int:
+    return int(v) if float(v).is_integer() and abs(v) < 2**53 else v
+
+
+# ------------------------------------------------------------------------------
+# Validation
+
+
+def _err(msg: str, filename, scene, obj=None, fld=None) -> SceneError:
+    return SceneError(msg, filename=filename, scene=scene, obj=obj, field=fld)
+
+
+def _number(value: Any, what: str, filename, scene, obj=None) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _err(f"must be a number, got {_show(value)}", filename, scene, obj, what)
+    try:
+        f = float(value)
+    except OverflowError:
+        raise _err(f"number is too large: {_show(value)}", filename, scene, obj, what) from None
+    if not math.isfinite(f):
+        raise _err(f"must be a finite number, got {_show(value)}", filename, scene, obj, what)
+    return f
+
+
+def _show(value: Any) -> str:
+    try:
+        text = json.dumps(value, allow_nan=True)
+    except (TypeError, ValueError):
+        text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _scene_from_json(data: Any, index: int | None, filename: str | None, require_positions: bool) -> Scene:
+    if not isinstance(data, dict):
+        raise _err(f"a scene must be a JSON object, got {_show(data)}", filename, index)
+    unknown = sorted(set(data) - _SCENE_FIELDS)
+    if unknown:
+        raise _err(f"unknown field (expected one of {sorted(_SCENE_FIELDS)})", filename, index, None, unknown[0])
+    if "space" not in data:
+        raise _err("missing field", filename, index, None, "space")
+    space_d = data["space"]
+    if not isinstance(space_d, dict):
+        raise _err(f"must be an object with xmin, ymin, xmax, ymax, got {_show(space_d)}", filename, index, None, "space")
+    vals = []
+    for k in _SPACE_FIELDS:
+        if k not in space_d:
+            raise _err("missing field", filename, index, None, f"space.{k}")
+        vals.append(_number(space_d[k], f"space.{k}", filename, index))
+    space = Space(*vals)
+    if not (space.xmin < space.xmax):
+        raise _err(f"xmin must be less than xmax, got {space.xmin} and {space.xmax}", filename, index, None, "space")
+    if not (space.ymin < space.ymax):
+        raise _err(f"ymin must be less than ymax, got {space.ymin} and {space.ymax}", filename, index, None, "space")
+
+    tol = DEFAULT_TOLERANCE
+    if "tolerance" in data:
+        tol = _number(data["tolerance"], "tolerance", filename, index)
+        if tol < 0:
+            raise _err(f"must not be negative, got {_show(data['tolerance'])}", filename, index, None, "tolerance")
+
+    if "objects" not in data:
+        raise _err("missing field", filename, index, None, "objects")
+    objs_d = data["objects"]
+    if not isinstance(objs_d, list):
+        raise _err(f"must be a list, got {_show(objs_d)}", filename, index, None, "objects")
+    objects = []
+    seen: dict[str, int] = {}
+    for i, od in enumerate(objs_d):
+        o = _object_from_json(od, i, index, filename, require_positions)
+        if o.id in seen:
+            raise _err(f"duplicate id (also object #{seen[o.id]})", filename, index, o.id, "id")
+        seen[o.id] = i
+        objects.append(o)
+    meta = data.get("meta")
+    if meta is not None and not isinstance(meta, dict):
+        raise _err("must be an object", filename, index, None, "meta")
+    return Scene(space, tuple(objects), tol, meta)
+
+
+def _object_from_json(od: Any, i: int, scene: int | None, filename, require_positions: bool) -> Box:
+    if not isinstance(od, dict):
+        raise _err(f"an object must be a JSON object, got {_show(od)}", filename, scene, i)
+    raw_id = od.get("id", f"o{i}")
+    if not isinstance(raw_id, str) or raw_id == "":
+        raise _err(f"must be a non-empty string, got {_show(raw_id)}", filename, scene, i, "id")
+    ref: str | int = raw_id if "id" in od else i
+    unknown = sorted(set(od) - _OBJECT_FIELDS)
+    if unknown:
+        raise _err(f"unknown field (expected one of {sorted(_OBJECT_FIELDS)})", filename, scene, ref, unknown[0])
+    if "class" not in od:
+        raise _err("missing field", filename, scene, ref, "class")
+    cls = od["class"]
+    if not isinstance(cls, str):
+        raise _err(f"must be a string, got {_show(cls)}", filename, scene, ref, "class")
+    if not cls.strip():
+        raise _err("must not be empty", filename, scene, ref, "class")
+    fixed = od.get("fixed", False)
+    if not isinstance(fixed, bool):
+        raise _err(f"must be true or false, got {_show(fixed)}", filename, scene, ref, "fixed")
+    nums = {}
+    for k in ("x", "y", "width", "height"):
+        if k not in od or od[k] is None:
+            if k in ("x", "y") and not require_positions and not fixed:
+                nums[k] = math.nan
+                continue
+            raise _err("missing field", filename, scene, ref, k)
+        nums[k] = _number(od[k], k, filename, scene, ref)
+    for k in ("width", "height"):
+        if nums[k] <= 0:
+            raise _err(f"must be positive, got {_show(od[k])}", filename, scene, ref, k)
+    meta = od.get("meta")
+    if meta is not None and not isinstance(meta, dict):
+        raise _err("must be an object", filename, scene, ref, "meta")
+    return Box(raw_id, cls, nums["x"], nums["y"], nums["width"], nums["height"], fixed, meta)
+
+
+# ------------------------------------------------------------------------------
+# Files
+
+
+def scenes_from_json(data: Any, filename: str | None = None, *, require_positions: bool = True) -> list[Scene]:
+    """Scenes from parsed JSON in any of the three shapes of SPEC.md §1."""
+    if isinstance(data, dict) and "scenes" in data and "objects" not in data:
+        extra = sorted(set(data) - {"scenes", "meta"})
+        if extra:
+            raise _err("unknown top-level field next to 'scenes'", filename, None, None, extra[0])
+        data = data["scenes"]
+        if not isinstance(data, list):
+            raise _err(f"must be a list, got {_show(data)}", filename, None, None, "scenes")
+    if isinstance(data, list):
+        return [_scene_from_json(d, i, filename, require_positions) for i, d in enumerate(data)]
+    if isinstance(data, dict):
+        return [_scene_from_json(data, None, filename, require_positions)]
+    raise _err(
+        f"expected a scene, a list of scenes or {{\"scenes\": [...]}}, got {_show(data)}", filename, None
+    )
+
+
+def loads_scenes(text: str | bytes, filename: str | None = None, *, require_positions: bool = True) -> list[Scene]:
+    """Parse and validate scene JSON text."""
+    if isinstance(text, bytes):
+        try:
+            text = text.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise _err(f"not valid UTF-8 (byte {e.start})", filename, None) from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise _err(f"invalid JSON at line {e.lineno}, column {e.colno}: {e.msg}", filename, None) from None
+    except RecursionError:
+        raise _err("JSON nested too deeply", filename, None) from None
+    return scenes_from_json(data, filename, require_positions=require_positions)
+
+
+def read_text(path: str | Path | IO[str]) -> tuple[bytes | str, str]:
+    """The contents of a path (``-`` is standard input) and the name to report."""
+    if hasattr(path, "read"):
+        return path.read(), getattr(path, "name", "<stream>")  # type: ignore[union-attr]
+    if str(path) == "-":
+        return sys.stdin.buffer.read(), "<stdin>"
+    p = Path(path)
+    try:
+        return p.read_bytes(), str(path)
+    except FileNotFoundError:
+        raise SceneError("no such file", filename=str(path)) from None
+    except IsADirectoryError:
+        raise SceneError("is a directory, not a file", filename=str(path)) from None
+    except OSError as e:
+        raise SceneError(f"cannot read: {e.strerror}", filename=str(path)) from None
+
+
+def load_scenes(path: str | Path | IO[str], *, require_positions: bool = True) -> list[Scene]:
+    """Read and validate a scenes file (``-`` reads standard input)."""
+    text, name = read_text(path)
+    return loads_scenes(text, name, require_positions=require_positions)
+
+
+def scenes_to_json(scenes: Sequence[Scene]) -> dict[str, Any]:
+    """``{"scenes": [...]}``, the canonical file shape."""
+    return {"scenes": [s.to_dict() for s in scenes]}
+
+
+def dump_scenes(scenes: Sequence[Scene], fp: IO[str] | str | Path) -> None:
+    """Write scenes as ``{"scenes": [...]}`` JSON."""
+    text = json.dumps(scenes_to_json(scenes), indent=1) + "\n"
+    if isinstance(fp, (str, Path)):
+        Path(fp).write_text(text)
+    else:
+        fp.write(text)
+
+
+# ------------------------------------------------------------------------------
+# Reports
+
+
+@dataclass(frozen=True, slots=True)
+class SceneReport:
+    """What ``parcc validate`` reports for one scene."""
+
+    overlaps: tuple[tuple[str, str], ...]
+    outside: tuple[str, ...]
+    classes: dict[str, int]
+
+    @property
+    def ok(self) -> bool:
+        return not self.overlaps and not self.outside
+
+
+def validate_scene(scene: Scene, block: int = 2048) -> SceneReport:
+    """Overlapping pairs (interiors meet), objects outside the space, class counts."""
+    import numpy as np
+
+    from .geometry import Boxes
+
+    objs = scene.objects
+    t = scene.tolerance
+    b = Boxes.of(objs)
+    sp = scene.space
+    out_mask = (b.xmin < sp.xmin - t) | (b.ymin < sp.ymin - t) | (b.xmax > sp.xmax + t) | (b.ymax > sp.ymax + t)
+    outside = tuple(objs[i].id for i in np.flatnonzero(out_mask))
+    pairs: list[tuple[str, str]] = []
+    n = len(objs)
+    # Row blocks keep memory at block × n booleans even for very large scenes.
+    for start in range(0, n, block):
+        stop = min(n, start + block)
+        a = b.take(slice(start, stop))
+        ox = np.minimum(a.xmax[:, None], b.xmax[None, :]) - np.maximum(a.xmin[:, None], b.xmin[None, :])
+        oy = np.minimum(a.ymax[:, None], b.ymax[None, :]) - np.maximum(a.ymin[:, None], b.ymin[None, :])
+        hit = (ox > t) & (oy > t)
+        ii, jj = np.nonzero(hit)
+        ii = ii + start
+        keep = jj > ii
+        pairs.extend((objs[i].id, objs[j].id) for i, j in zip(ii[keep], jj[keep]))
+    return SceneReport(tuple(pairs), outside, scene.class_counts())
