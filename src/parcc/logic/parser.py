@@ -151,6 +151,18 @@ def _word_at(text: str, pos: int) -> str:
     return repr(ch)
 
 
+def _strip_tail(text: str) -> str:
+    """``text`` without trailing white space, comments and blank lines."""
+    lines = text.rstrip().split("\n")
+    while len(lines) > 1 and (not lines[-1].strip() or lines[-1].lstrip().startswith("#")):
+        lines.pop()
+    last = lines[-1]
+    if "#" in last:
+        last = last[: last.index("#")]
+    lines[-1] = last.rstrip()
+    return "\n".join(lines)
+
+
 def _error(text: str, e, filename: str | None) -> ParseError:
     from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedToken
 
@@ -167,8 +179,9 @@ def _error(text: str, e, filename: str | None) -> ParseError:
         expected = _accepts(text[:pos])
         got = _word_at(text, pos)
     else:  # UnexpectedEOF, or UnexpectedToken at $END
-        pos = len(text)
-        lines = text.split("\n")
+        # Point just past the last word, not at blank or comment lines after it.
+        pos = len(_strip_tail(text))
+        lines = text[:pos].split("\n")
         line = len(lines)
         col = len(lines[-1]) + 1
         expected = set(getattr(e, "expected", ()) or ())

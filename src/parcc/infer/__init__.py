@@ -1,0 +1,225 @@
+"""Inference of PARCC specifications from demonstrations (SPEC.md §6).
+
+>>> from parcc import load_scenes
+>>> from parcc.infer import infer
+>>> demos = load_scenes("examples/fruit/demos.json")                 # doctest: +SKIP
+>>> result = infer(demos, nonspec=load_scenes("examples/fruit/nonspec.json"))  # doctest: +SKIP
+>>> print(result.spec)                                                # doctest: +SKIP
+
+Input handling, where SPEC.md leaves a choice:
+
+* demonstrations must share one space (an error otherwise);
+* demonstrations may hold different sets of classes: the classes are the union,
+  a class missing from a demonstration is simply absent there (its literals
+  read vacuously, SPEC.md §3), and a class is *movable* when some demonstration
+  has a non-fixed object of it and none has a fixed one;
+* ``nonspec`` scenes must hold the same set of classes as the demonstrations.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+from ..errors import InferenceError, UsageError
+from ..logic.ast import Clause, Spec
+from ..logic.printer import to_text
+from ..scene import Scene
+from .candidates import search_candidates
+from .paper import ClauseScore, sample_rand_demos, score_clauses
+from .templates import TEMPLATES, Template
+from .truth import ObjectTruth
+
+__all__ = [
+    "infer",
+    "InferenceResult",
+    "ClauseScore",
+    "Template",
+    "TEMPLATES",
+    "METHODS",
+    "count_candidates",
+    "sample_rand_demos",
+    "DEFAULT_BUDGET",
+]
+
+#: Candidate clauses a search may consider before it refuses (``--budget``).
+DEFAULT_BUDGET = 20_000_000
+METHODS = ("paper",)
+
+
+@dataclass(frozen=True)
+class InferenceResult:
+    """An inferred specification, with every candidate's numbers."""
+
+    spec: Spec
+    clauses: tuple[ClauseScore, ...]        # the kept clauses, in the order of ``spec``
+    candidates: int                          # Algorithm 1's count, before the intent filter
+    scored: tuple[ClauseScore, ...] = ()     # every candidate, kept or not
+    settings: dict[str, Any] = field(default_factory=dict)
+    seconds: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``parcc infer --format json`` (SPEC.md §7)."""
+        from ..logic.nl import describe
+
+        return {
+            "spec": to_text(self.spec),
+            "clauses": [
+                {
+                    "clause": to_text(s.clause),
+                    "english": describe(s.clause),
+                    "p": s.p,
+                    "f": s.f,
+                    "support": s.support,
+                    "tested": s.tested,
+                }
+                for s in self.clauses
+            ],
+            "candidates": self.candidates,
+            "settings": self.settings,
+        }
+
+
+def _classes(demos: Sequence[Scene]) -> tuple[list[str], list[str]]:
+    """(movable classes, all classes), each sorted."""
+    fixed, loose = set(), set()
+    for d in demos:
+        for o in d.objects:
+            (fixed if o.fixed else loose).add(o.cls)
+    return sorted(loose - fixed), sorted(fixed | loose)
+
+
+def _check_inputs(demos: Sequence[Scene], nonspec: Sequence[Scene] | None, max_length: int) -> None:
+    if not demos:
+        raise InferenceError("no demonstrations: inference needs at least one scene")
+    if not isinstance(max_length, int) or max_length < 1:
+        raise InferenceError(f"the maximum clause length must be at least 1, got {max_length}")
+    sp = demos[0].space
+    for i, d in enumerate(demos):
+        if d.space != sp:
+            raise InferenceError(
+                f"demonstration {i} has space {d.space.to_dict()}, but demonstration 0 has {sp.to_dict()}: "
+                "all demonstrations must share one space"
+            )
+    if nonspec is not None:
+        if not nonspec:
+            raise InferenceError("the non-specification scenes are empty")
+        want = set(_classes(demos)[1])
+        for i, r in enumerate(nonspec):
+            have = set(r.classes)
+            if not have <= want:
+                raise InferenceError(
+                    f"non-specification scene {i} has classes {sorted(have - want)} that no demonstration has"
+                )
+        got = {c for r in nonspec for c in r.classes}
+        if got != want:
+            raise InferenceError(
+                f"the non-specification scenes lack classes {sorted(want - got)} that the demonstrations have"
+            )
+
+
+def count_candidates(demos: Sequence[Scene], template: Template, max_length: int) -> int:
+    """The exact number of clauses the template allows for these demonstrations."""
+    movable, classes = _classes(demos)
+    return template.count(movable, classes, max_length)
+
+
+class _Progress:
+    """A progress line on stderr for runs longer than ~2 s; silent when not a terminal."""
+
+    def __init__(self, total: int, enabled: bool):
+        self.total = max(total, 1)
+        self.done = 0
+        self.start = time.monotonic()
+        self.enabled = enabled and sys.stderr.isatty()
+        self.shown = False
+
+    def __call__(self, n: int) -> None:
+        self.done += n
+        if not self.enabled:
+            return
+        el = time.monotonic() - self.start
+        if el < 2.0:
+            return
+        frac = min(1.0, self.done / self.total)
+        bar = "#" * int(frac * 30)
+        sys.stderr.write(f"\rinfer: [{bar:<30}] {frac:5.1%} {el:5.1f}s")
+        sys.stderr.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            sys.stderr.write("\n")
+
+
+def infer(
+    demos: Sequence[Scene],
+    *,
+    method: str = "paper",
+    template: str | Template = "paper",
+    max_length: int = 2,
+    negation: bool = False,
+    nonspec: Sequence[Scene] | None = None,
+    random: int = 100,
+    seed: int = 0,
+    p_cutoff: float = 0.05,
+    epsilon: float = 0.01,
+    budget: int = DEFAULT_BUDGET,
+    progress: bool = True,
+) -> InferenceResult:
+    """Infer a specification from demonstrations.
+
+    ``method="paper"`` is SPEC.md §6 exactly: Algorithm 1 over the template's
+    clauses up to ``max_length`` literals, then Algorithm 2 against ``nonspec``
+    (or ``random`` scenes from SampleRandDemo, seeded by ``seed``).
+    """
+    t0 = time.perf_counter()
+    if method not in METHODS:
+        raise UsageError(f"unknown method {method!r}: choose one of {', '.join(METHODS)}")
+    demos = list(demos)
+    _check_inputs(demos, nonspec, max_length)
+    if not (0 < p_cutoff <= 1):
+        raise UsageError(f"the p cut-off must be in (0, 1], got {p_cutoff}")
+    if not (0 < epsilon <= 1):
+        raise UsageError(f"epsilon must be in (0, 1], got {epsilon}")
+    tpl = template if isinstance(template, Template) else Template.named(template, negation=negation)
+    if negation and not tpl.negation:
+        tpl = tpl.with_negation()
+
+    movable, classes = _classes(demos)
+    total = tpl.count(movable, classes, max_length)
+    if total > budget:
+        raise InferenceError(
+            f"the template '{tpl.name}' allows {total:,} candidate clauses of length up to {max_length}, "
+            f"over the budget of {budget:,}: use a narrower template (--template paper or strict), "
+            f"a smaller --max-length, or raise --budget"
+        )
+
+    bar = _Progress(total, progress)
+    try:
+        truth = ObjectTruth(demos)
+        cands = search_candidates(
+            truth, tpl.groups(movable, classes), max_length, mixes_related=tpl.mixes_related, progress=bar
+        )
+    finally:
+        bar.close()
+
+    null = list(nonspec) if nonspec is not None else sample_rand_demos(demos, random, seed)
+    if not null:
+        raise InferenceError("no non-specification scenes: use --random K with K ≥ 1, or --nonspec FILE")
+    scores = score_clauses(cands, truth, ObjectTruth(null), p_cutoff=p_cutoff, epsilon=epsilon)
+    kept = sorted((s for s in scores if s.kept), key=lambda s: to_text(s.clause))
+    spec = Spec(tuple(s.clause for s in kept))
+    settings = {
+        "method": method,
+        "template": tpl.name,
+        "max_length": max_length,
+        "negation": tpl.negation,
+        "nonspec": "given" if nonspec is not None else f"random {random}",
+        "seed": seed,
+        "p_cutoff": p_cutoff,
+        "epsilon": epsilon,
+    }
+    return InferenceResult(spec, tuple(kept), len(cands), tuple(scores), settings, time.perf_counter() - t0)

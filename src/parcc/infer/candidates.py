@@ -1,0 +1,234 @@
+"""Algorithm 1 (candidate clauses), exactly, on bitsets.
+
+The paper enumerates clauses of length 1..N, skips any clause that contains an
+already-found clause, and keeps those that every demonstration satisfies.
+Adding a literal to a clause can only make it true on more objects, so the
+clauses it returns are exactly the **minimal covering sets**: clauses that
+hold on every demonstration while none of their proper subsets does.  That is
+what this module computes, level by level:
+
+* level 1: literals whose truth vector is all true;
+* level n: extend each *non-covering* set of level n-1 by a literal of a
+  larger index (so every set is built once, and supersets of candidates are
+  never built: subsumption is pruned by construction); a covering extension
+  is a candidate when none of its (n-1)-subsets covers.
+
+For clauses whose literals share a related class a set covers when the OR of
+its packed truth vectors has every bit set; the work is array operations over
+all sets of a level at once.  Clauses that mix related classes (the ``free``
+template) are checked scene by scene, as SPEC.md §4 reads them.
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..logic.ast import Clause, Literal
+from .truth import ObjectTruth, pack_bits
+
+__all__ = ["minimal_covers", "search_candidates"]
+
+_ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
+
+
+def _covering(bits: np.ndarray) -> np.ndarray:
+    """(K, W) -> (K,) bool: every bit set."""
+    if bits.shape[1] == 1:
+        return bits[:, 0] == _ALL
+    return np.all(bits == _ALL, axis=1)
+
+
+def minimal_covers(truth: np.ndarray, max_length: int, progress: Callable[[int], None] | None = None) -> list[tuple[int, ...]]:
+    """Index sets of size ≤ max_length whose rows OR to all-true, minimal under inclusion.
+
+    ``truth`` is (L, n) bool, one row per literal.  Results come level by level,
+    each level in lexicographic order.
+    """
+    L = truth.shape[0]
+    if L == 0:
+        return []
+    bits = pack_bits(truth)
+    single = _covering(bits)
+    out: list[tuple[int, ...]] = [(int(i),) for i in np.flatnonzero(single)]
+    # Literals that cover alone, or are never true, are in no larger minimal set.
+    usable = np.flatnonzero(~single & truth.any(axis=1))
+    if max_length < 2 or usable.size < 2:
+        return out
+    ub = bits[usable]
+    U = usable.size
+    iu, ju = np.triu_indices(U, k=1)
+    pair_bits = ub[iu] | ub[ju]
+    pair_cover = _covering(pair_bits)
+    out.extend((int(usable[i]), int(usable[j])) for i, j in zip(iu[pair_cover], ju[pair_cover]))
+    if progress:
+        progress(iu.size)
+    if max_length < 3:
+        return out
+    cover2 = np.zeros((U, U), dtype=bool)
+    cover2[iu, ju] = pair_cover
+    cover2 |= cover2.T
+    # Frontier: non-covering sets of the current level, as local indices (K, n) and OR bits (K, W).
+    sets = np.stack([iu[~pair_cover], ju[~pair_cover]], axis=1)
+    sbits = pair_bits[~pair_cover]
+    found_local: set[tuple[int, ...]] = set()
+    for n in range(3, max_length + 1):
+        new_sets, new_bits = [], []
+        last = sets[:, -1] if sets.size else np.zeros(0, dtype=np.int64)
+        # One extension literal k at a time keeps memory at K × W.
+        for k in range(U):
+            rows = np.flatnonzero(last < k)
+            if rows.size == 0:
+                continue
+            ext = sbits[rows] | ub[k]
+            cov = _covering(ext)
+            if cov.any():
+                hit = rows[cov]
+                if n == 3:
+                    ok = ~cover2[sets[hit, 0], k] & ~cover2[sets[hit, 1], k]
+                    for r in hit[ok]:
+                        out.append((int(usable[sets[r, 0]]), int(usable[sets[r, 1]]), int(usable[k])))
+                else:
+                    for r in hit:
+                        cand = tuple(int(x) for x in sets[r]) + (k,)
+                        if not _has_covering_subset(cand, found_local, cover2):
+                            out.append(tuple(int(usable[x]) for x in cand))
+                            found_local.add(cand)
+            if n < max_length:
+                keep = rows[~cov]
+                if keep.size:
+                    new_sets.append(np.concatenate([sets[keep], np.full((keep.size, 1), k, dtype=sets.dtype)], axis=1))
+                    new_bits.append(ext[~cov])
+        if progress:
+            progress(int(sets.shape[0]) * U)
+        if n == 3:
+            found_local.update(
+                tuple(int(np.searchsorted(usable, x)) for x in c) for c in out if len(c) == 3
+            )
+        if n >= max_length or not new_sets:
+            break
+        # Sort the next frontier lexicographically so results stay in a stable order.
+        sets = np.concatenate(new_sets)
+        sbits = np.concatenate(new_bits)
+        order = np.lexsort(sets.T[::-1])
+        sets, sbits = sets[order], sbits[order]
+    return _sorted_levels(out)
+
+
+def _has_covering_subset(cand: tuple[int, ...], found: set[tuple[int, ...]], cover2: np.ndarray) -> bool:
+    for a, b in combinations(cand, 2):
+        if cover2[a, b]:
+            return True
+    for size in range(3, len(cand)):
+        for sub in combinations(cand, size):
+            if sub in found:
+                return True
+    return False
+
+
+def _sorted_levels(sets: list[tuple[int, ...]]) -> list[tuple[int, ...]]:
+    return sorted(sets, key=lambda s: (len(s), s))
+
+
+# ------------------------------------------------------------------------------
+# Clauses that mix related classes: checked scene by scene.
+
+
+class _MixedChecker:
+    """Scene-level coverage of clauses whose literals have several related classes."""
+
+    def __init__(self, truth: ObjectTruth, literals: Sequence[Literal]):
+        self.truth = truth
+        self.S = truth.n_scenes
+        self.vec = {l: truth.vector(l) for l in literals}
+        self.scene_of = {c: truth.objects(c)[1] for c in {l.related for l in literals}}
+
+    def group_scene_truth(self, lits: Sequence[Literal]) -> np.ndarray:
+        """(S,) bool: every object of the group's class satisfies one of ``lits``."""
+        v = self.vec[lits[0]]
+        for l in lits[1:]:
+            v = v | self.vec[l]
+        failing = np.bincount(self.scene_of[lits[0].related][~v], minlength=self.S)
+        return failing == 0
+
+    def covers(self, lits: Sequence[Literal]) -> bool:
+        groups: dict[str, list[Literal]] = {}
+        for l in lits:
+            groups.setdefault(l.related, []).append(l)
+        ok = np.zeros(self.S, dtype=bool)
+        for g in groups.values():
+            ok |= self.group_scene_truth(g)
+        return bool(ok.all())
+
+
+def _mixed_candidates(
+    truth: ObjectTruth, literals: Sequence[Literal], max_length: int, covering_single: set[Literal], covering_same: set[frozenset]
+) -> list[Clause]:
+    """Minimal covering clauses of 2..N literals that span ≥ 2 related classes."""
+    if max_length < 2:
+        return []
+    lits = [l for l in literals if l not in covering_single]
+    if len({l.related for l in lits}) < 2:
+        return []
+    chk = _MixedChecker(truth, lits)
+    # Scene truth of single literals, as bitsets over scenes, for a fast pair test.
+    st = {l: chk.group_scene_truth([l]) for l in lits}
+    out: list[Clause] = []
+    found: set[frozenset] = set(covering_same)
+    for n in range(2, max_length + 1):
+        for combo in combinations(lits, n):
+            if len({l.related for l in combo}) < 2:
+                continue
+            if any(frozenset(sub) in found for k in range(2, n) for sub in combinations(combo, k)):
+                continue
+            if n == 2:
+                if not (st[combo[0]] | st[combo[1]]).all():
+                    continue
+            elif not chk.covers(combo):
+                continue
+            # Minimal: no (n-1)-subset covers (for n = 2 the singles were excluded).
+            if n > 2 and any(chk.covers(sub) for sub in combinations(combo, n - 1)):
+                continue
+            found.add(frozenset(combo))
+            out.append(Clause(combo))
+    return out
+
+
+# ------------------------------------------------------------------------------
+
+
+def search_candidates(
+    truth: ObjectTruth,
+    groups: dict[object, list[Literal]],
+    max_length: int,
+    *,
+    mixes_related: bool,
+    progress: Callable[[int], None] | None = None,
+) -> list[Clause]:
+    """Algorithm 1 over a template's literal groups: every minimal covering clause.
+
+    ``groups`` maps a template group key to the literals that may share a
+    clause.  Within a group, clauses of one related class are searched on
+    per-object bitsets; with ``mixes_related``, clauses spanning several related
+    classes are searched scene by scene.
+    """
+    out: list[Clause] = []
+    for key, lits in groups.items():
+        by_related: dict[str, list[Literal]] = {}
+        for l in lits:
+            by_related.setdefault(l.related, []).append(l)
+        single: set[Literal] = set()
+        same: set[frozenset] = set()
+        for rel, rl in by_related.items():
+            m = truth.matrix(rl)
+            for idx in minimal_covers(m, max_length, progress):
+                c = [rl[i] for i in idx]
+                if len(c) == 1:
+                    single.add(c[0])
+                same.add(frozenset(c))
+                out.append(Clause(tuple(c)))
+        if mixes_related and len(by_related) > 1:
+            out.extend(_mixed_candidates(truth, lits, max_length, single, same))
+    return out
