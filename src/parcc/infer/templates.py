@@ -20,7 +20,10 @@ given a new grouping with :meth:`Template.grouped_by`:
 
 >>> only_walls = Template.named("paper").where(lambda lit: lit.target.startswith("Wall"))
 >>> only_walls.count(["Apple", "Can"], ["Apple", "Can", "WallN", "WallS"], max_length=2)
-72
+144
+
+(two related classes × two kinds, each with 2 wall targets × 4 directions = 8
+literals: 8 clauses of one literal and 28 of two per group).
 """
 
 from __future__ import annotations
