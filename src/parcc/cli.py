@@ -148,27 +148,61 @@ COMMANDS["fmt"] = (_add_spec_only, _run_fmt, "print a specification in canonical
 COMMANDS["describe"] = (_add_spec_only, _run_describe, "print each clause in plain English")
 
 
-def _load_plugins() -> None:
-    """Commands of the other subpackages, when they are present."""
+#: Commands that live in other subpackages: name -> (module, help).  Only the
+#: module of the command being run is imported, so ``parcc check`` never pays
+#: for the solver or the web stack.  Each module registers its commands in
+#: :data:`COMMANDS` when imported, and keeps its heavy imports inside ``run``.
+PLUGINS: dict[str, tuple[str, str]] = {
+    "infer": ("parcc.infer.cli", "infer a specification from demonstrations"),
+    "plan": ("parcc.plan.cli", "place objects so that a specification holds"),
+    "place": ("parcc.plan.cli", "place new objects into a scene, keeping the others"),
+    "render": ("parcc.io.cli", "draw scenes as SVG or PNG"),
+    "import": ("parcc.io.cli", "convert detection data (COCO, YOLO, VOC, CSV) to scenes"),
+    "export": ("parcc.io.cli", "convert scenes to COCO, YOLO or CSV"),
+    "serve": ("parcc.studio.cli", "run the demonstration studio (web)"),
+    "report": ("parcc.report.cli", "statistics and figures of a study database"),
+}
+
+
+def _load_plugin(name: str) -> bool:
+    """Import the module of one plugin command; False when it is not installed."""
     import importlib
 
-    for mod in ("parcc.infer.cli", "parcc.plan.cli", "parcc.io.cli", "parcc.studio.cli", "parcc.report.cli"):
-        try:
-            importlib.import_module(mod)
-        except ModuleNotFoundError as e:
-            if e.name != mod and not mod.startswith(str(e.name)):
-                raise
+    mod = PLUGINS[name][0]
+    try:
+        importlib.import_module(mod)
+    except ModuleNotFoundError as e:
+        if e.name and (mod == e.name or mod.startswith(e.name + ".")):
+            return False
+        raise
+    return name in COMMANDS
 
 
-def build_parser() -> argparse.ArgumentParser:
-    _load_plugins()
+def _chosen(argv: list[str]) -> str | None:
+    for a in argv:
+        if not a.startswith("-"):
+            return a
+    return None
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The argument parser; with ``argv``, only the chosen command's plugin is loaded."""
+    chosen = _chosen(argv) if argv is not None else None
+    names = [chosen] if chosen in PLUGINS else [] if argv is not None else list(PLUGINS)
+    for name in names:
+        _load_plugin(name)
     parser = _Parser(prog="parcc", description="PARCC specifications of object placement, learned from demonstrations.")
     parser.add_argument("--version", action="version", version=f"parcc {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name, (add, run, help) in COMMANDS.items():
-        p = sub.add_parser(name, help=help, description=help)
-        add(p)
-        p.set_defaults(_run=run)
+    for name in dict.fromkeys([*COMMANDS, *PLUGINS]):
+        if name in COMMANDS:
+            add, run, help = COMMANDS[name]
+            p = sub.add_parser(name, help=help, description=help)
+            add(p)
+            p.set_defaults(_run=run)
+        elif name in PLUGINS and name != chosen:
+            # Listed in --help without importing it.
+            sub.add_parser(name, help=PLUGINS[name][1], add_help=False)
     return parser
 
 
@@ -181,9 +215,12 @@ def _version() -> str:
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns (and, as a script, exits with) the exit code."""
     try:
-        parser = build_parser()
+        argv = sys.argv[1:] if argv is None else list(argv)
+        parser = build_parser(argv)
         args = parser.parse_args(argv)
         if not getattr(args, "_run", None):
+            if getattr(args, "command", None):
+                raise UsageError(f"the command '{args.command}' is not available in this installation")
             parser.print_help(sys.stderr)
             return 2
         return args._run(args)

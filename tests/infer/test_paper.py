@@ -88,8 +88,9 @@ def small_problem(draw):
     null = [scene(f"r{k}") for k in range(draw(st.integers(1, 4)))]
     # The same class sets on both sides (the inputs' contract).
     want = {c for d in demos for c in d.classes}
+    null = [r.with_objects(o for o in r.objects if o.cls in want) for r in null]
     if {c for r in null for c in r.classes} != want:
-        null = null + demos[:1]
+        null = null + demos
     return demos, null
 
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import InferenceError
 from ..logic.ast import Clause
-from ..scene import Scene
+from ..scene import Box, Scene
 from .truth import ObjectTruth
 
 __all__ = ["sample_rand_demos", "ClauseScore", "score_clauses"]
@@ -32,25 +32,35 @@ def sample_rand_demos(demos: Sequence[Scene], k: int, seed: int = 0) -> list[Sce
     if k < 0:
         raise InferenceError(f"the number of random scenes must not be negative, got {k}")
     rng = np.random.default_rng(seed)
+    layouts = [_layout(d) for d in demos]
     out = []
     for _ in range(k):
-        d = demos[int(rng.integers(len(demos)))]
-        sp = d.space
-        objs = []
-        for o in d.objects:
-            if o.fixed:
-                objs.append(o)
-                continue
-            if o.width > sp.width or o.height > sp.height:
-                raise InferenceError(
-                    f"object {o.id!r} ({o.width} x {o.height}) does not fit in the space "
-                    f"({sp.width} x {sp.height}), so no random scene can hold it"
-                )
-            x = rng.uniform(sp.xmin + o.width / 2, sp.xmax - o.width / 2)
-            y = rng.uniform(sp.ymin + o.height / 2, sp.ymax - o.height / 2)
-            objs.append(o.moved(float(x), float(y)))
+        i = int(rng.integers(len(demos)))
+        d, (movable, lo_x, hi_x, lo_y, hi_y) = demos[i], layouts[i]
+        xs = rng.uniform(lo_x, hi_x)
+        ys = rng.uniform(lo_y, hi_y)
+        objs = list(d.objects)
+        for j, x, y in zip(movable, xs.tolist(), ys.tolist()):
+            o = objs[j]
+            objs[j] = Box(o.id, o.cls, x, y, o.width, o.height, False, o.meta)
         out.append(d.with_objects(objs))
     return out
+
+
+def _layout(d: Scene):
+    """Indices of the movable objects and the ranges their centres may take."""
+    sp = d.space
+    movable = [j for j, o in enumerate(d.objects) if not o.fixed]
+    for j in movable:
+        o = d.objects[j]
+        if o.width > sp.width or o.height > sp.height:
+            raise InferenceError(
+                f"object {o.id!r} ({o.width} x {o.height}) does not fit in the space "
+                f"({sp.width} x {sp.height}), so no random scene can hold it"
+            )
+    w = np.array([d.objects[j].width for j in movable], dtype=float)
+    h = np.array([d.objects[j].height for j in movable], dtype=float)
+    return movable, sp.xmin + w / 2, sp.xmax - w / 2, sp.ymin + h / 2, sp.ymax - h / 2
 
 
 @dataclass(frozen=True, slots=True)

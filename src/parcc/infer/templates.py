@@ -29,6 +29,7 @@ literals: 8 clauses of one literal and 28 of two per group).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import lru_cache
 from math import comb
 from typing import Callable, Hashable, Iterable, Sequence
 
@@ -120,7 +121,11 @@ TEMPLATES: dict[str, GroupKey] = {"paper": _paper, "strict": _strict, "loose": _
 
 def literal_universe(related: Iterable[str], targets: Iterable[str], negation: bool) -> list[Literal]:
     """All literals over the given classes, in canonical order."""
-    related, targets = sorted(set(related)), sorted(set(targets))
+    return list(_universe(tuple(sorted(set(related))), tuple(sorted(set(targets))), negation))
+
+
+@lru_cache(maxsize=16)
+def _universe(related: tuple[str, ...], targets: tuple[str, ...], negation: bool) -> tuple[Literal, ...]:
     signs = (False, True) if negation else (False,)
     out = [
         Literal(kind, d, a, b, neg)
@@ -131,4 +136,4 @@ def literal_universe(related: Iterable[str], targets: Iterable[str], negation: b
         for neg in signs
     ]
     out.sort(key=Literal.sort_key)
-    return out
+    return tuple(out)

@@ -13,6 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
+from ..geometry import PARCC_VECTOR, Boxes
 from ..logic.ast import Literal
 from ..logic.vector import SceneBatch
 from ..scene import Scene
@@ -28,6 +29,17 @@ class ObjectTruth:
         self.n_scenes = len(scenes)
         self._flat: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._vec: dict[Literal, np.ndarray] = {}
+        # Every class side by side along the object axis, so that one comparison
+        # covers all targets and a segmented reduction splits them by class.
+        self._targets = sorted(self.batch.blocks)
+        self._col = {c: i for i, c in enumerate(self._targets)}
+        blocks = [self.batch.blocks[c] for c in self._targets]
+        widths = [b.width for b in blocks]
+        self._offsets = np.cumsum([0] + widths[:-1]).astype(np.intp)
+        self._start = dict(zip(self._targets, self._offsets.tolist()))
+        if blocks:
+            self._all = Boxes(*(np.concatenate([b.boxes[k] for b in blocks], axis=1)[:, None, :] for k in range(4)))
+            self._all_valid = np.concatenate([b.valid for b in blocks], axis=1)[:, None, :]
 
     def objects(self, cls: str) -> tuple[np.ndarray, np.ndarray]:
         """(valid mask (S, m), scene index of each object (n,)) for a class."""
@@ -50,9 +62,40 @@ class ObjectTruth:
         """(n,) bool: the per-object reading of ``lit`` for each object of its related class."""
         v = self._vec.get(lit)
         if v is None:
-            valid, _ = self.objects(lit.related)
-            v = self._vec[lit] = self.batch.literal(lit)[valid]
+            pos = lit.positive
+            base = self._vec.get(pos)
+            if base is None:
+                self._relation(pos.related, pos.kind, pos.direction)
+                base = self._vec.get(pos)
+            if base is None:
+                # A target class that no scene has: DR holds vacuously, EC never.
+                base = self._vec[pos] = np.full(self.count(lit.related), pos.kind == "DR", dtype=bool)
+            v = ~base if lit.negated else base
+            self._vec[lit] = v
         return v
+
+    def _relation(self, related: str, kind: str, direction: str) -> None:
+        """Per-object truth of ``kind_direction(related, B)`` for every class B at once."""
+        valid, _ = self.objects(related)
+        n = int(valid.sum())
+        blk = self.batch.blocks.get(related)
+        if blk is None or not self._targets:
+            red = np.zeros((n, len(self._targets)), dtype=bool)
+        else:
+            a = Boxes(*(e[:, :, None] for e in blk.boxes))
+            rel = PARCC_VECTOR[(kind, direction)](a, self._all, self.batch.tolerance[:, None, None])
+            mask = np.broadcast_to(self._all_valid, rel.shape).copy()
+            # b ≠ a: an object is never its own target.
+            start = self._start[related]
+            idx = np.arange(blk.width)
+            mask[:, idx, start + idx] = False
+            if kind == "DR":
+                red = np.logical_and.reduceat(rel | ~mask, self._offsets, axis=2)
+            else:
+                red = np.logical_or.reduceat(rel & mask, self._offsets, axis=2)
+            red = red[valid]
+        for b, col in self._col.items():
+            self._vec[Literal(kind, direction, related, b)] = np.ascontiguousarray(red[:, col])
 
     def matrix(self, lits: Sequence[Literal]) -> np.ndarray:
         """(len(lits), n) bool for literals that share a related class."""

@@ -55,7 +55,10 @@ class SceneBatch:
         per_class: dict[str, list[list[int]]] = {}
         for si, s in enumerate(self.scenes):
             for oi, o in enumerate(s.objects):
-                per_class.setdefault(o.cls, [[] for _ in range(S)])[si].append(oi)
+                rows = per_class.get(o.cls)
+                if rows is None:  # one list per scene, made once per class
+                    rows = per_class[o.cls] = [[] for _ in range(S)]
+                rows[si].append(oi)
         self.blocks: dict[str, ClassBlock] = {}
         for cls, rows in per_class.items():
             m = max(len(r) for r in rows)
