@@ -1,0 +1,138 @@
+"""Fidelity benchmark: intent and acceptance of inferred specifications, per case and method.
+
+Intent and acceptance are as defined in ``shared/data/bench/README.md``
+(implemented in :mod:`parcc.fidelity`, with the project's planner).  Cases:
+
+* the public cases (``shared/data/bench``: their ``gt.spec``, ``demos.json``
+  and ``sizes.json``);
+* the project's own cases in ``bench/fidelity/cases.json``, whose 8
+  demonstrations are planned from the true specification (diverse by seed) on
+  inventories of 2–4 objects per class.  Cases marked ``dev`` were used while
+  designing methods; ``heldout`` ones only measured.
+
+``--corrupt`` moves one object of one demonstration to a random free spot where
+it breaks a true rule, and prints the same table.
+
+Run: ``python bench/bench_fidelity.py [--methods paper-N2,paper-N3,...] [--cases a,b] [--corrupt]
+[--inventories 20] [--split all|dev|heldout|public]``.  Prints measured numbers only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "src"))
+
+from parcc import load_scenes, parse  # noqa: E402
+from parcc.fidelity import corrupt, fidelity, make_demonstrations, make_inventories  # noqa: E402
+from parcc.infer import infer  # noqa: E402
+
+METHODS = {
+    "paper-N2": dict(method="paper", max_length=2),
+    "paper-N3": dict(method="paper", max_length=3),
+}
+
+
+def bench_dir() -> Path | None:
+    for base in (HERE.parent, *HERE.parent.parents):
+        p = base / "shared" / "data" / "bench"
+        if p.is_dir():
+            return p
+    return None
+
+
+def load_cases(split: str):
+    """(name, split, truth, demos, template scene, sizes) for every case."""
+    out = []
+    bd = bench_dir()
+    if bd is not None and split in ("all", "public"):
+        for case in ("fruit", "kitting", "stacking"):
+            d = bd / case
+            demos = load_scenes(d / "demos.json")
+            sizes = json.loads((d / "sizes.json").read_text())
+            out.append((case, "public", parse((d / "gt.spec").read_text()), demos, sizes))
+    if split == "public":
+        return out
+    template = _box_template()
+    for name, c in json.loads((HERE / "fidelity" / "cases.json").read_text()).items():
+        if split not in ("all", c["split"]):
+            continue
+        truth = parse("\n".join(c["spec"]))
+        inv = make_inventories(template, c["sizes"], 8, seed=hash_seed(name))
+        demos = make_demonstrations(truth, inv, seed=hash_seed(name))
+        out.append((name, c["split"], truth, demos, c["sizes"]))
+    return out
+
+
+def hash_seed(name: str) -> int:
+    return sum((i + 1) * ord(ch) for i, ch in enumerate(name)) % 100_000
+
+
+def _box_template():
+    from parcc import Box, Scene, Space
+
+    walls = (
+        Box("wallS", "WallS", 10.0, 3.5, 14, 1, fixed=True),
+        Box("wallN", "WallN", 10.0, 16.5, 14, 1, fixed=True),
+        Box("wallW", "WallW", 3.5, 10.0, 1, 12, fixed=True),
+        Box("wallE", "WallE", 16.5, 10.0, 1, 12, fixed=True),
+    )
+    return Scene(Space(0, 0, 24, 24), walls)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--cases", default="")
+    ap.add_argument("--split", default="all", choices=("all", "dev", "heldout", "public"))
+    ap.add_argument("--inventories", type=int, default=20)
+    ap.add_argument("--corrupt", action="store_true")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    methods = [m for m in args.methods.split(",") if m]
+    for m in methods:
+        if m not in METHODS:
+            sys.exit(f"unknown method {m!r}; known: {', '.join(METHODS)}")
+    cases = load_cases(args.split)
+    if args.cases:
+        keep = set(args.cases.split(","))
+        cases = [c for c in cases if c[0] in keep]
+
+    print(f"{'case':12s} {'split':8s} {'method':16s} {'intent':>6s} {'accept':>6s} {'clauses':>7s} {'infer s':>8s}")
+    rows = []
+    for name, split, truth, demos, sizes in cases:
+        if args.corrupt:
+            demos = corrupt(demos, truth, seed=hash_seed(name) + 1)
+        inventories = make_inventories(demos[0], sizes, args.inventories, seed=hash_seed(name) + 99)
+        truth_plans = None
+        for m in methods:
+            t = time.perf_counter()
+            r = infer(demos, seed=args.seed, **METHODS[m])
+            dt = time.perf_counter() - t
+            if truth_plans is None:
+                from parcc.fidelity import _plan_one
+
+                truth_plans = [_plan_one(truth, inv, 7919 * args.seed + i, 10.0) for i, inv in enumerate(inventories)]
+            fd = fidelity(r.spec, truth, inventories, seed=args.seed, truth_plans=truth_plans)
+            rows.append((name, split, m, fd.intent, fd.acceptance, len(r.spec.clauses), dt))
+            print(f"{name:12s} {split:8s} {m:16s} {fd.intent:6.2f} {fd.acceptance:6.2f} {len(r.spec.clauses):7d} {dt:8.2f}", flush=True)
+    print()
+    print(f"{'means':12s} {'split':8s} {'method':16s} {'intent':>6s} {'accept':>6s} {'min int':>7s} {'min acc':>7s}")
+    for split in ("public", "dev", "heldout", "all"):
+        for m in methods:
+            sel = [r for r in rows if r[2] == m and (split == "all" or r[1] == split)]
+            if not sel:
+                continue
+            it = [r[3] for r in sel]
+            ac = [r[4] for r in sel]
+            print(f"{'':12s} {split:8s} {m:16s} {statistics.mean(it):6.2f} {statistics.mean(ac):6.2f} {min(it):7.2f} {min(ac):7.2f}")
+
+
+if __name__ == "__main__":
+    main()

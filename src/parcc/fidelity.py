@@ -1,0 +1,128 @@
+"""Fidelity: did inference recover what was meant?  (``shared/data/bench/README.md``)
+
+Counting matching clauses says little (``DR_E(G, R)`` is ``DR_W(R, G)``), so
+fidelity is measured by meaning, with the planner, over a fixed list of fresh
+inventories (2 to 4 objects of each movable class, with the case's sizes, and
+the fixed objects of the demonstrations):
+
+* **intent**: plan one arrangement from the *inferred* specification for each
+  inventory; the share of them that satisfy the true specification.  An
+  inventory whose inferred specification cannot be satisfied counts as a miss.
+* **acceptance**: plan one arrangement from the *true* specification for each
+  inventory; the share of them that the inferred specification accepts.
+
+Each inventory is planned with its own seed, so the arrangements differ.
+"""
+
+from __future__ import annotations
+
+import random as _random
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+from .logic.semantics import holds
+from .scene import Box, Scene
+
+__all__ = ["Fidelity", "make_inventories", "make_demonstrations", "fidelity", "corrupt"]
+
+
+@dataclass(frozen=True)
+class Fidelity:
+    intent: float
+    acceptance: float
+    n: int
+    unplannable: int  # inventories for which the inferred specification had no arrangement
+
+
+def make_inventories(
+    template: Scene, sizes: Mapping[str, Sequence[float]], n: int, seed: int, counts: tuple[int, int] = (2, 4)
+) -> list[Scene]:
+    """``n`` inventories: the fixed objects of ``template`` and 2–4 objects per class."""
+    rng = _random.Random(seed)
+    fixed = [o for o in template.objects if o.fixed]
+    out = []
+    for _ in range(n):
+        objs = list(fixed)
+        for cls in sorted(sizes):
+            w, h = sizes[cls]
+            for i in range(rng.randint(*counts)):
+                objs.append(Box(f"{cls}{i}", cls, float("nan"), float("nan"), float(w), float(h)))
+        out.append(template.with_objects(objs))
+    return out
+
+
+def _plan_one(spec, inventory: Scene, seed: int, time_limit: float) -> Scene | None:
+    from .plan import plan
+
+    r = plan(spec, inventory, count=1, seed=seed, time_limit=time_limit)
+    return r.scenes[0] if r.ok and r.scenes else None
+
+
+def make_demonstrations(spec, inventories: Sequence[Scene], seed: int, time_limit: float = 10.0) -> list[Scene]:
+    """One planned arrangement per inventory (diverse by seed): demonstrations of ``spec``."""
+    out = []
+    for i, inv in enumerate(inventories):
+        s = _plan_one(spec, inv, seed * 1000 + i, time_limit)
+        if s is None:
+            raise RuntimeError(f"the specification has no arrangement for inventory {i}")
+        out.append(s)
+    return out
+
+
+def fidelity(inferred, truth, inventories: Sequence[Scene], seed: int = 0, time_limit: float = 10.0,
+             truth_plans: Sequence[Scene] | None = None) -> Fidelity:
+    """Intent and acceptance of ``inferred`` against ``truth`` over the inventories.
+
+    ``truth_plans`` (one arrangement of the true specification per inventory)
+    may be given to share them between methods.
+    """
+    hits = accepted = unplannable = 0
+    if truth_plans is None:
+        truth_plans = [_plan_one(truth, inv, seed * 7919 + i, time_limit) for i, inv in enumerate(inventories)]
+    for i, inv in enumerate(inventories):
+        s = _plan_one(inferred, inv, seed * 7919 + i, time_limit)
+        if s is None:
+            unplannable += 1
+        elif holds(truth, s):
+            hits += 1
+        t = truth_plans[i]
+        if t is not None and holds(inferred, t):
+            accepted += 1
+    n = len(inventories)
+    n_truth = sum(t is not None for t in truth_plans)
+    return Fidelity(hits / n if n else 1.0, accepted / n_truth if n_truth else 1.0, n, unplannable)
+
+
+def corrupt(demos: Sequence[Scene], truth, seed: int) -> list[Scene]:
+    """Move one object of one demonstration to a random free spot where it breaks a true rule.
+
+    Tries random objects and spots (inside the space, overlapping nothing)
+    until the demonstration no longer satisfies ``truth``.
+    """
+    rng = _random.Random(seed)
+    demos = list(demos)
+    from .geometry import O
+
+    for _ in range(10000):
+        k = rng.randrange(len(demos))
+        d = demos[k]
+        movable = [i for i, o in enumerate(d.objects) if not o.fixed]
+        if not movable:
+            continue
+        j = rng.choice(movable)
+        o = d.objects[j]
+        sp = d.space
+        x = rng.uniform(sp.xmin + o.width / 2, sp.xmax - o.width / 2)
+        y = rng.uniform(sp.ymin + o.height / 2, sp.ymax - o.height / 2)
+        moved = o.moved(round(x * 2) / 2, round(y * 2) / 2)
+        if moved.xmin < sp.xmin or moved.xmax > sp.xmax or moved.ymin < sp.ymin or moved.ymax > sp.ymax:
+            continue
+        if any(O(moved, b, d.tolerance) for i, b in enumerate(d.objects) if i != j):
+            continue
+        objs = list(d.objects)
+        objs[j] = moved
+        new = d.with_objects(objs)
+        if not holds(truth, new):
+            demos[k] = new
+            return demos
+    raise RuntimeError("could not find a corrupting move")
