@@ -1,0 +1,180 @@
+"""The ``render``, ``import`` and ``export`` commands."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ..cli import COMMANDS
+from ..errors import UsageError
+
+FORMATS_IN = ("coco", "yolo", "voc", "csv")
+FORMATS_OUT = ("coco", "csv", "yolo")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
+    return v
+
+
+def _tolerance(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not (v >= 0 and v != float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
+    return v
+
+
+# ------------------------------------------------------------------------------
+# render
+
+
+def _add_render(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenes", help="scenes file (SPEC.md §1), '-' for stdin")
+    p.add_argument("-o", "--output", required=True, help="picture to write: a name ending in .svg or .png ('-': SVG to stdout)")
+    p.add_argument("--explain", metavar="SPEC", help="outline the objects that break a clause of this specification and name the clauses")
+    p.add_argument("--ids", action="store_true", help="write each object's id in its box")
+    p.add_argument("--no-legend", dest="legend", action="store_false", help="leave out the legend")
+    p.add_argument("--columns", type=_positive_int, metavar="N", help="scenes per row (default: up to 4)")
+    p.add_argument("--size", type=_positive_int, default=240, metavar="PX", help="pixels for the longer side of each scene (default 240)")
+
+
+def _run_render(args) -> int:
+    from ..logic.parser import load_spec
+    from ..scene import load_scenes
+    from .render import render, scenes_svg
+
+    if args.explain == "-" and args.scenes == "-":
+        raise UsageError("only one input can be read from standard input ('-')")
+    scenes = load_scenes(args.scenes, require_positions=False)
+    formula = load_spec(args.explain) if args.explain else None
+    opts = dict(ids=args.ids, legend=args.legend, explain=formula, columns=args.columns, size=args.size)
+    if args.output == "-":
+        sys.stdout.write(scenes_svg(scenes, **opts))
+        return 0
+    if Path(args.output).suffix.lower() not in (".svg", ".png"):
+        raise UsageError(f"cannot tell the picture format of {args.output!r}: use a name ending in .svg or .png")
+    try:
+        render(scenes, args.output, **opts)
+    except OSError as e:
+        raise UsageError(f"cannot write {args.output!r}: {e.strerror}") from None
+    return 0
+
+
+# ------------------------------------------------------------------------------
+# import
+
+
+def _add_import(p: argparse.ArgumentParser) -> None:
+    p.add_argument("input", help="annotation file or folder ('-' for stdin with coco and csv)")
+    p.add_argument("--from", dest="fmt", required=True, choices=FORMATS_IN, help="annotation format")
+    p.add_argument("-o", "--output", default="-", help="scenes file to write (default: stdout)")
+    p.add_argument("--classes", metavar="NAMES", help="yolo: class names, one per line (line k names class k)")
+    p.add_argument("--image-size", metavar="WxH", help="yolo: the image size; coco/voc: the size of images that lack one")
+    p.add_argument("--space", metavar="XMIN,YMIN,XMAX,YMAX", help="csv: the space of every scene (default: the objects' bounding box)")
+    p.add_argument("--fixed", action="append", metavar="CLASS[,CLASS]", help="mark the objects of these classes as fixed (walls, trays)")
+    p.add_argument("--rename", action="append", metavar="OLD=NEW", help="rename a class; renaming two classes to one name merges them")
+    p.add_argument("--only", action="append", metavar="CLASS[,CLASS]", help="keep only the objects of these classes (names after renaming)")
+    p.add_argument("--tolerance", type=_tolerance, metavar="T", help="the scenes' tolerance, in scene units (pixels for images); see docs/importers.md")
+
+
+def _run_import(args) -> int:
+    from ..scene import dump_scenes
+    from .coco import load_coco
+    from .common import ImportOptions, parse_class_list, parse_image_size, parse_rename, parse_space
+    from .csvio import load_csv
+    from .voc import load_voc
+    from .yolo import load_yolo
+
+    if args.classes and args.fmt != "yolo":
+        raise UsageError("--classes is for --from yolo (use --only to keep some classes)")
+    if args.space and args.fmt != "csv":
+        raise UsageError("--space is for --from csv (image formats take the space from the image)")
+    if args.image_size and args.fmt == "csv":
+        raise UsageError("--image-size is for image annotations, not --from csv (use --space)")
+    if args.input == "-" and args.fmt in ("yolo", "voc"):
+        raise UsageError(f"--from {args.fmt} reads files or a folder, not standard input")
+    opts = ImportOptions(
+        fixed=parse_class_list(args.fixed),
+        rename=parse_rename(args.rename),
+        only=parse_class_list(args.only) if args.only else None,
+        tolerance=args.tolerance,
+    )
+    size = parse_image_size(args.image_size)
+    if args.fmt == "coco":
+        scenes = load_coco(args.input, opts, image_size=size)
+    elif args.fmt == "yolo":
+        scenes = load_yolo(args.input, opts, classes=args.classes, image_size_=size)
+    elif args.fmt == "voc":
+        scenes = load_voc(args.input, opts, image_size=size)
+    else:
+        scenes = load_csv(args.input, opts, space=parse_space(args.space))
+    _write_scenes(scenes, args.output, dump_scenes)
+    if args.output != "-":
+        n = sum(len(s.objects) for s in scenes)
+        classes = sorted({o.cls for s in scenes for o in s.objects})
+        print(f"parcc: wrote {len(scenes)} scene{'s' if len(scenes) != 1 else ''}, {n} objects, "
+              f"classes {', '.join(classes) or '(none)'} to {args.output}", file=sys.stderr)
+    return 0
+
+
+def _write_scenes(scenes, output: str, dump) -> None:
+    if output == "-":
+        dump(scenes, sys.stdout)
+        return
+    try:
+        dump(scenes, output)
+    except OSError as e:
+        raise UsageError(f"cannot write {output!r}: {e.strerror}") from None
+
+
+# ------------------------------------------------------------------------------
+# export
+
+
+def _add_export(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenes", help="scenes file, '-' for stdin")
+    p.add_argument("--to", dest="fmt", required=True, choices=FORMATS_OUT, help="annotation format")
+    p.add_argument("-o", "--output", default="-", help="coco/csv: file to write (default stdout); yolo: folder to write")
+
+
+def _run_export(args) -> int:
+    from ..scene import load_scenes
+    from .coco import scenes_to_coco
+    from .csvio import scenes_to_csv
+    from .yolo import export_yolo
+
+    scenes = load_scenes(args.scenes)
+    if args.fmt == "yolo":
+        if args.output == "-":
+            raise UsageError("--to yolo writes a folder: give one with -o")
+        try:
+            w, h = export_yolo(scenes, args.output)
+        except OSError as e:
+            raise UsageError(f"cannot write {args.output!r}: {e.strerror}") from None
+        print(f"parcc: wrote {len(scenes)} label files and classes.txt to {args.output}; import them with "
+              f"--classes {Path(args.output) / 'classes.txt'} --image-size {w:g}x{h:g}", file=sys.stderr)
+        return 0
+    text = json.dumps(scenes_to_coco(scenes), indent=1) + "\n" if args.fmt == "coco" else scenes_to_csv(scenes)
+    if args.output == "-":
+        sys.stdout.write(text)
+    else:
+        try:
+            Path(args.output).write_text(text, encoding="utf-8")
+        except OSError as e:
+            raise UsageError(f"cannot write {args.output!r}: {e.strerror}") from None
+    return 0
+
+
+COMMANDS["render"] = (_add_render, _run_render, "draw scenes as SVG or PNG")
+COMMANDS["import"] = (_add_import, _run_import, "scenes from COCO, YOLO, Pascal VOC or CSV annotations")
+COMMANDS["export"] = (_add_export, _run_export, "scenes to COCO, CSV or YOLO annotations")
