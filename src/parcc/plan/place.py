@@ -1,0 +1,106 @@
+"""Incremental placement: put new objects into a scene without moving the others.
+
+This is the robot's step-by-step use.  The objects already in the scene stay
+exactly where they are (they are fixed for this problem); the new objects
+get positions such that the specification holds, or, when the rest of the
+inventory (``remaining``) is given, such that it can still be completed by
+placing those too.  The completion found is returned as a witness; it is not
+a commitment to where the remaining objects will go.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Iterable, Sequence
+
+from ..errors import UsageError
+from ..scene import Box, Scene
+from .inventory import parse_object_arg
+from .solve import PlanResult, _formula, solve_placement
+
+__all__ = ["place"]
+
+
+def _fresh(cls: str, taken: set[str]) -> str:
+    k = 0
+    while f"{cls}{k}" in taken:
+        k += 1
+    taken.add(f"{cls}{k}")
+    return f"{cls}{k}"
+
+
+def _as_boxes(items, taken: set[str], what: str) -> list[Box]:
+    if items is None:
+        return []
+    if isinstance(items, Scene):
+        items = [o for o in items.objects if not o.fixed]
+    out = []
+    for it in items:
+        if isinstance(it, str):
+            out.append(parse_object_arg(it, taken))
+            continue
+        if isinstance(it, Box):
+            oid = it.id if it.id not in taken else _fresh(it.cls, taken)
+            taken.add(oid)
+            out.append(Box(oid, it.cls, math.nan, math.nan, it.width, it.height, False, it.meta))
+            continue
+        if isinstance(it, (tuple, list)) and len(it) == 3:
+            cls, w, h = it
+            if not isinstance(cls, str) or not all(isinstance(v, (int, float)) and v > 0 for v in (w, h)):
+                raise UsageError(f"{what}: expected (class, width, height), got {it!r}")
+            out.append(Box(_fresh(cls, taken), cls, math.nan, math.nan, float(w), float(h)))
+            continue
+        raise UsageError(f"{what}: expected a Box, 'CLASS:WxH' or (class, width, height), got {it!r}")
+    return out
+
+
+def place(
+    spec,
+    scene: Scene,
+    new_objects: Iterable,
+    remaining: Scene | Sequence | None = None,
+    *,
+    count: int = 1,
+    seed: int = 0,
+    time_limit: float = 10.0,
+    resolution: float | None = None,
+    workers: int = 1,
+) -> PlanResult:
+    """Positions for ``new_objects`` in ``scene``, the scene's objects staying put.
+
+    ``new_objects``: boxes (positions ignored), ``"CLASS:WxH"`` strings or
+    ``(class, width, height)`` tuples.  ``remaining``: objects still to come
+    (an inventory scene or the same kinds of items); with them, the
+    specification need only remain completable.  ``result.scenes`` hold the
+    scene with the new objects; ``result.completions`` the scenes with the
+    remaining objects as well.
+    """
+    formula = _formula(spec)
+    taken = {o.id for o in scene.objects}
+    new = _as_boxes(new_objects, taken, "new object")
+    if not new:
+        raise UsageError("place needs at least one new object")
+    later = _as_boxes(remaining, taken, "remaining object")
+    n = len(scene.objects)
+    full = scene.with_objects(list(scene.objects) + new + later)
+    movable = list(range(n, n + len(new) + len(later)))
+    # New and remaining objects play different parts, so they are not swapped
+    # by symmetry breaking.
+    roles = {o.id: "later" for o in later}
+    res = solve_placement(formula, full, movable, count=count, seed=seed, time_limit=time_limit,
+                          resolution=resolution, workers=workers, roles=roles)
+    if not res.ok:
+        what = "completed with the remaining objects" if later else "satisfied"
+        msg = f"cannot place {', '.join(o.id for o in new)}: " + (
+            f"the specification cannot be {what}; {res.message}" if res.status == "infeasible" else res.message)
+        return PlanResult(res.status, core=res.core, core_minimal=res.core_minimal, message=msg,
+                          resolution=res.resolution, elapsed=res.elapsed)
+    keep = n + len(new)
+    scenes = [s.with_objects(s.objects[:keep]) for s in res.scenes]
+    msg = f"placed {', '.join(o.id for o in new)}" + (
+        f"; the specification can still be completed with {len(later)} more object{'s' if len(later) != 1 else ''}"
+        if later else "; the specification holds")
+    if len(scenes) < count:
+        msg += f"; only {len(scenes)} distinct placement{'s' if len(scenes) != 1 else ''} found"
+    return PlanResult(res.status, scenes, message=msg, resolution=res.resolution, elapsed=res.elapsed,
+                      completions=list(res.scenes) if later else [])

@@ -1,0 +1,368 @@
+"""Planning: arrangements that satisfy a specification, with CP-SAT (SPEC.md §7).
+
+:func:`plan` places the movable objects of an inventory anew, keeping its
+space and its fixed objects, so that a formula holds.  The model follows the
+usual CP-SAT shape: data (grid, items) → variables → constraints → objective
+→ solve → status → decode, and every decoded arrangement is checked again
+with the reference evaluator :func:`parcc.holds`.
+
+Statuses:
+
+* ``feasible``: arrangements found; in hard mode they satisfy the formula;
+* ``optimal``: soft mode, and the number of satisfied (clause, object)
+  instances is proven the largest possible (or all are satisfied);
+* ``infeasible``: no arrangement exists (on the grid); ``core`` names a small
+  set of conjuncts that cannot hold together for this inventory;
+* ``unknown``: nothing found within the time limit, and infeasibility was
+  not proven either.
+
+An infeasible or unknown plan is a result, not an exception.
+"""
+
+from __future__ import annotations
+
+import math
+import random as _random
+import time
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any, Mapping, Sequence
+
+from ortools.sat.python import cp_model
+
+from ..errors import UsageError
+from ..logic.ast import _coerce
+from ..logic.printer import to_text
+from ..logic.semantics import holds, literal_holds, violations
+from ..scene import Scene, validate_scene
+from .diversity import add_distance, random_objective
+from .encode import Encoding, Lit
+from .grid import Grid, check_resolution, derive_resolution
+from .inventory import inventory_from_dict
+
+__all__ = ["PlanResult", "PlanBug", "plan", "solve_placement", "STATUSES"]
+
+STATUSES = ("feasible", "optimal", "infeasible", "unknown")
+
+#: Deterministic time (CP-SAT's machine-independent clock) spent improving the
+#: random objective of each arrangement once one is found.  A deterministic
+#: limit, rather than a wall-clock one, keeps results reproducible.
+IMPROVE_DETERMINISTIC_TIME = 0.25
+
+
+class PlanBug(AssertionError):
+    """A decoded arrangement that the evaluator disagrees with: a bug in the encoding."""
+
+
+def _text(f) -> str:
+    return to_text(f).replace("\n", " & ")
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """What :func:`plan` (and :func:`parcc.plan.place`) found.
+
+    ``scenes`` are the arrangements (empty unless ``ok``); ``core`` the
+    conjuncts that cannot hold together (infeasible); ``violated`` the
+    conjuncts the first arrangement violates, with their culprits (soft
+    mode); ``completions`` the full scenes, remaining inventory included,
+    that witness completability (place).
+    """
+
+    status: str
+    scenes: list[Scene] = field(default_factory=list)
+    core: tuple = ()
+    violated: tuple[tuple[Any, tuple[str, ...]], ...] = ()
+    message: str = ""
+    resolution: float | None = None
+    elapsed: float = 0.0
+    satisfied: int | None = None
+    instances: int | None = None
+    core_minimal: bool = True
+    completions: list[Scene] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        """True when arrangements were found."""
+        return self.status in ("feasible", "optimal") and bool(self.scenes)
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"status": self.status, "ok": self.ok, "message": self.message}
+        d["scenes"] = [s.to_dict() for s in self.scenes]
+        if self.status == "infeasible":
+            d["core"] = [_text(c) for c in self.core]
+            d["core_minimal"] = self.core_minimal
+        if self.satisfied is not None:
+            d["satisfied"] = self.satisfied
+            d["instances"] = self.instances
+            d["violated"] = [{"clause": _text(c), "objects": list(ids)} for c, ids in self.violated]
+        if self.completions:
+            d["completions"] = [s.to_dict() for s in self.completions]
+        d["resolution"] = self.resolution
+        d["time"] = round(self.elapsed, 4)
+        return d
+
+
+# ------------------------------------------------------------------------------
+# The public entry point
+
+
+def plan(
+    spec,
+    inventory: Scene | Mapping,
+    *,
+    count: int = 1,
+    seed: int = 0,
+    time_limit: float = 10.0,
+    soft: bool = False,
+    resolution: float | None = None,
+    workers: int = 1,
+) -> PlanResult:
+    """Arrange the movable objects of ``inventory`` so that ``spec`` holds.
+
+    ``spec`` is a formula (or its text); ``inventory`` a :class:`Scene` or its
+    JSON (positions of movable objects are ignored and may be missing).
+    ``count`` diverse arrangements are sought, reproducibly for a ``seed``;
+    ``time_limit`` (seconds) bounds the whole call.  ``soft`` maximises the
+    number of satisfied (clause, object) instances instead of requiring all.
+    ``resolution`` overrides the derived grid step (see :mod:`parcc.plan.grid`).
+    ``workers`` is the number of CP-SAT search threads; with one, results are
+    reproducible.
+    """
+    formula = _formula(spec)
+    if not isinstance(inventory, Scene):
+        inventory = inventory_from_dict(inventory)
+    movable = [i for i, o in enumerate(inventory.objects) if not o.fixed]
+    return solve_placement(formula, inventory, movable, count=count, seed=seed, time_limit=time_limit,
+                           soft=soft, resolution=resolution, workers=workers)
+
+
+def _formula(spec):
+    if isinstance(spec, str):
+        from ..logic.parser import parse
+
+        return parse(spec)
+    return _coerce(spec)
+
+
+def _check_args(count, time_limit, workers) -> None:
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise UsageError(f"count must be a whole number of at least 1, got {count!r}")
+    if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not time_limit > 0 \
+            or not math.isfinite(time_limit):
+        raise UsageError(f"the time limit must be a positive number of seconds, got {time_limit!r}")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise UsageError(f"workers must be a whole number of at least 1, got {workers!r}")
+
+
+# ------------------------------------------------------------------------------
+# The solve loop, shared by plan() and place()
+
+
+def solve_placement(
+    formula,
+    scene: Scene,
+    movable: Sequence[int],
+    *,
+    count: int = 1,
+    seed: int = 0,
+    time_limit: float = 10.0,
+    soft: bool = False,
+    resolution: float | None = None,
+    workers: int = 1,
+    roles: Mapping[str, object] | None = None,
+) -> PlanResult:
+    """Place ``scene.objects[i]`` for ``i`` in ``movable``; all others stay."""
+    _check_args(count, time_limit, workers)
+    start = time.monotonic()
+    deadline = start + float(time_limit)
+
+    # -- data: the grid and the items -------------------------------------------
+    movable = sorted(set(movable))
+    r = derive_resolution(scene, movable) if resolution is None else check_resolution(scene, movable, resolution)
+    grid = Grid(r)
+    # -- variables and the geometric constraints (inside, no overlap): the Encoding
+    enc = Encoding(scene, movable, grid, symmetry_groups=roles)
+    base = dict(resolution=float(r))
+    if enc.unfit:
+        o = enc.unfit[0]
+        return PlanResult("infeasible", message=(
+            f"object {o.id!r} ({o.width:g} x {o.height:g}) does not fit inside the space"
+            + (f" on a grid of step {float(r):g}" if resolution is not None else "")),
+            elapsed=time.monotonic() - start, **base)
+
+    # -- constraints: the formula ---------------------------------------------
+    instances: list[tuple[Any, str | None, Lit]] = []
+    if soft:
+        instances = enc.instances(formula)
+        score = sum(l if not isinstance(l, bool) else int(l) for _, _, l in instances)
+    else:
+        enc.enforce(formula)
+
+    rng = _random.Random(seed)
+    n_cells = max(1, math.ceil(min(scene.space.width, scene.space.height) / float(r) / 20))
+    want = max(1, len(enc.movable)) * n_cells  # the distance asked of each new arrangement
+    totals: list[cp_model.IntVar] = []
+    found: list[tuple[Scene, dict[str, tuple[int, int]]]] = []
+    status = "unknown"
+    note = ""
+    best = None
+    for k in range(count):
+        if k > 0 and not enc.movable:
+            note = "; nothing to move, so no further distinct arrangement exists"
+            break
+        # -- objective ---------------------------------------------------------
+        if soft and k == 0:
+            enc.model.maximize(score)
+        else:
+            if soft and k == 1 and not isinstance(score, int):
+                enc.model.add(score >= best)  # later arrangements keep the best score
+            enc.model.maximize(random_objective(enc, rng))
+        if k > 0:
+            totals.append(add_distance(enc, found[-1][1], 0))
+        # -- solve -------------------------------------------------------------
+        distance = want
+        while True:
+            for tot in totals:
+                _set_lower_bound(enc.model, tot, distance)
+            code, solver = _solve(enc.model, seed + 1009 * k, deadline, workers, improve=not (soft and k == 0))
+            if code in (cp_model.OPTIMAL, cp_model.FEASIBLE) or k == 0 or distance == 1:
+                break
+            if code == cp_model.INFEASIBLE:
+                distance = 1  # as far as possible was too far: just different
+            else:
+                break
+        # -- status ------------------------------------------------------------
+        if code == cp_model.MODEL_INVALID:
+            raise PlanBug(f"CP-SAT rejected the model: {enc.model.validate()}")
+        if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            if k == 0:
+                status = "infeasible" if code == cp_model.INFEASIBLE else "unknown"
+            elif code == cp_model.INFEASIBLE:
+                note = f"; no further distinct arrangement exists after {k}"
+            else:
+                note = f"; only {k} of {count} arrangements found within the time limit"
+            break
+        # -- decode and check ----------------------------------------------------
+        placed, corners = _decode(enc, solver)
+        _recheck(formula, placed, enc, solver, instances, soft)
+        found.append((placed, corners))
+        if k == 0:
+            if soft:
+                best = int(round(solver.objective_value))
+                status = "optimal" if code == cp_model.OPTIMAL else "feasible"
+                if best == len(instances):
+                    status = "optimal"
+            else:
+                status = "feasible"
+        if time.monotonic() >= deadline and k + 1 < count:
+            note = f"; only {k + 1} of {count} arrangements found within the time limit"
+            break
+
+    elapsed = time.monotonic() - start
+    scenes = [s for s, _ in found]
+    if status == "unknown":
+        return PlanResult("unknown", message=(
+            f"no arrangement found within the time limit of {time_limit:g} s; the problem is not known "
+            "to be infeasible (try a longer time limit)"), elapsed=elapsed, **base)
+    if status == "infeasible":
+        if soft:
+            return PlanResult("infeasible", message="the objects do not fit in the space without overlapping",
+                              elapsed=elapsed, **base)
+        from .core import find_core
+
+        core, minimal = find_core(formula, scene, movable, grid, deadline, seed, roles)
+        elapsed = time.monotonic() - start
+        if not core:
+            msg = "the objects do not fit in the space without overlapping, whatever the specification"
+        else:
+            msg = ("no arrangement satisfies the specification; " + (
+                   f"these {len(core)} conjuncts cannot hold together" if len(core) > 1 else
+                   "this conjunct cannot hold") + " for this inventory"
+                   + ("" if minimal else " (not minimised within the time limit)"))
+        return PlanResult("infeasible", core=tuple(core), core_minimal=minimal, message=msg, elapsed=elapsed, **base)
+    if soft:
+        first = scenes[0]
+        satisfied = sum(_instance_truth(c, oid, first) for c, oid, _ in instances)
+        viol = tuple(violations(formula, first))
+        msg = f"{len(scenes)} arrangement{'s' if len(scenes) != 1 else ''}; {satisfied} of {len(instances)} " \
+              f"(clause, object) instances satisfied" + note
+        return PlanResult(status, scenes, violated=viol, message=msg, elapsed=elapsed,
+                          satisfied=satisfied, instances=len(instances), **base)
+    msg = f"{len(scenes)} arrangement{'s' if len(scenes) != 1 else ''} satisfying the specification" + note
+    return PlanResult(status, scenes, message=msg, elapsed=elapsed, **base)
+
+
+def _set_lower_bound(model: cp_model.CpModel, var: cp_model.IntVar, lo: int) -> None:
+    # Editing the domain in place lets one model serve every distance tried.
+    dom = model.proto.variables[var.index].domain
+    dom[0] = min(lo, dom[len(dom) - 1])
+
+
+def _solve(model, seed: int, deadline: float, workers: int, *, improve: bool):
+    """One CP-SAT run; returns (status code, solver)."""
+    remaining = deadline - time.monotonic()
+    if remaining <= 0:
+        return cp_model.UNKNOWN, None
+    solver = cp_model.CpSolver()
+    p = solver.parameters
+    p.max_time_in_seconds = remaining
+    p.random_seed = seed % (2**31 - 1)
+    p.num_workers = workers
+    if improve:
+        p.max_deterministic_time = IMPROVE_DETERMINISTIC_TIME
+    code = solver.solve(model)
+    if code == cp_model.UNKNOWN and improve and time.monotonic() < deadline:
+        # Nothing found within the improvement budget: settle for the first arrangement.
+        solver = cp_model.CpSolver()
+        p = solver.parameters
+        p.max_time_in_seconds = max(1e-3, deadline - time.monotonic())
+        p.random_seed = seed % (2**31 - 1)
+        p.num_workers = workers
+        p.stop_after_first_solution = True
+        code = solver.solve(model)
+    return code, solver
+
+
+def _decode(enc: Encoding, solver) -> tuple[Scene, dict[str, tuple[int, int]]]:
+    r = enc.grid.r
+    corners = {}
+    objects = list(enc.scene.objects)
+    for it in enc.movable:
+        gx, gy = solver.value(it.var[0]), solver.value(it.var[1])
+        corners[it.box.id] = (gx, gy)
+        o = it.box
+        objects[it.index] = o.moved(float(r * gx + Fraction(o.width) / 2), float(r * gy + Fraction(o.height) / 2))
+    return enc.scene.with_objects(objects), corners
+
+
+def _instance_truth(c, oid: str | None, scene: Scene) -> bool:
+    if oid is None:
+        return holds(c, scene)
+    a = scene.by_id(oid)
+    return any(literal_holds(l, a, scene) for l in c.literals)
+
+
+def _value(solver, l: Lit) -> bool:
+    return l if isinstance(l, bool) else bool(solver.boolean_value(l))
+
+
+def _recheck(formula, scene: Scene, enc: Encoding, solver, instances, soft: bool) -> None:
+    """The evaluator must agree with the solver; if not, the encoding has a bug."""
+    moving = {it.box.id for it in enc.movable}
+    rep = validate_scene(scene)
+    bad = [p for p in rep.overlaps if p[0] in moving or p[1] in moving]
+    if bad:
+        raise PlanBug(f"planned objects overlap: {bad[0][0]} and {bad[0][1]}")
+    out = [o for o in rep.outside if o in moving]
+    if out:
+        raise PlanBug(f"planned object outside the space: {out[0]}")
+    if soft:
+        for c, oid, lit in instances:
+            want = _value(solver, lit)
+            if _instance_truth(c, oid, scene) != want:
+                who = f" for object {oid!r}" if oid else ""
+                raise PlanBug(f"solver says {_text(c)!r}{who} is {want}, the evaluator disagrees")
+        return
+    for c, ids in violations(formula, scene):
+        raise PlanBug(f"planned arrangement violates {_text(c)!r} (objects: {', '.join(ids) or '-'})")
