@@ -1,0 +1,233 @@
+"""The paper's statistics over a studio database (Cuellar et al. 2025, §5).
+
+* H1/H2: Wilcoxon one-sample signed-rank tests of the ratings of C_D (Q1) and
+  of C_S (Q2) against the neutral 3 (``scipy.stats.wilcoxon(x - 3)``).
+* H3: Mann-Whitney U between groups A and B on the ratings of C_D.
+* H4: given the truth specification of D_I, the share of participants whose
+  Φ_D and whose Φ_S include each true clause (the paper's Table 1), with a
+  Wilcoxon signed-rank test between the two rows, paired by clause.
+
+The studio randomises which side C_D is shown on, so the raw answers are
+mapped back: "Q1" here is always the rating of C_D and "Q2" that of C_S, as in
+the paper (where C_D was always on the left); Q3 is turned so that 1 means
+"strongly C_D" and 5 "strongly C_S".
+
+A clause φ of the truth is *included* in a specification Φ when some clause of
+Φ implies φ syntactically: its literals are a subset of φ's, where a one-literal
+``DR_d(A, B)`` clause also counts as its converse ``DR_d'(B, A)`` (the same
+class relation, SPEC.md §2).  This is sound but not complete: a Φ may imply φ
+through several clauses together, which is not counted.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+from ..errors import UsageError
+
+__all__ = ["Participant", "load_participants", "analyse", "includes", "clause_implies"]
+
+MIN_N = 5  # below this, a signed-rank test cannot reach p < 0.05 (two-sided, n = 5 gives 0.0625)
+
+
+@dataclass
+class Participant:
+    id: str
+    group: str | None
+    created: float
+    left: str | None = None
+    q_cd: int | None = None
+    q_cs: int | None = None
+    q3_cs: int | None = None  # 1 strongly C_D ... 5 strongly C_S
+    phi_d: str | None = None
+    phi_s: str | None = None
+    description: str | None = None
+    demonstrations: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def complete(self) -> bool:
+        return self.q_cd is not None and self.q_cs is not None
+
+
+def load_participants(db_path: str | Path) -> list[Participant]:
+    """The study sessions of a studio database, opened read-only."""
+    from ..studio.db import Database
+
+    path = Path(db_path)
+    if not path.is_file():
+        raise UsageError(f"{db_path}: no such database file")
+    try:
+        data = Database(path, readonly=True).export()
+    except Exception as e:  # sqlite3.DatabaseError, schema mismatch
+        raise UsageError(f"{db_path}: not a parcc studio database ({e})") from None
+    out = []
+    for s in data["sessions"]:
+        if s["mode"] != "study":
+            continue
+        p = Participant(s["id"], s["group"], s["created"])
+        for d in s["demonstrations"]:
+            p.demonstrations[d["phase"]] = p.demonstrations.get(d["phase"], 0) + 1
+        answers: dict[str, Any] = {}
+        for a in s["answers"]:
+            answers[a["key"]] = a["value"]  # the latest answer of each key
+        comp = next((r["data"] for r in s["results"] if r["kind"] == "comparison"), None)
+        if comp is not None:
+            p.phi_d, p.phi_s, p.left = comp.get("phi_d"), comp.get("phi_s"), comp.get("left")
+        elif isinstance(answers.get("specification"), dict):
+            p.phi_s = answers["specification"].get("canonical")
+        if isinstance(answers.get("description"), str):
+            p.description = answers["description"]
+        lik = answers.get("likert")
+        if isinstance(lik, dict) and all(isinstance(lik.get(q), int) for q in ("q1", "q2", "q3")):
+            left = lik.get("left", p.left) or "C_D"
+            if left == "C_D":
+                p.q_cd, p.q_cs, p.q3_cs = lik["q1"], lik["q2"], lik["q3"]
+            else:
+                p.q_cd, p.q_cs, p.q3_cs = lik["q2"], lik["q1"], 6 - lik["q3"]
+            p.left = left
+        out.append(p)
+    return out
+
+
+# ------------------------------------------------------------------------------
+# Inclusion of true clauses
+
+
+def _converse(lit):
+    from ..geometry import OPPOSITE
+    from ..logic.ast import Literal
+
+    return Literal(lit.kind, OPPOSITE[lit.direction], lit.target, lit.related, lit.negated)
+
+
+def clause_implies(c, phi) -> bool:
+    """Clause ``c`` implies clause ``phi`` (syntactically; see the module doc)."""
+    lits = set(phi.literals)
+    if set(c.literals) <= lits:
+        return True
+    if len(c.literals) == 1:
+        (lit,) = c.literals
+        if lit.kind == "DR" and not lit.negated and _converse(lit) in lits:
+            return True
+    return False
+
+
+def includes(spec, phi) -> bool:
+    return any(clause_implies(c, phi) for c in spec.clauses)
+
+
+# ------------------------------------------------------------------------------
+# Tests
+
+
+def _clean(p: float) -> float | None:
+    return None if p is None or (isinstance(p, float) and math.isnan(p)) else float(p)
+
+
+def wilcoxon_vs(values: Sequence[int], mu: float, alternative: str) -> dict[str, Any]:
+    """One-sample signed-rank test of ``values`` against ``mu``."""
+    from scipy import stats
+
+    x = [float(v) for v in values]
+    res: dict[str, Any] = {"test": f"Wilcoxon signed-rank vs {mu:g}", "n": len(x), "alternative": alternative,
+                           "median": _median(x), "statistic": None, "p": None, "p_two_sided": None, "note": None}
+    diffs = [v - mu for v in x]
+    nonzero = [d for d in diffs if d != 0]
+    if not x:
+        res["note"] = "no answers"
+        return res
+    if not nonzero:
+        res["note"] = f"every answer equals {mu:g}: the test is undefined"
+        return res
+    two = stats.wilcoxon(diffs, alternative="two-sided")
+    one = stats.wilcoxon(diffs, alternative=alternative)
+    res.update(statistic=float(one.statistic), p=_clean(one.pvalue), p_two_sided=_clean(two.pvalue))
+    if len(nonzero) < MIN_N:
+        res["note"] = f"only {len(nonzero)} answers differ from {mu:g}: too few for a meaningful test"
+    return res
+
+
+def mann_whitney(a: Sequence[int], b: Sequence[int], names: tuple[str, str]) -> dict[str, Any]:
+    from scipy import stats
+
+    res: dict[str, Any] = {"test": "Mann-Whitney U (two-sided)", "groups": list(names), "n": [len(a), len(b)],
+                           "median": [_median(a), _median(b)], "statistic": None, "p": None, "note": None}
+    if not a or not b:
+        res["note"] = f"needs answers in both groups (have {len(a)} in {names[0]}, {len(b)} in {names[1]})"
+        return res
+    r = stats.mannwhitneyu(a, b, alternative="two-sided")
+    res.update(statistic=float(r.statistic), p=_clean(r.pvalue))
+    if min(len(a), len(b)) < 3:
+        res["note"] = "fewer than 3 answers in a group: too few for a meaningful test"
+    return res
+
+
+def paired_wilcoxon(x: Sequence[float], y: Sequence[float]) -> dict[str, Any]:
+    from scipy import stats
+
+    res: dict[str, Any] = {"test": "Wilcoxon signed-rank, paired by clause (Φ_D vs Φ_S)", "n": len(x), "statistic": None, "p": None, "note": None}
+    diffs = [a - b for a, b in zip(x, y)]
+    if not diffs:
+        res["note"] = "no clauses to compare"
+        return res
+    if all(d == 0 for d in diffs):
+        res["note"] = "Φ_D and Φ_S include every clause equally often: the test is undefined"
+        return res
+    r = stats.wilcoxon(x, y)
+    res.update(statistic=float(r.statistic), p=_clean(r.pvalue))
+    if sum(d != 0 for d in diffs) < MIN_N:
+        res["note"] = "fewer than 5 clauses differ: too few for a meaningful test"
+    return res
+
+
+def _median(x: Sequence[float]) -> float | None:
+    if not x:
+        return None
+    s = sorted(x)
+    n = len(s)
+    return float(s[n // 2]) if n % 2 else (s[n // 2 - 1] + s[n // 2]) / 2
+
+
+def analyse(participants: list[Participant], truth=None, groups: tuple[str, str] = ("A", "B")) -> dict[str, Any]:
+    """Every statistic of the report, as plain JSON-able data."""
+    from ..logic.parser import parse_spec
+    from ..logic.printer import to_text
+
+    done = [p for p in participants if p.complete]
+    q1 = [p.q_cd for p in done]
+    q2 = [p.q_cs for p in done]
+    out: dict[str, Any] = {
+        "participants": len(participants),
+        "complete": len(done),
+        "by_group": {g: sum(p.group == g for p in done) for g in sorted({str(p.group) for p in participants})},
+        "q1": wilcoxon_vs(q1, 3, "greater"),
+        "q2": wilcoxon_vs(q2, 3, "less"),
+        "q3": {"n": len(done), "median": _median([p.q3_cs for p in done])},
+        "h3": mann_whitney([p.q_cd for p in done if p.group == groups[0]], [p.q_cd for p in done if p.group == groups[1]], groups),
+        "left_is_cd": sum(p.left == "C_D" for p in done),
+        "notes": [],
+    }
+    if not done:
+        out["notes"].append("no participant has answered the Likert questions yet")
+    if truth is not None:
+        both = [p for p in participants if p.phi_d is not None and p.phi_s is not None]
+        rows = {"phi_d": [], "phi_s": []}
+        clauses = list(truth.clauses)
+        parsed = [(parse_spec(p.phi_d), parse_spec(p.phi_s)) for p in both]
+        for phi in clauses:
+            for key, idx in (("phi_d", 0), ("phi_s", 1)):
+                k = sum(includes(pair[idx], phi) for pair in parsed)
+                rows[key].append(k / len(parsed) if parsed else None)
+        out["table1"] = {"clauses": [to_text(c) for c in clauses], "n": len(both), **rows}
+        if parsed:
+            out["h4"] = paired_wilcoxon(rows["phi_d"], rows["phi_s"])
+        else:
+            out["h4"] = {"test": "Wilcoxon signed-rank, paired by clause (Φ_D vs Φ_S)", "p": None, "note": "no participant has both Φ_D and Φ_S yet"}
+    return out
+
+
+def participants_table(participants: list[Participant]) -> list[dict[str, Any]]:
+    return [{k: v for k, v in asdict(p).items() if k != "demonstrations"} | {"demonstrations": sum(p.demonstrations.values())} for p in participants]

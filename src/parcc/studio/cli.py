@@ -1,0 +1,32 @@
+"""``parcc serve``: run the studio on uvicorn."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..cli import COMMANDS
+from ..errors import UsageError
+
+
+def _add(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    p.add_argument("--db", default="parcc.db", help="SQLite file (created if missing; default parcc.db)")
+    p.add_argument("--config", default=None, help="studio config JSON (environment and study flow); see docs/studio.md")
+    p.add_argument("--log-level", default="warning", choices=("critical", "error", "warning", "info", "debug"))
+
+
+def _run(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from .app import create_app
+
+    if not 0 < args.port < 65536:
+        raise UsageError(f"--port: {args.port} is not a port number (1-65535)")
+    app = create_app(args.db, config=args.config)
+    print(f"parcc studio on http://{args.host}:{args.port}/ (database {args.db}; API docs at /docs)", flush=True)
+    uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level, server_header=False)
+    return 0
+
+
+COMMANDS["serve"] = (_add, _run, "the demonstration studio (web)")

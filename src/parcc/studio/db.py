@@ -1,0 +1,294 @@
+"""The studio's storage: one SQLite file in WAL mode.
+
+Every write runs in its own ``BEGIN IMMEDIATE`` transaction and is committed
+(with ``synchronous=FULL``) before the call returns, so a request that got its
+answer survives a ``kill -9`` of the server.  A study step that writes several
+rows writes them in one transaction: after a crash either all are there or none.
+
+Each call opens its own connection: requests run on a thread pool, and SQLite
+connections are cheap next to an fsync.  All SQL is parameterised.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import time
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Iterator, Sequence
+
+__all__ = ["Database", "SCHEMA_VERSION", "MIGRATIONS"]
+
+#: Migration n (1-based) takes the schema from version n-1 to n.  Never edit
+#: a released migration: append a new one.
+MIGRATIONS: tuple[str, ...] = (
+    # 1: sessions, demonstrations, answers, events, results
+    """
+    CREATE TABLE sessions (
+        id TEXT PRIMARY KEY,
+        token_hash TEXT NOT NULL,
+        mode TEXT NOT NULL CHECK (mode IN ('study', 'everyday')),
+        grp TEXT,
+        created REAL NOT NULL,
+        meta TEXT NOT NULL DEFAULT '{}'
+    );
+    CREATE TABLE demonstrations (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        session_id TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+        phase TEXT NOT NULL,
+        scene TEXT NOT NULL,
+        created REAL NOT NULL
+    );
+    CREATE INDEX demonstrations_session ON demonstrations(session_id, phase);
+    CREATE TABLE answers (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        session_id TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+        key TEXT NOT NULL,
+        value TEXT NOT NULL,
+        created REAL NOT NULL
+    );
+    CREATE INDEX answers_session ON answers(session_id, key);
+    CREATE TABLE events (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        session_id TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+        kind TEXT NOT NULL,
+        data TEXT NOT NULL,
+        created REAL NOT NULL
+    );
+    CREATE INDEX events_session ON events(session_id);
+    CREATE TABLE results (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        session_id TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+        kind TEXT NOT NULL,
+        data TEXT NOT NULL,
+        created REAL NOT NULL
+    );
+    CREATE INDEX results_session ON results(session_id, kind);
+    """,
+)
+SCHEMA_VERSION = len(MIGRATIONS)
+
+_RECORD_TABLES = ("demonstrations", "answers", "events", "results")
+_RECORD_FIELD = {"demonstrations": ("phase", "scene"), "answers": ("key", "value"), "events": ("kind", "data"), "results": ("kind", "data")}
+
+
+def _dumps(value: Any) -> str:
+    return json.dumps(value, ensure_ascii=False, separators=(",", ":"), allow_nan=False)
+
+
+class Database:
+    """The studio's SQLite file; created and migrated on first use."""
+
+    def __init__(self, path: str | Path, *, readonly: bool = False) -> None:
+        self.path = str(path)
+        self.readonly = readonly
+        if readonly:
+            # For analysis: never create, migrate or write the file.
+            v = self.version()
+            if v != SCHEMA_VERSION:
+                raise RuntimeError(f"{self.path}: schema version {v}, but this parcc reads version {SCHEMA_VERSION}")
+            return
+        conn = self._connect()
+        try:
+            conn.execute("PRAGMA journal_mode=WAL")
+        finally:
+            conn.close()
+        self.migrate()
+
+    # -- connections -----------------------------------------------------------
+    def _connect(self) -> sqlite3.Connection:
+        if self.readonly:
+            uri = Path(self.path).resolve().as_uri() + "?mode=ro"
+            conn = sqlite3.connect(uri, uri=True, timeout=30.0, isolation_level=None, check_same_thread=False)
+            conn.row_factory = sqlite3.Row
+            return conn
+        conn = sqlite3.connect(self.path, timeout=30.0, isolation_level=None, check_same_thread=False)
+        conn.row_factory = sqlite3.Row
+        conn.execute("PRAGMA foreign_keys=ON")
+        conn.execute("PRAGMA synchronous=FULL")
+        conn.execute("PRAGMA busy_timeout=30000")
+        return conn
+
+    @contextmanager
+    def write(self) -> Iterator[sqlite3.Connection]:
+        """A write transaction, committed when the block ends without error."""
+        conn = self._connect()
+        try:
+            conn.execute("BEGIN IMMEDIATE")
+            try:
+                yield conn
+            except BaseException:
+                conn.execute("ROLLBACK")
+                raise
+            conn.execute("COMMIT")
+        finally:
+            conn.close()
+
+    @contextmanager
+    def read(self) -> Iterator[sqlite3.Connection]:
+        conn = self._connect()
+        try:
+            conn.execute("BEGIN")  # one consistent snapshot for the whole read
+            yield conn
+            conn.execute("COMMIT")
+        finally:
+            conn.close()
+
+    # -- schema ----------------------------------------------------------------
+    def version(self) -> int:
+        with self.read() as conn:
+            row = conn.execute("SELECT name FROM sqlite_master WHERE type='table' AND name='schema_version'").fetchone()
+            if row is None:
+                return 0
+            return int(conn.execute("SELECT version FROM schema_version").fetchone()[0])
+
+    def migrate(self) -> int:
+        """Bring the schema up to :data:`SCHEMA_VERSION`; returns the version."""
+        with self.write() as conn:
+            conn.execute("CREATE TABLE IF NOT EXISTS schema_version (version INTEGER NOT NULL)")
+            row = conn.execute("SELECT version FROM schema_version").fetchone()
+            if row is None:
+                conn.execute("INSERT INTO schema_version (version) VALUES (0)")
+                current = 0
+            else:
+                current = int(row[0])
+            if current > SCHEMA_VERSION:
+                raise RuntimeError(f"{self.path}: schema version {current} is newer than this parcc ({SCHEMA_VERSION})")
+            for n in range(current, SCHEMA_VERSION):
+                # executescript() would commit; run the statements one by one
+                # so that a migration is all-or-nothing with its version bump.
+                for stmt in MIGRATIONS[n].split(";"):
+                    if stmt.strip():
+                        conn.execute(stmt)
+                conn.execute("UPDATE schema_version SET version = ?", (n + 1,))
+        return SCHEMA_VERSION
+
+    # -- sessions --------------------------------------------------------------
+    def create_session(self, id: str, token_hash: str, mode: str, group_chooser, meta: dict[str, Any] | None = None) -> str | None:
+        """Insert a session; ``group_chooser(counts)`` picks its group inside the
+        same transaction, so that balanced assignment holds under concurrency."""
+        with self.write() as conn:
+            grp = None
+            if mode == "study":
+                counts = dict(conn.execute("SELECT grp, COUNT(*) FROM sessions WHERE mode = 'study' GROUP BY grp").fetchall())
+                grp = group_chooser(counts)
+            conn.execute(
+                "INSERT INTO sessions (id, token_hash, mode, grp, created, meta) VALUES (?, ?, ?, ?, ?, ?)",
+                (id, token_hash, mode, grp, time.time(), _dumps(meta or {})),
+            )
+        return grp
+
+    def session(self, id: str) -> dict[str, Any] | None:
+        with self.read() as conn:
+            row = conn.execute("SELECT * FROM sessions WHERE id = ?", (id,)).fetchone()
+        if row is None:
+            return None
+        d = dict(row)
+        d["meta"] = json.loads(d["meta"])
+        return d
+
+    # -- records ---------------------------------------------------------------
+    def _add(self, table: str, session_id: str, name: str, payload: Any) -> int:
+        a, b = _RECORD_FIELD[table]
+        with self.write() as conn:
+            cur = conn.execute(
+                f"INSERT INTO {table} (session_id, {a}, {b}, created) VALUES (?, ?, ?, ?)",  # table/columns are constants
+                (session_id, name, _dumps(payload), time.time()),
+            )
+            return int(cur.lastrowid)
+
+    def add_demonstration(self, session_id: str, phase: str, scene: dict[str, Any]) -> int:
+        return self._add("demonstrations", session_id, phase, scene)
+
+    def add_answer(self, session_id: str, key: str, value: Any) -> int:
+        return self._add("answers", session_id, key, value)
+
+    def add_event(self, session_id: str, kind: str, data: Any) -> int:
+        return self._add("events", session_id, kind, data)
+
+    def add_results(self, session_id: str, items: Sequence[tuple[str, Any]]) -> list[int]:
+        """Several results of one step, in one transaction."""
+        with self.write() as conn:
+            now = time.time()
+            return [
+                int(conn.execute("INSERT INTO results (session_id, kind, data, created) VALUES (?, ?, ?, ?)", (session_id, k, _dumps(v), now)).lastrowid)
+                for k, v in items
+            ]
+
+    def add_comparison(self, session_id: str, items: Sequence[tuple[str, Any]]) -> Any:
+        """Write the comparison step (its inference and its comparison) unless
+        one was written meanwhile; returns the comparison that stands."""
+        with self.write() as conn:
+            row = conn.execute("SELECT data FROM results WHERE session_id = ? AND kind = 'comparison' ORDER BY id LIMIT 1", (session_id,)).fetchone()
+            if row is not None:
+                return json.loads(row[0])
+            now = time.time()
+            for k, v in items:
+                conn.execute("INSERT INTO results (session_id, kind, data, created) VALUES (?, ?, ?, ?)", (session_id, k, _dumps(v), now))
+        return dict(items)["comparison"]
+
+    def _list(self, conn: sqlite3.Connection, table: str, session_id: str, name: str | None = None) -> list[dict[str, Any]]:
+        a, b = _RECORD_FIELD[table]
+        if name is None:
+            rows = conn.execute(f"SELECT id, {a}, {b}, created FROM {table} WHERE session_id = ? ORDER BY id", (session_id,))
+        else:
+            rows = conn.execute(f"SELECT id, {a}, {b}, created FROM {table} WHERE session_id = ? AND {a} = ? ORDER BY id", (session_id, name))
+        return [{"id": r["id"], a: r[a], b: json.loads(r[b]), "created": r["created"]} for r in rows]
+
+    def demonstrations(self, session_id: str, phase: str | None = None) -> list[dict[str, Any]]:
+        with self.read() as conn:
+            return self._list(conn, "demonstrations", session_id, phase)
+
+    def answers(self, session_id: str, key: str | None = None) -> list[dict[str, Any]]:
+        with self.read() as conn:
+            return self._list(conn, "answers", session_id, key)
+
+    def events(self, session_id: str) -> list[dict[str, Any]]:
+        with self.read() as conn:
+            return self._list(conn, "events", session_id)
+
+    def results(self, session_id: str, kind: str | None = None) -> list[dict[str, Any]]:
+        with self.read() as conn:
+            return self._list(conn, "results", session_id, kind)
+
+    def latest(self, table: str, session_id: str, name: str) -> dict[str, Any] | None:
+        with self.read() as conn:
+            rows = self._list(conn, table, session_id, name)
+        return rows[-1] if rows else None
+
+    def progress(self, session_id: str) -> dict[str, Any]:
+        """Counts per phase and the answer keys and result kinds present."""
+        with self.read() as conn:
+            phases = dict(conn.execute("SELECT phase, COUNT(*) FROM demonstrations WHERE session_id = ? GROUP BY phase", (session_id,)).fetchall())
+            keys = [r[0] for r in conn.execute("SELECT DISTINCT key FROM answers WHERE session_id = ? ORDER BY key", (session_id,))]
+            kinds = [r[0] for r in conn.execute("SELECT DISTINCT kind FROM results WHERE session_id = ? ORDER BY kind", (session_id,))]
+        return {"demonstrations": phases, "answers": keys, "results": kinds}
+
+    def other_training_scenes(self, session_id: str, groups: Sequence[str], phase: str, limit: int) -> list[dict[str, Any]]:
+        """Training scenes of *earlier* study sessions in ``groups`` (the paper's
+        Group B uses Group A's unprompted scenes as non-specification data)."""
+        marks = ",".join("?" for _ in groups) or "''"
+        with self.read() as conn:
+            me = conn.execute("SELECT created FROM sessions WHERE id = ?", (session_id,)).fetchone()
+            before = me["created"] if me else time.time()
+            rows = conn.execute(
+                f"SELECT d.scene FROM demonstrations d JOIN sessions s ON s.id = d.session_id "
+                f"WHERE s.mode = 'study' AND s.id != ? AND s.created <= ? AND d.phase = ? AND s.grp IN ({marks}) "
+                f"ORDER BY d.id LIMIT ?",
+                (session_id, before, phase, *groups, limit),
+            ).fetchall()
+        return [json.loads(r[0]) for r in rows]
+
+    # -- export ----------------------------------------------------------------
+    def export(self) -> dict[str, Any]:
+        """Every session with all its records, read in one snapshot."""
+        with self.read() as conn:
+            sessions = []
+            for row in conn.execute("SELECT id, mode, grp, created, meta FROM sessions ORDER BY created, id").fetchall():
+                s = {"id": row["id"], "mode": row["mode"], "group": row["grp"], "created": row["created"], "meta": json.loads(row["meta"])}
+                for table in _RECORD_TABLES:
+                    s[table] = self._list(conn, table, row["id"])
+                sessions.append(s)
+            version = int(conn.execute("SELECT version FROM schema_version").fetchone()[0])
+        return {"schema_version": version, "exported": time.time(), "sessions": sessions}

@@ -1,0 +1,231 @@
+// The study flow (the paper's protocol by default; see /api/config).
+// The step a participant is at is worked out from what the server has stored,
+// so a reload resumes where they were.
+import { Api, h, errorText, SpecInput } from "./common.js";
+import { Editor, drawScene, randomCounts, classLabel, swatch } from "./editor.js";
+
+const KEY = "parcc-study-session";
+const main = document.getElementById("app");
+let api = new Api();
+let cfg = null;
+
+const LIKERT = [
+  { q: "q1", text: "The left image matches patterns in my demonstrations.", low: "Strongly disagree", high: "Strongly agree" },
+  { q: "q2", text: "The right image matches patterns in my demonstrations.", low: "Strongly disagree", high: "Strongly agree" },
+  { q: "q3", text: "Which computer generated demonstration do you think better matches patterns in your demonstrations?", low: "Strongly left", high: "Strongly right" },
+];
+
+function page(title, ...children) {
+  main.replaceChildren(h("h1", { text: title, tabindex: -1 }), ...children);
+  main.querySelector("h1").focus();
+}
+
+function fail(err, where) {
+  const msg = h("p", { class: "error", role: "alert", text: `Something went wrong: ${errorText(err)}` });
+  (where || main).append(msg);
+}
+
+function done(step, progress) {
+  const p = progress;
+  switch (step.kind) {
+    case "consent": return p.answers.includes("consent");
+    case "training": case "demonstrations": return (p.demonstrations[step.phase] || 0) >= step.count;
+    case "examples": return p.answers.includes("examples");
+    case "description": return p.answers.includes("description");
+    case "specification": return p.answers.includes("specification");
+    case "comparison": return p.results.includes("comparison");
+    case "likert": return p.answers.includes("likert");
+    default: return false; // thanks
+  }
+}
+
+async function next() {
+  if (!api.session) return showStep(cfg.study.steps[0], null);
+  let info;
+  try { info = await api.call("GET", api.s("")); } catch (e) {
+    localStorage.removeItem(KEY);
+    api = new Api();
+    return showStep(cfg.study.steps[0], null);
+  }
+  const step = cfg.study.steps.find((s) => !done(s, info.progress)) || { kind: "thanks" };
+  return showStep(step, info);
+}
+
+function logEvent(kind, data) {
+  // Best effort: an event that fails to send must not stop the participant.
+  if (api.session) api.call("POST", api.s("/events"), { kind, data }).catch(() => {});
+}
+
+function showStep(step, info) {
+  document.body.dataset.step = step.kind;
+  logEvent("step", { step: step.kind, phase: step.phase || null });
+  const steps = { consent, training: demos, demonstrations: demos, examples, description, specification, comparison, likert, thanks };
+  return steps[step.kind](step, info);
+}
+
+function consent() {
+  const box = h("input", { type: "checkbox", id: "consent-box" });
+  const start = h("button", { type: "button", id: "consent-start", disabled: true }, "Start");
+  box.addEventListener("change", () => { start.disabled = !box.checked; });
+  start.addEventListener("click", async () => {
+    start.disabled = true;
+    try {
+      const s = await api.call("POST", "/api/sessions", { mode: "study" });
+      api = new Api({ id: s.id, token: s.token });
+      localStorage.setItem(KEY, JSON.stringify({ id: s.id, token: s.token }));
+      await api.call("POST", api.s("/answers"), { key: "consent", value: true });
+      next();
+    } catch (e) { fail(e); start.disabled = false; }
+  });
+  page("Welcome", h("p", { class: "consent-text", text: cfg.study.consent_text }),
+    h("p", {}, box, h("label", { for: "consent-box" }, " I have read this and I agree to take part.")), start);
+}
+
+function legend() {
+  const env = cfg.environment;
+  return h("p", { class: "legend" }, "Objects: ", ...Object.keys(env.classes).map((c) => h("span", { class: "chip" }, swatch(env, c), ` ${classLabel(env, c)}`)));
+}
+
+function demos(step, info) {
+  const n = (info.progress.demonstrations[step.phase] || 0) + 1;
+  const training = step.kind === "training";
+  const intro = step.text || (training
+    ? "Put every object on the table, arranged however you like. Drag an object with the mouse, or select it with Tab and move it with the arrow keys (Enter puts it on the table). When every object is on the table, press Done."
+    : "Make an arrangement that follows all the patterns you saw in the examples. When every object is on the table, press Done.");
+  const holder = h("div", { class: "editor-holder" });
+  const doneBtn = h("button", { type: "button", id: "done", class: "done", hidden: true }, "Done");
+  const ed = new Editor(holder, cfg.environment, { counts: randomCounts(cfg.environment), onChange: (e) => { doneBtn.hidden = !e.complete; } });
+  const shown = performance.now();
+  doneBtn.addEventListener("click", async () => {
+    if (!ed.complete) return;
+    doneBtn.disabled = true;
+    try {
+      const d = await api.call("POST", api.s("/demonstrations"), { phase: step.phase, scene: ed.toScene() });
+      logEvent("demonstration_time", { demonstration: d.id, seconds: Math.round((performance.now() - shown) / 100) / 10 });
+      next();
+    } catch (e) { fail(e); doneBtn.disabled = false; }
+  });
+  const extra = [];
+  if (!training && cfg.examples.length) {
+    const ex = h("details", { class: "examples-again" }, h("summary", { text: "Show the examples again" }));
+    const grid = h("div", { class: "scene-grid" });
+    cfg.examples.forEach((s, i) => drawScene(grid, s, cfg.environment, { label: `example ${i + 1}`, width: 160 }));
+    ex.append(grid);
+    extra.push(ex);
+  }
+  page(`${training ? "Practice" : "Your arrangements"}: ${n} of ${step.count}`, h("p", { text: intro }), legend(), ...extra, holder, doneBtn);
+}
+
+function examples(step) {
+  const grid = h("div", { class: "scene-grid", id: "examples" });
+  cfg.examples.forEach((s, i) => {
+    const fig = h("figure", {});
+    drawScene(fig, s, cfg.environment, { label: `example ${i + 1}` });
+    fig.append(h("figcaption", { text: `Example ${i + 1}` }));
+    grid.append(fig);
+  });
+  const go = h("button", { type: "button", id: "examples-next" }, "Continue");
+  go.addEventListener("click", async () => {
+    go.disabled = true;
+    try { await api.call("POST", api.s("/answers"), { key: "examples", value: { seen: true, count: cfg.examples.length } }); next(); } catch (e) { fail(e); go.disabled = false; }
+  });
+  page("Examples", h("p", { text: step.text || "Here are some arrangements that someone made by following a few rules. Look at them carefully: next you will make arrangements that follow the same patterns." }), legend(), grid, go);
+}
+
+function description(step) {
+  const ta = h("textarea", { id: "description", rows: 8, cols: 70, "aria-label": "your description", maxlength: cfg.limits.max_text_chars });
+  const go = h("button", { type: "button", id: "description-next" }, "Continue");
+  go.addEventListener("click", async () => {
+    if (!ta.value.trim()) { fail(new Error("Please write a description first.")); return; }
+    go.disabled = true;
+    try { await api.call("POST", api.s("/answers"), { key: "description", value: ta.value }); next(); } catch (e) { fail(e); go.disabled = false; }
+  });
+  page("Describe the patterns", h("p", { text: step.text || "In your own words, describe the patterns you followed in your arrangements." }), ta, go);
+}
+
+function specification(step) {
+  const env = cfg.environment;
+  const classes = Object.keys(env.classes).concat(env.fixed.map((o) => o.class).filter((c, i, a) => a.indexOf(c) === i));
+  const go = h("button", { type: "button", id: "spec-next" }, "Continue");
+  const holder = h("div", { class: "spec-holder" });
+  const input = new SpecInput(holder, api, classes, { onChange: (s) => { go.disabled = !s.valid; } });
+  go.addEventListener("click", async () => {
+    if (!input.valid) return;
+    go.disabled = true;
+    try { await api.call("POST", api.s("/answers"), { key: "specification", value: { text: input.value(), mode: input.mode } }); next(); } catch (e) { fail(e); go.disabled = false; }
+  });
+  const intro = h("div", { class: "parcc-intro" },
+    h("p", { text: step.text || "Now write down the rules of your arrangements in PARCC. Each rule is about every object of one class:" }),
+    h("ul", {},
+      h("li", { text: "DR_N(A, B): every A lies entirely north of (above) every B. Likewise S (south, below), E (east, right) and W (west, left)." }),
+      h("li", { text: "EC_N(A, B): every A touches some B with A on the north side of it, sharing an edge." }),
+      h("li", { text: "A rule can offer choices joined by 'or'; all rules must hold together. The walls are WallN, WallS, WallE and WallW." })));
+  const mine = h("blockquote", { class: "own-description", id: "own-description" });
+  page("Your rules in PARCC", intro, legend(), h("p", { text: "Your description of the patterns:" }), mine, holder, go);
+  // The participant's own words, shown back as plain text.
+  api.call("GET", api.s("/answers")).then((answers) => {
+    const d = answers.filter((a) => a.key === "description").pop();
+    mine.textContent = d ? d.value : "";
+  }).catch(() => {});
+}
+
+async function comparison(step, info) {
+  page("Please wait", h("p", { text: "The computer is making two arrangements from your answers…", class: "wait" }));
+  try {
+    await api.call("POST", api.s("/comparison"));
+    next();
+  } catch (e) { fail(e); main.append(h("button", { type: "button", onclick: () => next() }, "Try again")); }
+}
+
+async function likert() {
+  let pair;
+  try { pair = await api.call("POST", api.s("/comparison")); } catch (e) { page("Comparison"); fail(e); return; }
+  const sides = h("div", { class: "pair" });
+  for (const [name, side] of [["Left", pair.left], ["Right", pair.right]]) {
+    const fig = h("figure", { class: `side side-${name.toLowerCase()}` });
+    if (side.scene) drawScene(fig, side.scene, cfg.environment, { label: `${name} image`, width: 320 });
+    else fig.append(h("p", { class: "error", text: "The computer could not make an arrangement." }));
+    fig.append(h("figcaption", { text: `${name} image` }));
+    sides.append(fig);
+  }
+  const form = h("form", { id: "likert" });
+  for (const q of LIKERT) {
+    const fs = h("fieldset", { class: "likert" }, h("legend", { text: q.text }));
+    const row = h("div", { class: "scale" }, h("span", { class: "anchor", text: q.low }));
+    for (let v = 1; v <= 5; v++) {
+      const id = `${q.q}-${v}`;
+      row.append(h("span", { class: "point" }, h("input", { type: "radio", name: q.q, value: v, id, required: true }), h("label", { for: id, text: String(v) })));
+    }
+    row.append(h("span", { class: "anchor", text: q.high }));
+    fs.append(row);
+    form.append(fs);
+  }
+  const go = h("button", { type: "submit", id: "likert-next" }, "Submit");
+  form.append(go);
+  form.addEventListener("submit", async (evt) => {
+    evt.preventDefault();
+    const value = {};
+    for (const q of LIKERT) {
+      const c = form.querySelector(`input[name=${q.q}]:checked`);
+      if (!c) { fail(new Error("Please answer every question.")); return; }
+      value[q.q] = Number(c.value);
+    }
+    go.disabled = true;
+    try { await api.call("POST", api.s("/answers"), { key: "likert", value }); next(); } catch (e) { fail(e); go.disabled = false; }
+  });
+  page("Two computer-made arrangements", h("p", { text: "The computer made these two arrangements from your answers." }), sides, form);
+}
+
+function thanks(step) {
+  localStorage.removeItem(KEY);
+  page("Thank you", h("p", { text: step.text || "Thank you for taking part. You may close this page now." }));
+}
+
+async function start() {
+  try { cfg = await api.config(); } catch (e) { page("The study is not available"); fail(e); return; }
+  const saved = localStorage.getItem(KEY);
+  if (saved) { try { api = new Api(JSON.parse(saved)); } catch { localStorage.removeItem(KEY); } }
+  next();
+}
+
+start();

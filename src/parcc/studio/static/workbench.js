@@ -1,0 +1,161 @@
+// Everyday mode: make or upload demonstrations, infer a specification, read it
+// as text and in English, plan arrangements, download everything.
+import { Api, h, errorText, download } from "./common.js";
+import { Editor, drawScene, randomCounts, classLabel } from "./editor.js";
+
+const KEY = "parcc-workbench-session";
+const main = document.getElementById("app");
+let api = new Api();
+let cfg = null;
+let editor = null;
+
+function msg(where, text, cls = "") {
+  where.replaceChildren(h("p", { class: cls, text }));
+}
+
+async function ensureSession() {
+  const saved = localStorage.getItem(KEY);
+  if (saved) {
+    try {
+      api = new Api(JSON.parse(saved));
+      await api.call("GET", api.s(""));
+      return;
+    } catch { localStorage.removeItem(KEY); }
+  }
+  const s = await api.call("POST", "/api/sessions", { mode: "everyday" });
+  api = new Api({ id: s.id, token: s.token });
+  localStorage.setItem(KEY, JSON.stringify({ id: s.id, token: s.token }));
+}
+
+function inventoryScene() {
+  // The editor's objects without positions: the planner places them anew.
+  const scene = editor.toScene();
+  scene.objects = scene.objects.map((o) => (o.fixed ? o : { id: o.id, class: o.class, width: o.width, height: o.height }));
+  return scene;
+}
+
+async function refreshDemos(list, count) {
+  const demos = await api.call("GET", api.s("/demonstrations"));
+  list.replaceChildren();
+  count.textContent = `${demos.length} demonstration${demos.length === 1 ? "" : "s"} stored`;
+  for (const d of demos) {
+    const fig = h("figure", {});
+    drawScene(fig, d.scene, cfg.environment, { label: `demonstration ${d.id}`, width: 140 });
+    fig.append(h("figcaption", { text: `#${d.id} (${d.phase})` }));
+    list.append(fig);
+  }
+  return demos;
+}
+
+async function start() {
+  try {
+    cfg = await api.config();
+    await ensureSession();
+  } catch (e) { main.replaceChildren(h("p", { class: "error", text: errorText(e) })); return; }
+  const env = cfg.environment;
+
+  // -- demonstrations ------------------------------------------------------------
+  const counts = randomCounts(env);
+  const countInputs = Object.keys(env.classes).map((c) => {
+    const inp = h("input", { type: "number", min: 0, max: 20, value: counts[c], id: `count-${c}`, "aria-label": `number of ${classLabel(env, c)} objects` });
+    return [c, inp];
+  });
+  const newBtn = h("button", { type: "button", id: "new-arrangement" }, "New arrangement");
+  const saveBtn = h("button", { type: "button", id: "save", class: "done", hidden: true }, "Save demonstration");
+  const holder = h("div", { class: "editor-holder" });
+  const demoMsg = h("div", { "aria-live": "polite" });
+  const list = h("div", { class: "scene-grid", id: "demo-list" });
+  const count = h("p", { id: "demo-count" });
+  editor = new Editor(holder, env, { counts, onChange: (e) => { saveBtn.hidden = !e.complete; } });
+  newBtn.addEventListener("click", () => {
+    const c = {};
+    for (const [cls, inp] of countInputs) c[cls] = Math.max(0, Math.min(20, Number(inp.value) || 0));
+    editor.setInventory(c);
+  });
+  saveBtn.addEventListener("click", async () => {
+    try {
+      await api.call("POST", api.s("/demonstrations"), { phase: "demonstration", scene: editor.toScene() });
+      msg(demoMsg, "Saved.");
+      await refreshDemos(list, count);
+      editor.setInventory(editor.counts);
+    } catch (e) { msg(demoMsg, errorText(e), "error"); }
+  });
+  const file = h("input", { type: "file", accept: ".json,application/json", id: "upload", "aria-label": "upload a scenes file" });
+  file.addEventListener("change", async () => {
+    const f = file.files[0];
+    if (!f) return;
+    let data;
+    try { data = JSON.parse(await f.text()); } catch (e) { msg(demoMsg, `${f.name}: not valid JSON (${e.message})`, "error"); return; }
+    const scenes = Array.isArray(data) ? data : data && Array.isArray(data.scenes) ? data.scenes : [data];
+    let ok = 0;
+    for (let i = 0; i < scenes.length; i++) {
+      try { await api.call("POST", api.s("/demonstrations"), { phase: "demonstration", scene: scenes[i] }); ok++; } catch (e) {
+        msg(demoMsg, `${f.name}, scene ${i}: ${errorText(e)} (${ok} stored before it)`, "error");
+        await refreshDemos(list, count);
+        return;
+      }
+    }
+    msg(demoMsg, `${f.name}: ${ok} scene${ok === 1 ? "" : "s"} stored.`);
+    await refreshDemos(list, count);
+  });
+
+  // -- inference ---------------------------------------------------------------------
+  const maxLen = h("select", { id: "max-length", "aria-label": "maximum clause length" }, ...[1, 2, 3].map((n) => h("option", { value: n, selected: n === (cfg.inference.max_length || 2) }, String(n))));
+  const template = h("select", { id: "template", "aria-label": "template" }, ...["paper", "strict", "loose", "free"].map((t) => h("option", { value: t, selected: t === (cfg.inference.template || "paper") }, t)));
+  const negation = h("input", { type: "checkbox", id: "negation" });
+  const inferBtn = h("button", { type: "button", id: "infer" }, "Infer the specification");
+  const inferOut = h("div", { id: "infer-out", "aria-live": "polite" });
+  const specText = h("textarea", { id: "plan-spec", rows: 6, cols: 60, spellcheck: "false", "aria-label": "specification to plan from" });
+  inferBtn.addEventListener("click", async () => {
+    msg(inferOut, "Inferring…");
+    try {
+      const r = await api.call("POST", api.s("/infer"), { max_length: Number(maxLen.value), template: template.value, negation: negation.checked });
+      const table = h("table", { class: "clauses" }, h("tr", {}, h("th", { text: "clause" }), h("th", { text: "p" }), h("th", { text: "f" })));
+      for (const c of r.clauses) table.append(h("tr", {}, h("td", { text: c.clause }), h("td", { text: Number(c.p).toPrecision(3) }), h("td", { text: c.f === null ? "-" : Number(c.f).toFixed(3) })));
+      inferOut.replaceChildren(
+        h("p", { text: `${r.clauses.length} clauses kept of ${r.candidates} candidates (non-specification scenes: ${r.nonspec_source.kind}).` }),
+        h("pre", { id: "spec-out", text: r.spec || "(empty: no rule was found)" }),
+        h("ol", { id: "english-out" }, ...r.english.map((t) => h("li", { text: t }))),
+        table);
+      specText.value = r.spec;
+    } catch (e) { msg(inferOut, errorText(e), "error"); }
+  });
+
+  // -- planning ------------------------------------------------------------------------
+  const planCount = h("input", { type: "number", min: 1, max: cfg.limits.max_plan_count || 10, value: 3, id: "plan-count", "aria-label": "number of arrangements" });
+  const planBtn = h("button", { type: "button", id: "plan" }, "Plan arrangements");
+  const planOut = h("div", { id: "plan-out", "aria-live": "polite" });
+  planBtn.addEventListener("click", async () => {
+    msg(planOut, "Planning…");
+    try {
+      const r = await api.call("POST", api.s("/plan"), { spec: specText.value, objects: inventoryScene(), count: Number(planCount.value) || 1 });
+      const grid = h("div", { class: "scene-grid" });
+      r.scenes.forEach((s, i) => drawScene(grid, s, env, { label: `planned arrangement ${i + 1}`, width: 200 }));
+      planOut.replaceChildren(h("p", { text: `status: ${r.status}; ${r.scenes.length} arrangement${r.scenes.length === 1 ? "" : "s"} (objects as in the editor)` }), grid);
+    } catch (e) { msg(planOut, errorText(e), "error"); }
+  });
+
+  // -- download ------------------------------------------------------------------------
+  const dlAll = h("button", { type: "button", id: "download" }, "Download everything (JSON)");
+  dlAll.addEventListener("click", async () => { download(`parcc-session-${api.session.id}.json`, await api.call("GET", api.s("/export"))); });
+  const dlScenes = h("button", { type: "button", id: "download-scenes" }, "Download the demonstrations as a scenes file");
+  dlScenes.addEventListener("click", async () => {
+    const demos = await api.call("GET", api.s("/demonstrations"));
+    download(`parcc-demonstrations-${api.session.id}.json`, { scenes: demos.map((d) => d.scene) });
+  });
+
+  main.replaceChildren(
+    h("h1", { text: "parcc workbench" }),
+    h("section", { class: "panel" }, h("h2", { text: "Demonstrations" }),
+      h("p", {}, ...countInputs.flatMap(([c, inp]) => [h("label", { for: inp.id, text: ` ${classLabel(env, c)} ` }), inp]), " ", newBtn),
+      holder, saveBtn, h("p", {}, h("label", { for: "upload", text: "Or upload a scenes file: " }), file), demoMsg, count, list),
+    h("section", { class: "panel" }, h("h2", { text: "Inference" }),
+      h("p", {}, h("label", { for: "max-length", text: "max clause length " }), maxLen, h("label", { for: "template", text: " template " }), template,
+        " ", negation, h("label", { for: "negation", text: " negation " }), inferBtn), inferOut),
+    h("section", { class: "panel" }, h("h2", { text: "Planning" }), h("p", { text: "The specification to follow (edit it freely):" }), specText,
+      h("p", {}, h("label", { for: "plan-count", text: "arrangements " }), planCount, " ", planBtn), planOut),
+    h("section", { class: "panel" }, h("h2", { text: "Download" }), dlAll, " ", dlScenes));
+  await refreshDemos(list, count);
+}
+
+start();

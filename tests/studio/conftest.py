@@ -1,0 +1,137 @@
+"""Fixtures for the studio: an app over a real SQLite file, and a real server."""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import warnings
+
+import pytest
+
+with warnings.catch_warnings():
+    # Starlette's TestClient warns about httpx on import; it works, and the
+    # warning says nothing about this package.
+    warnings.simplefilter("ignore")
+    import fastapi.testclient  # noqa: F401
+
+ADMIN = "admin-token-for-tests-0123456789"
+ARTIFACTS = Path(__file__).parent / "artifacts"
+CHROMIUM = "/usr/bin/chromium"
+
+
+def scene(n_red: int = 2, *, x0: float = 5, tolerance: float | None = None) -> dict:
+    """A small valid scene: the box's walls and ``n_red`` red objects in a row."""
+    objs = [
+        {"id": "wallS", "class": "WallS", "x": 10, "y": 3.5, "width": 14, "height": 1, "fixed": True},
+        {"id": "wallN", "class": "WallN", "x": 10, "y": 16.5, "width": 14, "height": 1, "fixed": True},
+    ]
+    objs += [{"id": f"R{i}", "class": "R", "x": x0 + 2 * i, "y": 5, "width": 2, "height": 2} for i in range(n_red)]
+    d = {"space": {"xmin": 0, "ymin": 0, "xmax": 24, "ymax": 24}, "objects": objs}
+    if tolerance is not None:
+        d["tolerance"] = tolerance
+    return d
+
+
+@pytest.fixture
+def app(tmp_path):
+    from parcc.studio import create_app
+
+    return create_app(tmp_path / "studio.db", admin_token=ADMIN)
+
+
+@pytest.fixture
+def client(app):
+    from fastapi.testclient import TestClient
+
+    with TestClient(app) as c:
+        yield c
+
+
+def new_session(client, mode: str = "everyday"):
+    r = client.post("/api/sessions", json={"mode": mode})
+    assert r.status_code == 201, r.text
+    d = r.json()
+    return d["id"], {"Authorization": f"Bearer {d['token']}"}, d
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Server:
+    """``parcc serve`` in a child process (so that it can be SIGKILLed)."""
+
+    def __init__(self, db: Path, config: Path | None = None) -> None:
+        self.db, self.config = db, config
+        self.port = free_port()
+        self.proc: subprocess.Popen | None = None
+
+    @property
+    def url(self) -> str:
+        return f"http://127.0.0.1:{self.port}"
+
+    def start(self) -> "Server":
+        cmd = [sys.executable, "-m", "parcc", "serve", "--port", str(self.port), "--db", str(self.db)]
+        if self.config:
+            cmd += ["--config", str(self.config)]
+        env = dict(os.environ, PARCC_ADMIN_TOKEN=ADMIN)
+        self.proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"server exited: {self.proc.stderr.read().decode()}")
+            try:
+                with urllib.request.urlopen(self.url + "/api/config", timeout=1) as r:
+                    if r.status == 200:
+                        return self
+            except OSError:
+                time.sleep(0.05)
+        raise RuntimeError("server did not start in 20 s")
+
+    def kill(self) -> None:
+        if self.proc and self.proc.poll() is None:
+            self.proc.kill()  # SIGKILL: no shutdown handlers run
+            self.proc.wait(10)
+
+    def stop(self) -> None:
+        if self.proc and self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(10)
+        if self.proc and self.proc.stderr:
+            self.proc.stderr.close()
+
+
+@pytest.fixture
+def server(tmp_path):
+    s = Server(tmp_path / "served.db").start()
+    try:
+        yield s
+    finally:
+        s.stop()
+
+
+def http(method: str, url: str, body=None, token: str | None = None, timeout: float = 30):
+    """(status, parsed JSON) without raising on 4xx."""
+    data = None if body is None else json.dumps(body).encode()
+    req = urllib.request.Request(url, data=data, method=method)
+    req.add_header("Content-Type", "application/json")
+    if token:
+        req.add_header("Authorization", f"Bearer {token}")
+    try:
+        with urllib.request.urlopen(req, timeout=timeout) as r:
+            return r.status, json.loads(r.read() or b"null")
+    except urllib.error.HTTPError as e:
+        return e.code, json.loads(e.read() or b"null")
