@@ -333,7 +333,8 @@ def loads_scenes(text: str | bytes, filename: str | None = None, *, require_posi
     """Parse and validate scene JSON text."""
     if isinstance(text, bytes):
         try:
-            text = text.decode("utf-8")
+            # utf-8-sig: files saved by some Windows editors start with a byte-order mark.
+            text = text.decode("utf-8-sig")
         except UnicodeDecodeError as e:
             raise _err(f"not valid UTF-8 (byte {e.start})", filename, None) from None
     try:

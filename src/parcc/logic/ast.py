@@ -56,6 +56,8 @@ __all__ = [
 #: What a class name may look like (SPEC.md §5).
 CLASS_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_-]*\Z")
 _DIR_ORDER = {d: i for i, d in enumerate(sorted(DIRECTIONS))}
+_RESERVED = frozenset({"and", "or", "not"})
+_RELATION_RE = re.compile(r"(DR|EC)_[NSEW]\Z")
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,6 +82,9 @@ class Literal:
         for name in (self.related, self.target):
             if not isinstance(name, str) or not CLASS_RE.match(name):
                 raise UsageError(f"not a valid class name for a formula: {name!r}")
+            if name in _RESERVED or _RELATION_RE.match(name):
+                # The grammar reserves these words, so the literal could not be printed and read back.
+                raise UsageError(f"{name!r} is a reserved word and cannot be a class name in a formula")
 
     def __invert__(self) -> "Literal":
         return Literal(self.kind, self.direction, self.related, self.target, not self.negated)
@@ -321,6 +326,9 @@ def disj(*args) -> Formula:
     for a in map(_coerce, args):
         parts = a.args if isinstance(a, Or) else (a,)
         for p in parts:
+            if isinstance(p, Spec) and not p.clauses:
+                # The empty conjunction is true, and so is any disjunction with it.
+                return p
             if isinstance(p, Clause):
                 if clause_at is None:
                     clause_at = len(others)

@@ -113,17 +113,22 @@ def _lower(s: str) -> str:
 
 @_describe.register
 def _(f: And) -> str:
-    return "all of: " + "; ".join(f"({_describe(a)})" for a in f.args)
+    return "all of: " + "; ".join(f"({_nested(a)})" for a in f.args)
 
 
 @_describe.register
 def _(f: Or) -> str:
-    return "at least one of: " + "; ".join(f"({_describe(a)})" for a in f.args)
+    return "at least one of: " + "; ".join(f"({_nested(a)})" for a in f.args)
 
 
 @_describe.register
 def _(f: Not) -> str:
-    return f"it is not the case that ({_describe(f.arg)})"
+    return f"it is not the case that ({_nested(f.arg)})"
+
+
+def _nested(f) -> str:
+    # Only the whole sentence starts with a capital, not a part in parentheses.
+    return _lower(_describe(f))
 
 
 def describe(f) -> str:

@@ -268,7 +268,8 @@ def load_spec(path: str | Path | IO[str], *, cnf: bool = False) -> Formula:
         raise ParseError(str(e).split(": ", 1)[-1], line=1, column=1, filename=str(path)) from None
     if isinstance(raw, bytes):
         try:
-            raw = raw.decode("utf-8")
+            # utf-8-sig: files saved by some Windows editors start with a byte-order mark.
+            raw = raw.decode("utf-8-sig")
         except UnicodeDecodeError as e:
             raise ParseError(f"not valid UTF-8 (byte {e.start})", line=1, column=1, filename=name) from None
     return parse_spec(raw, name) if cnf else parse(raw, name)

@@ -1,0 +1,85 @@
+"""English (issue 2 item 5): required sentences, golden files and coverage."""
+
+from __future__ import annotations
+
+
+import pytest
+from hypothesis import given
+
+from parcc import describe, describe_lines, parse
+from parcc.cli import main
+from parcc.geometry import DIRECTIONS, KINDS
+from parcc.logic import nl
+from parcc.testing import formulas, specs
+from conftest import GOLDEN, bench_cases
+
+
+@pytest.mark.parametrize(
+    "text, sentence",
+    [
+        ("EC_N(O, O) | EC_S(O, O)", "Every O touches another O on its north or its south side"),
+        ("DR_E(C, O)", "Every C lies east of every O"),
+        ("!DR_E(C, O)", "No C lies east of every O"),
+        ("!EC_W(Can, WallE)", "No Can touches a WallE on its west side"),
+        ("EC_N(Nut, Bolt)", "Every Nut touches a Bolt on its north side"),
+        ("EC_N(Apple, Orange)", "Every Apple touches an Orange on its north side"),
+        ("DR_N(O, O)", "Every O lies north of every other O"),
+        ("DR_E(C, O) | EC_N(O, C)", "Either every C lies east of every O, or every O touches a C on its north side"),
+    ],
+)
+def test_sentences(text, sentence):
+    assert describe(parse(text)) == sentence
+    f = parse(text)
+    assert describe(f.clauses[0]) == sentence
+    if len(f.clauses[0].literals) == 1:
+        assert describe(f.clauses[0].literals[0]) == sentence
+
+
+def test_tables_cover_every_relation():
+    assert set(nl.DIRECTION_WORDS) == set(DIRECTIONS)
+    assert set(nl.RELATION_PHRASES) == {(k, n) for k in KINDS for n in (False, True)}
+
+
+def test_nested_parts_are_not_capitalised():
+    s = describe(parse("!(DR_N(A,B) | DR_S(A,C)) & DR_N(A,B)"))
+    assert s == ("All of: (it is not the case that (every A lies north of every B or lies south of every C)); "
+                 "(every A lies north of every B)")
+
+
+@given(specs(("A", "Orange")))
+def test_one_sentence_per_clause(f):
+    lines = describe_lines(f)
+    assert len(lines) == len(f.clauses)
+    for line, c in zip(lines, f.clauses):
+        assert line[0].isupper() and "\n" not in line and "{" not in line
+        for cls in c.related_classes:
+            assert cls in line
+
+
+@given(formulas())
+def test_any_formula_has_a_sentence(f):
+    s = describe(f)
+    assert s and s[0].isupper() and "\n" not in s
+
+
+def _describe_cli(path, capsys) -> str:
+    assert main(["describe", str(path)]) == 0
+    out = capsys.readouterr()
+    assert out.err == ""
+    return out.out
+
+
+@pytest.mark.parametrize("case", bench_cases() or ["(no data)"])
+def test_describe_bench_golden(case, bench_dir, capsys, golden):
+    out = _describe_cli(bench_dir / case / "gt.spec", capsys)
+    spec = parse((bench_dir / case / "gt.spec").read_text())
+    assert len(out.splitlines()) == len(spec.clauses)
+    golden.check(f"describe/{case}.txt", out)
+
+
+@pytest.mark.parametrize("name", ["own", "formulas"])
+def test_describe_own_golden(name, capsys, golden):
+    path = GOLDEN / "describe" / f"{name}.spec"
+    out = _describe_cli(path, capsys)
+    assert len(out.splitlines()) == len(describe_lines(parse(path.read_text())))
+    golden.check(f"describe/{name}.txt", out)
