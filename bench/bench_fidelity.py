@@ -36,6 +36,7 @@ from parcc.infer import infer  # noqa: E402
 METHODS = {
     "paper-N2": dict(method="paper", max_length=2),
     "paper-N3": dict(method="paper", max_length=3),
+    "conditional": dict(method="conditional", max_length=3),
 }
 
 

@@ -51,18 +51,23 @@ def make_inventories(
     return out
 
 
-def _plan_one(spec, inventory: Scene, seed: int, time_limit: float) -> Scene | None:
+def _plan_one(spec, inventory: Scene, seed: int, time_limit: float, style: str = "extreme") -> Scene | None:
     from .plan import plan
 
-    r = plan(spec, inventory, count=1, seed=seed, time_limit=time_limit)
+    r = plan(spec, inventory, count=1, seed=seed, time_limit=time_limit, style=style)
     return r.scenes[0] if r.ok and r.scenes else None
 
 
-def make_demonstrations(spec, inventories: Sequence[Scene], seed: int, time_limit: float = 10.0) -> list[Scene]:
-    """One planned arrangement per inventory (diverse by seed): demonstrations of ``spec``."""
+def make_demonstrations(spec, inventories: Sequence[Scene], seed: int, time_limit: float = 10.0,
+                        style: str = "scatter") -> list[Scene]:
+    """One planned arrangement per inventory (diverse by seed): demonstrations of ``spec``.
+
+    ``scatter`` (the default) keeps objects near random targets, as a person
+    placing things at will within the rules might.
+    """
     out = []
     for i, inv in enumerate(inventories):
-        s = _plan_one(spec, inv, seed * 1000 + i, time_limit)
+        s = _plan_one(spec, inv, seed * 1000 + i, time_limit, style)
         if s is None:
             raise RuntimeError(f"the specification has no arrangement for inventory {i}")
         out.append(s)

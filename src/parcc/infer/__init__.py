@@ -46,7 +46,7 @@ __all__ = [
 
 #: Candidate clauses a search may consider before it refuses (``--budget``).
 DEFAULT_BUDGET = 20_000_000
-METHODS = ("paper",)
+METHODS = ("conditional", "paper")
 
 
 @dataclass(frozen=True)
@@ -168,6 +168,7 @@ def infer(
     epsilon: float = 0.01,
     budget: int = DEFAULT_BUDGET,
     progress: bool = True,
+    conditional=None,
 ) -> InferenceResult:
     """Infer a specification from demonstrations.
 
@@ -197,6 +198,9 @@ def infer(
             f"a smaller --max-length, or raise --budget"
         )
 
+    if method == "conditional":
+        return _infer_conditional(demos, tpl, movable, classes, max_length, nonspec, seed, t0, conditional)
+
     bar = _Progress(total, progress)
     try:
         truth = ObjectTruth(demos)
@@ -223,3 +227,35 @@ def infer(
         "epsilon": epsilon,
     }
     return InferenceResult(spec, tuple(kept), len(cands), tuple(scores), settings, time.perf_counter() - t0)
+
+
+def _infer_conditional(demos, tpl, movable, classes, max_length, nonspec, seed, t0, settings):
+    from dataclasses import replace as _replace
+
+    from .conditional import ConditionalSettings, infer_conditional
+
+    s = settings or ConditionalSettings()
+    s = _replace(s, max_length=max_length, negation=tpl.negation or s.negation)
+    if tpl.negation != s.negation:
+        tpl = tpl.with_negation(s.negation)
+    spec, scored, diag = infer_conditional(demos, movable, classes, settings=s, template=tpl, seed=seed, nonspec=nonspec)
+    rows = [
+        ClauseScore(x.clause, x.p, x.f, x.satisfied, 0, (x.f,), x.kept, x.score, x.confidence, x.violating, x.implied_by)
+        for x in scored
+    ]
+    by_clause = {r.clause: r for r in rows}
+    kept = tuple(by_clause[c] for c in spec.clauses)
+    settings_d = {
+        "method": "conditional",
+        "template": tpl.name,
+        "max_length": s.max_length,
+        "negation": s.negation,
+        "violation_budget": diag["violation_budget"],
+        "noise": s.noise,
+        "nonspec": "given" if nonspec is not None else f"random {s.random}",
+        "rounds": diag["rounds"],
+        "seed": seed,
+        "thresholds": list(s.thresholds),
+        "p_cutoff": None,
+    }
+    return InferenceResult(spec, kept, diag["candidates"], tuple(rows), settings_d, time.perf_counter() - t0)

@@ -81,6 +81,10 @@ class ClauseScore:
     tested: int
     group_f: tuple[float | None, ...] = ()
     kept: bool = False
+    score: float | None = None           # log likelihood ratio (methods other than paper)
+    confidence: float | None = None
+    violating: int = 0                   # demonstration objects that break the clause
+    implied_by: tuple = ()               # clauses that imply it (dropped from the output)
 
 
 def _fractions(null: ObjectTruth, clause_groups: dict[str, list]) -> dict[str, tuple[float | None, int]]:

@@ -27,7 +27,7 @@ from .encode import Encoding
 #: Grid corners of the movable objects of one arrangement, by id.
 Position = dict[str, tuple[int, int]]
 
-__all__ = ["random_objective", "add_distance", "mean_displacement", "pairwise_displacement"]
+__all__ = ["random_objective", "scatter_objective", "add_distance", "mean_displacement", "pairwise_displacement"]
 
 
 def random_objective(enc: Encoding, rng: _random.Random):
@@ -37,6 +37,26 @@ def random_objective(enc: Encoding, rng: _random.Random):
         wx, wy = rng.randint(-100, 100), rng.randint(-100, 100)
         terms.append(wx * it.var[0] + wy * it.var[1])
     return sum(terms)
+
+
+def scatter_objective(enc: Encoding, rng: _random.Random):
+    """The total distance from random target positions (to minimise).
+
+    Each movable object gets a target drawn uniformly over its domain; the
+    solver moves objects as little as the specification and the other objects
+    require.  Arrangements look scattered, like a person's placing at random
+    and then fixing what breaks a rule, rather than packed against one side.
+    """
+    m = enc.model
+    parts = []
+    for it in enc.movable:
+        for axis in (0, 1):
+            lo, hi = it.dom[axis]
+            target = rng.randint(lo, hi)
+            d = m.new_int_var(0, max(hi - target, target - lo), f"t{axis}[{it.box.id}]")
+            m.add_abs_equality(d, it.var[axis] - target)
+            parts.append(d)
+    return sum(parts)
 
 
 def add_distance(enc: Encoding, previous: Position, distance: int):

@@ -30,12 +30,12 @@ from typing import Any, Mapping, Sequence
 
 from ortools.sat.python import cp_model
 
-from ..errors import UsageError
+from ..errors import PlanError, UsageError
 from ..logic.ast import _coerce
 from ..logic.printer import to_text
 from ..logic.semantics import holds, literal_holds, violations
 from ..scene import Scene, validate_scene
-from .diversity import add_distance, random_objective
+from .diversity import add_distance, random_objective, scatter_objective
 from .encode import Encoding, Lit
 from .grid import Grid, check_resolution, derive_resolution
 from .inventory import inventory_from_dict
@@ -117,6 +117,7 @@ def plan(
     soft: bool = False,
     resolution: float | None = None,
     workers: int = 1,
+    style: str = "extreme",
 ) -> PlanResult:
     """Arrange the movable objects of ``inventory`` so that ``spec`` holds.
 
@@ -127,14 +128,16 @@ def plan(
     number of satisfied (clause, object) instances instead of requiring all.
     ``resolution`` overrides the derived grid step (see :mod:`parcc.plan.grid`).
     ``workers`` is the number of CP-SAT search threads; with one, results are
-    reproducible.
+    reproducible.  ``style`` chooses how arrangements vary: ``"extreme"``
+    maximises a random linear function (objects pushed to varied sides),
+    ``"scatter"`` stays as close as it can to random target positions.
     """
     formula = _formula(spec)
     if not isinstance(inventory, Scene):
         inventory = inventory_from_dict(inventory)
     movable = [i for i, o in enumerate(inventory.objects) if not o.fixed]
     return solve_placement(formula, inventory, movable, count=count, seed=seed, time_limit=time_limit,
-                           soft=soft, resolution=resolution, workers=workers)
+                           soft=soft, resolution=resolution, workers=workers, style=style)
 
 
 def _formula(spec):
@@ -171,9 +174,12 @@ def solve_placement(
     resolution: float | None = None,
     workers: int = 1,
     roles: Mapping[str, object] | None = None,
+    style: str = "extreme",
 ) -> PlanResult:
     """Place ``scene.objects[i]`` for ``i`` in ``movable``; all others stay."""
     _check_args(count, time_limit, workers)
+    if style not in ("extreme", "scatter"):
+        raise PlanError(f"unknown arrangement style {style!r}: use 'extreme' or 'scatter'")
     start = time.monotonic()
     deadline = start + float(time_limit)
 
@@ -217,7 +223,10 @@ def solve_placement(
         else:
             if soft and k == 1 and not isinstance(score, int):
                 enc.model.add(score >= best)  # later arrangements keep the best score
-            enc.model.maximize(random_objective(enc, rng))
+            if style == "scatter":
+                enc.model.minimize(scatter_objective(enc, rng))
+            else:
+                enc.model.maximize(random_objective(enc, rng))
         if k > 0:
             totals.append(add_distance(enc, found[-1][1], 0))
         # -- solve -------------------------------------------------------------

@@ -1,0 +1,357 @@
+"""The conditional method (``--method conditional``): infer what people meant.
+
+The paper's filter asks, clause by clause, "would random scattering satisfy
+this?".  Three things go wrong with that question (measured by
+``bench/bench_fidelity.py``): a single demonstration that breaks a rule removes
+it; rules that random scattering satisfies anyway ("never touches") cannot be
+learned; and long clauses that follow from the other rules and the box's
+geometry slip in as coincidences.  This method changes the question to "given
+the rules already accepted, would a person placing things this way satisfy
+this anyway?", and weighs evidence per object with a noise model:
+
+1. **Candidates** (Algorithm 1) from all demonstrations and, with a violation
+   budget of k, from every subset that leaves out up to k demonstrations
+   (k = 1 from 6 demonstrations on), so a rule broken by one bad
+   demonstration is still found.  Negated literals are included.
+2. **Unit clauses** against uniform random scenes (SampleRandDemo, as the
+   paper), with f conditioned per object on the other accepted unit clauses of
+   the same class: an apple's "north of the south wall" is judged among random
+   apples that already satisfy its other wall rules.
+3. **Longer clauses and negated ones** against a *conditional null*: scenes
+   planned (CP-SAT, random objectives) to satisfy the rules accepted in step 2
+   on the demonstrations' inventories, so packed and physically plausible.
+   Anything those rules and the geometry already imply holds there too and is
+   explained away; "never touches" becomes testable because planned scenes do
+   touch.
+4. **Score**: with n objects satisfying the clause and v violating it, the log
+   likelihood ratio ``n·log((1-η)/f) + v·log(η/(1-f))`` of "rule, obeyed
+   except for noise η" against "no rule, satisfied by chance f"; a clause is
+   kept when it exceeds a threshold that grows with its length (there are many
+   more long clauses, so each needs more evidence: a complexity prior).
+5. **Minimal output**: clauses implied by the others are dropped (see
+   :mod:`parcc.infer.minimal`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from itertools import combinations
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..errors import InferenceError
+from ..logic.ast import Clause, Spec
+from ..scene import Scene
+from .candidates import search_candidates
+from .paper import sample_rand_demos
+from .templates import Template
+from .truth import ObjectTruth
+
+__all__ = ["ConditionalSettings", "Scored", "infer_conditional", "robust_candidates"]
+
+
+@dataclass(frozen=True)
+class ConditionalSettings:
+    """The ingredients of the conditional method (each can be switched off for the ablation)."""
+
+    max_length: int = 3
+    negation: bool = True                # "never touches" (all four !EC_d(A, B)) as one hypothesis
+    violations: int | None = None        # None: 1 from 6 demonstrations on, else 0
+    noise: float = 0.01                  # η: the share of objects that break a rule by mistake
+    epsilon: float = 0.01
+    random: int = 300                    # uniform null scenes for unit clauses
+    conditional: bool = True             # test longer clauses against planned scenes
+    planned: int = 6                     # planned null scenes per demonstration
+    plan_time: float = 2.0               # seconds per planned null scene at most
+    condition_units: bool = True         # condition unit clauses on the other units of the class
+    thresholds: tuple[float, ...] = (2.0, 6.0, 9.0)   # log-LR needed by clause length 1, 2, 3+
+    minimal: bool = True
+    rounds: int = 4                      # rounds of the conditional null
+    preference: float = 0.75             # share of demonstrations for a soft preference
+
+
+@dataclass(frozen=True)
+class Scored:
+    """A candidate with its evidence."""
+
+    clause: Clause
+    score: float                         # log likelihood ratio
+    threshold: float
+    f: float | None
+    satisfied: int                       # demonstration objects satisfying the clause
+    violating: int                       # demonstration objects breaking it
+    broken_demos: int                    # demonstrations that break it
+    null: str                            # "uniform" or "planned"
+    kept: bool = False
+    implied_by: tuple[Clause, ...] = ()
+
+    @property
+    def p(self) -> float:
+        """The paper-style probability of chance agreement, exp(-score)."""
+        return math.exp(-min(self.score, 745.0)) if self.score > 0 else 1.0
+
+    @property
+    def confidence(self) -> float:
+        """A posterior-style confidence in (0, 1): the logistic of score - threshold."""
+        z = self.score - self.threshold
+        return 1.0 / (1.0 + math.exp(-max(min(z, 50.0), -50.0)))
+
+
+def _violation_budget(s: ConditionalSettings, n_demos: int) -> int:
+    if s.violations is not None:
+        return max(0, s.violations)
+    return 1 if n_demos >= 6 else 0
+
+
+def robust_candidates(
+    demos: Sequence[Scene], template: Template, related: Sequence[str], targets: Sequence[str], max_length: int, k: int
+) -> list[Clause]:
+    """Minimal covering clauses of all demonstrations, or of all but ≤ k of them."""
+    groups = template.groups(related, targets)
+    seen: dict[Clause, None] = {}
+    subsets: list[tuple[int, ...]] = [()]
+    for r in range(1, k + 1):
+        subsets.extend(combinations(range(len(demos)), r))
+    for left_out in subsets:
+        kept = [d for i, d in enumerate(demos) if i not in left_out]
+        if not kept:
+            continue
+        truth = ObjectTruth(kept)
+        for c in search_candidates(truth, groups, max_length, mixes_related=template.mixes_related):
+            seen.setdefault(c, None)
+    return list(seen)
+
+
+def _object_truth(truth: ObjectTruth, c: Clause) -> np.ndarray:
+    (cls, lits), = c.groups().items()
+    v = truth.vector(lits[0])
+    for l in lits[1:]:
+        v = v | truth.vector(l)
+    return v
+
+
+def _llr(n_sat: int, n_viol: int, f: float, eta: float, eps: float) -> float:
+    f = min(max(f, eps), 1.0 - eps)
+    return n_sat * math.log((1.0 - eta) / f) + n_viol * math.log(eta / (1.0 - f))
+
+
+def _planned_null(demos: Sequence[Scene], spec: Spec, per_demo: int, seed: int, time_limit: float) -> list[Scene]:
+    from ..plan import plan
+
+    out: list[Scene] = []
+    for i, d in enumerate(demos):
+        for j in range(per_demo):
+            r = plan(spec, d, count=1, seed=seed * 100_003 + i * 101 + j, time_limit=time_limit, style="scatter")
+            if r.ok:
+                out.extend(r.scenes)
+    return out
+
+
+def infer_conditional(
+    demos: Sequence[Scene],
+    related: Sequence[str],
+    targets: Sequence[str],
+    *,
+    settings: ConditionalSettings = ConditionalSettings(),
+    template: Template | None = None,
+    seed: int = 0,
+    nonspec: Sequence[Scene] | None = None,
+) -> tuple[Spec, list[Scored], dict[str, Any]]:
+    """Run the conditional method; returns (spec, every scored candidate, diagnostics)."""
+    s = settings
+    t0 = time.perf_counter()
+    # Negated literals enter only as the "never touches" hypothesis below: as free
+    # literals they add thousands of candidates and mostly coincidences.
+    tpl = (template or Template.named("paper")).with_negation(False)
+    k = _violation_budget(s, len(demos))
+    cands = robust_candidates(demos, tpl, related, targets, s.max_length, k)
+    t_cand = time.perf_counter()
+    if any(len(c.related_classes) > 1 for c in cands):
+        raise InferenceError("the conditional method needs a template whose clauses keep to one related class")
+
+    truth = ObjectTruth(demos)
+    scene_of = {}
+    def demo_stats(c: Clause) -> tuple[int, int, int]:
+        v = _object_truth(truth, c)
+        cls = c.literals[0].related
+        if cls not in scene_of:
+            scene_of[cls] = truth.objects(cls)[1]
+        bad = ~v
+        return int(v.sum()), int(bad.sum()), int(np.unique(scene_of[cls][bad]).size)
+
+    stats = {c: demo_stats(c) for c in cands}
+
+    def threshold(c: Clause) -> float:
+        return s.thresholds[min(len(c), len(s.thresholds)) - 1]
+
+    # -- 2. unit clauses against uniform random scenes ---------------------------------
+    uniform = list(nonspec) if nonspec is not None else sample_rand_demos(demos, s.random, seed)
+    null0 = ObjectTruth(uniform)
+    fixed_classes = {o.cls for d in demos for o in d.objects if o.fixed}
+    # Unit clauses about the environment (fixed targets: walls) are judged against
+    # uniform scattering; everything about other movable objects, against planned
+    # scenes that obey what is accepted (step 3), where it may be explained away.
+    units = [c for c in cands if len(c) == 1 and not c.literals[0].negated and c.literals[0].target in fixed_classes]
+    unit_f = {c: _fraction(null0, c) for c in units}
+    # Forward selection, most informative first: each unit clause is judged among
+    # null objects that satisfy the class's units accepted before it.  Only units
+    # about fixed targets condition (movable targets are random in the null), and
+    # a unit that adds nothing to those before it (a near-copy) is left out.
+    order = sorted(units, key=lambda c: (-_llr(*stats[c][:2], unit_f[c] if unit_f[c] is not None else 1.0,
+                                               s.noise, s.epsilon), str(c)))
+    accepted_units: set[Clause] = set()
+    for c in order:
+        cls = c.literals[0].related
+        given = [u for u in accepted_units if u.literals[0].related == cls and u.literals[0].target in fixed_classes]
+        f = _fraction(null0, c, given=given if s.condition_units else ())
+        unit_f[c] = f
+        if f is not None and _llr(*stats[c][:2], f, s.noise, s.epsilon) > threshold(c):
+            accepted_units.add(c)
+
+    scored: list[Scored] = []
+    for c in units:
+        f = unit_f[c]
+        sc = -1e9 if f is None else _llr(*stats[c][:2], f, s.noise, s.epsilon)
+        scored.append(Scored(c, sc, threshold(c), f, *stats[c], "uniform", c in accepted_units))
+
+    # -- 3. longer clauses and "never touches", against planned scenes, round by round ---
+    from ..logic.ast import Literal
+
+    accepted: list[Clause] = sorted(accepted_units, key=str)
+    rest = [c for c in cands if c not in set(units)]
+    touch_free = _touch_free_candidates(truth, related, targets, k) if s.negation else []
+    pending: dict[object, tuple[Clause, ...]] = {c: (c,) for c in rest}
+    for key in touch_free:
+        pending[key] = tuple(Clause((Literal("EC", d, key[0], key[1], True),)) for d in "NSEW")
+    final: dict[object, Scored] = {}
+    rounds = 0
+    null_kind = "planned" if s.conditional else "uniform"
+    while pending and rounds < s.rounds:
+        rounds += 1
+        if s.conditional:
+            planned = _planned_null(demos, Spec(tuple(accepted)), s.planned, seed + rounds, s.plan_time)
+            null1 = ObjectTruth(planned) if planned else null0
+        else:
+            null1 = null0
+        round_scores: dict[object, Scored] = {}
+        for key, parts in pending.items():
+            c = parts[0] if len(parts) == 1 else None
+            if c is not None:
+                f = _fraction(null1, c)
+                st = stats[c]
+                th = threshold(c)
+                shown = c
+            else:
+                f = _conj_fraction(null1, parts)
+                st = _conj_stats(truth, parts, scene_of)
+                th = s.thresholds[0]
+                shown = parts[0]
+            sc = -1e9 if f is None else _llr(st[0], st[1], f, s.noise, s.epsilon)
+            round_scores[key] = Scored(shown, sc, th, f, *st, null_kind, sc > th)
+        passing = [k for k, v in round_scores.items() if v.kept]
+        final.update(round_scores)
+        if not passing:
+            break
+        # Accept the strongest clause of each related class, then look again
+        # with a null that obeys it: what it implies is explained away next round.
+        best: dict[str, object] = {}
+        for key in sorted(passing, key=lambda key: -round_scores[key].score):
+            best.setdefault(round_scores[key].clause.literals[0].related, key)
+        for key in best.values():
+            accepted.extend(pending.pop(key))
+        if not s.conditional:
+            for key in passing:
+                if key in pending:
+                    accepted.extend(pending.pop(key))
+            break
+    accepted_set = set(accepted)
+    for key, x in final.items():
+        parts = (key,) if isinstance(key, Clause) else pending.get(key) or tuple(
+            Clause((Literal("EC", d, key[0], key[1], True),)) for d in "NSEW")
+        kept = all(p in accepted_set for p in parts)
+        if isinstance(key, Clause):
+            scored.append(replace(x, kept=kept))
+        else:
+            for p in parts:
+                scored.append(replace(x, clause=p, kept=kept))
+    t_score = time.perf_counter()
+
+    spec = Spec(tuple(sorted(set(accepted), key=str)))
+    implied: dict[Clause, tuple[Clause, ...]] = {}
+    if s.minimal and spec.clauses:
+        from .minimal import drop_implied
+
+        spec, implied = drop_implied(spec, demos)
+        scored = [replace(x, implied_by=implied.get(x.clause, ())) for x in scored]
+    diag = {
+        "violation_budget": k,
+        "candidates": len(cands),
+        "uniform_null": len(uniform),
+        "rounds": rounds,
+        "seconds": {"candidates": round(t_cand - t0, 3), "scoring": round(t_score - t_cand, 3),
+                    "minimal": round(time.perf_counter() - t_score, 3)},
+        "implied": implied,
+    }
+    return spec, scored, diag
+
+
+def _fraction(null: ObjectTruth, c: Clause, given: Sequence[Clause] = ()) -> float | None:
+    """Share of null objects of the clause's class satisfying it, among those satisfying ``given``."""
+    cls = c.literals[0].related
+    n = null.count(cls)
+    if n == 0:
+        return None
+    v = _object_truth(null, c)
+    if given:
+        mask = np.ones(n, dtype=bool)
+        for g in given:
+            mask &= _object_truth(null, g)
+        m = int(mask.sum())
+        if m < 20:  # too few to condition on: fall back to the plain fraction
+            return float(v.sum()) / n
+        return float((v & mask).sum()) / m
+    return float(v.sum()) / n
+
+
+def _touch_free_candidates(truth: ObjectTruth, related, targets, k: int) -> list[tuple[str, str]]:
+    """(A, B) for which "no A touches a B" holds on the demonstrations, but for ≤ k of them."""
+    from ..logic.ast import Literal
+
+    out = []
+    for a in related:
+        n = truth.count(a)
+        if n == 0:
+            continue
+        scene_of = truth.objects(a)[1]
+        for b in targets:
+            touching = np.zeros(n, dtype=bool)
+            for d in "NSEW":
+                touching |= truth.vector(Literal("EC", d, a, b))
+            if np.unique(scene_of[touching]).size <= k:
+                out.append((a, b))
+    return out
+
+
+def _conj_fraction(null: ObjectTruth, parts: Sequence[Clause]) -> float | None:
+    cls = parts[0].literals[0].related
+    n = null.count(cls)
+    if n == 0:
+        return None
+    v = np.ones(n, dtype=bool)
+    for p in parts:
+        v &= _object_truth(null, p)
+    return float(v.sum()) / n
+
+
+def _conj_stats(truth: ObjectTruth, parts: Sequence[Clause], scene_of) -> tuple[int, int, int]:
+    cls = parts[0].literals[0].related
+    v = np.ones(truth.count(cls), dtype=bool)
+    for p in parts:
+        v &= _object_truth(truth, p)
+    if cls not in scene_of:
+        scene_of[cls] = truth.objects(cls)[1]
+    bad = ~v
+    return int(v.sum()), int(bad.sum()), int(np.unique(scene_of[cls][bad]).size)

@@ -1,0 +1,112 @@
+"""Minimal output: drop clauses that the others imply.
+
+A clause φ is implied by the rest Φ' of a specification, for the inventories
+at hand, when no arrangement of any of those inventories satisfies Φ' and
+breaks φ.  Two cheap tests come first:
+
+* φ contains another clause of Φ (a superset of literals): implied;
+* φ is the converse of a unit DR clause in Φ (``DR_E(A, B)`` and
+  ``DR_W(B, A)`` say the same): implied.
+
+The rest is asked of the solver: Φ' holds and φ is false (at the scene
+level: some object of its class satisfies none of its literals) on each
+inventory (the demonstrations' own objects, re-placed), with a short time
+limit; an arrangement found means φ stays.  A time-out keeps φ too, so
+nothing is ever dropped without proof.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Sequence
+
+from ..geometry import OPPOSITE
+from ..logic.ast import Clause, Literal, Spec
+from ..scene import Scene
+
+__all__ = ["drop_implied"]
+
+
+def _converse(c: Clause) -> Clause | None:
+    if len(c) != 1:
+        return None
+    l = c.literals[0]
+    if l.kind != "DR" or l.negated:
+        return None
+    return Clause((Literal("DR", OPPOSITE[l.direction], l.target, l.related),))
+
+
+def can_break(rest, c, inventory: Scene, time_limit: float) -> bool | None:
+    """Is there an arrangement of ``inventory`` where ``rest`` holds and ``c`` does not?
+
+    None when the solver could not tell within the time limit.
+    """
+    from ortools.sat.python import cp_model
+
+    from ..plan.encode import Encoding
+    from ..plan.grid import Grid, derive_resolution
+
+    movable = [i for i, o in enumerate(inventory.objects) if not o.fixed]
+    enc = Encoding(inventory, movable, Grid(derive_resolution(inventory, movable)))
+    if enc.unfit:
+        return False
+    enc.enforce(rest)
+    lit = enc.truth(c)
+    if isinstance(lit, bool):
+        if lit:
+            return False
+    else:
+        enc.model.add_bool_or([enc.negate(lit)])
+    solver = cp_model.CpSolver()
+    solver.parameters.max_time_in_seconds = max(time_limit, 1e-3)
+    solver.parameters.num_workers = 1
+    code = solver.solve(enc.model)
+    if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+        return True
+    if code == cp_model.INFEASIBLE:
+        return False
+    return None
+
+
+def drop_implied(
+    spec: Spec,
+    inventories: Sequence[Scene],
+    *,
+    max_inventories: int = 3,
+    time_limit: float = 0.5,
+    budget: float = 3.0,
+) -> tuple[Spec, dict[Clause, tuple[Clause, ...]]]:
+    """(the specification without implied clauses, {dropped clause: what implies it})."""
+    clauses = list(spec.clauses)
+    why: dict[Clause, tuple[Clause, ...]] = {}
+    # -- syntactic: supersets and converses ---------------------------------------------
+    for c in sorted(clauses, key=lambda c: (-len(c), str(c))):
+        others = [o for o in clauses if o != c]
+        sub = [o for o in others if o.issubset(c)]
+        if sub:
+            why[c] = (sub[0],)
+            clauses.remove(c)
+            continue
+        conv = _converse(c)
+        if conv is not None and conv in others and str(conv) < str(c):
+            why[c] = (conv,)
+            clauses.remove(c)
+    # -- semantic, with the solver: longest clauses first -------------------------------------
+    invs = sorted(inventories, key=lambda s: -len(s.objects))[:max_inventories]
+    deadline = time.monotonic() + budget
+    for c in sorted(list(clauses), key=lambda c: (-len(c), str(c))):
+        if time.monotonic() > deadline:
+            break
+        rest = [o for o in clauses if o != c]
+        if not rest:
+            continue
+        implied = True
+        for inv in invs:
+            left = deadline - time.monotonic()
+            if left <= 0 or can_break(Spec(tuple(rest)), c, inv, min(time_limit, left)) is not False:
+                implied = False
+                break
+        if implied:
+            why[c] = tuple(rest)
+            clauses.remove(c)
+    return Spec(tuple(clauses)), why
