@@ -30,6 +30,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import IO, Any, Iterable, Mapping, Sequence
 
+from . import limits
 from .errors import SceneError
 
 __all__ = [
@@ -256,6 +257,7 @@ def _scene_from_json(data: Any, index: int | None, filename: str | None, require
     objs_d = data["objects"]
     if not isinstance(objs_d, list):
         raise _err(f"must be a list, got {_show(objs_d)}", filename, index, None, "objects")
+    limits.check_object_count(len(objs_d), filename, index)
     objects = []
     seen: dict[str, int] = {}
     for i, od in enumerate(objs_d):
@@ -321,6 +323,7 @@ def scenes_from_json(data: Any, filename: str | None = None, *, require_position
         if not isinstance(data, list):
             raise _err(f"must be a list, got {_show(data)}", filename, None, None, "scenes")
     if isinstance(data, list):
+        limits.check_scene_count(len(data), filename)
         return [_scene_from_json(d, i, filename, require_positions) for i, d in enumerate(data)]
     if isinstance(data, dict):
         return [_scene_from_json(data, None, filename, require_positions)]
@@ -331,6 +334,7 @@ def scenes_from_json(data: Any, filename: str | None = None, *, require_position
 
 def loads_scenes(text: str | bytes, filename: str | None = None, *, require_positions: bool = True) -> list[Scene]:
     """Parse and validate scene JSON text."""
+    limits.check_text(text, filename)
     if isinstance(text, bytes):
         try:
             # utf-8-sig: files saved by some Windows editors start with a byte-order mark.
@@ -343,6 +347,8 @@ def loads_scenes(text: str | bytes, filename: str | None = None, *, require_posi
         raise _err(f"invalid JSON at line {e.lineno}, column {e.colno}: {e.msg}", filename, None) from None
     except RecursionError:
         raise _err("JSON nested too deeply", filename, None) from None
+    except ValueError as e:  # e.g. an integer of over 4,300 digits
+        raise _err(f"invalid JSON: {str(e).split(':')[0]}", filename, None) from None
     return scenes_from_json(data, filename, require_positions=require_positions)
 
 

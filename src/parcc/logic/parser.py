@@ -220,11 +220,17 @@ def parse(text: str, filename: str | None = None) -> Formula:
 
     if not isinstance(text, str):
         raise UsageError(f"parse() takes text, got {type(text).__name__}")
+    from ..limits import check_spec_text
+
+    check_spec_text(text, filename)
     try:
         tree = _parser().parse(text)
+        return _transformer().transform(tree)
     except UnexpectedInput as e:
         raise _error(text, e, filename) from None
-    return _transformer().transform(tree)
+    except RecursionError:  # only when PARCC_MAX_FORMULA_DEPTH was raised too far
+        raise ParseError("formula nested too deeply for this Python's stack", line=1, column=1,
+                         filename=filename) from None
 
 
 def parse_spec(text: str, filename: str | None = None) -> Spec:

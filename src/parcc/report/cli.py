@@ -82,7 +82,9 @@ def write_report(db: str | Path, out_dir: str | Path, truth: str | Path | None =
         cols = ["id", "group", "created", "left", "q_cd", "q_cs", "q3_cs", "phi_d", "phi_s", "description", "demonstrations"]
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
-        w.writerows(rows)
+        # A cell that starts like a formula would run in a spreadsheet: quote it.
+        w.writerows({k: ("'" + v if isinstance(v, str) and v[:1] in ("=", "+", "-", "@") else v)
+                     for k, v in row.items()} for row in rows)
     (out / "summary.md").write_text(_markdown(res, str(truth) if truth else None, figures), encoding="utf-8")
     return res
 

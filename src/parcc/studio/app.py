@@ -21,6 +21,7 @@ from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 
 from ..errors import ParccError, ParseError, SceneError
+from ..limits import json_depth
 from . import auth
 from .config import StudioConfig, load_config
 from .db import Database
@@ -56,10 +57,11 @@ _CSP = (
 
 
 class _BodyLimit:
-    """413 for a request body over ``limit`` bytes, declared or streamed."""
+    """413 for a request body over ``limit`` bytes, declared or streamed;
+    422 for one nested deeper than ``depth`` levels."""
 
-    def __init__(self, app, limit: int) -> None:
-        self.app, self.limit = app, limit
+    def __init__(self, app, limit: int, depth: int = 32) -> None:
+        self.app, self.limit, self.depth = app, limit, depth
 
     async def __call__(self, scope, receive, send):
         if scope["type"] != "http":
@@ -87,6 +89,14 @@ class _BodyLimit:
                 return await too_big(scope, receive, send)
             if not message.get("more_body", False):
                 break
+        # Counted by a scan, not by parsing: a body of 100,000 '[' costs one
+        # pass over at most ``limit`` bytes.
+        deepest, _ = json_depth(bytes(body), stop=self.depth)
+        if deepest > self.depth:
+            return await JSONResponse(
+                {"detail": f"request body nested more than {self.depth} levels deep: the studio accepts at most {self.depth} (limits.max_json_depth in the studio config)"},
+                status_code=422,
+            )(scope, receive, send)
         replayed = False
 
         async def replay():
@@ -209,8 +219,9 @@ def create_app(db_path: str | Path, admin_token: str | None = None, config: Stud
     )
     app.state.db = db
     app.state.config = cfg
+    app.add_middleware(_BodyLimit, limit=cfg.limits.max_body_bytes, depth=cfg.limits.max_json_depth)
+    # Added last, so outermost: the body limit's own 413 and 422 carry the headers too.
     app.add_middleware(_SecurityHeaders)
-    app.add_middleware(_BodyLimit, limit=cfg.limits.max_body_bytes)
 
     @app.exception_handler(ParccError)
     async def _parcc_error(request: Request, exc: ParccError):
@@ -386,11 +397,16 @@ def create_app(db_path: str | Path, admin_token: str | None = None, config: Stud
                 source = {"kind": "training", "groups": others, "count": len(nonspec)}
             else:
                 source["note"] = "no earlier training scenes: random non-specification scenes were used"
+        cap = cfg.limits.max_candidates
+        kw["budget"] = min(int(kw.get("budget", cap)), cap)
         started = time.perf_counter()
         try:
             result = infer(demos, nonspec=nonspec, **kw)
         except ParccError as e:
-            raise HTTPException(422, str(e)) from None
+            msg = str(e)
+            if "budget" in msg:
+                msg += f" (the studio's budget is limits.max_candidates in the studio config: {kw['budget']:,})"
+            raise HTTPException(422, msg) from None
         out = dict(result.to_dict())
         out["english"] = describe_lines(result.spec)
         out["nonspec_source"] = source

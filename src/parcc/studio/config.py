@@ -142,10 +142,17 @@ class Study(_Strict):
 
 class Limits(_Strict):
     max_body_bytes: int = Field(default=1_000_000, ge=1024)
+    # Deeper JSON passes the parser but breaks response validation on the way
+    # out (a 500 on every later read of the session): refuse it on the way in.
+    max_json_depth: int = Field(default=32, ge=8, le=200)
     max_objects: int = Field(default=200, ge=1)
     max_text_chars: int = Field(default=20_000, ge=100)
     max_plan_count: int = Field(default=10, ge=1)
     max_time_limit: float = Field(default=30.0, gt=0)
+    # Candidate clauses an inference request may enumerate (parcc.infer's
+    # budget): a participant's scene with many classes and max_length 4
+    # would otherwise keep a worker busy for minutes.
+    max_candidates: int = Field(default=1_000_000, ge=1000)
 
 
 class StudioConfig(_Strict):

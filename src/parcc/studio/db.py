@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import sqlite3
+import threading
 import time
 from contextlib import contextmanager
 from pathlib import Path
@@ -83,6 +84,7 @@ class Database:
     def __init__(self, path: str | Path, *, readonly: bool = False) -> None:
         self.path = str(path)
         self.readonly = readonly
+        self._writer = threading.Lock()
         if readonly:
             # For analysis: never create, migrate or write the file.
             v = self.version()
@@ -115,13 +117,17 @@ class Database:
         """A write transaction, committed when the block ends without error."""
         conn = self._connect()
         try:
-            conn.execute("BEGIN IMMEDIATE")
-            try:
-                yield conn
-            except BaseException:
-                conn.execute("ROLLBACK")
-                raise
-            conn.execute("COMMIT")
+            # One writer at a time in this process, queued on a lock: SQLite's
+            # own busy handler polls with sleeps of up to 100 ms, which under
+            # 50 concurrent writers made the slowest writes wait seconds.
+            with self._writer:
+                conn.execute("BEGIN IMMEDIATE")
+                try:
+                    yield conn
+                except BaseException:
+                    conn.execute("ROLLBACK")
+                    raise
+                conn.execute("COMMIT")
         finally:
             conn.close()
 
