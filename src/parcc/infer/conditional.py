@@ -64,12 +64,15 @@ class ConditionalSettings:
     epsilon: float = 0.01
     random: int = 300                    # uniform null scenes for unit clauses
     conditional: bool = True             # test longer clauses against planned scenes
-    planned: int = 6                     # planned null scenes per demonstration
+    planned: int = 4                     # planned null scenes per demonstration
     plan_time: float = 2.0               # seconds per planned null scene at most
     condition_units: bool = True         # condition unit clauses on the other units of the class
-    thresholds: tuple[float, ...] = (2.0, 6.0, 9.0)   # log-LR needed by clause length 1, 2, 3+
+    thresholds: tuple[float, ...] = (2.0, 8.0, 12.0)  # log-LR needed by clause length 1, 2, 3+
+    touch_threshold: float = 3.0         # log-LR needed by "never touches"
+    relation_threshold: float = 5.0      # log-LR needed by a one-literal clause about movable targets
+    scene_cap: float | None = 4.0        # most evidence one demonstration gives (planned null)
     minimal: bool = True
-    rounds: int = 4                      # rounds of the conditional null
+    rounds: int = 10                     # rounds of the conditional null (one clause each)
     preference: float = 0.75             # share of demonstrations for a soft preference
 
 
@@ -138,13 +141,31 @@ def _llr(n_sat: int, n_viol: int, f: float, eta: float, eps: float) -> float:
     return n_sat * math.log((1.0 - eta) / f) + n_viol * math.log(eta / (1.0 - f))
 
 
+def _scene_capped_llr(v: np.ndarray, scene_of: np.ndarray, n_scenes: int, f: float, eta: float, eps: float,
+                      cap: float | None) -> float:
+    """The log-LR summed per demonstration, each demonstration's share at most ``cap``.
+
+    Objects of one demonstration are placed together, not independently; the
+    cap keeps a demonstration with many objects from counting as many
+    independent witnesses.
+    """
+    f = min(max(f, eps), 1.0 - eps)
+    sat = np.bincount(scene_of[v], minlength=n_scenes)
+    bad = np.bincount(scene_of[~v], minlength=n_scenes)
+    per = sat * math.log((1.0 - eta) / f) + bad * math.log(eta / (1.0 - f))
+    if cap is not None:
+        per = np.minimum(per, cap)
+    return float(per.sum())
+
+
 def _planned_null(demos: Sequence[Scene], spec: Spec, per_demo: int, seed: int, time_limit: float) -> list[Scene]:
     from ..plan import plan
 
     out: list[Scene] = []
     for i, d in enumerate(demos):
         for j in range(per_demo):
-            r = plan(spec, d, count=1, seed=seed * 100_003 + i * 101 + j, time_limit=time_limit, style="scatter")
+            r = plan(spec, d, count=1, seed=seed * 100_003 + i * 101 + j, time_limit=time_limit, style="scatter",
+                     effort=0.05)
             if r.ok:
                 out.extend(r.scenes)
     return out
@@ -183,14 +204,16 @@ def infer_conditional(
         return int(v.sum()), int(bad.sum()), int(np.unique(scene_of[cls][bad]).size)
 
     stats = {c: demo_stats(c) for c in cands}
+    fixed_classes = {o.cls for d in demos for o in d.objects if o.fixed}
 
     def threshold(c: Clause) -> float:
+        if len(c) == 1 and c.literals[0].target not in fixed_classes:
+            return s.relation_threshold
         return s.thresholds[min(len(c), len(s.thresholds)) - 1]
 
     # -- 2. unit clauses against uniform random scenes ---------------------------------
     uniform = list(nonspec) if nonspec is not None else sample_rand_demos(demos, s.random, seed)
     null0 = ObjectTruth(uniform)
-    fixed_classes = {o.cls for d in demos for o in d.objects if o.fixed}
     # Unit clauses about the environment (fixed targets: walls) are judged against
     # uniform scattering; everything about other movable objects, against planned
     # scenes that obey what is accepted (step 3), where it may be explained away.
@@ -244,24 +267,27 @@ def infer_conditional(
                 st = stats[c]
                 th = threshold(c)
                 shown = c
+                v = _object_truth(truth, c)
             else:
                 f = _conj_fraction(null1, parts)
                 st = _conj_stats(truth, parts, scene_of)
-                th = s.thresholds[0]
+                th = s.touch_threshold
                 shown = parts[0]
-            sc = -1e9 if f is None else _llr(st[0], st[1], f, s.noise, s.epsilon)
+                v = np.ones(truth.count(shown.literals[0].related), dtype=bool)
+                for p_ in parts:
+                    v &= _object_truth(truth, p_)
+            cls_ = shown.literals[0].related
+            sc = -1e9 if f is None else _scene_capped_llr(
+                v, truth.objects(cls_)[1], truth.n_scenes, f, s.noise, s.epsilon, s.scene_cap)
             round_scores[key] = Scored(shown, sc, th, f, *st, null_kind, sc > th)
         passing = [k for k, v in round_scores.items() if v.kept]
         final.update(round_scores)
         if not passing:
             break
-        # Accept the strongest clause of each related class, then look again
-        # with a null that obeys it: what it implies is explained away next round.
-        best: dict[str, object] = {}
-        for key in sorted(passing, key=lambda key: -round_scores[key].score):
-            best.setdefault(round_scores[key].clause.literals[0].related, key)
-        for key in best.values():
-            accepted.extend(pending.pop(key))
+        # Accept the strongest clause, then look again with a null that obeys it:
+        # what it implies (with the geometry) is explained away in the next round.
+        top = max(passing, key=lambda key: (round_scores[key].score, str(round_scores[key].clause)))
+        accepted.extend(pending.pop(top))
         if not s.conditional:
             for key in passing:
                 if key in pending:

@@ -53,6 +53,7 @@ def scatter_objective(enc: Encoding, rng: _random.Random):
         for axis in (0, 1):
             lo, hi = it.dom[axis]
             target = rng.randint(lo, hi)
+            m.add_hint(it.var[axis], target)  # start the search at the targets
             d = m.new_int_var(0, max(hi - target, target - lo), f"t{axis}[{it.box.id}]")
             m.add_abs_equality(d, it.var[axis] - target)
             parts.append(d)

@@ -118,6 +118,7 @@ def plan(
     resolution: float | None = None,
     workers: int = 1,
     style: str = "extreme",
+    effort: float = None,
 ) -> PlanResult:
     """Arrange the movable objects of ``inventory`` so that ``spec`` holds.
 
@@ -131,13 +132,16 @@ def plan(
     reproducible.  ``style`` chooses how arrangements vary: ``"extreme"``
     maximises a random linear function (objects pushed to varied sides),
     ``"scatter"`` stays as close as it can to random target positions.
+    ``effort`` bounds the search for a better arrangement once one is found,
+    in CP-SAT's deterministic seconds (default ``IMPROVE_DETERMINISTIC_TIME``).
     """
     formula = _formula(spec)
     if not isinstance(inventory, Scene):
         inventory = inventory_from_dict(inventory)
     movable = [i for i, o in enumerate(inventory.objects) if not o.fixed]
     return solve_placement(formula, inventory, movable, count=count, seed=seed, time_limit=time_limit,
-                           soft=soft, resolution=resolution, workers=workers, style=style)
+                           soft=soft, resolution=resolution, workers=workers, style=style,
+                           effort=effort)
 
 
 def _formula(spec):
@@ -175,6 +179,7 @@ def solve_placement(
     workers: int = 1,
     roles: Mapping[str, object] | None = None,
     style: str = "extreme",
+    effort: float | None = None,
 ) -> PlanResult:
     """Place ``scene.objects[i]`` for ``i`` in ``movable``; all others stay."""
     _check_args(count, time_limit, workers)
@@ -234,7 +239,8 @@ def solve_placement(
         while True:
             for tot in totals:
                 _set_lower_bound(enc.model, tot, distance)
-            code, solver = _solve(enc.model, seed + 1009 * k, deadline, workers, improve=not (soft and k == 0))
+            code, solver = _solve(enc.model, seed + 1009 * k, deadline, workers, improve=not (soft and k == 0),
+                                  effort=effort)
             if code in (cp_model.OPTIMAL, cp_model.FEASIBLE) or k == 0 or distance == 1:
                 break
             if code == cp_model.INFEASIBLE:
@@ -308,7 +314,7 @@ def _set_lower_bound(model: cp_model.CpModel, var: cp_model.IntVar, lo: int) -> 
     dom[0] = min(lo, dom[len(dom) - 1])
 
 
-def _solve(model, seed: int, deadline: float, workers: int, *, improve: bool):
+def _solve(model, seed: int, deadline: float, workers: int, *, improve: bool, effort: float | None = None):
     """One CP-SAT run; returns (status code, solver)."""
     remaining = deadline - time.monotonic()
     if remaining <= 0:
@@ -319,7 +325,7 @@ def _solve(model, seed: int, deadline: float, workers: int, *, improve: bool):
     p.random_seed = seed % (2**31 - 1)
     p.num_workers = workers
     if improve:
-        p.max_deterministic_time = IMPROVE_DETERMINISTIC_TIME
+        p.max_deterministic_time = IMPROVE_DETERMINISTIC_TIME if effort is None else effort
     code = solver.solve(model)
     if code == cp_model.UNKNOWN and improve and time.monotonic() < deadline:
         # Nothing found within the improvement budget: settle for the first arrangement.
