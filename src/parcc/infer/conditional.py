@@ -67,9 +67,10 @@ class ConditionalSettings:
     planned: int = 4                     # planned null scenes per demonstration
     plan_time: float = 2.0               # seconds per planned null scene at most
     condition_units: bool = True         # condition unit clauses on the other units of the class
-    thresholds: tuple[float, ...] = (2.0, 8.0, 12.0)  # log-LR needed by clause length 1, 2, 3+
-    touch_threshold: float = 3.0         # log-LR needed by "never touches"
-    relation_threshold: float = 5.0      # log-LR needed by a one-literal clause about movable targets
+    thresholds: tuple[float, ...] = (2.0, 6.0, 8.0)   # log-LR needed by clause length 1 (walls), 2, 3+
+    touch_threshold: float = 2.0         # log-LR needed by "never touches" (at least)
+    relation_threshold: float = 4.0      # log-LR needed by a one-literal clause about movable targets (at least)
+    adaptive: bool = True                # raise thresholds to log(number of clauses of the kind)
     scene_cap: float | None = 4.0        # most evidence one demonstration gives (planned null)
     minimal: bool = True
     rounds: int = 10                     # rounds of the conditional null (one clause each)
@@ -206,10 +207,25 @@ def infer_conditional(
     stats = {c: demo_stats(c) for c in cands}
     fixed_classes = {o.cls for d in demos for o in d.objects if o.fixed}
 
+    # The evidence a clause needs grows with the number of clauses of its kind
+    # (a prior that expects about one rule of each kind): log K for K hypotheses.
+    n_mov = len(related)
+    n_fixed = len([t for t in targets if t in fixed_classes])
+    groups = tpl.groups(related, targets)
+    family = {
+        "relation": math.log(max(2, n_mov * (len(targets) - n_fixed) * 8)),
+        "touch": math.log(max(2, n_mov * len(targets))),
+    }
+    for n in range(2, s.max_length + 1):
+        family[n] = math.log(max(2, sum(math.comb(len(g), n) for g in groups.values())))
+
     def threshold(c: Clause) -> float:
-        if len(c) == 1 and c.literals[0].target not in fixed_classes:
-            return s.relation_threshold
-        return s.thresholds[min(len(c), len(s.thresholds)) - 1]
+        if len(c) == 1:
+            if c.literals[0].target in fixed_classes:
+                return s.thresholds[0]
+            return max(s.relation_threshold, family["relation"]) if s.adaptive else s.relation_threshold
+        base = s.thresholds[min(len(c), len(s.thresholds)) - 1]
+        return max(base, family[len(c)]) if s.adaptive else base
 
     # -- 2. unit clauses against uniform random scenes ---------------------------------
     uniform = list(nonspec) if nonspec is not None else sample_rand_demos(demos, s.random, seed)
@@ -271,7 +287,7 @@ def infer_conditional(
             else:
                 f = _conj_fraction(null1, parts)
                 st = _conj_stats(truth, parts, scene_of)
-                th = s.touch_threshold
+                th = max(s.touch_threshold, family["touch"]) if s.adaptive else s.touch_threshold
                 shown = parts[0]
                 v = np.ones(truth.count(shown.literals[0].related), dtype=bool)
                 for p_ in parts:
