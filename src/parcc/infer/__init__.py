@@ -35,6 +35,7 @@ from .truth import ObjectTruth
 __all__ = [
     "infer",
     "InferenceResult",
+    "Preference",
     "ClauseScore",
     "Template",
     "TEMPLATES",
@@ -46,7 +47,7 @@ __all__ = [
 
 #: Candidate clauses a search may consider before it refuses (``--budget``).
 DEFAULT_BUDGET = 20_000_000
-METHODS = ("conditional", "paper")
+METHODS = ("conditional", "paper")  # the first is the default
 
 
 @dataclass(frozen=True)
@@ -59,27 +60,64 @@ class InferenceResult:
     scored: tuple[ClauseScore, ...] = ()     # every candidate, kept or not
     settings: dict[str, Any] = field(default_factory=dict)
     seconds: float = 0.0
+    preferences: tuple["Preference", ...] = ()  # soft rules: most demonstrations, not all
+
+    @property
+    def implied(self) -> tuple[ClauseScore, ...]:
+        """Accepted clauses left out of ``spec`` because the others imply them."""
+        return tuple(s for s in self.scored if s.implied_by)
+
+    def ranked(self, k: int | None = None) -> list[ClauseScore]:
+        """Candidates by confidence, most confident first (``--top K``)."""
+        rows = sorted(self.scored, key=lambda s: (-(s.confidence if s.confidence is not None else (1.0 - s.p)),
+                                                  to_text(s.clause)))
+        return rows if k is None else rows[:k]
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON of ``parcc infer --format json`` (SPEC.md §7)."""
-        from ..logic.nl import describe
-
         return {
             "spec": to_text(self.spec),
-            "clauses": [
-                {
-                    "clause": to_text(s.clause),
-                    "english": describe(s.clause),
-                    "p": s.p,
-                    "f": s.f,
-                    "support": s.support,
-                    "tested": s.tested,
-                }
-                for s in self.clauses
-            ],
+            "clauses": [_row(s) for s in self.clauses],
             "candidates": self.candidates,
             "settings": self.settings,
+            "implied": [
+                {"clause": to_text(s.clause), "implied_by": [to_text(c) for c in s.implied_by]} for s in self.implied
+            ],
+            "preferences": [p.to_dict() for p in self.preferences],
+            "seconds": round(self.seconds, 3),
         }
+
+
+@dataclass(frozen=True)
+class Preference:
+    """A clause most demonstrations follow but some do not: a soft preference."""
+
+    clause: Clause
+    demos: int        # demonstrations that satisfy it
+    of: int           # demonstrations in all
+    score: float
+
+    def to_dict(self) -> dict[str, Any]:
+        from ..logic.nl import describe
+
+        return {"clause": to_text(self.clause), "english": describe(self.clause), "demos": self.demos,
+                "of": self.of, "support": self.demos / self.of, "score": self.score}
+
+
+def _row(s: ClauseScore) -> dict[str, Any]:
+    from ..logic.nl import describe
+
+    d = {
+        "clause": to_text(s.clause),
+        "english": describe(s.clause),
+        "p": s.p,
+        "f": s.f,
+        "support": s.support,
+        "tested": s.tested,
+    }
+    if s.score is not None:
+        d.update(score=s.score, confidence=s.confidence, violating=s.violating, kept=s.kept)
+    return d
 
 
 def _classes(demos: Sequence[Scene]) -> tuple[list[str], list[str]]:
@@ -157,9 +195,9 @@ class _Progress:
 def infer(
     demos: Sequence[Scene],
     *,
-    method: str = "paper",
+    method: str = "conditional",
     template: str | Template = "paper",
-    max_length: int = 2,
+    max_length: int | None = None,
     negation: bool = False,
     nonspec: Sequence[Scene] | None = None,
     random: int = 100,
@@ -172,14 +210,19 @@ def infer(
 ) -> InferenceResult:
     """Infer a specification from demonstrations.
 
+    ``method="conditional"`` (the default, see :mod:`parcc.infer.conditional`)
+    recovers what people meant more faithfully; ``max_length`` defaults to 3.
     ``method="paper"`` is SPEC.md §6 exactly: Algorithm 1 over the template's
-    clauses up to ``max_length`` literals, then Algorithm 2 against ``nonspec``
-    (or ``random`` scenes from SampleRandDemo, seeded by ``seed``).
+    clauses up to ``max_length`` literals (default 2), then Algorithm 2
+    against ``nonspec`` (or ``random`` scenes from SampleRandDemo, seeded by
+    ``seed``).
     """
     t0 = time.perf_counter()
     if method not in METHODS:
         raise UsageError(f"unknown method {method!r}: choose one of {', '.join(METHODS)}")
     demos = list(demos)
+    if max_length is None:
+        max_length = 3 if method == "conditional" else 2
     _check_inputs(demos, nonspec, max_length)
     if not (0 < p_cutoff <= 1):
         raise UsageError(f"the p cut-off must be in (0, 1], got {p_cutoff}")
@@ -239,6 +282,7 @@ def _infer_conditional(demos, tpl, movable, classes, max_length, nonspec, seed, 
     if tpl.negation != s.negation:
         tpl = tpl.with_negation(s.negation)
     spec, scored, diag = infer_conditional(demos, movable, classes, settings=s, template=tpl, seed=seed, nonspec=nonspec)
+    prefs = tuple(Preference(c, n, len(demos), sc) for c, n, sc in diag.get("preferences", ()))
     rows = [
         ClauseScore(x.clause, x.p, x.f, x.satisfied, 0, (x.f,), x.kept, x.score, x.confidence, x.violating, x.implied_by)
         for x in scored
@@ -258,4 +302,4 @@ def _infer_conditional(demos, tpl, movable, classes, max_length, nonspec, seed, 
         "thresholds": list(s.thresholds),
         "p_cutoff": None,
     }
-    return InferenceResult(spec, kept, diag["candidates"], tuple(rows), settings_d, time.perf_counter() - t0)
+    return InferenceResult(spec, kept, diag["candidates"], tuple(rows), settings_d, time.perf_counter() - t0, prefs)

@@ -7,6 +7,7 @@ import json
 
 from ..cli import COMMANDS, _out
 from ..errors import UsageError
+from . import _row
 
 __all__ = ["format_table"]
 
@@ -15,9 +16,11 @@ def _add(p: argparse.ArgumentParser) -> None:
     from . import DEFAULT_BUDGET, METHODS, TEMPLATES
 
     p.add_argument("demos", help="demonstrations: a scenes file (SPEC.md §1), '-' for stdin")
-    p.add_argument("--method", choices=METHODS, default="paper", help="inference method (default: paper)")
+    p.add_argument("--method", choices=METHODS, default=METHODS[0],
+                   help=f"inference method (default: {METHODS[0]}; 'paper' is the published method exactly)")
     p.add_argument("--template", choices=tuple(TEMPLATES), default="paper", help="clause template (default: paper)")
-    p.add_argument("--max-length", type=int, default=2, metavar="N", help="longest clause (default: 2)")
+    p.add_argument("--max-length", type=int, default=None, metavar="N",
+                   help="longest clause (default: 3 for conditional, 2 for paper)")
     p.add_argument("--negation", action="store_true", help="also consider negated literals")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--nonspec", metavar="FILE", help="non-specification scenes to use as R (nothing random)")
@@ -28,6 +31,11 @@ def _add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--budget", type=int, default=DEFAULT_BUDGET, metavar="B",
                    help=f"refuse templates with more candidate clauses than B (default: {DEFAULT_BUDGET:,})")
     p.add_argument("--format", choices=("text", "json"), default="text")
+    p.add_argument("--top", type=int, default=0, metavar="K",
+                   help="also list the K most confident candidate clauses, kept or not, so a person can choose")
+    p.add_argument("--show-implied", action="store_true",
+                   help="list the clauses left out because the others imply them, and why")
+    p.add_argument("-o", "--output", metavar="FILE", help="also write the specification alone to FILE")
 
 
 def format_table(result) -> str:
@@ -36,26 +44,42 @@ def format_table(result) -> str:
     from ..logic.printer import to_text
 
     lines = [to_text(result.spec) if result.spec.clauses else "# no clause passed the intent filter", ""]
-    rows = [("clause", "meaning", "p", "f", "support")]
-    for s in result.clauses:
-        f = "-" if s.f is None else f"{s.f:.3f}"
-        rows.append((to_text(s.clause), describe(s.clause), f"{s.p:.3g}", f, str(s.support)))
-    widths = [max(len(r[i]) for r in rows) for i in range(4)]
-    for r in rows:
-        lines.append("  ".join(r[i].ljust(widths[i]) for i in range(4)) + "  " + r[4])
+    lines += _table(result.clauses, conditional=result.settings.get("method") != "paper")
     lines.append("")
-    lines.append(
-        f"{len(result.clauses)} of {result.candidates} candidate clauses kept "
-        f"(p < {result.settings['p_cutoff']}, R: {result.settings['nonspec']})"
-    )
+    if result.settings.get("method") == "paper":
+        lines.append(
+            f"{len(result.clauses)} of {result.candidates} candidate clauses kept "
+            f"(p < {result.settings['p_cutoff']}, R: {result.settings['nonspec']})"
+        )
+    else:
+        lines.append(
+            f"{len(result.clauses)} clauses from {result.candidates} candidates "
+            f"({len(result.implied)} more implied by these; violation budget "
+            f"{result.settings.get('violation_budget')} demonstration(s))"
+        )
     return "\n".join(lines)
+
+
+def _table(rows_in, *, conditional: bool) -> list[str]:
+    from ..logic.nl import describe
+    from ..logic.printer import to_text
+
+    head = ("clause", "meaning", "confidence" if conditional else "p", "f", "support")
+    rows = [head]
+    for s in rows_in:
+        f = "-" if s.f is None else f"{s.f:.3f}"
+        q = f"{s.confidence:.3f}" if conditional and s.confidence is not None else f"{s.p:.3g}"
+        sup = f"{s.support}" + (f" ({s.violating} break it)" if s.violating else "")
+        rows.append((to_text(s.clause), describe(s.clause), q, f, sup))
+    widths = [max(len(r[i]) for r in rows) for i in range(4)]
+    return ["  ".join(r[i].ljust(widths[i]) for i in range(4)) + "  " + r[4] for r in rows]
 
 
 def _run(args) -> int:
     from ..scene import load_scenes
     from . import infer
 
-    if args.max_length < 1:
+    if args.max_length is not None and args.max_length < 1:
         raise UsageError(f"--max-length must be at least 1, got {args.max_length}")
     if args.nonspec is not None and args.nonspec == args.demos == "-":
         raise UsageError("only one input can be read from standard input ('-')")
@@ -74,11 +98,41 @@ def _run(args) -> int:
         epsilon=args.epsilon,
         budget=args.budget,
     )
+    if args.output:
+        from pathlib import Path
+
+        from ..logic.printer import to_text
+
+        Path(args.output).write_text(to_text(result.spec) + "\n", encoding="utf-8")
     if args.format == "json":
-        _out(json.dumps(result.to_dict(), indent=1))
-    else:
-        _out(format_table(result))
+        d = result.to_dict()
+        if args.top:
+            d["top"] = [_row(s) for s in result.ranked(args.top)]
+        _out(json.dumps(d, indent=1))
+        return 0
+    text = format_table(result)
+    if result.preferences:
+        text += "\n\nsoft preferences (most demonstrations, not all; not part of the specification):"
+        for p in result.preferences:
+            text += f"\n  {p.to_dict()['clause']}  ({p.demos} of {p.of} demonstrations)"
+    if args.show_implied:
+        imp = result.implied
+        text += f"\n\nimplied by the specification ({len(imp)}), left out:"
+        for s in imp:
+            text += f"\n  {to_text_(s.clause)}  <= " + " & ".join(to_text_(c) for c in s.implied_by[:4]) + (
+                " & ..." if len(s.implied_by) > 4 else "")
+    if args.top:
+        text += f"\n\nthe {args.top} most confident candidates:\n" + "\n".join(
+            ("* " if s.kept else "  ") + line for s, line in zip(result.ranked(args.top),
+                                                               _table(result.ranked(args.top), conditional=result.settings.get("method") != "paper")[1:]))
+    _out(text)
     return 0
+
+
+def to_text_(c):
+    from ..logic.printer import to_text
+
+    return to_text(c)
 
 
 COMMANDS["infer"] = (_add, _run, "infer a specification from demonstrations")

@@ -72,6 +72,7 @@ class ConditionalSettings:
     relation_threshold: float = 4.0      # log-LR needed by a one-literal clause about movable targets (at least)
     adaptive: bool = True                # raise thresholds to log(number of clauses of the kind)
     scene_cap: float | None = 4.0        # most evidence one demonstration gives (planned null)
+    scene_floor: float | None = None     # log δ: most one spoilt demonstration costs a rule (off: see docs)
     minimal: bool = True
     rounds: int = 10                     # rounds of the conditional null (one clause each)
     preference: float = 0.75             # share of demonstrations for a soft preference
@@ -143,12 +144,15 @@ def _llr(n_sat: int, n_viol: int, f: float, eta: float, eps: float) -> float:
 
 
 def _scene_capped_llr(v: np.ndarray, scene_of: np.ndarray, n_scenes: int, f: float, eta: float, eps: float,
-                      cap: float | None) -> float:
-    """The log-LR summed per demonstration, each demonstration's share at most ``cap``.
+                      cap: float | None, floor: float | None = None) -> float:
+    """The log-LR summed per demonstration, each demonstration's share within [floor, cap].
 
     Objects of one demonstration are placed together, not independently; the
     cap keeps a demonstration with many objects from counting as many
-    independent witnesses.
+    independent witnesses.  The floor is log δ for a chance δ that a whole
+    demonstration is spoilt (a misplaced object can break a rule for several
+    objects at once, e.g. whatever rested on it): one bad demonstration costs a
+    rule at most that much.
     """
     f = min(max(f, eps), 1.0 - eps)
     sat = np.bincount(scene_of[v], minlength=n_scenes)
@@ -156,6 +160,8 @@ def _scene_capped_llr(v: np.ndarray, scene_of: np.ndarray, n_scenes: int, f: flo
     per = sat * math.log((1.0 - eta) / f) + bad * math.log(eta / (1.0 - f))
     if cap is not None:
         per = np.minimum(per, cap)
+    if floor is not None:
+        per = np.maximum(per, floor)
     return float(per.sum())
 
 
@@ -239,21 +245,25 @@ def infer_conditional(
     # null objects that satisfy the class's units accepted before it.  Only units
     # about fixed targets condition (movable targets are random in the null), and
     # a unit that adds nothing to those before it (a near-copy) is left out.
-    order = sorted(units, key=lambda c: (-_llr(*stats[c][:2], unit_f[c] if unit_f[c] is not None else 1.0,
-                                               s.noise, s.epsilon), str(c)))
+    def unit_score(c: Clause, f: float) -> float:
+        cls = c.literals[0].related
+        return _scene_capped_llr(_object_truth(truth, c), truth.objects(cls)[1], truth.n_scenes, f,
+                                 s.noise, s.epsilon, None, s.scene_floor)
+
+    order = sorted(units, key=lambda c: (-unit_score(c, unit_f[c] if unit_f[c] is not None else 1.0), str(c)))
     accepted_units: set[Clause] = set()
     for c in order:
         cls = c.literals[0].related
         given = [u for u in accepted_units if u.literals[0].related == cls and u.literals[0].target in fixed_classes]
         f = _fraction(null0, c, given=given if s.condition_units else ())
         unit_f[c] = f
-        if f is not None and _llr(*stats[c][:2], f, s.noise, s.epsilon) > threshold(c):
+        if f is not None and unit_score(c, f) > threshold(c):
             accepted_units.add(c)
 
     scored: list[Scored] = []
     for c in units:
         f = unit_f[c]
-        sc = -1e9 if f is None else _llr(*stats[c][:2], f, s.noise, s.epsilon)
+        sc = -1e9 if f is None else unit_score(c, f)
         scored.append(Scored(c, sc, threshold(c), f, *stats[c], "uniform", c in accepted_units))
 
     # -- 3. longer clauses and "never touches", against planned scenes, round by round ---
@@ -261,6 +271,8 @@ def infer_conditional(
 
     accepted: list[Clause] = sorted(accepted_units, key=str)
     rest = [c for c in cands if c not in set(units)]
+    if k > 0:
+        rest = [c for c in rest if not _overfit(c, truth, set(cands), k)]
     touch_free = _touch_free_candidates(truth, related, targets, k) if s.negation else []
     pending: dict[object, tuple[Clause, ...]] = {c: (c,) for c in rest}
     for key in touch_free:
@@ -294,7 +306,7 @@ def infer_conditional(
                     v &= _object_truth(truth, p_)
             cls_ = shown.literals[0].related
             sc = -1e9 if f is None else _scene_capped_llr(
-                v, truth.objects(cls_)[1], truth.n_scenes, f, s.noise, s.epsilon, s.scene_cap)
+                v, truth.objects(cls_)[1], truth.n_scenes, f, s.noise, s.epsilon, s.scene_cap, s.scene_floor)
             round_scores[key] = Scored(shown, sc, th, f, *st, null_kind, sc > th)
         passing = [k for k, v in round_scores.items() if v.kept]
         final.update(round_scores)
@@ -328,7 +340,10 @@ def infer_conditional(
 
         spec, implied = drop_implied(spec, demos)
         scored = [replace(x, implied_by=implied.get(x.clause, ())) for x in scored]
+    prefs = _preferences(truth, null0, tpl.literals(related, targets), set(spec.clauses) | set(implied),
+                         s, threshold) if s.preference < 1 else []
     diag = {
+        "preferences": prefs,
         "violation_budget": k,
         "candidates": len(cands),
         "uniform_null": len(uniform),
@@ -397,3 +412,61 @@ def _conj_stats(truth: ObjectTruth, parts: Sequence[Clause], scene_of) -> tuple[
         scene_of[cls] = truth.objects(cls)[1]
     bad = ~v
     return int(v.sum()), int(bad.sum()), int(np.unique(scene_of[cls][bad]).size)
+
+
+def _overfit(c: Clause, truth: ObjectTruth, candidates: set[Clause], k: int) -> bool:
+    """A literal of ``c`` that only objects of ≤ k demonstrations need, when ``c`` without it is a candidate too.
+
+    Such a literal most likely excuses a misplaced object; the shorter clause,
+    broken by those demonstrations, is the rule.
+    """
+    if len(c) < 2:
+        return False
+    cls = c.literals[0].related
+    scene_of = truth.objects(cls)[1]
+    vecs = [truth.vector(l) for l in c.literals]
+    for i, l in enumerate(c.literals):
+        shorter = Clause(tuple(x for j, x in enumerate(c.literals) if j != i))
+        if shorter not in candidates:
+            continue
+        others = np.zeros_like(vecs[0])
+        for j, v in enumerate(vecs):
+            if j != i:
+                others |= v
+        needs = vecs[i] & ~others
+        if 0 < np.unique(scene_of[needs]).size <= k:
+            return True
+    return False
+
+
+def _preferences(truth: ObjectTruth, null: ObjectTruth, literals, taken: set[Clause], s: ConditionalSettings,
+                 threshold) -> list[tuple[Clause, int, float]]:
+    """One-literal clauses that at least ``s.preference`` of the demonstrations obey, but not all.
+
+    Scored on the demonstrations that obey them, against uniform scattering.
+    """
+    S = truth.n_scenes
+    out = []
+    for lit in literals:
+        if lit.negated:
+            continue
+        c = Clause((lit,))
+        if c in taken:
+            continue
+        v = truth.vector(lit)
+        scene_of = truth.objects(lit.related)[1]
+        has = np.bincount(scene_of, minlength=S) > 0
+        bad = np.bincount(scene_of[~v], minlength=S) > 0
+        ok = int((has & ~bad).sum())
+        n = int(has.sum())
+        if n == 0 or ok == n or ok < s.preference * n:
+            continue
+        f = _fraction(null, c)
+        if f is None:
+            continue
+        keep = np.isin(scene_of, np.flatnonzero(has & ~bad))
+        score = _scene_capped_llr(v[keep], scene_of[keep], S, f, s.noise, s.epsilon, s.scene_cap)
+        if score > threshold(c):
+            out.append((c, ok, score))
+    out.sort(key=lambda x: (-x[2], str(x[0])))
+    return out
