@@ -59,7 +59,7 @@ def test_exact_on_bench_matches_oracle(bench_dir):
     demos, null = load_scenes(d / "demos.json"), load_scenes(d / "nonspec.json")
     cands = oracle.algorithm1(demos, "paper", 2, False)
     kept = oracle.algorithm2(demos, null, cands)
-    r = infer(demos, nonspec=null, max_length=2)
+    r = infer(demos, method="paper", nonspec=null, max_length=2)
     assert r.candidates == len(cands)
     assert {s.clause for s in r.clauses} == set(kept)
     for s in r.clauses:
@@ -103,7 +103,7 @@ def test_fast_equals_plain(problem, template, N, negation):
         negation = False
     want_c = oracle.algorithm1(demos, template, N, negation)
     want_k = oracle.algorithm2(demos, null, want_c)
-    r = infer(demos, nonspec=null, max_length=N, template=template, negation=negation)
+    r = infer(demos, method="paper", nonspec=null, max_length=N, template=template, negation=negation)
     assert r.candidates == len(want_c)
     assert {s.clause for s in r.scored} == set(want_c)
     assert {s.clause for s in r.clauses} == set(want_k)
@@ -117,7 +117,7 @@ def test_inferred_spec_holds_on_every_demonstration(problem, N):
     from parcc import holds
 
     demos, _ = problem
-    r = infer(demos, max_length=N, random=20, seed=1)
+    r = infer(demos, method="paper", max_length=N, random=20, seed=1)
     for d in demos:
         assert holds(r.spec, d)
 
@@ -142,8 +142,9 @@ def test_sample_rand_demo_keeps_fixed_and_stays_inside(bench_dir):
 
 def test_same_seed_same_result(bench_dir):
     demos = load_scenes(bench_dir / "fruit" / "demos.json")
-    a = infer(demos, random=60, seed=7).to_dict()
-    b = infer(demos, random=60, seed=7).to_dict()
+    a = infer(demos, method="paper", random=60, seed=7).to_dict()
+    b = infer(demos, method="paper", random=60, seed=7).to_dict()
+    a.pop("seconds"), b.pop("seconds")
     assert a == b
 
 
@@ -163,9 +164,9 @@ def test_custom_template_only_walls(bench_dir):
     d = bench_dir / "fruit"
     demos, null = load_scenes(d / "demos.json"), load_scenes(d / "nonspec.json")
     walls = Template.named("paper").where(lambda lit: lit.target.startswith("Wall"))
-    r = infer(demos, nonspec=null, template=walls)
+    r = infer(demos, method="paper", nonspec=null, template=walls)
     assert r.clauses and all(l.target.startswith("Wall") for s in r.clauses for l in s.clause.literals)
-    full = infer(demos, nonspec=null)
+    full = infer(demos, method="paper", nonspec=null)
     assert {s.clause for s in r.clauses} == {
         s.clause for s in full.clauses if all(l.target.startswith("Wall") for l in s.clause.literals)
     }
@@ -219,7 +220,7 @@ def test_cli_bad_input_exit_2(tmp_path, run_cli, bench_dir):
 
 def test_text_table(bench_dir, run_cli):
     d = bench_dir / "fruit"
-    code, out, err = run_cli("infer", str(d / "demos.json"), "--nonspec", str(d / "nonspec.json"))
+    code, out, err = run_cli("infer", str(d / "demos.json"), "--method", "paper", "--nonspec", str(d / "nonspec.json"))
     assert code == 0
     lines = out.splitlines()
     assert lines[0] == "DR_E(Apple, WallW)"

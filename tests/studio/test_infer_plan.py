@@ -46,8 +46,9 @@ def test_infer_matches_the_library(client):
     assert [c["clause"] for c in got["clauses"]] == [c["clause"] for c in want["clauses"]]
     assert got["english"] == parcc.describe_lines(parcc.parse(got["spec"]))
     assert got["nonspec_source"]["kind"] == "random"
-    # the learned spec holds on every demonstration
-    assert all(parcc.holds(parcc.parse(got["spec"]), s) for s in scenes_from_json(EXAMPLES))
+    # the learned spec holds on every demonstration, but for at most the violation budget
+    broken = sum(not parcc.holds(parcc.parse(got["spec"]), s) for s in scenes_from_json(EXAMPLES))
+    assert broken <= got["settings"].get("violation_budget", 0)
 
 
 def test_infer_needs_demonstrations_of_the_phase(client):

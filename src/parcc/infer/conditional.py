@@ -66,6 +66,8 @@ class ConditionalSettings:
     conditional: bool = True             # test longer clauses against planned scenes
     planned: int = 4                     # planned null scenes per demonstration
     plan_time: float = 2.0               # seconds per planned null scene at most
+    null_effort: float = 0.05            # CP-SAT deterministic seconds to improve each null scene
+    threads: int = 2                     # planned null scenes solved at once
     condition_units: bool = True         # condition unit clauses on the other units of the class
     thresholds: tuple[float, ...] = (2.0, 6.0, 8.0)   # log-LR needed by clause length 1 (walls), 2, 3+
     touch_threshold: float = 2.0         # log-LR needed by "never touches" (at least)
@@ -165,17 +167,32 @@ def _scene_capped_llr(v: np.ndarray, scene_of: np.ndarray, n_scenes: int, f: flo
     return float(per.sum())
 
 
-def _planned_null(demos: Sequence[Scene], spec: Spec, per_demo: int, seed: int, time_limit: float) -> list[Scene]:
+def _planned_null(demos: Sequence[Scene], spec: Spec, per_demo: int, seed: int, time_limit: float,
+                  effort: float = 0.05, threads: int = 2) -> list[Scene]:
+    """Scattered arrangements of each demonstration's inventory that obey ``spec``.
+
+    The solves are independent, so they run on ``threads`` threads (CP-SAT
+    releases the interpreter while it searches); the order of the result is
+    fixed, so it does not depend on the threads.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
     from ..plan import plan
 
-    out: list[Scene] = []
-    for i, d in enumerate(demos):
-        for j in range(per_demo):
-            r = plan(spec, d, count=1, seed=seed * 100_003 + i * 101 + j, time_limit=time_limit, style="scatter",
-                     effort=0.05)
-            if r.ok:
-                out.extend(r.scenes)
-    return out
+    jobs = [(i, j) for i in range(len(demos)) for j in range(per_demo)]
+
+    def one(job):
+        i, j = job
+        r = plan(spec, demos[i], count=1, seed=seed * 100_003 + i * 101 + j, time_limit=time_limit,
+                 style="scatter", effort=effort)
+        return r.scenes if r.ok else []
+
+    if threads > 1:
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            results = list(pool.map(one, jobs))
+    else:
+        results = [one(j) for j in jobs]
+    return [s for r in results for s in r]
 
 
 def infer_conditional(
@@ -283,7 +300,8 @@ def infer_conditional(
     while pending and rounds < s.rounds:
         rounds += 1
         if s.conditional:
-            planned = _planned_null(demos, Spec(tuple(accepted)), s.planned, seed + rounds, s.plan_time)
+            planned = _planned_null(demos, Spec(tuple(accepted)), s.planned, seed + rounds, s.plan_time,
+                                    s.null_effort, s.threads)
             null1 = ObjectTruth(planned) if planned else null0
         else:
             null1 = null0

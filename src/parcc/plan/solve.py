@@ -324,7 +324,11 @@ def _solve(model, seed: int, deadline: float, workers: int, *, improve: bool, ef
     p.max_time_in_seconds = remaining
     p.random_seed = seed % (2**31 - 1)
     p.num_workers = workers
-    if improve:
+    if improve and effort == 0:
+        # No improvement wanted: the first arrangement found (hints steer it).
+        p.stop_after_first_solution = True
+        improve = False
+    elif improve:
         p.max_deterministic_time = IMPROVE_DETERMINISTIC_TIME if effort is None else effort
     code = solver.solve(model)
     if code == cp_model.UNKNOWN and improve and time.monotonic() < deadline:
