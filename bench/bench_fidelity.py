@@ -38,6 +38,30 @@ METHODS = {
     "paper-N3": dict(method="paper", max_length=3),
     "conditional": dict(method="conditional", max_length=3),
 }
+# The ablation: the conditional method with one ingredient switched off.
+ABLATION = {
+    "-planned-null": dict(conditional=False),       # everything against uniform scattering
+    "-never-touches": dict(negation=False),        # no "A never touches B" hypothesis
+    "-violations": dict(violations=0),             # no violation budget
+    "-adaptive": dict(adaptive=False),             # fixed thresholds, not log(#hypotheses)
+    "-scene-cap": dict(scene_cap=None),            # objects counted as independent witnesses
+    "-unit-conditioning": dict(condition_units=False),
+}
+
+
+def _ablation_methods():
+    from dataclasses import replace
+
+    from parcc.infer.conditional import ConditionalSettings
+
+    out = {}
+    for name, change in ABLATION.items():
+        out["cond" + name] = dict(method="conditional", max_length=3,
+                                  conditional=replace(ConditionalSettings(), **change))
+    return out
+
+
+METHODS.update(_ablation_methods())
 
 
 def bench_dir() -> Path | None:
@@ -89,7 +113,8 @@ def _box_template():
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--methods", default="paper-N2,paper-N3,conditional",
+                    help="comma-separated; 'ablation' adds the conditional method without each ingredient")
     ap.add_argument("--cases", default="")
     ap.add_argument("--split", default="all", choices=("all", "dev", "heldout", "public"))
     ap.add_argument("--inventories", type=int, default=20)
@@ -97,6 +122,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     methods = [m for m in args.methods.split(",") if m]
+    if "ablation" in methods:
+        methods.remove("ablation")
+        methods += ["conditional"] * ("conditional" not in methods) + ["cond" + k for k in ABLATION]
     for m in methods:
         if m not in METHODS:
             sys.exit(f"unknown method {m!r}; known: {', '.join(METHODS)}")

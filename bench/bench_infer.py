@@ -2,7 +2,8 @@
 
 Prints measured numbers only:
 
-1. the public cases at N=3 (template paper), in-process, best of 5 (target < 0.2 s each);
+1. the paper's method on the public cases at N=3 (template paper), in-process, best of 5
+   (target < 0.2 s each), and the default method as a whole process (target < 5 s);
 2. a generated scale case — 12 movable classes of 3–5 objects with random sizes
    1–3, 4 walls, a 40 × 40 table, 40 demonstrations, N=3, template paper,
    k_r=100 — timed as a whole ``parcc infer`` process, start-up and imports
@@ -99,9 +100,19 @@ def main() -> None:
         for case in ("fruit", "kitting", "stacking"):
             demos = load_scenes(bd / case / "demos.json")
             null = load_scenes(bd / case / "nonspec.json")
-            t = best_of(lambda: infer(demos, nonspec=null, max_length=3), 5)
-            r = infer(demos, nonspec=null, max_length=3)
+            t = best_of(lambda: infer(demos, method="paper", nonspec=null, max_length=3), 5)
+            r = infer(demos, method="paper", nonspec=null, max_length=3)
             print(f"  {case:9s} {t * 1000:7.1f} ms   candidates {r.candidates:3d}, kept {len(r.clauses):3d}   target < 200 ms")
+
+    print("== default inference (--method conditional) on the public cases, whole process (target < 5 s)")
+    if bd is not None:
+        for case in ("fruit", "kitting", "stacking"):
+            t = time.perf_counter()
+            out = subprocess.run([sys.executable, "-m", "parcc", "infer", str(bd / case / "demos.json"), "--format", "json"],
+                                 capture_output=True, text=True)
+            dt = time.perf_counter() - t
+            n = len(json.loads(out.stdout)["clauses"]) if out.returncode == 0 else -1
+            print(f"  {case:9s} {dt:6.2f} s   {n} clauses")
 
     print("== scale case: 12 movable classes, 4 walls, 40x40, 40 demos, N=3, paper, k_r=100 (whole process)")
     demos = generated_case(12, 40, seed=1)
@@ -109,7 +120,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "scale.json"
         dump_scenes(demos, path)
-        cmd = [sys.executable, "-m", "parcc", "infer", str(path), "--max-length", "3", "--random", "100", "--format", "json"]
+        cmd = [sys.executable, "-m", "parcc", "infer", str(path), "--method", "paper", "--max-length", "3",
+               "--random", "100", "--format", "json"]
         env = dict(os.environ)
         walls_t = []
         for _ in range(5):
@@ -140,7 +152,8 @@ def main() -> None:
                 continue
             demos = generated_case(n_classes, n_demos, seed=2)
             n_obj = sum(len(d.objects) for d in demos)
-            t = best_of(lambda: infer(demos, max_length=3, random=100, seed=0, budget=10**10), 1 if n_demos == 1000 else 2)
+            t = best_of(lambda: infer(demos, method="paper", max_length=3, random=100, seed=0, budget=10**10),
+                        1 if n_demos == 1000 else 2)
             print(f"  {n_classes:7d} {n_demos:6d} {n_obj:8d} {t:8.3f} {t / n_obj * 1e6:10.1f}")
 
 
