@@ -353,5 +353,6 @@ def test_tolerance_decides_whether_noisy_boxes_touch():
     exact = load_coco(EXAMPLE_COCO, ImportOptions(fixed=frozenset({"shelf"})))
     noisy_ok = load_coco(EXAMPLE_COCO, ImportOptions(fixed=frozenset({"shelf"}), tolerance=4))
     kinds = lambda r: {l.kind for c in r.spec.clauses for l in c.literals}  # noqa: E731
-    assert kinds(infer(exact)) == {"DR"}
-    assert "EC" in kinds(infer(noisy_ok))
+    # The paper's method: its positive literals show the contacts directly.
+    assert kinds(infer(exact, method="paper")) == {"DR"}
+    assert "EC" in kinds(infer(noisy_ok, method="paper"))

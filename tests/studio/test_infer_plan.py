@@ -41,7 +41,8 @@ def test_infer_matches_the_library(client):
     r = client.post(f"/api/sessions/{sid}/infer", json={}, headers=h)
     assert r.status_code == 200, r.text
     got = r.json()
-    want = infer(scenes_from_json(EXAMPLES), seed=0).to_dict()
+    # The studio's default inference is the paper's protocol (config "inference").
+    want = infer(scenes_from_json(EXAMPLES), method="paper", max_length=2, seed=0).to_dict()
     assert got["spec"] == want["spec"] and got["candidates"] == want["candidates"]
     assert [c["clause"] for c in got["clauses"]] == [c["clause"] for c in want["clauses"]]
     assert got["english"] == parcc.describe_lines(parcc.parse(got["spec"]))
@@ -68,7 +69,8 @@ def test_group_b_uses_earlier_training_scenes(client):
     _post_all(client, b, hb, EXAMPLES, phase="demonstration")
     got = client.post(f"/api/sessions/{b}/infer", json={}, headers=hb).json()
     assert got["nonspec_source"] == {"kind": "training", "groups": ["A"], "count": 4}
-    want = infer(scenes_from_json(EXAMPLES), nonspec=scenes_from_json(EXAMPLES[:4])).to_dict()
+    want = infer(scenes_from_json(EXAMPLES), method="paper", max_length=2,
+                 nonspec=scenes_from_json(EXAMPLES[:4])).to_dict()
     assert got["spec"] == want["spec"]
     # Group A itself samples random scenes.
     _post_all(client, a, ha, EXAMPLES, phase="demonstration")
