@@ -334,6 +334,10 @@ def infer_conditional(
         # what it implies (with the geometry) is explained away in the next round.
         top = max(passing, key=lambda key: (round_scores[key].score, str(round_scores[key].clause)))
         accepted.extend(pending.pop(top))
+        if len(passing) == 1 and s.conditional:
+            # Nothing else passed even before this clause explained more away:
+            # another round would only confirm that (and costs a planned null).
+            break
         if not s.conditional:
             for key in passing:
                 if key in pending:
