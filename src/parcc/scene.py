@@ -332,8 +332,8 @@ def scenes_from_json(data: Any, filename: str | None = None, *, require_position
     )
 
 
-def loads_scenes(text: str | bytes, filename: str | None = None, *, require_positions: bool = True) -> list[Scene]:
-    """Parse and validate scene JSON text."""
+def parse_json_text(text: str | bytes, filename: str | None = None) -> Any:
+    """JSON text to data, within the limits of :mod:`parcc.limits`, with located errors."""
     limits.check_text(text, filename)
     if isinstance(text, bytes):
         try:
@@ -342,13 +342,18 @@ def loads_scenes(text: str | bytes, filename: str | None = None, *, require_posi
         except UnicodeDecodeError as e:
             raise _err(f"not valid UTF-8 (byte {e.start})", filename, None) from None
     try:
-        data = json.loads(text)
+        return json.loads(text)
     except json.JSONDecodeError as e:
         raise _err(f"invalid JSON at line {e.lineno}, column {e.colno}: {e.msg}", filename, None) from None
     except RecursionError:
         raise _err("JSON nested too deeply", filename, None) from None
     except ValueError as e:  # e.g. an integer of over 4,300 digits
         raise _err(f"invalid JSON: {str(e).split(':')[0]}", filename, None) from None
+
+
+def loads_scenes(text: str | bytes, filename: str | None = None, *, require_positions: bool = True) -> list[Scene]:
+    """Parse and validate scene JSON text."""
+    data = parse_json_text(text, filename)
     return scenes_from_json(data, filename, require_positions=require_positions)
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from ..errors import SceneError, UsageError
-from ..scene import Box, Scene, read_text
+from ..scene import Box, Scene, parse_json_text, read_text
 
 __all__ = ["inventory_from_dict", "load_inventory", "loads_inventory", "parse_object_arg"]
 
@@ -106,17 +106,7 @@ def inventory_from_dict(data: Any, filename: str | None = None) -> Scene:
 
 def loads_inventory(text: str | bytes, filename: str | None = None) -> Scene:
     """An inventory from JSON text."""
-    if isinstance(text, bytes):
-        try:
-            text = text.decode("utf-8")
-        except UnicodeDecodeError as e:
-            raise _err(f"not valid UTF-8 (byte {e.start})", filename, None) from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise _err(f"invalid JSON at line {e.lineno}, column {e.colno}: {e.msg}", filename, None) from None
-    except RecursionError:
-        raise _err("JSON nested too deeply", filename, None) from None
+    data = parse_json_text(text, filename)
     return inventory_from_dict(data, filename)
 
 
