@@ -437,27 +437,27 @@ def _conj_stats(truth: ObjectTruth, parts: Sequence[Clause], scene_of) -> tuple[
 
 
 def _overfit(c: Clause, truth: ObjectTruth, candidates: set[Clause], k: int) -> bool:
-    """A literal of ``c`` that only objects of ≤ k demonstrations need, when ``c`` without it is a candidate too.
+    """Literals of ``c`` that only objects of ≤ k demonstrations need, over a shorter candidate.
 
-    Such a literal most likely excuses a misplaced object; the shorter clause,
-    broken by those demonstrations, is the rule.
+    When a shorter candidate φ ⊂ c holds on every object that c holds on except
+    for objects of at most k demonstrations, the extra literals most likely
+    excuse misplaced objects: φ, broken by those demonstrations, is the rule.
     """
     if len(c) < 2:
         return False
+    from itertools import combinations as _comb
+
     cls = c.literals[0].related
     scene_of = truth.objects(cls)[1]
-    vecs = [truth.vector(l) for l in c.literals]
-    for i, l in enumerate(c.literals):
-        shorter = Clause(tuple(x for j, x in enumerate(c.literals) if j != i))
-        if shorter not in candidates:
-            continue
-        others = np.zeros_like(vecs[0])
-        for j, v in enumerate(vecs):
-            if j != i:
-                others |= v
-        needs = vecs[i] & ~others
-        if 0 < np.unique(scene_of[needs]).size <= k:
-            return True
+    full = _object_truth(truth, c)
+    for size in range(1, len(c)):
+        for sub in _comb(c.literals, size):
+            phi = Clause(sub)
+            if phi not in candidates:
+                continue
+            needs = full & ~_object_truth(truth, phi)
+            if 0 < np.unique(scene_of[needs]).size <= k:
+                return True
     return False
 
 
