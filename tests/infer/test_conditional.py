@@ -14,6 +14,7 @@ from parcc.logic.ast import Clause, Literal, Spec
 from parcc.logic.printer import to_text
 
 FAST = ConditionalSettings(random=150, planned=2)
+EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[2] / "examples"
 
 
 @pytest.fixture(scope="module")
@@ -125,3 +126,33 @@ def test_cli_json_has_the_spec_shape(bench_dir, run_cli):
     assert len(d["top"]) == 4
     for c in d["clauses"]:
         assert {"clause", "p", "f", "confidence", "support"} <= set(c)
+
+
+def test_bad_settings_are_refused_early(fruit, run_cli, tmp_path):
+    from parcc.errors import UsageError
+
+    with pytest.raises(UsageError, match="seed"):
+        infer(fruit, seed=-1)
+    with pytest.raises(UsageError, match="one related class"):
+        infer(fruit, template="free")
+    for args, msg in [(("--top", "-3"), "--top"), (("-o", str(tmp_path)), "directory"),
+                      (("-o", str(tmp_path / "no" / "x.spec")), "no such directory")]:
+        code, out, err = run_cli("infer", str(EXAMPLES / "fruit" / "demos.json"), *args)
+        assert code == 2 and msg in err and "internal error" not in err
+
+
+def test_a_class_in_one_demonstration_is_not_excused(fruit):
+    # Apples only in demonstration 0: leaving it out must not make every apple literal vacuous.
+    only = [fruit[0]] + [d.with_objects(o for o in d.objects if o.cls != "Apple") for d in fruit[1:]]
+    r = infer(only, conditional=FAST, seed=0)
+    for c in r.spec.clauses:
+        assert holds(c, only[0]), to_text(c)
+
+
+def test_implied_needs_an_inventory_that_holds_the_class(fruit):
+    # Cans only in the two smallest demonstrations: their wall rules must not be "implied" by others.
+    small = sorted(range(len(fruit)), key=lambda i: len(fruit[i].objects))[:2]
+    demos = [d if i in small else d.with_objects(o for o in d.objects if o.cls != "Can") for i, d in enumerate(fruit)]
+    spec = parse("DR_N(Apple, WallS)\nDR_S(Can, WallN)\nDR_N(Can, WallS)")
+    out, why = drop_implied(spec, demos)
+    assert set(out.clauses) == set(spec.clauses)

@@ -175,7 +175,7 @@ def test_custom_template_only_walls(bench_dir):
 def test_budget_refuses_with_count(bench_dir):
     demos = load_scenes(bench_dir / "fruit" / "demos.json")
     with pytest.raises(InferenceError, match=r"allows 32,809,322 candidate clauses.*--budget"):
-        infer(demos, template="free", max_length=4)
+        infer(demos, method="paper", template="free", max_length=4)
     with pytest.raises(InferenceError, match="budget of 100"):
         infer(demos, budget=100)
 

@@ -200,10 +200,10 @@ def infer(
     max_length: int | None = None,
     negation: bool = False,
     nonspec: Sequence[Scene] | None = None,
-    random: int = 100,
+    random: int | None = None,
     seed: int = 0,
     p_cutoff: float = 0.05,
-    epsilon: float = 0.01,
+    epsilon: float | None = None,
     budget: int = DEFAULT_BUDGET,
     progress: bool = True,
     conditional=None,
@@ -214,16 +214,34 @@ def infer(
     recovers what people meant more faithfully; ``max_length`` defaults to 3.
     ``method="paper"`` is SPEC.md §6 exactly: Algorithm 1 over the template's
     clauses up to ``max_length`` literals (default 2), then Algorithm 2
-    against ``nonspec`` (or ``random`` scenes from SampleRandDemo, seeded by
-    ``seed``).
+    against ``nonspec`` (or ``random`` scenes from SampleRandDemo, default
+    100, seeded by ``seed``).  ``p_cutoff`` is the paper's alone; ``random``,
+    ``epsilon`` and ``max_length`` override the conditional method's settings
+    (``conditional=ConditionalSettings(...)``) when given.
     """
     t0 = time.perf_counter()
     if method not in METHODS:
         raise UsageError(f"unknown method {method!r}: choose one of {', '.join(METHODS)}")
     demos = list(demos)
-    if max_length is None:
-        max_length = 3 if method == "conditional" else 2
+    if method == "conditional":
+        from dataclasses import replace as _replace
+
+        from .conditional import ConditionalSettings
+
+        conditional = conditional or ConditionalSettings()
+        changes = {k: v for k, v in (("max_length", max_length), ("random", random), ("epsilon", epsilon))
+                   if v is not None}
+        conditional = _replace(conditional, **changes)
+        max_length, random, epsilon = conditional.max_length, conditional.random, conditional.epsilon
+    else:
+        max_length = 2 if max_length is None else max_length
+        random = 100 if random is None else random
+        epsilon = 0.01 if epsilon is None else epsilon
     _check_inputs(demos, nonspec, max_length)
+    if not isinstance(seed, int) or seed < 0:
+        raise UsageError(f"the seed must be a whole number ≥ 0, got {seed}")
+    if nonspec is None and random < 1:
+        raise UsageError(f"the number of random scenes must be at least 1, got {random}")
     if not (0 < p_cutoff <= 1):
         raise UsageError(f"the p cut-off must be in (0, 1], got {p_cutoff}")
     if not (0 < epsilon <= 1):
@@ -231,9 +249,16 @@ def infer(
     tpl = template if isinstance(template, Template) else Template.named(template, negation=negation)
     if negation and not tpl.negation:
         tpl = tpl.with_negation()
+    if method == "conditional" and tpl.mixes_related and max_length > 1:
+        raise UsageError(
+            f"the conditional method needs a template whose clauses keep to one related class; "
+            f"'{tpl.name}' mixes them: use --method paper, or --template paper, strict or loose"
+        )
 
     movable, classes = _classes(demos)
-    total = tpl.count(movable, classes, max_length)
+    # The conditional method searches without negated literals ("never touches" is one hypothesis).
+    counted = tpl.with_negation(False) if method == "conditional" else tpl
+    total = counted.count(movable, classes, max_length)
     if total > budget:
         raise InferenceError(
             f"the template '{tpl.name}' allows {total:,} candidate clauses of length up to {max_length}, "
@@ -278,11 +303,11 @@ def _infer_conditional(demos, tpl, movable, classes, max_length, nonspec, seed, 
     from .conditional import ConditionalSettings, infer_conditional
 
     s = settings or ConditionalSettings()
-    s = _replace(s, max_length=max_length, negation=tpl.negation or s.negation)
+    s = _replace(s, negation=tpl.negation or s.negation)
     if tpl.negation != s.negation:
         tpl = tpl.with_negation(s.negation)
     spec, scored, diag = infer_conditional(demos, movable, classes, settings=s, template=tpl, seed=seed, nonspec=nonspec)
-    prefs = tuple(Preference(c, n, len(demos), sc) for c, n, sc in diag.get("preferences", ()))
+    prefs = tuple(Preference(c, n, of, sc) for c, n, of, sc in diag.get("preferences", ()))
     rows = [
         ClauseScore(x.clause, x.p, x.f, x.satisfied, 0, (x.f,), x.kept, x.score, x.confidence, x.violating, x.implied_by)
         for x in scored

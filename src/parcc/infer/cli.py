@@ -24,10 +24,11 @@ def _add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--negation", action="store_true", help="also consider negated literals")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--nonspec", metavar="FILE", help="non-specification scenes to use as R (nothing random)")
-    g.add_argument("--random", type=int, default=100, metavar="K", help="sample K random scenes as R (default: 100)")
+    g.add_argument("--random", type=int, default=None, metavar="K",
+                   help="sample K random scenes as R (default: 100 for paper, 300 for conditional)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random scenes (default: 0)")
     p.add_argument("--p-cutoff", type=float, default=0.05, metavar="P", help="keep clauses with p < P (default: 0.05)")
-    p.add_argument("--epsilon", type=float, default=0.01, metavar="E", help="floor of the fraction f (default: 0.01)")
+    p.add_argument("--epsilon", type=float, default=None, metavar="E", help="floor of the fraction f (default: 0.01)")
     p.add_argument("--budget", type=int, default=DEFAULT_BUDGET, metavar="B",
                    help=f"refuse templates with more candidate clauses than B (default: {DEFAULT_BUDGET:,})")
     p.add_argument("--format", choices=("text", "json"), default="text")
@@ -79,6 +80,15 @@ def _run(args) -> int:
     from ..scene import load_scenes
     from . import infer
 
+    if args.top < 0:
+        raise UsageError(f"--top must be at least 0, got {args.top}")
+    if args.output:
+        from pathlib import Path
+
+        out = Path(args.output)
+        if out.is_dir() or not out.parent.is_dir():
+            raise UsageError(f"cannot write the specification to {args.output}: "
+                             + ("it is a directory" if out.is_dir() else "no such directory"))
     if args.max_length is not None and args.max_length < 1:
         raise UsageError(f"--max-length must be at least 1, got {args.max_length}")
     if args.nonspec is not None and args.nonspec == args.demos == "-":
@@ -103,7 +113,10 @@ def _run(args) -> int:
 
         from ..logic.printer import to_text
 
-        Path(args.output).write_text(to_text(result.spec) + "\n", encoding="utf-8")
+        try:
+            Path(args.output).write_text(to_text(result.spec) + "\n", encoding="utf-8")
+        except OSError as e:
+            raise UsageError(f"cannot write the specification to {args.output}: {e.strerror}") from None
     if args.format == "json":
         d = result.to_dict()
         if args.top:

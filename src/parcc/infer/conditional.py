@@ -12,7 +12,8 @@ this anyway?", and weighs evidence per object with a noise model:
 1. **Candidates** (Algorithm 1) from all demonstrations and, with a violation
    budget of k, from every subset that leaves out up to k demonstrations
    (k = 1 from 6 demonstrations on), so a rule broken by one bad
-   demonstration is still found.  Negated literals are included.
+   demonstration is still found.  Negated literals enter only as the
+   "never touches" hypothesis (all four ``!EC_d(A, B)`` at once).
 2. **Unit clauses** against uniform random scenes (SampleRandDemo, as the
    paper), with f conditioned per object on the other accepted unit clauses of
    the same class: an apple's "north of the south wall" is judged among random
@@ -127,7 +128,12 @@ def robust_candidates(
         if not kept:
             continue
         truth = ObjectTruth(kept)
-        for c in search_candidates(truth, groups, max_length, mixes_related=template.mixes_related):
+        # Leaving demonstrations out must not leave a class too few to judge:
+        # with none left, every literal about it would hold vacuously.
+        present = {c for c in related if sum(1 for d in kept if any(o.cls == c for o in d.objects)) >= 2}
+        sub_groups = groups if not left_out else {
+            key: [l for l in lits if l.related in present] for key, lits in groups.items()}
+        for c in search_candidates(truth, sub_groups, max_length, mixes_related=template.mixes_related):
             seen.setdefault(c, None)
     return list(seen)
 
@@ -462,7 +468,7 @@ def _overfit(c: Clause, truth: ObjectTruth, candidates: set[Clause], k: int) -> 
 
 
 def _preferences(truth: ObjectTruth, null: ObjectTruth, literals, taken: set[Clause], s: ConditionalSettings,
-                 threshold) -> list[tuple[Clause, int, float]]:
+                 threshold) -> list[tuple[Clause, int, int, float]]:
     """One-literal clauses that at least ``s.preference`` of the demonstrations obey, but not all.
 
     Scored on the demonstrations that obey them, against uniform scattering.
@@ -489,6 +495,6 @@ def _preferences(truth: ObjectTruth, null: ObjectTruth, literals, taken: set[Cla
         keep = np.isin(scene_of, np.flatnonzero(has & ~bad))
         score = _scene_capped_llr(v[keep], scene_of[keep], S, f, s.noise, s.epsilon, s.scene_cap)
         if score > threshold(c):
-            out.append((c, ok, score))
-    out.sort(key=lambda x: (-x[2], str(x[0])))
+            out.append((c, ok, n, score))
+    out.sort(key=lambda x: (-x[3], str(x[0])))
     return out

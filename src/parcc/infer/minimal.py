@@ -39,7 +39,9 @@ def _converse(c: Clause) -> Clause | None:
 def can_break(rest, c, inventory: Scene, time_limit: float) -> bool | None:
     """Is there an arrangement of ``inventory`` where ``rest`` holds and ``c`` does not?
 
-    None when the solver could not tell within the time limit.
+    True: yes; False: proved not (``rest`` can hold there, but only with ``c``);
+    None: no information (nothing can be arranged, ``rest`` alone cannot hold,
+    ``c`` is constant on this inventory, or time ran out).
     """
     from ortools.sat.python import cp_model
 
@@ -49,23 +51,25 @@ def can_break(rest, c, inventory: Scene, time_limit: float) -> bool | None:
     movable = [i for i, o in enumerate(inventory.objects) if not o.fixed]
     enc = Encoding(inventory, movable, Grid(derive_resolution(inventory, movable)))
     if enc.unfit:
-        return False
+        return None  # no arrangement at all: this inventory tells nothing
     enc.enforce(rest)
     lit = enc.truth(c)
     if isinstance(lit, bool):
-        if lit:
-            return False
-    else:
-        enc.model.add_bool_or([enc.negate(lit)])
+        return True if not lit else None  # constant here (e.g. no object of its class): no information
+    broken = enc.model.new_bool_var("broken")
+    enc.model.add_bool_or([enc.negate(lit)]).only_enforce_if(broken)
+    enc.model.add_hint(broken, 1)
+    enc.model.maximize(broken)
     solver = cp_model.CpSolver()
     solver.parameters.max_time_in_seconds = max(time_limit, 1e-3)
     solver.parameters.num_workers = 1
     code = solver.solve(enc.model)
     if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        return True
-    if code == cp_model.INFEASIBLE:
-        return False
-    return None
+        if solver.value(broken):
+            return True
+        # The rest holds only where c holds too: proof when optimal.
+        return False if code == cp_model.OPTIMAL else None
+    return None  # the rest alone cannot hold here, or time ran out: no information
 
 
 def drop_implied(
@@ -92,7 +96,6 @@ def drop_implied(
             why[c] = (conv,)
             clauses.remove(c)
     # -- semantic, with the solver: longest clauses first -------------------------------------
-    invs = sorted(inventories, key=lambda s: -len(s.objects))[:max_inventories]
     deadline = time.monotonic() + budget
     for c in sorted(list(clauses), key=lambda c: (-len(c), str(c))):
         if time.monotonic() > deadline:
@@ -100,7 +103,11 @@ def drop_implied(
         rest = [o for o in clauses if o != c]
         if not rest:
             continue
-        implied = True
+        # Only inventories that hold the clause's classes can test it.
+        need = c.classes
+        invs = [inv for inv in inventories if need <= {o.cls for o in inv.objects}]
+        invs = sorted(invs, key=lambda s: -len(s.objects))[:max_inventories]
+        implied = bool(invs)
         for inv in invs:
             left = deadline - time.monotonic()
             if left <= 0 or can_break(Spec(tuple(rest)), c, inv, min(time_limit, left)) is not False:
