@@ -11,13 +11,13 @@ breaks φ.  Two cheap tests come first:
 The rest is asked of the solver: Φ' holds and φ is false (at the scene
 level: some object of its class satisfies none of its literals) on each
 inventory (the demonstrations' own objects, re-placed), with a short time
-limit; an arrangement found means φ stays.  A time-out keeps φ too, so
-nothing is ever dropped without proof.
+limit; an arrangement found means φ stays.  A solver limit reached keeps φ too, so
+nothing is ever dropped without proof.  The limits are in deterministic solver
+time and in a number of solves, so the result does not depend on the machine.
 """
 
 from __future__ import annotations
 
-import time
 from typing import Sequence
 
 from ..geometry import OPPOSITE
@@ -61,7 +61,9 @@ def can_break(rest, c, inventory: Scene, time_limit: float) -> bool | None:
     enc.model.add_hint(broken, 1)
     enc.model.maximize(broken)
     solver = cp_model.CpSolver()
-    solver.parameters.max_time_in_seconds = max(time_limit, 1e-3)
+    # Deterministic time, not wall-clock: the same input gives the same answer on any machine.
+    solver.parameters.max_deterministic_time = max(time_limit, 1e-3)
+    solver.parameters.max_time_in_seconds = 30.0
     solver.parameters.num_workers = 1
     code = solver.solve(enc.model)
     if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
@@ -78,7 +80,7 @@ def drop_implied(
     *,
     max_inventories: int = 3,
     time_limit: float = 0.5,
-    budget: float = 3.0,
+    max_solves: int = 60,
 ) -> tuple[Spec, dict[Clause, tuple[Clause, ...]]]:
     """(the specification without implied clauses, {dropped clause: what implies it})."""
     clauses = list(spec.clauses)
@@ -96,9 +98,9 @@ def drop_implied(
             why[c] = (conv,)
             clauses.remove(c)
     # -- semantic, with the solver: longest clauses first -------------------------------------
-    deadline = time.monotonic() + budget
+    solves = 0
     for c in sorted(list(clauses), key=lambda c: (-len(c), str(c))):
-        if time.monotonic() > deadline:
+        if solves >= max_solves:
             break
         rest = [o for o in clauses if o != c]
         if not rest:
@@ -109,11 +111,15 @@ def drop_implied(
         invs = sorted(invs, key=lambda s: -len(s.objects))[:max_inventories]
         implied = bool(invs)
         for inv in invs:
-            left = deadline - time.monotonic()
-            if left <= 0 or can_break(Spec(tuple(rest)), c, inv, min(time_limit, left)) is not False:
+            solves += 1
+            if solves > max_solves or can_break(Spec(tuple(rest)), c, inv, time_limit) is not False:
                 implied = False
                 break
         if implied:
             why[c] = tuple(rest)
             clauses.remove(c)
-    return Spec(tuple(clauses)), why
+    final = tuple(clauses)
+    kept = set(final)
+    # Name reasons that are in the printed specification.
+    why = {c: (r if all(x in kept for x in r) else final) for c, r in why.items()}
+    return Spec(final), why
