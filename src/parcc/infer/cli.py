@@ -108,6 +108,10 @@ def _run(args) -> int:
         epsilon=args.epsilon,
         budget=args.budget,
     )
+    import sys
+
+    for note in result.settings.get("notes") or ():
+        print(f"parcc: note: {note}", file=sys.stderr)
     if args.output:
         from pathlib import Path
 

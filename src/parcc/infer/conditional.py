@@ -301,6 +301,7 @@ def infer_conditional(
     for key in touch_free:
         pending[key] = tuple(Clause((Literal("EC", d, key[0], key[1], True),)) for d in "NSEW")
     final: dict[object, Scored] = {}
+    notes: list[str] = []
     rounds = 0
     null_kind = "planned" if s.conditional else "uniform"
     while pending and rounds < s.rounds:
@@ -308,6 +309,11 @@ def infer_conditional(
         if s.conditional:
             planned = _planned_null(demos, Spec(tuple(accepted)), s.planned, seed + rounds, s.plan_time,
                                     s.null_effort, s.threads)
+            expected = len(demos) * s.planned
+            if len(planned) < expected:
+                notes.append(f"round {rounds}: {expected - len(planned)} of {expected} null scenes could not be planned")
+            if not planned:
+                notes.append(f"round {rounds}: judged against uniform scattering instead")
             null1 = ObjectTruth(planned) if planned else null0
         else:
             null1 = null0
@@ -370,7 +376,10 @@ def infer_conditional(
         scored = [replace(x, implied_by=implied.get(x.clause, ())) for x in scored]
     prefs = _preferences(truth, null0, tpl.literals(related, targets), set(spec.clauses) | set(implied),
                          s, threshold) if s.preference < 1 else []
+    if pending and rounds >= s.rounds:
+        notes.append(f"stopped after {rounds} rounds with clauses left to judge (ConditionalSettings.rounds)")
     diag = {
+        "notes": notes,
         "preferences": prefs,
         "violation_budget": k,
         "candidates": len(cands),
