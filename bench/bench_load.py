@@ -17,12 +17,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import signal
-import socket
 import sqlite3
 import statistics
-import subprocess
 import sys
 import tempfile
 import threading
@@ -32,57 +28,9 @@ from pathlib import Path
 import httpx
 
 from parcc.scene import Scene
+from parcc.studio.process import ServerProcess
 
 ADMIN = "bench-admin-token-0123456789abcdef"
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-class Server:
-    def __init__(self, db: Path) -> None:
-        self.db, self.port, self.proc = db, free_port(), None
-
-    @property
-    def url(self) -> str:
-        return f"http://127.0.0.1:{self.port}"
-
-    def start(self, timeout: float = 30) -> float:
-        """Start and wait until it answers; returns the start-up time."""
-        t0 = time.perf_counter()
-        env = dict(os.environ, PARCC_ADMIN_TOKEN=ADMIN)
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "parcc", "serve", "--port", str(self.port), "--db", str(self.db)],
-            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-        )
-        while time.perf_counter() - t0 < timeout:
-            if self.proc.poll() is not None:
-                raise SystemExit(f"server exited: {self.proc.stderr.read().decode()}")
-            try:
-                if httpx.get(self.url + "/api/config", timeout=1).status_code == 200:
-                    return time.perf_counter() - t0
-            except httpx.HTTPError:
-                time.sleep(0.05)
-        raise SystemExit("server did not start")
-
-    def kill(self) -> None:
-        os.kill(self.proc.pid, signal.SIGKILL)
-        self.proc.wait(10)
-        self.proc.stderr.close()
-
-    def stop(self) -> None:
-        if self.proc and self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(10)
-        if self.proc and self.proc.stderr and not self.proc.stderr.closed:
-            self.proc.stderr.close()
 
 
 def demo_scene(client: int, k: int) -> dict:
@@ -210,8 +158,8 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         # -- load --------------------------------------------------------------------
         db = Path(tmp) / "load.db"
-        srv = Server(db)
-        startup = srv.start()
+        srv = ServerProcess(db, ADMIN)
+        startup = srv.start().startup_seconds
         try:
             load = Load(srv.url, args.clients, args.demos)
             wall = load.run(deadline=args.deadline)
@@ -230,7 +178,7 @@ def main() -> int:
 
         # -- crash ---------------------------------------------------------------------
         db = Path(tmp) / "crash.db"
-        srv = Server(db)
+        srv = ServerProcess(db, ADMIN)
         srv.start()
         try:
             load = Load(srv.url, args.clients, args.demos)
@@ -238,7 +186,7 @@ def main() -> int:
             killed_at: list[float] = []
             wall = load.run(kill_after=kill_after, on_kill=lambda: (srv.kill(), killed_at.append(len(load.acked))), deadline=args.deadline)
             acked_at_kill = len(load.acked)
-            restart = srv.start()
+            restart = srv.start().startup_seconds
             v = verify(srv.url, db, load)
             # The restarted server takes writes again.
             ok_after = httpx.post(srv.url + "/api/sessions", json={}, timeout=10).status_code == 201

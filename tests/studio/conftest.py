@@ -3,17 +3,14 @@
 from __future__ import annotations
 
 import json
-import os
-import socket
-import subprocess
-import sys
-import time
 import urllib.request
 from pathlib import Path
 
 import warnings
 
 import pytest
+
+from parcc.studio.process import ServerProcess
 
 with warnings.catch_warnings():
     # Starlette's TestClient warns about httpx on import; it works, and the
@@ -61,57 +58,11 @@ def new_session(client, mode: str = "everyday"):
     return d["id"], {"Authorization": f"Bearer {d['token']}"}, d
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-class Server:
-    """``parcc serve`` in a child process (so that it can be SIGKILLed)."""
+class Server(ServerProcess):
+    """``parcc serve`` in a child process (so that it can be SIGKILLed), with the tests' admin token."""
 
     def __init__(self, db: Path, config: Path | None = None) -> None:
-        self.db, self.config = db, config
-        self.port = free_port()
-        self.proc: subprocess.Popen | None = None
-
-    @property
-    def url(self) -> str:
-        return f"http://127.0.0.1:{self.port}"
-
-    def start(self) -> "Server":
-        cmd = [sys.executable, "-m", "parcc", "serve", "--port", str(self.port), "--db", str(self.db)]
-        if self.config:
-            cmd += ["--config", str(self.config)]
-        env = dict(os.environ, PARCC_ADMIN_TOKEN=ADMIN)
-        self.proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        deadline = time.monotonic() + 20
-        while time.monotonic() < deadline:
-            if self.proc.poll() is not None:
-                raise RuntimeError(f"server exited: {self.proc.stderr.read().decode()}")
-            try:
-                with urllib.request.urlopen(self.url + "/api/config", timeout=1) as r:
-                    if r.status == 200:
-                        return self
-            except OSError:
-                time.sleep(0.05)
-        raise RuntimeError("server did not start in 20 s")
-
-    def kill(self) -> None:
-        if self.proc and self.proc.poll() is None:
-            self.proc.kill()  # SIGKILL: no shutdown handlers run
-            self.proc.wait(10)
-
-    def stop(self) -> None:
-        if self.proc and self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(10)
-        if self.proc and self.proc.stderr:
-            self.proc.stderr.close()
+        super().__init__(db, ADMIN, config)
 
 
 @pytest.fixture

@@ -7,6 +7,7 @@ import json
 
 from ..cli import COMMANDS, _out
 from ..errors import UsageError
+from ..logic.printer import to_text
 from . import _row
 
 __all__ = ["format_table"]
@@ -41,8 +42,6 @@ def _add(p: argparse.ArgumentParser) -> None:
 
 def format_table(result) -> str:
     """The text report: the specification, then one row per clause."""
-    from ..logic.nl import describe
-    from ..logic.printer import to_text
 
     lines = [to_text(result.spec) if result.spec.clauses else "# no clause passed the intent filter", ""]
     lines += _table(result.clauses, conditional=result.settings.get("method") != "paper")
@@ -63,7 +62,6 @@ def format_table(result) -> str:
 
 def _table(rows_in, *, conditional: bool) -> list[str]:
     from ..logic.nl import describe
-    from ..logic.printer import to_text
 
     head = ("clause", "meaning", "confidence" if conditional else "p", "f", "support")
     rows = [head]
@@ -115,8 +113,6 @@ def _run(args) -> int:
     if args.output:
         from pathlib import Path
 
-        from ..logic.printer import to_text
-
         try:
             Path(args.output).write_text(to_text(result.spec) + "\n", encoding="utf-8")
         except OSError as e:
@@ -136,7 +132,7 @@ def _run(args) -> int:
         imp = result.implied
         text += f"\n\nimplied by the specification ({len(imp)}), left out:"
         for s in imp:
-            text += f"\n  {to_text_(s.clause)}  <= " + " & ".join(to_text_(c) for c in s.implied_by[:4]) + (
+            text += f"\n  {to_text(s.clause)}  <= " + " & ".join(to_text(c) for c in s.implied_by[:4]) + (
                 " & ..." if len(s.implied_by) > 4 else "")
     if args.top:
         text += f"\n\nthe {args.top} most confident candidates:\n" + "\n".join(
@@ -144,12 +140,6 @@ def _run(args) -> int:
                                                                _table(result.ranked(args.top), conditional=result.settings.get("method") != "paper")[1:]))
     _out(text)
     return 0
-
-
-def to_text_(c):
-    from ..logic.printer import to_text
-
-    return to_text(c)
 
 
 COMMANDS["infer"] = (_add, _run, "infer a specification from demonstrations")

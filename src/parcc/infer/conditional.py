@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from itertools import combinations
 from typing import Any, Sequence
 
@@ -144,11 +144,6 @@ def _object_truth(truth: ObjectTruth, c: Clause) -> np.ndarray:
     for l in lits[1:]:
         v = v | truth.vector(l)
     return v
-
-
-def _llr(n_sat: int, n_viol: int, f: float, eta: float, eps: float) -> float:
-    f = min(max(f, eps), 1.0 - eps)
-    return n_sat * math.log((1.0 - eta) / f) + n_viol * math.log(eta / (1.0 - f))
 
 
 def _scene_capped_llr(v: np.ndarray, scene_of: np.ndarray, n_scenes: int, f: float, eta: float, eps: float,

@@ -164,7 +164,7 @@ def _strip_tail(text: str) -> str:
 
 
 def _error(text: str, e, filename: str | None) -> ParseError:
-    from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedToken
+    from lark.exceptions import UnexpectedCharacters, UnexpectedToken
 
     if isinstance(e, UnexpectedToken) and e.token.type != "$END":
         line, col, pos = e.line, e.column, e.token.start_pos
