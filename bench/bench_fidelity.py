@@ -46,6 +46,8 @@ ABLATION = {
     "-adaptive": dict(adaptive=False),             # fixed thresholds, not log(#hypotheses)
     "-scene-cap": dict(scene_cap=None),            # objects counted as independent witnesses
     "-unit-conditioning": dict(condition_units=False),
+    "-together": dict(together=False),             # one clause per round only
+    "-recheck": dict(recheck=False),               # no backward re-check
 }
 
 
@@ -62,6 +64,25 @@ def _ablation_methods():
 
 
 METHODS.update(_ablation_methods())
+
+
+def _override(text: str) -> None:
+    from dataclasses import fields, replace
+
+    from parcc.infer.conditional import ConditionalSettings
+
+    types = {f.name: f.type for f in fields(ConditionalSettings)}
+    change = {}
+    for item in text.split(","):
+        k, _, v = item.partition("=")
+        if k not in types:
+            sys.exit(f"--set: unknown setting {k!r}; known: {', '.join(types)}")
+        t = str(types[k])
+        change[k] = (v.lower() in ("1", "true", "yes")) if t == "bool" else (
+            None if v.lower() == "none" else int(v) if t.startswith("int") else float(v))
+    for m, kw in METHODS.items():
+        if kw["method"] == "conditional":
+            kw["conditional"] = replace(kw.get("conditional", ConditionalSettings()), **change)
 
 
 def bench_dir() -> Path | None:
@@ -120,6 +141,8 @@ def main() -> None:
     ap.add_argument("--inventories", type=int, default=20)
     ap.add_argument("--corrupt", action="store_true")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--set", default="", metavar="K=V,...",
+                    help="override ConditionalSettings fields for every conditional method, e.g. planned=3")
     args = ap.parse_args()
     methods = [m for m in args.methods.split(",") if m]
     if "ablation" in methods:
@@ -128,6 +151,8 @@ def main() -> None:
     for m in methods:
         if m not in METHODS:
             sys.exit(f"unknown method {m!r}; known: {', '.join(METHODS)}")
+    if args.set:
+        _override(args.set)
     cases = load_cases(args.split)
     if args.cases:
         keep = set(args.cases.split(","))

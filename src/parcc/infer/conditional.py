@@ -19,11 +19,17 @@ this anyway?", and weighs evidence per object with a noise model:
    the same class: an apple's "north of the south wall" is judged among random
    apples that already satisfy its other wall rules.
 3. **Longer clauses and negated ones** against a *conditional null*: scenes
-   planned (CP-SAT, random objectives) to satisfy the rules accepted in step 2
+   planned (CP-SAT, random objectives) to satisfy the rules accepted so far
    on the demonstrations' inventories, so packed and physically plausible.
    Anything those rules and the geometry already imply holds there too and is
    explained away; "never touches" becomes testable because planned scenes do
-   touch.
+   touch.  Round by round: the strongest passing clause is accepted (rules
+   about the box first: the environment is more often the cause than the
+   consequence), with every passing clause that shares no movable class with
+   a stronger one; clauses that fail are out for good (more rules only explain
+   more away, and another try would only give chance another chance).
+   Backward: a clause accepted before another rule about its class is judged
+   again against a null without it, and dropped if that rule explains it away.
 4. **Score**: with n objects satisfying the clause and v violating it, the log
    likelihood ratio ``n·log((1-η)/f) + v·log(η/(1-f))`` of "rule, obeyed
    except for noise η" against "no rule, satisfied by chance f"; a clause is
@@ -65,19 +71,23 @@ class ConditionalSettings:
     epsilon: float = 0.01
     random: int = 300                    # uniform null scenes for unit clauses
     conditional: bool = True             # test longer clauses against planned scenes
-    planned: int = 4                     # planned null scenes per demonstration
+    planned: int = 3                     # planned null scenes per demonstration
     plan_time: float = 2.0               # seconds per planned null scene at most
     null_effort: float = 0.05            # CP-SAT deterministic seconds to improve each null scene
     threads: int = 2                     # planned null scenes solved at once
     condition_units: bool = True         # condition unit clauses on the other units of the class
     thresholds: tuple[float, ...] = (2.0, 6.0, 8.0)   # log-LR needed by clause length 1 (walls), 2, 3+
-    touch_threshold: float = 2.0         # log-LR needed by "never touches" (at least)
+    touch_threshold: float = 2.0         # log-LR needed by "never touches" another class (at least)
+    wall_touch_threshold: float = 4.0    # ... and by "never touches" one wall (see docs/fidelity.md)
     relation_threshold: float = 4.0      # log-LR needed by a one-literal clause about movable targets (at least)
     adaptive: bool = True                # raise thresholds to log(number of clauses of the kind)
     scene_cap: float | None = 4.0        # most evidence one demonstration gives (planned null)
     scene_floor: float | None = None     # log δ: most one spoilt demonstration costs a rule (off: see docs)
     minimal: bool = True
-    rounds: int = 10                     # rounds of the conditional null (one clause each)
+    rounds: int = 10                     # rounds of the conditional null
+    together: bool = True                # accept passing clauses about unrelated classes in one round
+    grounded_first: bool = True          # accept rules about the box before rules among objects
+    recheck: bool = True                 # judge again a clause accepted before another about its class
     preference: float = 0.75             # share of demonstrations for a soft preference
 
 
@@ -297,7 +307,12 @@ def infer_conditional(
         pending[key] = tuple(Clause((Literal("EC", d, key[0], key[1], True),)) for d in "NSEW")
     final: dict[object, Scored] = {}
     notes: list[str] = []
-    rounds = 0
+    rounds = rechecks = 0
+    history: list[tuple[int, object]] = []   # (round, key) in the order accepted
+
+    def _parts(key) -> tuple[Clause, ...]:
+        return (key,) if isinstance(key, Clause) else tuple(
+            Clause((Literal("EC", d, key[0], key[1], True),)) for d in "NSEW")
     null_kind = "planned" if s.conditional else "uniform"
     while pending and rounds < s.rounds:
         rounds += 1
@@ -314,22 +329,17 @@ def infer_conditional(
             null1 = null0
         round_scores: dict[object, Scored] = {}
         for key, parts in pending.items():
-            c = parts[0] if len(parts) == 1 else None
-            if c is not None:
-                f = _fraction(null1, c)
-                st = stats[c]
-                th = threshold(c)
-                shown = c
-                v = _object_truth(truth, c)
-            else:
-                f = _conj_fraction(null1, parts)
-                st = _conj_stats(truth, parts, scene_of)
-                th = max(s.touch_threshold, family["touch"]) if s.adaptive else s.touch_threshold
-                shown = parts[0]
-                v = np.ones(truth.count(shown.literals[0].related), dtype=bool)
-                for p_ in parts:
-                    v &= _object_truth(truth, p_)
+            shown = parts[0]
             cls_ = shown.literals[0].related
+            v = _conj_truth(truth, parts)
+            nv = _conj_truth(null1, parts) if null1.count(cls_) else None
+            f = None if nv is None else float(nv.mean())
+            if len(parts) == 1:
+                st, th = stats[shown], threshold(shown)
+            else:
+                st = _conj_stats(truth, parts, scene_of)
+                base = s.wall_touch_threshold if key[1] in fixed_classes else s.touch_threshold
+                th = max(base, family["touch"]) if s.adaptive else base
             sc = -1e9 if f is None else _scene_capped_llr(
                 v, truth.objects(cls_)[1], truth.n_scenes, f, s.noise, s.epsilon, s.scene_cap, s.scene_floor)
             round_scores[key] = Scored(shown, sc, th, f, *st, null_kind, sc > th)
@@ -339,21 +349,66 @@ def infer_conditional(
             break
         # Accept the strongest clause, then look again with a null that obeys it:
         # what it implies (with the geometry) is explained away in the next round.
-        top = max(passing, key=lambda key: (round_scores[key].score, str(round_scores[key].clause)))
-        accepted.extend(pending.pop(top))
-        if len(passing) == 1 and s.conditional:
-            # Nothing else passed even before this clause explained more away:
-            # another round would only confirm that (and costs a planned null).
-            break
+        # Passing clauses that share no movable class with any stronger passing
+        # one are accepted in the same round: nothing stronger could explain them away.
+        order = sorted(passing, key=lambda key: (
+            -(s.grounded_first and _grounded(key, fixed_classes)), -round_scores[key].score, str(round_scores[key].clause)))
+        taken = [order[0]]
+        if s.together and s.conditional:
+            for i, key in enumerate(order[1:], 1):
+                mine = _movable_classes(round_scores[key].clause, fixed_classes)
+                if all(not (mine & _movable_classes(round_scores[o].clause, fixed_classes)) for o in order[:i]):
+                    taken.append(key)
+        for key in taken:
+            accepted.extend(pending.pop(key))
+            history.append((rounds, key))
+        # A clause that failed stays out: more accepted rules only explain more away,
+        # and judging it again each round would give chance more tries.
+        pending = {key: parts for key, parts in pending.items() if round_scores[key].kept}
         if not s.conditional:
             for key in passing:
                 if key in pending:
                     accepted.extend(pending.pop(key))
             break
+        if len(taken) == len(passing):
+            # Nothing else passed even before these clauses explained more away:
+            # another round would only confirm that (and costs a planned null).
+            break
+    # -- 3b. backward: a clause accepted before another rule about its class may be
+    # explained away by it (crates that rest on the floor or on a crate, planned from
+    # random targets, end up in stacks): judge it again against a null without it.
+    if s.conditional and s.recheck:
+        for i, (r_, key) in enumerate(history):
+            parts = _parts(key)
+            cls_ = parts[0].literals[0].related
+            # Only a positive rule accepted later can explain it away ("never touches"
+            # rules constrain too little to).
+            if not any(isinstance(k2, Clause) and k2.literals[0].related == cls_
+                       for r2, k2 in history[i + 1:] if r2 > r_):
+                continue
+            if not all(p in accepted for p in parts):
+                continue
+            rest = [c for c in accepted if c not in parts]
+            planned = _planned_null(demos, Spec(tuple(rest)), s.planned, seed + 1000 + i, s.plan_time,
+                                    s.null_effort, s.threads)
+            if not planned:
+                continue
+            null2 = ObjectTruth(planned)
+            if not null2.count(cls_):
+                continue
+            v = _conj_truth(truth, parts)
+            f = float(_conj_truth(null2, parts).mean())
+            sc = _scene_capped_llr(v, truth.objects(cls_)[1], truth.n_scenes, f, s.noise, s.epsilon,
+                                   s.scene_cap, s.scene_floor)
+            old = final[key]
+            final[key] = replace(old, score=sc, f=f, kept=sc > old.threshold, null="planned, re-checked")
+            rechecks += 1
+            if sc <= old.threshold:
+                accepted = rest
+                notes.append(f"re-check: {_text(old.clause)} is explained away by the rules accepted after it")
     accepted_set = set(accepted)
     for key, x in final.items():
-        parts = (key,) if isinstance(key, Clause) else pending.get(key) or tuple(
-            Clause((Literal("EC", d, key[0], key[1], True),)) for d in "NSEW")
+        parts = _parts(key)
         kept = all(p in accepted_set for p in parts)
         if isinstance(key, Clause):
             scored.append(replace(x, kept=kept))
@@ -380,6 +435,7 @@ def infer_conditional(
         "candidates": len(cands),
         "uniform_null": len(uniform),
         "rounds": rounds,
+        "rechecks": rechecks,
         "seconds": {"candidates": round(t_cand - t0, 3), "scoring": round(t_score - t_cand, 3),
                     "minimal": round(time.perf_counter() - t_score, 3)},
         "implied": implied,
@@ -424,22 +480,32 @@ def _touch_free_candidates(truth: ObjectTruth, related, targets, k: int) -> list
     return out
 
 
-def _conj_fraction(null: ObjectTruth, parts: Sequence[Clause]) -> float | None:
-    cls = parts[0].literals[0].related
-    n = null.count(cls)
-    if n == 0:
-        return None
-    v = np.ones(n, dtype=bool)
-    for p in parts:
-        v &= _object_truth(null, p)
-    return float(v.sum()) / n
+def _grounded(key, fixed: set[str]) -> bool:
+    """A positive clause with a literal about the environment (a fixed target)."""
+    return isinstance(key, Clause) and any(l.target in fixed for l in key.literals)
+
+
+def _movable_classes(c: Clause, fixed: set[str]) -> set[str]:
+    return {x for x in c.classes if x not in fixed}
+
+
+def _text(c: Clause) -> str:
+    from ..logic.printer import to_text
+
+    return to_text(c)
+
+
+def _conj_truth(truth: ObjectTruth, parts: Sequence[Clause]) -> np.ndarray:
+    """Per object of the clauses' class: does it satisfy every one of ``parts``?"""
+    v = _object_truth(truth, parts[0])
+    for p in parts[1:]:
+        v = v & _object_truth(truth, p)
+    return v
 
 
 def _conj_stats(truth: ObjectTruth, parts: Sequence[Clause], scene_of) -> tuple[int, int, int]:
     cls = parts[0].literals[0].related
-    v = np.ones(truth.count(cls), dtype=bool)
-    for p in parts:
-        v &= _object_truth(truth, p)
+    v = _conj_truth(truth, parts)
     if cls not in scene_of:
         scene_of[cls] = truth.objects(cls)[1]
     bad = ~v

@@ -65,6 +65,8 @@ def can_break(rest, c, inventory: Scene, time_limit: float) -> bool | None:
     solver.parameters.max_deterministic_time = max(time_limit, 1e-3)
     solver.parameters.max_time_in_seconds = 30.0
     solver.parameters.num_workers = 1
+    # These models are small; presolve costs more than it saves (about half the time).
+    solver.parameters.cp_model_presolve = False
     code = solver.solve(enc.model)
     if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         if solver.value(broken):
@@ -81,6 +83,7 @@ def drop_implied(
     max_inventories: int = 3,
     time_limit: float = 0.5,
     max_solves: int = 60,
+    threads: int = 2,
 ) -> tuple[Spec, dict[Clause, tuple[Clause, ...]]]:
     """(the specification without implied clauses, {dropped clause: what implies it})."""
     clauses = list(spec.clauses)
@@ -98,26 +101,35 @@ def drop_implied(
             why[c] = (conv,)
             clauses.remove(c)
     # -- semantic, with the solver: longest clauses first -------------------------------------
+    # The inventories of one clause are solved at once (``threads``); every answer is
+    # deterministic, so the result does not depend on which finishes first.
+    from concurrent.futures import ThreadPoolExecutor
+
     solves = 0
-    for c in sorted(list(clauses), key=lambda c: (-len(c), str(c))):
-        if solves >= max_solves:
-            break
-        rest = [o for o in clauses if o != c]
-        if not rest:
-            continue
-        # Only inventories that hold the clause's classes can test it.
-        need = c.classes
-        invs = [inv for inv in inventories if need <= {o.cls for o in inv.objects}]
-        invs = sorted(invs, key=lambda s: -len(s.objects))[:max_inventories]
-        implied = bool(invs)
-        for inv in invs:
-            solves += 1
-            if solves > max_solves or can_break(Spec(tuple(rest)), c, inv, time_limit) is not False:
-                implied = False
-                break
-        if implied:
-            why[c] = tuple(rest)
-            clauses.remove(c)
+    with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
+        for c in sorted(list(clauses), key=lambda c: (-len(c), str(c))):
+            rest = [o for o in clauses if o != c]
+            if not rest:
+                continue
+            # Only inventories that hold the clause's classes can test it.
+            need = c.classes
+            invs = [inv for inv in inventories if need <= {o.cls for o in inv.objects}]
+            invs = sorted(invs, key=lambda s: -len(s.objects))[:max_inventories]
+            if not invs or solves + len(invs) > max_solves:
+                continue
+            solves += len(invs)
+            rest_spec = Spec(tuple(rest))
+            jobs = [pool.submit(can_break, rest_spec, c, inv, time_limit) for inv in invs]
+            implied = True
+            for job in jobs:
+                if job.result() is not False:
+                    implied = False
+                    break
+            for job in jobs:
+                job.cancel()
+            if implied:
+                why[c] = tuple(rest)
+                clauses.remove(c)
     final = tuple(clauses)
     kept = set(final)
     # Name reasons that are in the printed specification.
