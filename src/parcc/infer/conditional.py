@@ -381,9 +381,13 @@ def infer_conditional(
         for i, (r_, key) in enumerate(history):
             parts = _parts(key)
             cls_ = parts[0].literals[0].related
-            # Only a positive rule accepted later can explain it away ("never touches"
-            # rules constrain too little to).
+            # Only a positive rule accepted later, about the same objects and one of the
+            # same targets, is taken to explain it away ("never touches" rules constrain
+            # too little to; rules about other targets are judged against a null that
+            # holds this clause, and implication is the minimal output's job).
+            aims = {l.target for l in parts[0].literals}
             if not any(isinstance(k2, Clause) and k2.literals[0].related == cls_
+                       and aims & {l.target for l in k2.literals}
                        for r2, k2 in history[i + 1:] if r2 > r_):
                 continue
             if not all(p in accepted for p in parts):
