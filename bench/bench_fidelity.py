@@ -47,6 +47,7 @@ ABLATION = {
     "-scene-cap": dict(scene_cap=None),            # objects counted as independent witnesses
     "-unit-conditioning": dict(condition_units=False),
     "-together": dict(together=False),             # one clause per round only
+    "-grounded-first": dict(grounded_first=False), # strongest clause first, whatever it is about
     "-recheck": dict(recheck=False),               # no backward re-check
 }
 
@@ -177,7 +178,8 @@ def main() -> None:
             rows.append((name, split, m, fd.intent, fd.acceptance, len(r.spec.clauses), dt))
             print(f"{name:12s} {split:8s} {m:16s} {fd.intent:6.2f} {fd.acceptance:6.2f} {len(r.spec.clauses):7d} {dt:8.2f}", flush=True)
     print()
-    print(f"{'means':12s} {'split':8s} {'method':16s} {'intent':>6s} {'accept':>6s} {'min int':>7s} {'min acc':>7s}")
+    print(f"{'means':12s} {'split':8s} {'method':16s} {'intent':>6s} {'accept':>6s} {'min int':>7s} {'min acc':>7s}"
+          f" {'mean s':>6s} {'max s':>6s}")
     for split in ("public", "dev", "heldout", "all"):
         for m in methods:
             sel = [r for r in rows if r[2] == m and (split == "all" or r[1] == split)]
@@ -185,7 +187,9 @@ def main() -> None:
                 continue
             it = [r[3] for r in sel]
             ac = [r[4] for r in sel]
-            print(f"{'':12s} {split:8s} {m:16s} {statistics.mean(it):6.2f} {statistics.mean(ac):6.2f} {min(it):7.2f} {min(ac):7.2f}")
+            ts = [r[6] for r in sel]
+            print(f"{'':12s} {split:8s} {m:16s} {statistics.mean(it):6.2f} {statistics.mean(ac):6.2f} {min(it):7.2f} {min(ac):7.2f}"
+                  f" {statistics.mean(ts):6.2f} {max(ts):6.2f}")
 
 
 if __name__ == "__main__":

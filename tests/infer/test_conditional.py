@@ -156,3 +156,49 @@ def test_implied_needs_an_inventory_that_holds_the_class(fruit):
     spec = parse("DR_N(Apple, WallS)\nDR_S(Can, WallN)\nDR_N(Can, WallS)")
     out, why = drop_implied(spec, demos)
     assert set(out.clauses) == set(spec.clauses)
+
+
+def test_rows_say_how_many_null_objects_f_was_measured_on(fruit_result):
+    rows = [r for r in fruit_result.scored if r.f is not None]
+    assert rows and all(r.tested > 0 for r in rows)
+    assert all(0 <= r.f <= 1 for r in rows)
+
+
+def test_candidates_count_the_never_touches_hypotheses(fruit, fruit_result):
+    from dataclasses import replace
+
+    without = infer(fruit, conditional=replace(FAST, negation=False, conditional=False), seed=0)
+    touch = {(r.clause.literals[0].related, r.clause.literals[0].target)
+             for r in fruit_result.scored if r.clause.literals[0].negated}
+    assert touch and fruit_result.candidates == without.candidates + len(touch)
+
+
+@pytest.fixture(scope="module")
+def crates():
+    """The fidelity benchmark's `crates` case: crates on the floor or on a crate, beads on either."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
+    import bench_fidelity as bf
+
+    spec = json.loads((Path(bf.__file__).parent / "fidelity" / "cases.json").read_text())["crates"]
+    from parcc.fidelity import make_demonstrations, make_inventories
+
+    truth = parse("\n".join(spec["spec"]))
+    inv = make_inventories(bf._box_template(), spec["sizes"], 8, seed=bf.hash_seed("crates"))
+    return truth, make_demonstrations(truth, inv, seed=bf.hash_seed("crates"))
+
+
+def test_the_rule_that_explains_another_is_the_one_kept(crates):
+    # Placed near random targets, crates that rest on the floor or on a crate end up
+    # in stacks in every demonstration: "every crate has a crate above or below" is
+    # true of them all, but follows from the floor rule; the floor rule is learned.
+    truth, demos = crates
+    assert all(holds(parse("EC_N(Crate, Crate) | EC_S(Crate, Crate)"), d) for d in demos)
+    r = infer(demos, seed=0)
+    spec = {to_text(c) for c in r.spec.clauses}
+    assert "EC_N(Crate, Crate) | EC_N(Crate, WallS)" in spec
+    assert "EC_N(Crate, Crate) | EC_S(Crate, Crate)" not in spec
+    assert "EC_N(Bead, Bead) | EC_N(Bead, Crate)" in spec
+    assert r.settings["rechecks"] >= 1

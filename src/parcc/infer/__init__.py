@@ -56,7 +56,8 @@ class InferenceResult:
 
     spec: Spec
     clauses: tuple[ClauseScore, ...]        # the kept clauses, in the order of ``spec``
-    candidates: int                          # Algorithm 1's count, before the intent filter
+    candidates: int                          # Algorithm 1's count, before the intent filter (conditional:
+                                             # its robust candidates and "never touches" hypotheses)
     scored: tuple[ClauseScore, ...] = ()     # every candidate, kept or not
     settings: dict[str, Any] = field(default_factory=dict)
     seconds: float = 0.0
@@ -309,7 +310,8 @@ def _infer_conditional(demos, tpl, movable, classes, max_length, nonspec, seed, 
     spec, scored, diag = infer_conditional(demos, movable, classes, settings=s, template=tpl, seed=seed, nonspec=nonspec)
     prefs = tuple(Preference(c, n, of, sc) for c, n, of, sc in diag.get("preferences", ()))
     rows = [
-        ClauseScore(x.clause, x.p, x.f, x.satisfied, 0, (x.f,), x.kept, x.score, x.confidence, x.violating, x.implied_by)
+        ClauseScore(x.clause, x.p, x.f, x.satisfied, x.tested, (x.f,), x.kept, x.score, x.confidence, x.violating,
+                    x.implied_by)
         for x in scored
     ]
     by_clause = {r.clause: r for r in rows}
@@ -323,6 +325,7 @@ def _infer_conditional(demos, tpl, movable, classes, max_length, nonspec, seed, 
         "noise": s.noise,
         "nonspec": "given" if nonspec is not None else f"random {s.random}",
         "rounds": diag["rounds"],
+        "rechecks": diag["rechecks"],
         "notes": diag.get("notes", []),
         "seed": seed,
         "thresholds": list(s.thresholds),

@@ -105,6 +105,7 @@ class Scored:
     null: str                            # "uniform" or "planned"
     kept: bool = False
     implied_by: tuple[Clause, ...] = ()
+    tested: int = 0                      # null objects of the clause's class that f was measured on
 
     @property
     def p(self) -> float:
@@ -292,7 +293,8 @@ def infer_conditional(
     for c in units:
         f = unit_f[c]
         sc = -1e9 if f is None else unit_score(c, f)
-        scored.append(Scored(c, sc, threshold(c), f, *stats[c], "uniform", c in accepted_units))
+        scored.append(Scored(c, sc, threshold(c), f, *stats[c], "uniform", c in accepted_units,
+                             tested=null0.count(c.literals[0].related)))
 
     # -- 3. longer clauses and "never touches", against planned scenes, round by round ---
     from ..logic.ast import Literal
@@ -342,7 +344,7 @@ def infer_conditional(
                 th = max(base, family["touch"]) if s.adaptive else base
             sc = -1e9 if f is None else _scene_capped_llr(
                 v, truth.objects(cls_)[1], truth.n_scenes, f, s.noise, s.epsilon, s.scene_cap, s.scene_floor)
-            round_scores[key] = Scored(shown, sc, th, f, *st, null_kind, sc > th)
+            round_scores[key] = Scored(shown, sc, th, f, *st, null_kind, sc > th, tested=null1.count(cls_))
         passing = [k for k, v in round_scores.items() if v.kept]
         final.update(round_scores)
         if not passing:
@@ -405,7 +407,8 @@ def infer_conditional(
             sc = _scene_capped_llr(v, truth.objects(cls_)[1], truth.n_scenes, f, s.noise, s.epsilon,
                                    s.scene_cap, s.scene_floor)
             old = final[key]
-            final[key] = replace(old, score=sc, f=f, kept=sc > old.threshold, null="planned, re-checked")
+            final[key] = replace(old, score=sc, f=f, kept=sc > old.threshold, null="planned, re-checked",
+                                 tested=null2.count(cls_))
             rechecks += 1
             if sc <= old.threshold:
                 accepted = rest
@@ -436,7 +439,7 @@ def infer_conditional(
         "notes": notes,
         "preferences": prefs,
         "violation_budget": k,
-        "candidates": len(cands),
+        "candidates": len(cands) + len(touch_free),   # clauses and "never touches" hypotheses judged
         "uniform_null": len(uniform),
         "rounds": rounds,
         "rechecks": rechecks,

@@ -100,7 +100,14 @@ async function start() {
   });
 
   // -- inference ---------------------------------------------------------------------
-  const maxLen = h("select", { id: "max-length", "aria-label": "maximum clause length" }, ...[1, 2, 3].map((n) => h("option", { value: n, selected: n === (cfg.inference.max_length || 2) }, String(n))));
+  // Everyday inference uses the library's default method (what people meant); the
+  // study flow keeps the configured protocol (cfg.inference, the paper's by default).
+  const method = h("select", { id: "method", "aria-label": "inference method" },
+    h("option", { value: "conditional", selected: true }, "conditional (default)"),
+    h("option", { value: "paper" }, "paper"));
+  const lengthFor = (m) => (m === "conditional" ? 3 : (cfg.inference.max_length || 2));
+  const maxLen = h("select", { id: "max-length", "aria-label": "maximum clause length" }, ...[1, 2, 3].map((n) => h("option", { value: n, selected: n === lengthFor("conditional") }, String(n))));
+  method.addEventListener("change", () => { maxLen.value = String(lengthFor(method.value)); });
   const template = h("select", { id: "template", "aria-label": "template" }, ...["paper", "strict", "loose", "free"].map((t) => h("option", { value: t, selected: t === (cfg.inference.template || "paper") }, t)));
   const negation = h("input", { type: "checkbox", id: "negation" });
   const inferBtn = h("button", { type: "button", id: "infer" }, "Infer the specification");
@@ -109,9 +116,10 @@ async function start() {
   inferBtn.addEventListener("click", async () => {
     msg(inferOut, "Inferring…");
     try {
-      const r = await api.call("POST", api.s("/infer"), { max_length: Number(maxLen.value), template: template.value, negation: negation.checked });
-      const table = h("table", { class: "clauses" }, h("tr", {}, h("th", { text: "clause" }), h("th", { text: "p" }), h("th", { text: "f" })));
-      for (const c of r.clauses) table.append(h("tr", {}, h("td", { text: c.clause }), h("td", { text: Number(c.p).toPrecision(3) }), h("td", { text: c.f === null ? "-" : Number(c.f).toFixed(3) })));
+      const r = await api.call("POST", api.s("/infer"), { method: method.value, max_length: Number(maxLen.value), template: template.value, negation: negation.checked });
+      const scored = r.clauses.some((c) => c.confidence !== undefined);
+      const table = h("table", { class: "clauses" }, h("tr", {}, h("th", { text: "clause" }), h("th", { text: scored ? "confidence" : "p" }), h("th", { text: "f" })));
+      for (const c of r.clauses) table.append(h("tr", {}, h("td", { text: c.clause }), h("td", { text: scored ? Number(c.confidence).toFixed(3) : Number(c.p).toPrecision(3) }), h("td", { text: c.f === null ? "-" : Number(c.f).toFixed(3) })));
       inferOut.replaceChildren(
         h("p", { text: `${r.clauses.length} clauses kept of ${r.candidates} candidates (non-specification scenes: ${r.nonspec_source.kind}).` }),
         h("pre", { id: "spec-out", text: r.spec || "(empty: no rule was found)" }),
@@ -150,7 +158,7 @@ async function start() {
       h("p", {}, ...countInputs.flatMap(([c, inp]) => [h("label", { for: inp.id, text: ` ${classLabel(env, c)} ` }), inp]), " ", newBtn),
       holder, saveBtn, h("p", {}, h("label", { for: "upload", text: "Or upload a scenes file: " }), file), demoMsg, count, list),
     h("section", { class: "panel" }, h("h2", { text: "Inference" }),
-      h("p", {}, h("label", { for: "max-length", text: "max clause length " }), maxLen, h("label", { for: "template", text: " template " }), template,
+      h("p", {}, h("label", { for: "method", text: "method " }), method, h("label", { for: "max-length", text: " max clause length " }), maxLen, h("label", { for: "template", text: " template " }), template,
         " ", negation, h("label", { for: "negation", text: " negation " }), inferBtn), inferOut),
     h("section", { class: "panel" }, h("h2", { text: "Planning" }), h("p", { text: "The specification to follow (edit it freely):" }), specText,
       h("p", {}, h("label", { for: "plan-count", text: "arrangements " }), planCount, " ", planBtn), planOut),
