@@ -67,23 +67,45 @@ def _ablation_methods():
 METHODS.update(_ablation_methods())
 
 
-def _override(text: str) -> None:
+def _override(items: list[str]) -> None:
+    """Apply ``--set K=V`` (repeatable) to every conditional method, under each ablation's own change."""
     from dataclasses import fields, replace
 
     from parcc.infer.conditional import ConditionalSettings
 
-    types = {f.name: f.type for f in fields(ConditionalSettings)}
+    base = ConditionalSettings()
+    kinds = {f.name: str(f.type) for f in fields(ConditionalSettings)}
     change = {}
-    for item in text.split(","):
-        k, _, v = item.partition("=")
-        if k not in types:
-            sys.exit(f"--set: unknown setting {k!r}; known: {', '.join(types)}")
-        t = str(types[k])
-        change[k] = (v.lower() in ("1", "true", "yes")) if t == "bool" else (
-            None if v.lower() == "none" else int(v) if t.startswith("int") else float(v))
+    for item in items:
+        k, eq, v = item.partition("=")
+        if k not in kinds or not eq:
+            sys.exit(f"--set {item!r}: expected K=V with K one of {', '.join(kinds)}")
+        default, kind = getattr(base, k), kinds[k]
+        try:
+            if v.lower() == "none":
+                if "None" not in kind:
+                    raise ValueError("this setting cannot be none")
+                change[k] = None
+            elif isinstance(default, bool):
+                words = {"true": True, "yes": True, "1": True, "false": False, "no": False, "0": False}
+                if v.lower() not in words:
+                    raise ValueError("expected true or false")
+                change[k] = words[v.lower()]
+            elif isinstance(default, tuple):
+                change[k] = tuple(float(x) for x in v.split(","))
+            elif isinstance(default, int):
+                change[k] = int(v)
+            else:
+                change[k] = float(v)
+        except ValueError as e:
+            sys.exit(f"--set {item!r}: {e}")
     for m, kw in METHODS.items():
-        if kw["method"] == "conditional":
-            kw["conditional"] = replace(kw.get("conditional", ConditionalSettings()), **change)
+        if kw["method"] != "conditional":
+            continue
+        own = ABLATION.get(m[len("cond"):], {}) if m.startswith("cond-") else {}
+        kw["conditional"] = replace(replace(base, **change), **own)
+        if "max_length" in change:
+            kw["max_length"] = change["max_length"]
 
 
 def bench_dir() -> Path | None:
@@ -142,8 +164,9 @@ def main() -> None:
     ap.add_argument("--inventories", type=int, default=20)
     ap.add_argument("--corrupt", action="store_true")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--set", default="", metavar="K=V,...",
-                    help="override ConditionalSettings fields for every conditional method, e.g. planned=3")
+    ap.add_argument("--set", action="append", default=[], metavar="K=V",
+                    help="override a ConditionalSettings field for every conditional method (repeatable), "
+                         "e.g. --set planned=4 --set thresholds=2,6,8; each ablation keeps its own change")
     args = ap.parse_args()
     methods = [m for m in args.methods.split(",") if m]
     if "ablation" in methods:

@@ -28,8 +28,10 @@ this anyway?", and weighs evidence per object with a noise model:
    consequence), with every passing clause that shares no movable class with
    a stronger one; clauses that fail are out for good (more rules only explain
    more away, and another try would only give chance another chance).
-   Backward: a clause accepted before another rule about its class is judged
-   again against a null without it, and dropped if that rule explains it away.
+   Backward: a clause accepted before another rule about the same objects and
+   one of the same targets is judged again against a null without it, and
+   dropped if that rule explains it away.  (Each drop is judged against the
+   rules accepted at that point; a chain of drops is not re-verified.)
 4. **Score**: with n objects satisfying the clause and v violating it, the log
    likelihood ratio ``n·log((1-η)/f) + v·log(η/(1-f))`` of "rule, obeyed
    except for noise η" against "no rule, satisfied by chance f"; a clause is
@@ -87,7 +89,7 @@ class ConditionalSettings:
     rounds: int = 10                     # rounds of the conditional null
     together: bool = True                # accept passing clauses about unrelated classes in one round
     grounded_first: bool = True          # accept rules about the box before rules among objects
-    recheck: bool = True                 # judge again a clause accepted before another about its class
+    recheck: bool = True                 # judge again a clause accepted before a rule about its objects and target
     preference: float = 0.75             # share of demonstrations for a soft preference
 
 
@@ -281,10 +283,11 @@ def infer_conditional(
 
     order = sorted(units, key=lambda c: (-unit_score(c, unit_f[c] if unit_f[c] is not None else 1.0), str(c)))
     accepted_units: set[Clause] = set()
+    unit_n = {c: null0.count(c.literals[0].related) for c in units}   # null objects each f is measured on
     for c in order:
         cls = c.literals[0].related
         given = [u for u in accepted_units if u.literals[0].related == cls and u.literals[0].target in fixed_classes]
-        f = _fraction(null0, c, given=given if s.condition_units else ())
+        f, unit_n[c] = _fraction_of(null0, c, given=given if s.condition_units else ())
         unit_f[c] = f
         if f is not None and unit_score(c, f) > threshold(c):
             accepted_units.add(c)
@@ -293,8 +296,7 @@ def infer_conditional(
     for c in units:
         f = unit_f[c]
         sc = -1e9 if f is None else unit_score(c, f)
-        scored.append(Scored(c, sc, threshold(c), f, *stats[c], "uniform", c in accepted_units,
-                             tested=null0.count(c.literals[0].related)))
+        scored.append(Scored(c, sc, threshold(c), f, *stats[c], "uniform", c in accepted_units, tested=unit_n[c]))
 
     # -- 3. longer clauses and "never touches", against planned scenes, round by round ---
     from ..logic.ast import Literal
@@ -349,8 +351,9 @@ def infer_conditional(
         final.update(round_scores)
         if not passing:
             break
-        # Accept the strongest clause, then look again with a null that obeys it:
-        # what it implies (with the geometry) is explained away in the next round.
+        # Accept the strongest clause (rules about the box first), then look again with
+        # a null that obeys it: what it implies (with the geometry) is explained away
+        # in the next round.
         # Passing clauses that share no movable class with any stronger passing
         # one are accepted in the same round: nothing stronger could explain them away.
         order = sorted(passing, key=lambda key: (
@@ -412,7 +415,8 @@ def infer_conditional(
             rechecks += 1
             if sc <= old.threshold:
                 accepted = rest
-                notes.append(f"re-check: {_text(old.clause)} is explained away by the rules accepted after it")
+                what = _text(old.clause) if isinstance(key, Clause) else f"no {key[0]} touches a {key[1]}"
+                notes.append(f"re-check: {what} is explained away by the rules accepted after it")
     accepted_set = set(accepted)
     for key, x in final.items():
         parts = _parts(key)
@@ -429,7 +433,7 @@ def infer_conditional(
     if s.minimal and spec.clauses:
         from .minimal import drop_implied
 
-        spec, implied = drop_implied(spec, demos)
+        spec, implied = drop_implied(spec, demos, threads=s.threads)
         scored = [replace(x, implied_by=implied.get(x.clause, ())) for x in scored]
     prefs = _preferences(truth, null0, tpl.literals(related, targets), set(spec.clauses) | set(implied),
                          s, threshold) if s.preference < 1 else []
@@ -452,20 +456,24 @@ def infer_conditional(
 
 def _fraction(null: ObjectTruth, c: Clause, given: Sequence[Clause] = ()) -> float | None:
     """Share of null objects of the clause's class satisfying it, among those satisfying ``given``."""
+    return _fraction_of(null, c, given)[0]
+
+
+def _fraction_of(null: ObjectTruth, c: Clause, given: Sequence[Clause] = ()) -> tuple[float | None, int]:
+    """(the share of :func:`_fraction`, the number of null objects it was measured on)."""
     cls = c.literals[0].related
     n = null.count(cls)
     if n == 0:
-        return None
+        return None, 0
     v = _object_truth(null, c)
     if given:
         mask = np.ones(n, dtype=bool)
         for g in given:
             mask &= _object_truth(null, g)
         m = int(mask.sum())
-        if m < 20:  # too few to condition on: fall back to the plain fraction
-            return float(v.sum()) / n
-        return float((v & mask).sum()) / m
-    return float(v.sum()) / n
+        if m >= 20:  # with fewer, too few to condition on: the plain fraction
+            return float((v & mask).sum()) / m, m
+    return float(v.sum()) / n, n
 
 
 def _touch_free_candidates(truth: ObjectTruth, related, targets, k: int) -> list[tuple[str, str]]:

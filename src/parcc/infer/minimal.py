@@ -108,6 +108,8 @@ def drop_implied(
     solves = 0
     with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
         for c in sorted(list(clauses), key=lambda c: (-len(c), str(c))):
+            if solves >= max_solves:
+                break
             rest = [o for o in clauses if o != c]
             if not rest:
                 continue
@@ -115,14 +117,16 @@ def drop_implied(
             need = c.classes
             invs = [inv for inv in inventories if need <= {o.cls for o in inv.objects}]
             invs = sorted(invs, key=lambda s: -len(s.objects))[:max_inventories]
-            if not invs or solves + len(invs) > max_solves:
+            if not invs:
                 continue
-            solves += len(invs)
             rest_spec = Spec(tuple(rest))
             jobs = [pool.submit(can_break, rest_spec, c, inv, time_limit) for inv in invs]
+            # Read the answers in order and charge the solves up to the first that
+            # settles the clause, as if they had run one after the other.
             implied = True
             for job in jobs:
-                if job.result() is not False:
+                solves += 1
+                if solves > max_solves or job.result() is not False:
                     implied = False
                     break
             for job in jobs:
