@@ -49,6 +49,7 @@ ABLATION = {
     "-together": dict(together=False),             # one clause per round only
     "-grounded-first": dict(grounded_first=False), # strongest clause first, whatever it is about
     "-recheck": dict(recheck=False),               # no backward re-check
+    "-set-aside": dict(set_aside=False),           # objects outside the box count as evidence
 }
 
 

@@ -77,6 +77,27 @@ def test_one_corrupted_demonstration_keeps_the_contact_rule(fruit):
     assert "EC_N(Orange, Orange) | EC_S(Orange, Orange)" in {to_text(c) for c in r.spec.clauses}
 
 
+def test_an_object_put_outside_the_box_is_set_aside(fruit):
+    # An apple put down on the table outside the box breaks its class's rules about
+    # the box, and with them the apples' contact rule: one slip, set aside, and the
+    # contact rule is still learned.
+    from parcc.geometry import O
+
+    d = fruit[2]
+    objs = list(d.objects)
+    i = next(j for j, o in enumerate(objs) if o.cls == "Apple")
+    objs[i] = objs[i].moved(21.0, 21.0)
+    assert not any(O(objs[i], b, d.tolerance) for j, b in enumerate(objs) if j != i)
+    bad = list(fruit[:2]) + [d.with_objects(objs)] + list(fruit[3:])
+    rule = parse("EC_W(Apple, Apple) | EC_W(Apple, WallE)")
+    assert not holds(rule, bad[2])
+    r = infer(bad, conditional=FAST, seed=0)
+    assert any(objs[i].id in n and "demonstration 3" in n for n in r.settings["notes"])
+    assert "EC_W(Apple, Apple) | EC_W(Apple, WallE)" in {to_text(c) for c in r.spec.clauses}
+    off = infer(bad, conditional=__import__("dataclasses").replace(FAST, set_aside=False), seed=0)
+    assert not any("misplaced" in n for n in off.settings["notes"])
+
+
 # ------------------------------------------------------------------------------
 # Minimal output
 
@@ -173,21 +194,43 @@ def test_candidates_count_the_never_touches_hypotheses(fruit, fruit_result):
     assert touch and fruit_result.candidates == without.candidates + len(touch)
 
 
-@pytest.fixture(scope="module")
-def crates():
-    """The fidelity benchmark's `crates` case: crates on the floor or on a crate, beads on either."""
+def _bench_case(name: str, corrupted: bool = False):
+    """(truth, demonstrations) of a case of the fidelity benchmark, as it builds them."""
     import sys
     from pathlib import Path
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
     import bench_fidelity as bf
 
-    spec = json.loads((Path(bf.__file__).parent / "fidelity" / "cases.json").read_text())["crates"]
-    from parcc.fidelity import make_demonstrations, make_inventories
+    spec = json.loads((Path(bf.__file__).parent / "fidelity" / "cases.json").read_text())[name]
+    from parcc.fidelity import corrupt, make_demonstrations, make_inventories
 
     truth = parse("\n".join(spec["spec"]))
-    inv = make_inventories(bf._box_template(), spec["sizes"], 8, seed=bf.hash_seed("crates"))
-    return truth, make_demonstrations(truth, inv, seed=bf.hash_seed("crates"))
+    inv = make_inventories(bf._box_template(), spec["sizes"], 8, seed=bf.hash_seed(name))
+    demos = make_demonstrations(truth, inv, seed=bf.hash_seed(name))
+    return truth, (corrupt(demos, truth, seed=bf.hash_seed(name) + 1) if corrupted else demos)
+
+
+@pytest.fixture(scope="module")
+def crates():
+    """The fidelity benchmark's `crates` case: crates on the floor or on a crate, beads on either."""
+    return _bench_case("crates")
+
+
+def test_a_misplaced_object_does_not_cost_a_weak_rule():
+    # The benchmark's corrupted `sizes` case: one big box moved outside the box.  The
+    # rule "a big box rests on the floor or on a big box" has little evidence (the
+    # geometry nearly forces it); the misplaced box would have cost it.
+    from dataclasses import replace
+
+    truth, demos = _bench_case("sizes", corrupted=True)
+    rule = "EC_N(Big, Big) | EC_N(Big, WallS)"
+    assert sum(not holds(parse(rule), d) for d in demos) == 1
+    on = infer(demos, seed=0)
+    off = infer(demos, seed=0, conditional=replace(ConditionalSettings(), set_aside=False))
+    assert rule in {to_text(c) for c in on.spec.clauses}
+    assert rule not in {to_text(c) for c in off.spec.clauses}
+    assert any("misplaced" in n for n in on.settings["notes"])
 
 
 def test_the_rule_that_explains_another_is_the_one_kept(crates):

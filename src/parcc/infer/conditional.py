@@ -18,6 +18,9 @@ this anyway?", and weighs evidence per object with a noise model:
    paper), with f conditioned per object on the other accepted unit clauses of
    the same class: an apple's "north of the south wall" is judged among random
    apples that already satisfy its other wall rules.
+   An object that breaks one of its class's accepted unit clauses (put down
+   outside the box), in at most k demonstrations, is set aside as misplaced
+   for everything judged afterwards.
 3. **Longer clauses and negated ones** against a *conditional null*: scenes
    planned (CP-SAT, random objectives) to satisfy the rules accepted so far
    on the demonstrations' inventories, so packed and physically plausible.
@@ -89,6 +92,7 @@ class ConditionalSettings:
     rounds: int = 10                     # rounds of the conditional null
     together: bool = True                # accept passing clauses about unrelated classes in one round
     grounded_first: bool = True          # accept rules about the box before rules among objects
+    set_aside: bool = True               # objects that break their class's rules about the box: misplaced
     recheck: bool = True                 # judge again a clause accepted before a rule about its objects and target
     preference: float = 0.75             # share of demonstrations for a soft preference
 
@@ -298,6 +302,24 @@ def infer_conditional(
         sc = -1e9 if f is None else unit_score(c, f)
         scored.append(Scored(c, sc, threshold(c), f, *stats[c], "uniform", c in accepted_units, tested=unit_n[c]))
 
+    # -- 2b. misplaced objects ----------------------------------------------------------
+    # An object that breaks a rule about the box its class was accepted with (a crate
+    # put down outside the box), in no more demonstrations than the violation budget,
+    # is most likely one mistake, not evidence against every rule it also breaks: it is
+    # set aside (taken out of its demonstration) for everything judged from here on.
+    work = list(demos)
+    notes: list[str] = []
+    if s.set_aside and k > 0:
+        misplaced = _misplaced(truth, demos, [c for c in accepted_units], k)
+        if misplaced:
+            work = [d.with_objects([o for j, o in enumerate(d.objects) if (i, j) not in misplaced])
+                    for i, d in enumerate(demos)]
+            truth = ObjectTruth(work)
+            scene_of.clear()
+            stats = {c: demo_stats(c) for c in cands}
+            notes.append("set aside as misplaced (they break a rule about the box): " + ", ".join(
+                f"{demos[i].objects[j].id} in demonstration {i + 1}" for i, j in sorted(misplaced)))
+
     # -- 3. longer clauses and "never touches", against planned scenes, round by round ---
     from ..logic.ast import Literal
 
@@ -310,7 +332,6 @@ def infer_conditional(
     for key in touch_free:
         pending[key] = tuple(Clause((Literal("EC", d, key[0], key[1], True),)) for d in "NSEW")
     final: dict[object, Scored] = {}
-    notes: list[str] = []
     rounds = rechecks = 0
     history: list[tuple[int, object]] = []   # (round, key) in the order accepted
 
@@ -321,7 +342,7 @@ def infer_conditional(
     while pending and rounds < s.rounds:
         rounds += 1
         if s.conditional:
-            planned = _planned_null(demos, Spec(tuple(accepted)), s.planned, seed + rounds, s.plan_time,
+            planned = _planned_null(work, Spec(tuple(accepted)), s.planned, seed + rounds, s.plan_time,
                                     s.null_effort, s.threads)
             expected = len(demos) * s.planned
             if len(planned) < expected:
@@ -398,7 +419,7 @@ def infer_conditional(
             if not all(p in accepted for p in parts):
                 continue
             rest = [c for c in accepted if c not in parts]
-            planned = _planned_null(demos, Spec(tuple(rest)), s.planned, seed + 1000 + i, s.plan_time,
+            planned = _planned_null(work, Spec(tuple(rest)), s.planned, seed + 1000 + i, s.plan_time,
                                     s.null_effort, s.threads)
             if not planned:
                 continue
@@ -476,6 +497,27 @@ def _fraction_of(null: ObjectTruth, c: Clause, given: Sequence[Clause] = ()) -> 
     return float(v.sum()) / n, n
 
 
+def _misplaced(truth: ObjectTruth, demos: Sequence[Scene], units: Sequence[Clause], k: int) -> set[tuple[int, int]]:
+    """(demonstration, object index) of objects that break an accepted unit clause of their class.
+
+    Empty unless they all lie in at most ``k`` demonstrations (more would not be
+    a slip of the hand).
+    """
+    out: set[tuple[int, int]] = set()
+    for c in units:
+        cls = c.literals[0].related
+        bad = np.flatnonzero(~_object_truth(truth, c))
+        if not bad.size:
+            continue
+        scene_of = truth.objects(cls)[1]
+        for b in bad.tolist():
+            i = int(scene_of[b])
+            nth = b - int(np.searchsorted(scene_of, i))          # the nth object of the class in scene i
+            j = [x for x, o in enumerate(demos[i].objects) if o.cls == cls][nth]
+            out.add((i, j))
+    return out if len({i for i, _ in out}) <= k else set()
+
+
 def _touch_free_candidates(truth: ObjectTruth, related, targets, k: int) -> list[tuple[str, str]]:
     """(A, B) for which "no A touches a B" holds on the demonstrations, but for ≤ k of them."""
     from ..logic.ast import Literal
@@ -547,7 +589,8 @@ def _overfit(c: Clause, truth: ObjectTruth, candidates: set[Clause], k: int) -> 
             if phi not in candidates:
                 continue
             needs = full & ~_object_truth(truth, phi)
-            if 0 < np.unique(scene_of[needs]).size <= k:
+            # (none at all: c is not minimal, which happens once misplaced objects are set aside)
+            if np.unique(scene_of[needs]).size <= k:
                 return True
     return False
 
