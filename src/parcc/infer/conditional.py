@@ -18,9 +18,9 @@ this anyway?", and weighs evidence per object with a noise model:
    paper), with f conditioned per object on the other accepted unit clauses of
    the same class: an apple's "north of the south wall" is judged among random
    apples that already satisfy its other wall rules.
-   An object that breaks one of its class's accepted unit clauses (put down
+   An object that breaks a clause its class was accepted with (put down
    outside the box), in at most k demonstrations, is set aside as misplaced
-   for everything judged afterwards.
+   for everything judged afterwards (checked again after every round of 3).
 3. **Longer clauses and negated ones** against a *conditional null*: scenes
    planned (CP-SAT, random objectives) to satisfy the rules accepted so far
    on the demonstrations' inventories, so packed and physically plausible.
@@ -92,7 +92,7 @@ class ConditionalSettings:
     rounds: int = 10                     # rounds of the conditional null
     together: bool = True                # accept passing clauses about unrelated classes in one round
     grounded_first: bool = True          # accept rules about the box before rules among objects
-    set_aside: bool = True               # objects that break their class's rules about the box: misplaced
+    set_aside: bool = True               # objects that break their class's accepted rules: misplaced
     recheck: bool = True                 # judge again a clause accepted before a rule about its objects and target
     preference: float = 0.75             # share of demonstrations for a soft preference
 
@@ -303,22 +303,35 @@ def infer_conditional(
         scored.append(Scored(c, sc, threshold(c), f, *stats[c], "uniform", c in accepted_units, tested=unit_n[c]))
 
     # -- 2b. misplaced objects ----------------------------------------------------------
-    # An object that breaks a rule about the box its class was accepted with (a crate
-    # put down outside the box), in no more demonstrations than the violation budget,
-    # is most likely one mistake, not evidence against every rule it also breaks: it is
-    # set aside (taken out of its demonstration) for everything judged from here on.
+    # An object that breaks a rule its class was accepted with (a crate put down outside
+    # the box), in no more demonstrations than the violation budget, is most likely one
+    # mistake, not evidence against every other rule it breaks: it is set aside (taken
+    # out of its demonstration) for everything judged from then on.  Checked after the
+    # rules about the box and again after every round.
+    truth0 = truth
     work = list(demos)
     notes: list[str] = []
+    aside: set[tuple[int, int]] = set()
+
+    def set_aside(rules: Sequence[Clause]) -> bool:
+        """Set aside the objects that break ``rules``; were there new ones?"""
+        nonlocal truth, stats, work
+        found = _misplaced(truth0, demos, rules, k)
+        if not found or found <= aside:
+            return False
+        new = sorted(found - aside)
+        aside.update(found)
+        work = [d.with_objects([o for j, o in enumerate(d.objects) if (i, j) not in aside])
+                for i, d in enumerate(demos)]
+        truth = ObjectTruth(work)
+        scene_of.clear()
+        stats = {c: demo_stats(c) for c in cands}
+        notes.append("set aside as misplaced (they break an accepted rule): " + ", ".join(
+            f"{demos[i].objects[j].id} in demonstration {i + 1}" for i, j in new))
+        return True
+
     if s.set_aside and k > 0:
-        misplaced = _misplaced(truth, demos, [c for c in accepted_units], k)
-        if misplaced:
-            work = [d.with_objects([o for j, o in enumerate(d.objects) if (i, j) not in misplaced])
-                    for i, d in enumerate(demos)]
-            truth = ObjectTruth(work)
-            scene_of.clear()
-            stats = {c: demo_stats(c) for c in cands}
-            notes.append("set aside as misplaced (they break a rule about the box): " + ", ".join(
-                f"{demos[i].objects[j].id} in demonstration {i + 1}" for i, j in sorted(misplaced)))
+        set_aside(sorted(accepted_units, key=str))
 
     # -- 3. longer clauses and "never touches", against planned scenes, round by round ---
     from ..logic.ast import Literal
@@ -389,8 +402,10 @@ def infer_conditional(
             accepted.extend(pending.pop(key))
             history.append((rounds, key))
         # A clause that failed stays out: more accepted rules only explain more away,
-        # and judging it again each round would give chance more tries.
-        pending = {key: parts for key, parts in pending.items() if round_scores[key].kept}
+        # and judging it again each round would give chance more tries.  (Unless
+        # objects were just set aside: what they broke is judged again without them.)
+        if not (s.set_aside and k > 0 and s.conditional and set_aside(accepted)):
+            pending = {key: parts for key, parts in pending.items() if round_scores[key].kept}
         if not s.conditional:
             for key in passing:
                 if key in pending:
