@@ -94,7 +94,7 @@ def _override(items: list[str]) -> None:
                 change[k] = words[v.lower()]
             elif isinstance(default, tuple):
                 change[k] = tuple(float(x) for x in v.split(","))
-            elif isinstance(default, int):
+            elif isinstance(default, int) or kind.startswith("int"):   # also `int | None` fields
                 change[k] = int(v)
             else:
                 change[k] = float(v)

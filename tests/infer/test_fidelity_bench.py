@@ -53,7 +53,10 @@ def test_settings_reach_every_conditional_method_and_keep_the_ablation():
 
     saved = {k: dict(v) for k, v in bf.METHODS.items()}
     try:
-        bf._override(["thresholds=2,6,8", "planned=4", "max_length=2"])
+        bf._override(["thresholds=2,6,8", "planned=4", "max_length=2", "violations=1", "scene_floor=-3"])
+        assert bf.METHODS["conditional"]["conditional"].violations == 1
+        assert isinstance(bf.METHODS["conditional"]["conditional"].violations, int)
+        assert bf.METHODS["conditional"]["conditional"].scene_floor == -3.0
         assert bf.METHODS["conditional"]["conditional"].thresholds == (2.0, 6.0, 8.0)
         assert bf.METHODS["conditional"]["max_length"] == 2
         assert bf.METHODS["cond-recheck"]["conditional"].recheck is False

@@ -55,7 +55,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..errors import InferenceError
-from ..logic.ast import Clause, Spec
+from ..logic.ast import Clause, Literal, Spec
 from ..scene import Scene
 from .candidates import search_candidates
 from .paper import sample_rand_demos
@@ -236,16 +236,6 @@ def infer_conditional(
         raise InferenceError("the conditional method needs a template whose clauses keep to one related class")
 
     truth = ObjectTruth(demos)
-    scene_of = {}
-    def demo_stats(c: Clause) -> tuple[int, int, int]:
-        v = _object_truth(truth, c)
-        cls = c.literals[0].related
-        if cls not in scene_of:
-            scene_of[cls] = truth.objects(cls)[1]
-        bad = ~v
-        return int(v.sum()), int(bad.sum()), int(np.unique(scene_of[cls][bad]).size)
-
-    stats = {c: demo_stats(c) for c in cands}
     fixed_classes = {o.cls for d in demos for o in d.objects if o.fixed}
 
     # The evidence a clause needs grows with the number of clauses of its kind
@@ -276,6 +266,7 @@ def infer_conditional(
     # scenes that obey what is accepted (step 3), where it may be explained away.
     units = [c for c in cands if len(c) == 1 and not c.literals[0].negated and c.literals[0].target in fixed_classes]
     unit_f = {c: _fraction(null0, c) for c in units}
+    stats = {c: _stats(_object_truth(truth, c), truth.objects(c.literals[0].related)[1]) for c in units}
     # Forward selection, most informative first: each unit clause is judged among
     # null objects that satisfy the class's units accepted before it.  Only units
     # about fixed targets condition (movable targets are random in the null), and
@@ -315,7 +306,7 @@ def infer_conditional(
 
     def set_aside(rules: Sequence[Clause]) -> bool:
         """Set aside the objects that break ``rules``; were there new ones?"""
-        nonlocal truth, stats, work
+        nonlocal truth, work
         found = _misplaced(truth0, demos, rules, k)
         if not found or found <= aside:
             return False
@@ -324,8 +315,6 @@ def infer_conditional(
         work = [d.with_objects([o for j, o in enumerate(d.objects) if (i, j) not in aside])
                 for i, d in enumerate(demos)]
         truth = ObjectTruth(work)
-        scene_of.clear()
-        stats = {c: demo_stats(c) for c in cands}
         notes.append("set aside as misplaced (they break an accepted rule): " + ", ".join(
             f"{demos[i].objects[j].id} in demonstration {i + 1}" for i, j in new))
         return True
@@ -334,23 +323,16 @@ def infer_conditional(
         set_aside(sorted(accepted_units, key=str))
 
     # -- 3. longer clauses and "never touches", against planned scenes, round by round ---
-    from ..logic.ast import Literal
-
     accepted: list[Clause] = sorted(accepted_units, key=str)
     rest = [c for c in cands if c not in set(units)]
     if k > 0:
         rest = [c for c in rest if not _overfit(c, truth, set(cands), k)]
     touch_free = _touch_free_candidates(truth, related, targets, k) if s.negation else []
-    pending: dict[object, tuple[Clause, ...]] = {c: (c,) for c in rest}
-    for key in touch_free:
-        pending[key] = tuple(Clause((Literal("EC", d, key[0], key[1], True),)) for d in "NSEW")
+    # A key is a clause, or (A, B) for "no A touches a B" (its four parts, _parts).
+    pending: dict[object, tuple[Clause, ...]] = {key: _parts(key) for key in [*rest, *touch_free]}
     final: dict[object, Scored] = {}
     rounds = rechecks = 0
     history: list[tuple[int, object]] = []   # (round, key) in the order accepted
-
-    def _parts(key) -> tuple[Clause, ...]:
-        return (key,) if isinstance(key, Clause) else tuple(
-            Clause((Literal("EC", d, key[0], key[1], True),)) for d in "NSEW")
     null_kind = "planned" if s.conditional else "uniform"
     while pending and rounds < s.rounds:
         rounds += 1
@@ -372,10 +354,10 @@ def infer_conditional(
             v = _conj_truth(truth, parts)
             nv = _conj_truth(null1, parts) if null1.count(cls_) else None
             f = None if nv is None else float(nv.mean())
+            st = _stats(v, truth.objects(cls_)[1])
             if len(parts) == 1:
-                st, th = stats[shown], threshold(shown)
+                th = threshold(shown)
             else:
-                st = _conj_stats(truth, parts, scene_of)
                 base = s.wall_touch_threshold if key[1] in fixed_classes else s.touch_threshold
                 th = max(base, family["touch"]) if s.adaptive else base
             sc = -1e9 if f is None else _scene_capped_llr(
@@ -512,14 +494,20 @@ def _fraction_of(null: ObjectTruth, c: Clause, given: Sequence[Clause] = ()) -> 
     return float(v.sum()) / n, n
 
 
-def _misplaced(truth: ObjectTruth, demos: Sequence[Scene], units: Sequence[Clause], k: int) -> set[tuple[int, int]]:
-    """(demonstration, object index) of objects that break an accepted unit clause of their class.
+def _parts(key) -> tuple[Clause, ...]:
+    """The clauses of a hypothesis key: the clause itself, or the four of "no A touches a B"."""
+    return (key,) if isinstance(key, Clause) else tuple(
+        Clause((Literal("EC", d, key[0], key[1], True),)) for d in "NSEW")
+
+
+def _misplaced(truth: ObjectTruth, demos: Sequence[Scene], rules: Sequence[Clause], k: int) -> set[tuple[int, int]]:
+    """(demonstration, object index) of objects that break one of ``rules`` (accepted clauses of their class).
 
     Empty unless they all lie in at most ``k`` demonstrations (more would not be
     a slip of the hand).
     """
     out: set[tuple[int, int]] = set()
-    for c in units:
+    for c in rules:
         cls = c.literals[0].related
         bad = np.flatnonzero(~_object_truth(truth, c))
         if not bad.size:
@@ -535,8 +523,6 @@ def _misplaced(truth: ObjectTruth, demos: Sequence[Scene], units: Sequence[Claus
 
 def _touch_free_candidates(truth: ObjectTruth, related, targets, k: int) -> list[tuple[str, str]]:
     """(A, B) for which "no A touches a B" holds on the demonstrations, but for ≤ k of them."""
-    from ..logic.ast import Literal
-
     out = []
     for a in related:
         n = truth.count(a)
@@ -575,13 +561,10 @@ def _conj_truth(truth: ObjectTruth, parts: Sequence[Clause]) -> np.ndarray:
     return v
 
 
-def _conj_stats(truth: ObjectTruth, parts: Sequence[Clause], scene_of) -> tuple[int, int, int]:
-    cls = parts[0].literals[0].related
-    v = _conj_truth(truth, parts)
-    if cls not in scene_of:
-        scene_of[cls] = truth.objects(cls)[1]
+def _stats(v: np.ndarray, scene_of: np.ndarray) -> tuple[int, int, int]:
+    """(objects satisfying, objects violating, demonstrations violating) of a truth vector."""
     bad = ~v
-    return int(v.sum()), int(bad.sum()), int(np.unique(scene_of[cls][bad]).size)
+    return int(v.sum()), int(bad.sum()), int(np.unique(scene_of[bad]).size)
 
 
 def _overfit(c: Clause, truth: ObjectTruth, candidates: set[Clause], k: int) -> bool:

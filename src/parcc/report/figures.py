@@ -31,21 +31,19 @@ def likert_boxplots(q_cd: Sequence[int], q_cs: Sequence[int], by_group: dict[str
     import matplotlib.pyplot as plt
 
     written = []
-    fig, ax = plt.subplots(figsize=(4.2, 3.6))
-    _box(ax, [q_cd, q_cs], ["Q1: C_D (from Φ_D)", "Q2: C_S (from Φ_S)"], "C_D and C_S match my demonstrations")
-    fig.tight_layout()
-    for ext in ("png", "svg"):
-        p = out_dir / f"likert.{ext}"
-        fig.savefig(p, dpi=150)
-        written.append(p)
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(4.2, 3.6))
+
+    def figure(name: str, series, labels, title: str) -> None:
+        fig, ax = plt.subplots(figsize=(4.2, 3.6))
+        _box(ax, series, labels, title)
+        fig.tight_layout()
+        for ext in ("png", "svg"):
+            p = out_dir / f"{name}.{ext}"
+            fig.savefig(p, dpi=150)
+            written.append(p)
+        plt.close(fig)
+
+    figure("likert", [q_cd, q_cs], ["Q1: C_D (from Φ_D)", "Q2: C_S (from Φ_S)"], "C_D and C_S match my demonstrations")
     groups = sorted(by_group)
-    _box(ax, [by_group[g] for g in groups] or [[]], [f"group {g}" for g in groups] or ["(none)"], "Q1 (C_D) by group")
-    fig.tight_layout()
-    for ext in ("png", "svg"):
-        p = out_dir / f"q1_by_group.{ext}"
-        fig.savefig(p, dpi=150)
-        written.append(p)
-    plt.close(fig)
+    figure("q1_by_group", [by_group[g] for g in groups] or [[]], [f"group {g}" for g in groups] or ["(none)"],
+           "Q1 (C_D) by group")
     return written
