@@ -12,6 +12,7 @@ __all__ = [
     "ParseError",
     "SceneError",
     "InferenceError",
+    "BudgetExceeded",
     "PlanError",
     "UsageError",
 ]
@@ -114,6 +115,26 @@ class SceneError(ParccError):
 
 class InferenceError(ParccError):
     """Inference inputs that cannot be used (no demonstrations, mismatched spaces, …)."""
+
+
+class BudgetExceeded(InferenceError):
+    """A template that allows more candidate clauses than the search may consider.
+
+    ``total`` is the number of candidate clauses the template allows, ``budget``
+    the most that may be considered; ``template`` and ``max_length`` say which
+    search it was, so a caller can name its own setting without reading the text.
+    """
+
+    def __init__(self, *, total: int, budget: int, template: str, max_length: int) -> None:
+        self.total = total
+        self.budget = budget
+        self.template = template
+        self.max_length = max_length
+        super().__init__(
+            f"the template '{template}' allows {total:,} candidate clauses of length up to {max_length}, "
+            f"over the budget of {budget:,}: use a narrower template (--template paper or strict), "
+            f"a smaller --max-length, or raise --budget"
+        )
 
 
 class PlanError(ParccError):

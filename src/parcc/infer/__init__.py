@@ -23,7 +23,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
-from ..errors import InferenceError, UsageError
+from ..errors import BudgetExceeded, InferenceError, UsageError
 from ..logic.ast import Clause, Spec
 from ..logic.printer import to_text
 from ..scene import Scene
@@ -261,11 +261,7 @@ def infer(
     counted = tpl.with_negation(False) if method == "conditional" else tpl
     total = counted.count(movable, classes, max_length)
     if total > budget:
-        raise InferenceError(
-            f"the template '{tpl.name}' allows {total:,} candidate clauses of length up to {max_length}, "
-            f"over the budget of {budget:,}: use a narrower template (--template paper or strict), "
-            f"a smaller --max-length, or raise --budget"
-        )
+        raise BudgetExceeded(total=total, budget=budget, template=tpl.name, max_length=max_length)
 
     if method == "conditional":
         return _infer_conditional(demos, tpl, movable, classes, max_length, nonspec, seed, t0, conditional)
