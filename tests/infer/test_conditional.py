@@ -1,4 +1,4 @@
-"""The conditional method (the default): behaviour, determinism, minimal output, CLI."""
+"""The conditional method (the default): behaviour, determinism, CLI."""
 
 from __future__ import annotations
 
@@ -6,11 +6,9 @@ import json
 
 import pytest
 
-from parcc import Box, Scene, Space, holds, load_scenes, parse
+from parcc import holds, load_scenes, parse
 from parcc.infer import infer
 from parcc.infer.conditional import ConditionalSettings
-from parcc.infer.minimal import can_break, drop_implied
-from parcc.logic.ast import Clause, Literal, Spec
 from parcc.logic.printer import to_text
 
 FAST = ConditionalSettings(random=150, planned=2)
@@ -28,26 +26,32 @@ def fruit_result(fruit):
 
 
 def test_default_method_is_conditional(fruit_result):
-    assert fruit_result.settings["method"] == "conditional"
-    assert fruit_result.settings["max_length"] == 3
+    assert fruit_result.settings.method == "conditional"
+    assert fruit_result.settings.max_length == 3
 
 
 def test_kept_clauses_hold_but_for_the_violation_budget(fruit, fruit_result):
-    k = fruit_result.settings["violation_budget"]
+    k = fruit_result.settings.violation_budget
     for row in fruit_result.scored:
         if row.kept:
             assert sum(not holds(row.clause, d) for d in fruit) <= k
 
 
-def test_recovers_the_relational_rules_of_fruit(fruit_result):
+def test_recovers_the_relational_rules_of_fruit(fruit, fruit_result, bench_dir):
+    from parcc.plan import plan
+
     spec = set(to_text(c) for c in fruit_result.spec.clauses)
     assert "EC_N(Orange, Orange) | EC_S(Orange, Orange)" in spec
     assert spec & {"DR_E(Can, Orange)", "DR_W(Orange, Can)"}
     assert "EC_W(Apple, Apple) | EC_W(Apple, WallE)" in spec
-    # and nothing that the true rules do not allow: every clause holds on the demonstrations
-    # of the true specification re-planned by the solver
-    truth = parse("\n".join(spec))
-    assert isinstance(truth, Spec)
+    # and nothing that the true rules do not allow: every learned clause holds on
+    # arrangements of the demonstrations' inventories planned anew from the truth
+    truth = parse((bench_dir / "fruit" / "gt.spec").read_text())
+    for i, demo in enumerate(fruit[:4]):
+        planned = plan(truth, demo, count=1, seed=i, style="scatter").scenes
+        assert planned
+        for c in fruit_result.spec.clauses:
+            assert holds(c, planned[0]), (i, to_text(c))
 
 
 def test_same_seed_same_result(fruit):
@@ -57,12 +61,15 @@ def test_same_seed_same_result(fruit):
     assert a == b
 
 
-def test_implied_clauses_are_reported(fruit_result):
+def test_the_specification_is_every_accepted_clause(fruit_result):
     d = fruit_result.to_dict()
-    kept = {c["clause"] for c in d["clauses"]}
+    accepted = sorted(to_text(r.clause) for r in fruit_result.scored if r.kept)
+    assert d["spec"].splitlines() == [c["clause"] for c in d["clauses"]] == accepted
+    # the shortened view is a view: its left-out clauses are accepted ones, each with reasons
+    assert d["implied"] and d["minimal"]["bound"]
     for row in d["implied"]:
-        assert row["clause"] not in kept and row["implied_by"]
-    assert d["spec"].splitlines() == [c["clause"] for c in d["clauses"]]
+        assert row["clause"] in accepted and row["clause"] not in d["minimal"]["spec"].splitlines()
+        assert row["implied_by"]
 
 
 def test_one_corrupted_demonstration_keeps_the_contact_rule(fruit):
@@ -92,37 +99,10 @@ def test_an_object_put_outside_the_box_is_set_aside(fruit):
     rule = parse("EC_W(Apple, Apple) | EC_W(Apple, WallE)")
     assert not holds(rule, bad[2])
     r = infer(bad, conditional=FAST, seed=0)
-    assert any(objs[i].id in n and "demonstration 3" in n for n in r.settings["notes"])
+    assert any(objs[i].id in n and "demonstration 3" in n for n in r.settings.notes)
     assert "EC_W(Apple, Apple) | EC_W(Apple, WallE)" in {to_text(c) for c in r.spec.clauses}
     off = infer(bad, conditional=__import__("dataclasses").replace(FAST, set_aside=False), seed=0)
-    assert not any("misplaced" in n for n in off.settings["notes"])
-
-
-# ------------------------------------------------------------------------------
-# Minimal output
-
-SPACE = Space(0, 0, 10, 10)
-FLOOR = Box("floor", "Floor", 5.0, 0.5, 10.0, 1.0, fixed=True)
-
-
-def _inv(n=2):
-    return Scene(SPACE, (FLOOR,) + tuple(Box(f"a{i}", "A", 2.0 + 3 * i, 5.0, 2.0, 2.0) for i in range(n)))
-
-
-def test_drop_implied_syntactic_and_semantic():
-    spec = parse("DR_N(A, Floor)\nEC_N(A, Floor)\nEC_N(A, Floor) | EC_S(A, A)\nDR_S(Floor, A)")
-    out, why = drop_implied(spec, [_inv()])
-    texts = [to_text(c) for c in out.clauses]
-    assert texts == ["EC_N(A, Floor)"]
-    assert why[parse("EC_N(A, Floor) | EC_S(A, A)").clauses[0]] == (parse("EC_N(A, Floor)").clauses[0],)
-
-
-def test_can_break_is_scene_level_negation():
-    # "every A rests on the floor" can be broken (some A not on the floor) even though
-    # "no A rests on the floor" (the paper's negation) is a much stronger statement.
-    c = Clause((Literal("EC", "N", "A", "Floor"),))
-    assert can_break(Spec(()), c, _inv(), 2.0) is True
-    assert can_break(Spec((c,)), c, _inv(), 2.0) is False
+    assert not any("misplaced" in n for n in off.settings.notes)
 
 
 # ------------------------------------------------------------------------------
@@ -134,7 +114,8 @@ def test_cli_top_show_implied_and_output(bench_dir, run_cli, tmp_path):
     code, out, err = run_cli("infer", str(bench_dir / "kitting" / "demos.json"), "--top", "3", "--show-implied",
                              "-o", str(out_spec))
     assert code == 0, err
-    assert "the 3 most confident candidates:" in out and "implied by the specification" in out
+    assert "the 3 most confident candidates:" in out and "left out of the shortened view" in out
+    assert "proven for: every inventory with" in out
     learned = parse(out_spec.read_text())
     assert learned.clauses and all(to_text(c) in out for c in learned.clauses)
 
@@ -143,7 +124,7 @@ def test_cli_json_has_the_spec_shape(bench_dir, run_cli):
     code, out, err = run_cli("infer", str(bench_dir / "stacking" / "demos.json"), "--format", "json", "--top", "4")
     assert code == 0, err
     d = json.loads(out)
-    assert {"spec", "clauses", "candidates", "implied", "preferences", "top"} <= set(d)
+    assert {"spec", "clauses", "candidates", "implied", "minimal", "preferences", "top"} <= set(d)
     assert len(d["top"]) == 4
     for c in d["clauses"]:
         assert {"clause", "p", "f", "confidence", "support"} <= set(c)
@@ -168,15 +149,6 @@ def test_a_class_in_one_demonstration_is_not_excused(fruit):
     r = infer(only, conditional=FAST, seed=0)
     for c in r.spec.clauses:
         assert holds(c, only[0]), to_text(c)
-
-
-def test_implied_needs_an_inventory_that_holds_the_class(fruit):
-    # Cans only in the two smallest demonstrations: their wall rules must not be "implied" by others.
-    small = sorted(range(len(fruit)), key=lambda i: len(fruit[i].objects))[:2]
-    demos = [d if i in small else d.with_objects(o for o in d.objects if o.cls != "Can") for i, d in enumerate(fruit)]
-    spec = parse("DR_N(Apple, WallS)\nDR_S(Can, WallN)\nDR_N(Can, WallS)")
-    out, why = drop_implied(spec, demos)
-    assert set(out.clauses) == set(spec.clauses)
 
 
 def test_rows_say_how_many_null_objects_f_was_measured_on(fruit_result):
@@ -230,7 +202,7 @@ def test_a_misplaced_object_does_not_cost_a_weak_rule():
     off = infer(demos, seed=0, conditional=replace(ConditionalSettings(), set_aside=False))
     assert rule in {to_text(c) for c in on.spec.clauses}
     assert rule not in {to_text(c) for c in off.spec.clauses}
-    assert any("misplaced" in n for n in on.settings["notes"])
+    assert any("misplaced" in n for n in on.settings.notes)
 
 
 def test_the_rule_that_explains_another_is_the_one_kept(crates):
@@ -244,4 +216,4 @@ def test_the_rule_that_explains_another_is_the_one_kept(crates):
     assert "EC_N(Crate, Crate) | EC_N(Crate, WallS)" in spec
     assert "EC_N(Crate, Crate) | EC_S(Crate, Crate)" not in spec
     assert "EC_N(Bead, Bead) | EC_N(Bead, Crate)" in spec
-    assert r.settings["rechecks"] >= 1
+    assert r.settings.rechecks >= 1

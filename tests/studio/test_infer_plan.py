@@ -49,7 +49,7 @@ def test_infer_matches_the_library(client):
     assert got["nonspec_source"]["kind"] == "random"
     # the learned spec holds on every demonstration, but for at most the violation budget
     broken = sum(not parcc.holds(parcc.parse(got["spec"]), s) for s in scenes_from_json(EXAMPLES))
-    assert broken <= got["settings"].get("violation_budget", 0)
+    assert broken <= (got["settings"]["violation_budget"] or 0)
 
 
 def test_infer_needs_demonstrations_of_the_phase(client):

@@ -5,17 +5,21 @@ from __future__ import annotations
 import argparse
 import json
 
+import sys
+from pathlib import Path
+
 from ..cli import COMMANDS, _out
 from ..errors import UsageError
+from ..logic.nl import describe
 from ..logic.printer import to_text
-from . import _row
+from ..scene import load_scenes
+from .api import DEFAULT_BUDGET, METHODS, infer
+from .templates import TEMPLATES
 
 __all__ = ["format_table"]
 
 
 def _add(p: argparse.ArgumentParser) -> None:
-    from . import DEFAULT_BUDGET, METHODS, TEMPLATES
-
     p.add_argument("demos", help="demonstrations: a scenes file (SPEC.md §1), '-' for stdin")
     p.add_argument("--method", choices=METHODS, default=METHODS[0],
                    help=f"inference method (default: {METHODS[0]}; 'paper' is the published method exactly)")
@@ -28,61 +32,65 @@ def _add(p: argparse.ArgumentParser) -> None:
     g.add_argument("--random", type=int, default=None, metavar="K",
                    help="sample K random scenes as R (default: 100 for paper, 300 for conditional)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random scenes (default: 0)")
-    p.add_argument("--p-cutoff", type=float, default=0.05, metavar="P", help="keep clauses with p < P (default: 0.05)")
+    p.add_argument("--p-cutoff", type=float, default=None, metavar="P",
+                   help="the paper's method: keep clauses with p < P (default: 0.05)")
     p.add_argument("--epsilon", type=float, default=None, metavar="E", help="floor of the fraction f (default: 0.01)")
     p.add_argument("--budget", type=int, default=DEFAULT_BUDGET, metavar="B",
                    help=f"refuse templates with more candidate clauses than B (default: {DEFAULT_BUDGET:,})")
     p.add_argument("--format", choices=("text", "json"), default="text")
     p.add_argument("--top", type=int, default=0, metavar="K",
                    help="also list the K most confident candidate clauses, kept or not, so a person can choose")
+    p.add_argument("--minimal", action="store_true",
+                   help="print the shortened view: leave out clauses that the others imply for every inventory "
+                        "within a bound (-o still writes every accepted clause)")
     p.add_argument("--show-implied", action="store_true",
-                   help="list the clauses left out because the others imply them, and why")
-    p.add_argument("-o", "--output", metavar="FILE", help="also write the specification alone to FILE")
+                   help="list the clauses the shortened view leaves out, why, and the bound it is proven for")
+    p.add_argument("-o", "--output", metavar="FILE",
+                   help="also write the specification (every accepted clause) alone to FILE")
 
 
-def format_table(result) -> str:
-    """The text report: the specification, then one row per clause."""
-
-    lines = [to_text(result.spec) if result.spec.clauses else "# no clause passed the intent filter", ""]
-    lines += _table(result.clauses, conditional=result.settings.get("method") != "paper")
+def format_table(result, *, minimal: bool = False) -> str:
+    """The text report: the specification (or its shortened view), then one row per accepted clause."""
+    spec = result.minimal if minimal and result.minimal is not None else result.spec
+    lines = [to_text(spec) if spec.clauses else "# no clause passed the intent filter", ""]
+    lines += _table(result.clauses, conditional=result.settings.method != "paper")
     lines.append("")
-    if result.settings.get("method") == "paper":
+    if result.settings.method == "paper":
         lines.append(
             f"{len(result.clauses)} of {result.candidates} candidate clauses kept "
-            f"(p < {result.settings['p_cutoff']}, R: {result.settings['nonspec']})"
+            f"(p < {result.settings.p_cutoff}, R: {result.settings.nonspec})"
         )
     else:
         lines.append(
             f"{len(result.clauses)} clauses from {result.candidates} candidates "
-            f"({len(result.implied)} more implied by these; violation budget "
-            f"{result.settings.get('violation_budget')} demonstration(s))"
+            f"(violation budget {result.settings.violation_budget} demonstration(s))"
         )
+    if result.minimal is not None:
+        n = len(result.implied)
+        lines.append(f"{n} of them (marked 'implied') follow from the others for every inventory within the bound "
+                     f"(--show-implied)" + ("; printed above without them" if minimal and n else ""))
     return "\n".join(lines)
 
 
 def _table(rows_in, *, conditional: bool) -> list[str]:
-    from ..logic.nl import describe
-
     head = ("clause", "meaning", "confidence" if conditional else "p", "f", "support")
     rows = [head]
     for s in rows_in:
         f = "-" if s.f is None else f"{s.f:.3f}"
         q = f"{s.confidence:.3f}" if conditional and s.confidence is not None else f"{s.p:.3g}"
         sup = f"{s.support}" + (f" ({s.violating} break it)" if s.violating else "")
+        if s.implied_by:
+            sup += "  implied"
         rows.append((to_text(s.clause), describe(s.clause), q, f, sup))
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     return ["  ".join(r[i].ljust(widths[i]) for i in range(4)) + "  " + r[4] for r in rows]
 
 
 def _run(args) -> int:
-    from ..scene import load_scenes
-    from . import infer
 
     if args.top < 0:
         raise UsageError(f"--top must be at least 0, got {args.top}")
     if args.output:
-        from pathlib import Path
-
         out = Path(args.output)
         if out.is_dir() or not out.parent.is_dir():
             raise UsageError(f"cannot write the specification to {args.output}: "
@@ -105,14 +113,12 @@ def _run(args) -> int:
         p_cutoff=args.p_cutoff,
         epsilon=args.epsilon,
         budget=args.budget,
+        minimal=True if (args.minimal or args.show_implied) else None,
     )
-    import sys
 
-    for note in result.settings.get("notes") or ():
+    for note in result.settings.notes:
         print(f"parcc: note: {note}", file=sys.stderr)
     if args.output:
-        from pathlib import Path
-
         try:
             Path(args.output).write_text(to_text(result.spec) + "\n", encoding="utf-8")
         except OSError as e:
@@ -120,24 +126,25 @@ def _run(args) -> int:
     if args.format == "json":
         d = result.to_dict()
         if args.top:
-            d["top"] = [_row(s) for s in result.ranked(args.top)]
+            d["top"] = [s.to_dict() for s in result.ranked(args.top)]
         _out(json.dumps(d, indent=1))
         return 0
-    text = format_table(result)
+    text = format_table(result, minimal=args.minimal)
     if result.preferences:
         text += "\n\nsoft preferences (most demonstrations, not all; not part of the specification):"
         for p in result.preferences:
-            text += f"\n  {p.to_dict()['clause']}  ({p.demos} of {p.of} demonstrations)"
+            text += f"\n  {to_text(p.clause)}  ({p.demos} of {p.of} demonstrations)"
     if args.show_implied:
         imp = result.implied
-        text += f"\n\nimplied by the specification ({len(imp)}), left out:"
+        text += f"\n\nimplied by the others ({len(imp)}), left out of the shortened view:"
         for s in imp:
             text += f"\n  {to_text(s.clause)}  <= " + " & ".join(to_text(c) for c in s.implied_by[:4]) + (
                 " & ..." if len(s.implied_by) > 4 else "")
+        text += f"\nproven for: {result.settings.minimal_bound}"
     if args.top:
         text += f"\n\nthe {args.top} most confident candidates:\n" + "\n".join(
             ("* " if s.kept else "  ") + line for s, line in zip(result.ranked(args.top),
-                                                               _table(result.ranked(args.top), conditional=result.settings.get("method") != "paper")[1:]))
+                                                               _table(result.ranked(args.top), conditional=result.settings.method != "paper")[1:]))
     _out(text)
     return 0
 

@@ -40,29 +40,32 @@ this anyway?", and weighs evidence per object with a noise model:
    except for noise η" against "no rule, satisfied by chance f"; a clause is
    kept when it exceeds a threshold that grows with its length (there are many
    more long clauses, so each needs more evidence: a complexity prior).
-5. **Minimal output**: clauses implied by the others are dropped (see
-   :mod:`parcc.infer.minimal`).
+The result is every accepted clause; the shortened view that leaves out what
+the others imply for every inventory is :mod:`parcc.infer.minimal`'s.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from itertools import combinations
-from typing import Any, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from ..errors import InferenceError
 from ..logic.ast import Clause, Literal, Spec
+from ..plan import plan
 from ..scene import Scene
 from .candidates import search_candidates
 from .paper import sample_rand_demos
+from .result import Preference, ScoredClause
 from .templates import Template
 from .truth import ObjectTruth
 
-__all__ = ["ConditionalSettings", "Scored", "infer_conditional", "robust_candidates"]
+__all__ = ["ConditionalSettings", "ConditionalRun", "infer_conditional", "robust_candidates"]
 
 
 @dataclass(frozen=True)
@@ -88,7 +91,6 @@ class ConditionalSettings:
     adaptive: bool = True                # raise thresholds to log(number of clauses of the kind)
     scene_cap: float | None = 4.0        # most evidence one demonstration gives (planned null)
     scene_floor: float | None = None     # log δ: most one spoilt demonstration costs a rule (off: see docs)
-    minimal: bool = True
     rounds: int = 10                     # rounds of the conditional null
     together: bool = True                # accept passing clauses about unrelated classes in one round
     grounded_first: bool = True          # accept rules about the box before rules among objects
@@ -98,31 +100,27 @@ class ConditionalSettings:
 
 
 @dataclass(frozen=True)
-class Scored:
-    """A candidate with its evidence."""
+class ConditionalRun:
+    """What one run of the conditional method found, and how."""
 
-    clause: Clause
-    score: float                         # log likelihood ratio
-    threshold: float
-    f: float | None
-    satisfied: int                       # demonstration objects satisfying the clause
-    violating: int                       # demonstration objects breaking it
-    broken_demos: int                    # demonstrations that break it
-    null: str                            # "uniform" or "planned"
-    kept: bool = False
-    implied_by: tuple[Clause, ...] = ()
-    tested: int = 0                      # null objects of the clause's class that f was measured on
+    spec: Spec                           # every accepted clause
+    scored: list[ScoredClause]           # every candidate judged
+    candidates: int                      # clauses and "never touches" hypotheses judged
+    violation_budget: int
+    rounds: int
+    rechecks: int
+    notes: list[str]
+    preferences: list[Preference]
+    uniform_null: int                    # uniform null scenes
+    seconds: dict[str, float]            # candidates, scoring
 
-    @property
-    def p(self) -> float:
-        """The paper-style probability of chance agreement, exp(-score)."""
-        return math.exp(-min(self.score, 745.0)) if self.score > 0 else 1.0
 
-    @property
-    def confidence(self) -> float:
-        """A posterior-style confidence in (0, 1): the logistic of score - threshold."""
-        z = self.score - self.threshold
-        return 1.0 / (1.0 + math.exp(-max(min(z, 50.0), -50.0)))
+def _scored(clause: Clause, score: float, threshold: float, f: float | None, stats: tuple[int, int, int],
+            null: str, kept: bool, tested: int) -> ScoredClause:
+    """A candidate with its evidence; ``p`` is the paper-style chance agreement exp(-score)."""
+    satisfied, violating, broken = stats
+    p = math.exp(-min(score, 745.0)) if score > 0 else 1.0
+    return ScoredClause(clause, p, f, satisfied, tested, kept, (f,), score, threshold, violating, broken, null)
 
 
 def _violation_budget(s: ConditionalSettings, n_demos: int) -> int:
@@ -193,10 +191,6 @@ def _planned_null(demos: Sequence[Scene], spec: Spec, per_demo: int, seed: int, 
     releases the interpreter while it searches); the order of the result is
     fixed, so it does not depend on the threads.
     """
-    from concurrent.futures import ThreadPoolExecutor
-
-    from ..plan import plan
-
     jobs = [(i, j) for i in range(len(demos)) for j in range(per_demo)]
 
     def one(job):
@@ -222,8 +216,8 @@ def infer_conditional(
     template: Template | None = None,
     seed: int = 0,
     nonspec: Sequence[Scene] | None = None,
-) -> tuple[Spec, list[Scored], dict[str, Any]]:
-    """Run the conditional method; returns (spec, every scored candidate, diagnostics)."""
+) -> ConditionalRun:
+    """Run the conditional method."""
     s = settings
     t0 = time.perf_counter()
     # Negated literals enter only as the "never touches" hypothesis below: as free
@@ -287,11 +281,11 @@ def infer_conditional(
         if f is not None and unit_score(c, f) > threshold(c):
             accepted_units.add(c)
 
-    scored: list[Scored] = []
+    scored: list[ScoredClause] = []
     for c in units:
         f = unit_f[c]
         sc = -1e9 if f is None else unit_score(c, f)
-        scored.append(Scored(c, sc, threshold(c), f, *stats[c], "uniform", c in accepted_units, tested=unit_n[c]))
+        scored.append(_scored(c, sc, threshold(c), f, stats[c], "uniform", c in accepted_units, unit_n[c]))
 
     # -- 2b. misplaced objects ----------------------------------------------------------
     # An object that breaks a rule its class was accepted with (a crate put down outside
@@ -330,7 +324,7 @@ def infer_conditional(
     touch_free = _touch_free_candidates(truth, related, targets, k) if s.negation else []
     # A key is a clause, or (A, B) for "no A touches a B" (its four parts, _parts).
     pending: dict[object, tuple[Clause, ...]] = {key: _parts(key) for key in [*rest, *touch_free]}
-    final: dict[object, Scored] = {}
+    final: dict[object, ScoredClause] = {}
     rounds = rechecks = 0
     history: list[tuple[int, object]] = []   # (round, key) in the order accepted
     null_kind = "planned" if s.conditional else "uniform"
@@ -347,7 +341,7 @@ def infer_conditional(
             null1 = ObjectTruth(planned) if planned else null0
         else:
             null1 = null0
-        round_scores: dict[object, Scored] = {}
+        round_scores: dict[object, ScoredClause] = {}
         for key, parts in pending.items():
             shown = parts[0]
             cls_ = shown.literals[0].related
@@ -362,7 +356,7 @@ def infer_conditional(
                 th = max(base, family["touch"]) if s.adaptive else base
             sc = -1e9 if f is None else _scene_capped_llr(
                 v, truth.objects(cls_)[1], truth.n_scenes, f, s.noise, s.epsilon, s.scene_cap, s.scene_floor)
-            round_scores[key] = Scored(shown, sc, th, f, *st, null_kind, sc > th, tested=null1.count(cls_))
+            round_scores[key] = _scored(shown, sc, th, f, st, null_kind, sc > th, null1.count(cls_))
         passing = [k for k, v in round_scores.items() if v.kept]
         final.update(round_scores)
         if not passing:
@@ -447,29 +441,15 @@ def infer_conditional(
     t_score = time.perf_counter()
 
     spec = Spec(tuple(sorted(set(accepted), key=str)))
-    implied: dict[Clause, tuple[Clause, ...]] = {}
-    if s.minimal and spec.clauses:
-        from .minimal import drop_implied
-
-        spec, implied = drop_implied(spec, demos, threads=s.threads)
-        scored = [replace(x, implied_by=implied.get(x.clause, ())) for x in scored]
-    prefs = _preferences(truth, null0, tpl.literals(related, targets), set(spec.clauses) | set(implied),
-                         s, threshold) if s.preference < 1 else []
+    prefs = _preferences(truth, null0, tpl.literals(related, targets), set(spec.clauses), s,
+                         threshold) if s.preference < 1 else []
     if pending and rounds >= s.rounds:
         notes.append(f"stopped after {rounds} rounds with clauses left to judge (ConditionalSettings.rounds)")
-    diag = {
-        "notes": notes,
-        "preferences": prefs,
-        "violation_budget": k,
-        "candidates": len(cands) + len(touch_free),   # clauses and "never touches" hypotheses judged
-        "uniform_null": len(uniform),
-        "rounds": rounds,
-        "rechecks": rechecks,
-        "seconds": {"candidates": round(t_cand - t0, 3), "scoring": round(t_score - t_cand, 3),
-                    "minimal": round(time.perf_counter() - t_score, 3)},
-        "implied": implied,
-    }
-    return spec, scored, diag
+    return ConditionalRun(
+        spec, scored, len(cands) + len(touch_free), k, rounds, rechecks, notes,
+        [Preference(c, n, of, sc) for c, n, of, sc in prefs], len(uniform),
+        {"candidates": round(t_cand - t0, 3), "scoring": round(t_score - t_cand, 3)},
+    )
 
 
 def _fraction(null: ObjectTruth, c: Clause, given: Sequence[Clause] = ()) -> float | None:

@@ -1,94 +1,200 @@
-"""Minimal output: drop clauses that the others imply.
+"""The shortened view: leave out a clause only when the rest implies it for every inventory within a bound.
 
-A clause φ is implied by the rest Φ' of a specification, for the inventories
-at hand, when no arrangement of any of those inventories satisfies Φ' and
-breaks φ.  Two cheap tests come first:
+A learned specification is used on inventories other than the demonstrations'
+(SPEC.md §8), so a clause may be left out of the *view* only when the other
+clauses imply it on all of them.  The bound (:class:`Bound`) is:
+
+* every movable class with 0 up to (the most objects of it in one
+  demonstration + 1) objects, each of a size the class was seen with;
+* the fixed objects as in one of the demonstrations (each distinct layout);
+* any positions, overlaps included (SPEC.md §1 allows them): centres anywhere
+  in the space widened on each side by the total extent of the movable
+  objects, on a grid fine enough to realise every arrangement of exact
+  coincidences (see below).
+
+Two cheap tests come first, true for every scene:
 
 * φ contains another clause of Φ (a superset of literals): implied;
 * φ is the converse of a unit DR clause in Φ (``DR_E(A, B)`` and
   ``DR_W(B, A)`` say the same): implied.
 
-The rest is asked of the solver: Φ' holds and φ is false (at the scene
-level: some object of its class satisfies none of its literals) on each
-inventory (the demonstrations' own objects, re-placed), with a short time
-limit; an arrangement found means φ stays.  A solver limit reached keeps φ too, so
-nothing is ever dropped without proof.  The limits are in deterministic solver
-time and in a number of solves, so the result does not depend on the machine.
+The rest is a proof with CP-SAT, one model per clause and fixed layout: every
+object of the bound is *optional* (a presence boolean), the rest Φ' is
+enforced and φ is required false (at the scene level: some present object of
+its class satisfies none of its literals).  Infeasible is a proof that Φ'
+implies φ within the bound; a solution, or a solver limit reached, keeps φ.
+The limits are in deterministic solver time and in a number of solves, so the
+result does not depend on the machine.
+
+Why the grid is enough: every relation compares differences of lower edges
+with sums of extents and fixed edges (``parcc.plan.encode.RELATION_BOUNDS``).
+With all of those on a grid of step r, such a system of difference
+constraints, strict ones included, that has a real solution has one on the
+grid of step r / (n + 1) for n movable objects (shortest paths in its
+constraint graph, with each strict bound tightened by a 1 / (n + 1) step).
+The tolerance only absorbs rounding: arrangements that are coincidences up to
+the tolerance but not exactly are not searched.  Where an edge is not on a
+small-denominator grid (MAX_DENOMINATOR), no semantic proof is attempted.
 """
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from fractions import Fraction
 
 from ..geometry import OPPOSITE
 from ..logic.ast import Clause, Literal, Spec
-from ..scene import Scene
+from ..scene import Box, Scene
 
-__all__ = ["drop_implied"]
+__all__ = ["Bound", "Shortened", "bound_of", "can_break", "shorten"]
+
+
+@dataclass(frozen=True)
+class Bound:
+    """The inventories a shortened view is proven for."""
+
+    counts: dict[str, int]                              # most objects of each movable class
+    sizes: dict[str, tuple[tuple[float, float], ...]]   # the sizes each movable class was seen with
+    layouts: tuple[Scene, ...]                          # the distinct fixed layouts (fixed objects, space)
+    step: Fraction | None                               # the proof grid's step (None: no grid, no proofs)
+    margin: tuple[Fraction, Fraction]                   # how far (x, y) objects may stick out of the space
+
+    def describe(self) -> str:
+        """The bound in one line, as ``--show-implied`` prints it."""
+        counts = ", ".join(f"{c} 0-{n}" for c, n in sorted(self.counts.items()))
+        layouts = f"{len(self.layouts)} fixed layout" + ("s" if len(self.layouts) != 1 else "")
+        grid = "no proof grid (edges off any fine grid)" if self.step is None else f"grid step {float(self.step):g}"
+        return (f"every inventory with {counts} objects, sizes as seen, the demonstrations' {layouts}, "
+                f"overlaps allowed, objects up to {float(self.margin[0]):g} x {float(self.margin[1]):g} "
+                f"outside the space; {grid}")
+
+
+@dataclass(frozen=True)
+class Shortened:
+    """The shortened view of a specification and why each left-out clause may go."""
+
+    spec: Spec
+    implied: dict[Clause, tuple[Clause, ...]]
+    bound: Bound
+    solves: int = 0
+    undecided: tuple[Clause, ...] = field(default=())   # kept because the solver reached its limit
 
 
 def _converse(c: Clause) -> Clause | None:
     if len(c) != 1:
         return None
-    l = c.literals[0]
-    if l.kind != "DR" or l.negated:
+    lit = c.literals[0]
+    if lit.kind != "DR" or lit.negated:
         return None
-    return Clause((Literal("DR", OPPOSITE[l.direction], l.target, l.related),))
+    return Clause((Literal("DR", OPPOSITE[lit.direction], lit.target, lit.related),))
 
 
-def can_break(rest, c, inventory: Scene, time_limit: float) -> bool | None:
-    """Is there an arrangement of ``inventory`` where ``rest`` holds and ``c`` does not?
+def bound_of(demos: Sequence[Scene]) -> Bound:
+    """The bound of inventories that the demonstrations stand for."""
+    from ..plan.grid import as_fraction, gcd_of
 
-    True: yes; False: proved not (``rest`` can hold there, but only with ``c``);
-    None: no information (nothing can be arranged, ``rest`` alone cannot hold,
-    ``c`` is constant on this inventory, or time ran out).
+    counts: dict[str, int] = {}
+    sizes: dict[str, dict[tuple[float, float], None]] = {}
+    layouts: dict[tuple, Scene] = {}
+    fixed_cls = {o.cls for d in demos for o in d.objects if o.fixed}
+    for d in demos:
+        per: dict[str, int] = {}
+        for o in d.objects:
+            if not o.fixed and o.cls not in fixed_cls:
+                per[o.cls] = per.get(o.cls, 0) + 1
+                sizes.setdefault(o.cls, {})[(o.width, o.height)] = None
+        for c, n in per.items():
+            counts[c] = max(counts.get(c, 0), n)
+        fixed = tuple(o for o in d.objects if o.fixed)
+        key = (d.space, d.tolerance, tuple((o.cls, o.x, o.y, o.width, o.height) for o in fixed))
+        layouts.setdefault(key, d.with_objects(fixed))
+    counts = {c: n + 1 for c, n in counts.items()}
+    sizes_t = {c: tuple(s) for c, s in sizes.items()}
+    n = sum(counts[c] * len(sizes_t[c]) for c in counts)
+    values: list[Fraction | None] = []
+    for c, ss in sizes_t.items():
+        for w, h in ss:
+            values += [as_fraction(w), as_fraction(h)]
+    for lay in layouts.values():
+        sp = lay.space
+        values += [as_fraction(v) for v in (sp.xmin, sp.ymin, sp.xmax, sp.ymax)]
+        for o in lay.objects:
+            values += [as_fraction(v) for v in (o.xmin, o.xmax, o.ymin, o.ymax)]
+    step = None
+    if all(v is not None for v in values):
+        r = gcd_of([v for v in values if v is not None]) or Fraction(1)
+        step = r / (n + 1)
+    mx = sum(Fraction(w) * counts[c] for c, ss in sizes_t.items() for w, _ in ss)
+    my = sum(Fraction(h) * counts[c] for c, ss in sizes_t.items() for _, h in ss)
+    return Bound(counts, sizes_t, tuple(layouts.values()), step, (mx, my))
+
+
+def _universe(bound: Bound, layout: Scene, classes: set[str]) -> tuple[Scene, list[int]]:
+    """The layout's fixed objects and every optional object of the bound's classes in ``classes``."""
+    objs = list(layout.objects)
+    optional = []
+    for c in sorted(classes & set(bound.counts)):
+        for k, (w, h) in enumerate(bound.sizes[c]):
+            for i in range(bound.counts[c]):
+                optional.append(len(objs))
+                objs.append(Box(f"{c}~{k}~{i}", c, 0.0, 0.0, w, h))
+    return layout.with_objects(objs), optional
+
+
+def can_break(rest: Spec, c: Clause, bound: Bound, layout: Scene, time_limit: float) -> bool | None:
+    """Is there a scene within ``bound`` on ``layout`` where ``rest`` holds and ``c`` does not?
+
+    True: yes; False: proved not; None: the solver reached its limit.
     """
+    # CP-SAT is heavy and only the proofs need it.
     from ortools.sat.python import cp_model
 
     from ..plan.encode import Encoding
-    from ..plan.grid import Grid, derive_resolution
+    from ..plan.grid import Grid
 
-    movable = [i for i, o in enumerate(inventory.objects) if not o.fixed]
-    enc = Encoding(inventory, movable, Grid(derive_resolution(inventory, movable)))
-    if enc.unfit:
-        return None  # no arrangement at all: this inventory tells nothing
+    assert bound.step is not None
+    classes = set(c.classes) | {k for o in rest.clauses for k in o.classes}
+    scene, optional = _universe(bound, layout, classes)
+    enc = Encoding(scene, optional, Grid(bound.step), optional=optional, overlap=True,
+                   margin=max(bound.margin))
+    # At most the bound's count of each class is there, whatever the sizes.
+    for cls in sorted(classes & set(bound.counts)):
+        pres = [it.present for it in enc.by_class[cls] if it.movable]
+        if len(pres) > bound.counts[cls]:
+            enc.model.add(sum(pres) <= bound.counts[cls])
     enc.enforce(rest)
     lit = enc.truth(c)
     if isinstance(lit, bool):
-        return True if not lit else None  # constant here (e.g. no object of its class): no information
-    broken = enc.model.new_bool_var("broken")
-    enc.model.add_bool_or([enc.negate(lit)]).only_enforce_if(broken)
-    enc.model.add_hint(broken, 1)
-    enc.model.maximize(broken)
+        return not lit
+    enc.model.add_bool_or([enc.negate(lit)])
     solver = cp_model.CpSolver()
     # Deterministic time, not wall-clock: the same input gives the same answer on any machine.
     solver.parameters.max_deterministic_time = max(time_limit, 1e-3)
-    solver.parameters.max_time_in_seconds = 30.0
+    solver.parameters.max_time_in_seconds = 60.0
     solver.parameters.num_workers = 1
-    # These models are small; presolve costs more than it saves (about half the time).
-    solver.parameters.cp_model_presolve = False
     code = solver.solve(enc.model)
     if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        if solver.value(broken):
-            return True
-        # The rest holds only where c holds too: proof when optimal.
-        return False if code == cp_model.OPTIMAL else None
-    return None  # the rest alone cannot hold here, or time ran out: no information
+        return True
+    if code == cp_model.INFEASIBLE:
+        return False
+    return None
 
 
-def drop_implied(
+def shorten(
     spec: Spec,
-    inventories: Sequence[Scene],
+    demos: Sequence[Scene],
     *,
-    max_inventories: int = 3,
-    time_limit: float = 0.5,
-    max_solves: int = 60,
+    time_limit: float = 2.0,
+    max_solves: int = 200,
     threads: int = 2,
-) -> tuple[Spec, dict[Clause, tuple[Clause, ...]]]:
-    """(the specification without implied clauses, {dropped clause: what implies it})."""
+) -> Shortened:
+    """The shortened view of ``spec`` for the inventories that ``demos`` stand for (:func:`bound_of`)."""
+    bound = bound_of(demos)
     clauses = list(spec.clauses)
     why: dict[Clause, tuple[Clause, ...]] = {}
-    # -- syntactic: supersets and converses ---------------------------------------------
+    # -- syntactic: supersets and converses, true for every scene -----------------------
     for c in sorted(clauses, key=lambda c: (-len(c), str(c))):
         others = [o for o in clauses if o != c]
         sub = [o for o in others if o.issubset(c)]
@@ -100,42 +206,28 @@ def drop_implied(
         if conv is not None and conv in others and str(conv) < str(c):
             why[c] = (conv,)
             clauses.remove(c)
-    # -- semantic, with the solver: longest clauses first -------------------------------------
-    # The inventories of one clause are solved at once (``threads``); every answer is
+    # -- semantic, with the solver: longest clauses first -----------------------------------
+    # The layouts of one clause are solved at once (``threads``); every answer is
     # deterministic, so the result does not depend on which finishes first.
-    from concurrent.futures import ThreadPoolExecutor
-
     solves = 0
-    with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
-        for c in sorted(list(clauses), key=lambda c: (-len(c), str(c))):
-            if solves >= max_solves:
-                break
-            rest = [o for o in clauses if o != c]
-            if not rest:
-                continue
-            # Only inventories that hold the clause's classes can test it.
-            need = c.classes
-            invs = [inv for inv in inventories if need <= {o.cls for o in inv.objects}]
-            invs = sorted(invs, key=lambda s: -len(s.objects))[:max_inventories]
-            if not invs:
-                continue
-            rest_spec = Spec(tuple(rest))
-            jobs = [pool.submit(can_break, rest_spec, c, inv, time_limit) for inv in invs]
-            # Read the answers in order and charge the solves up to the first that
-            # settles the clause, as if they had run one after the other.
-            implied = True
-            for job in jobs:
-                solves += 1
-                if solves > max_solves or job.result() is not False:
-                    implied = False
-                    break
-            for job in jobs:
-                job.cancel()
-            if implied:
-                why[c] = tuple(rest)
-                clauses.remove(c)
+    undecided: list[Clause] = []
+    if bound.step is not None:
+        with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
+            for c in sorted(list(clauses), key=lambda c: (-len(c), str(c))):
+                rest = [o for o in clauses if o != c]
+                if not rest or solves + len(bound.layouts) > max_solves:
+                    continue
+                rest_spec = Spec(tuple(rest))
+                jobs = [pool.submit(can_break, rest_spec, c, bound, lay, time_limit) for lay in bound.layouts]
+                answers = [j.result() for j in jobs]
+                solves += len(jobs)
+                if all(a is False for a in answers):
+                    why[c] = tuple(rest)
+                    clauses.remove(c)
+                elif any(a is None for a in answers) and not any(a is True for a in answers):
+                    undecided.append(c)
     final = tuple(clauses)
     kept = set(final)
-    # Name reasons that are in the printed specification.
+    # Name reasons that are in the shortened view.
     why = {c: (r if all(x in kept for x in r) else final) for c, r in why.items()}
-    return Spec(final), why
+    return Shortened(Spec(final), why, bound, solves, tuple(undecided))

@@ -10,7 +10,6 @@ with several related classes gets one fraction per group and
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -18,9 +17,10 @@ import numpy as np
 from ..errors import InferenceError
 from ..logic.ast import Clause
 from ..scene import Box, Scene
+from .result import ScoredClause
 from .truth import ObjectTruth
 
-__all__ = ["sample_rand_demos", "ClauseScore", "score_clauses"]
+__all__ = ["sample_rand_demos", "score_clauses"]
 
 
 def sample_rand_demos(demos: Sequence[Scene], k: int, seed: int = 0) -> list[Scene]:
@@ -63,30 +63,6 @@ def _layout(d: Scene):
     return movable, sp.xmin + w / 2, sp.xmax - w / 2, sp.ymin + h / 2, sp.ymax - h / 2
 
 
-@dataclass(frozen=True, slots=True)
-class ClauseScore:
-    """One candidate clause with the numbers of Algorithm 2.
-
-    ``f`` is the non-specification fraction (None for a clause with several
-    related classes: see ``group_f``), ``p`` the chance that the demonstrations
-    satisfied it without intent, ``support`` the number of related-class
-    objects in the demonstrations (all of which satisfy it), ``tested`` the
-    number of related-class objects in ℛ that ``f`` was measured on.
-    """
-
-    clause: Clause
-    p: float
-    f: float | None
-    support: int
-    tested: int
-    group_f: tuple[float | None, ...] = ()
-    kept: bool = False
-    score: float | None = None           # log likelihood ratio (methods other than paper)
-    confidence: float | None = None
-    violating: int = 0                   # demonstration objects that break the clause
-    implied_by: tuple = ()               # clauses that imply it (dropped from the output)
-
-
 def _fractions(null: ObjectTruth, clause_groups: dict[str, list]) -> dict[str, tuple[float | None, int]]:
     out = {}
     for cls, lits in clause_groups.items():
@@ -108,7 +84,7 @@ def score_clauses(
     *,
     p_cutoff: float,
     epsilon: float,
-) -> list[ClauseScore]:
+) -> list[ScoredClause]:
     """Algorithm 2: p and f for every candidate; ``kept`` when ``p < p_cutoff``."""
     out = []
     for c in candidates:
@@ -126,7 +102,7 @@ def score_clauses(
                 for n_d in counts[cls]:
                     if n_d:
                         p *= base ** int(n_d)
-            out.append(ClauseScore(c, p, f, int(counts[cls].sum()), tested, (f,), p < p_cutoff))
+            out.append(ScoredClause(c, p, f, int(counts[cls].sum()), tested, p < p_cutoff, (f,)))
             continue
         p = 1.0
         for d in range(demos.n_scenes):
@@ -142,14 +118,14 @@ def score_clauses(
                 miss *= 1.0 - prob_g
             p *= 1.0 - miss
         out.append(
-            ClauseScore(
+            ScoredClause(
                 c,
                 p,
                 None,
                 int(sum(int(v.sum()) for v in counts.values())),
                 int(sum(t for _, t in fr.values())),
-                tuple(f for f, _ in fr.values()),
                 p < p_cutoff,
+                tuple(f for f, _ in fr.values()),
             )
         )
     return out

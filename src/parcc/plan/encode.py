@@ -55,6 +55,7 @@ class Item:
     ext: tuple[Fraction, Fraction]     # width, height in scene units
     size: tuple[int, int]              # movable: width, height in grid units
     dom: tuple[tuple[int, int], tuple[int, int]]  # movable: variable domains
+    present: Lit = True                # optional objects: a boolean, true when the object is there
 
 
 def conjuncts(f) -> tuple:
@@ -76,14 +77,24 @@ class Encoding:
     adds the variables and the geometric constraints (inside the space, no
     overlap); :meth:`enforce`, :meth:`truth` and :meth:`instances` add the
     formula.
+
+    For proofs about every scene rather than plans (:mod:`parcc.infer.minimal`):
+    ``optional`` movable objects get a presence boolean (an absent object is
+    in no relation, SPEC.md §3 reads its class as having one object fewer),
+    ``overlap=True`` drops the no-overlap constraint (SPEC.md §1 allows
+    overlaps), and ``margin`` lets objects stick out of the space by that much.
     """
 
-    def __init__(self, scene: Scene, movable: Iterable[int], grid: Grid, *, symmetry_groups=None):
+    def __init__(self, scene: Scene, movable: Iterable[int], grid: Grid, *, symmetry_groups=None,
+                 optional: Iterable[int] = (), overlap: bool = False, margin: float | Fraction = 0):
         self.scene = scene
         self.grid = grid
         self.model = cp_model.CpModel()
         self.t = Fraction(scene.tolerance)
         movable = set(movable)
+        optional = set(optional)
+        if not optional <= movable:
+            raise ValueError("optional objects must be movable")
         self._atoms: dict[tuple, Lit] = {}
         self._pairs: dict[tuple, Lit] = {}
         self._ands: dict[tuple, Lit] = {}
@@ -93,20 +104,22 @@ class Encoding:
 
         # -- variables -----------------------------------------------------
         sp = scene.space
+        mg = Fraction(margin)
         self.items: list[Item] = []
         for i, o in enumerate(scene.objects):
             if i in movable:
                 W, H = grid.extent(o.width), grid.extent(o.height)
-                dx = (grid.ceil(sp.xmin), grid.floor(Fraction(sp.xmax) - W * grid.r))
-                dy = (grid.ceil(sp.ymin), grid.floor(Fraction(sp.ymax) - H * grid.r))
+                dx = (grid.ceil(sp.xmin - mg), grid.floor(Fraction(sp.xmax) + mg - W * grid.r))
+                dy = (grid.ceil(sp.ymin - mg), grid.floor(Fraction(sp.ymax) + mg - H * grid.r))
                 if dx[0] > dx[1] or dy[0] > dy[1]:
                     self.unfit.append(o)
                     dx, dy = (dx[0], max(dx)), (dy[0], max(dy))
                     self.model.add_bool_or([])  # cannot lie inside the space
                 gx = self.model.new_int_var(dx[0], dx[1], f"x[{o.id}]")
                 gy = self.model.new_int_var(dy[0], dy[1], f"y[{o.id}]")
+                present: Lit = self.model.new_bool_var(f"present[{o.id}]") if i in optional else True
                 self.items.append(Item(i, o, True, (gx, gy), (Fraction(0), Fraction(0)),
-                                       (W * grid.r, H * grid.r), (W, H), (dx, dy)))
+                                       (W * grid.r, H * grid.r), (W, H), (dx, dy), present))
             else:
                 lo = (Fraction(o.xmin), Fraction(o.ymin))
                 ext = (Fraction(o.xmax) - lo[0], Fraction(o.ymax) - lo[1])
@@ -117,7 +130,8 @@ class Encoding:
             self.by_class.setdefault(it.box.cls, []).append(it)
 
         # -- constraints: objects inside the space (the domains), no overlap --
-        self._no_overlap()
+        if not overlap:
+            self._no_overlap()
         # -- symmetry breaking: interchangeable movable objects in lexicographic order
         self._break_symmetry(symmetry_groups)
 
@@ -171,10 +185,17 @@ class Encoding:
         for its in by_key.values():
             if len(its) < 2:
                 continue
+            # Optional copies are there in order (the first k of them), and the ones
+            # that are there are ordered by position.
+            for a, b in zip(its, its[1:]):
+                if not isinstance(b.present, bool):
+                    self.model.add_implication(b.present, a.present)
             span = max(it.dom[_Y][1] - it.dom[_Y][0] for it in its) + 1
             keys = [it.var[_X] * span + it.var[_Y] for it in its]
-            for a, b in zip(keys, keys[1:]):
-                self.model.add(a < b)
+            for (a, b), (ka, kb) in zip(zip(its, its[1:]), zip(keys, keys[1:])):
+                c = self.model.add(ka < kb)
+                if not isinstance(b.present, bool):
+                    c.only_enforce_if(b.present)
 
     # ------------------------------------------------------------------
     # Boolean helpers (constants fold away)
@@ -307,16 +328,22 @@ class Encoding:
         if key in self._lits:
             return self._lits[key]
         others = [b for b in self.by_class.get(lit.target, ()) if b.index != a.index]
-        rels = [self.pair(lit.kind, lit.direction, a, b) for b in others]
-        value = self.all_of(rels) if lit.kind == "DR" else self.any_of(rels)
+        # An absent target is in no relation: DR holds over the targets that are there,
+        # EC needs one that is there.
+        if lit.kind == "DR":
+            value = self.all_of(self.any_of((self.pair(lit.kind, lit.direction, a, b), self.negate(b.present)))
+                                for b in others)
+        else:
+            value = self.any_of(self.all_of((self.pair(lit.kind, lit.direction, a, b), b.present))
+                                for b in others)
         if lit.negated:
             value = self.negate(value)
         self._lits[key] = value
         return value
 
     def object_clause(self, lits: Sequence[Literal], a: Item) -> Lit:
-        """Object ``a`` satisfies one of the literals (one per-object group)."""
-        return self.any_of(self.literal(l, a) for l in lits)
+        """Object ``a`` satisfies one of the literals (one per-object group); an absent object does."""
+        return self.any_of([self.negate(a.present)] + [self.literal(l, a) for l in lits])
 
     def group(self, cls: str, lits: Sequence[Literal]) -> Lit:
         """Every object of ``cls`` satisfies one of ``lits`` (true if none)."""

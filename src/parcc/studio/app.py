@@ -397,6 +397,8 @@ def create_app(db_path: str | Path, admin_token: str | None = None, config: Stud
                 source = {"kind": "training", "groups": others, "count": len(nonspec)}
             else:
                 source["note"] = "no earlier training scenes: random non-specification scenes were used"
+        if kw.get("method", "conditional") != "paper":
+            kw.pop("p_cutoff", None)  # the paper's cut-off; other methods refuse it
         cap = cfg.limits.max_candidates
         kw["budget"] = min(int(kw.get("budget", cap)), cap)
         started = time.perf_counter()

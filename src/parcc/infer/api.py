@@ -1,0 +1,218 @@
+"""``infer()``: check the inputs, run a method, and shorten the view of its result.
+
+Input handling, where SPEC.md leaves a choice:
+
+* demonstrations must share one space (an error otherwise);
+* demonstrations may hold different sets of classes: the classes are the union,
+  a class missing from a demonstration is simply absent there (its literals
+  read vacuously, SPEC.md §3), and a class is *movable* when some demonstration
+  has a non-fixed object of it and none has a fixed one;
+* ``nonspec`` scenes must hold the same set of classes as the demonstrations.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import replace
+
+from ..errors import BudgetExceeded, InferenceError, UsageError
+from ..logic.ast import Spec
+from ..logic.printer import to_text
+from ..scene import Scene
+from .candidates import search_candidates
+from .conditional import ConditionalSettings, infer_conditional
+from .minimal import shorten
+from .paper import sample_rand_demos, score_clauses
+from .progress import Progress
+from .result import InferenceResult, InferenceSettings
+from .templates import Template
+from .truth import ObjectTruth
+
+__all__ = ["infer", "count_candidates", "classes_of", "DEFAULT_BUDGET", "METHODS"]
+
+#: Candidate clauses a search may consider before it refuses (``--budget``).
+DEFAULT_BUDGET = 20_000_000
+METHODS = ("conditional", "paper")  # the first is the default
+
+
+def classes_of(demos: Sequence[Scene]) -> tuple[list[str], list[str]]:
+    """(movable classes, all classes), each sorted."""
+    fixed: set[str] = set()
+    loose: set[str] = set()
+    for d in demos:
+        for o in d.objects:
+            (fixed if o.fixed else loose).add(o.cls)
+    return sorted(loose - fixed), sorted(fixed | loose)
+
+
+def _check_inputs(demos: Sequence[Scene], nonspec: Sequence[Scene] | None, max_length: int) -> None:
+    if not demos:
+        raise InferenceError("no demonstrations: inference needs at least one scene")
+    if not isinstance(max_length, int) or max_length < 1:
+        raise InferenceError(f"the maximum clause length must be at least 1, got {max_length}")
+    sp = demos[0].space
+    for i, d in enumerate(demos):
+        if d.space != sp:
+            raise InferenceError(
+                f"demonstration {i} has space {d.space.to_dict()}, but demonstration 0 has {sp.to_dict()}: "
+                "all demonstrations must share one space"
+            )
+    if nonspec is not None:
+        if not nonspec:
+            raise InferenceError("the non-specification scenes are empty")
+        want = set(classes_of(demos)[1])
+        for i, r in enumerate(nonspec):
+            have = set(r.classes)
+            if not have <= want:
+                raise InferenceError(
+                    f"non-specification scene {i} has classes {sorted(have - want)} that no demonstration has"
+                )
+        got = {c for r in nonspec for c in r.classes}
+        if got != want:
+            raise InferenceError(
+                f"the non-specification scenes lack classes {sorted(want - got)} that the demonstrations have"
+            )
+
+
+def count_candidates(demos: Sequence[Scene], template: Template, max_length: int) -> int:
+    """The exact number of clauses the template allows for these demonstrations."""
+    movable, classes = classes_of(demos)
+    return template.count(movable, classes, max_length)
+
+
+def infer(
+    demos: Sequence[Scene],
+    *,
+    method: str = "conditional",
+    template: str | Template = "paper",
+    max_length: int | None = None,
+    negation: bool = False,
+    nonspec: Sequence[Scene] | None = None,
+    random: int | None = None,
+    seed: int = 0,
+    p_cutoff: float | None = None,
+    epsilon: float | None = None,
+    budget: int = DEFAULT_BUDGET,
+    progress: bool = True,
+    conditional: ConditionalSettings | None = None,
+    minimal: bool | None = None,
+) -> InferenceResult:
+    """Infer a specification from demonstrations.
+
+    ``method="conditional"`` (the default, see :mod:`parcc.infer.conditional`)
+    recovers what people meant more faithfully; ``max_length`` defaults to 3.
+    ``method="paper"`` is SPEC.md §6 exactly: Algorithm 1 over the template's
+    clauses up to ``max_length`` literals (default 2), then Algorithm 2
+    against ``nonspec`` (or ``random`` scenes from SampleRandDemo, default
+    100, seeded by ``seed``) with the cut-off ``p_cutoff`` (default 0.05; the
+    paper's alone: other methods refuse it).  ``random``, ``epsilon`` and
+    ``max_length`` override the conditional method's settings
+    (``conditional=ConditionalSettings(...)``) when given.
+
+    ``result.spec`` is every accepted clause.  ``minimal`` (default: on for
+    the conditional method, off for the paper's) also computes the shortened
+    view ``result.minimal`` (:func:`parcc.infer.minimal.shorten`).
+    """
+    t0 = time.perf_counter()
+    if method not in METHODS:
+        raise UsageError(f"unknown method {method!r}: choose one of {', '.join(METHODS)}")
+    demos = list(demos)
+    cond = conditional or ConditionalSettings()
+    if method == "conditional":
+        if p_cutoff is not None:
+            raise UsageError("--p-cutoff is the paper's cut-off (--method paper); the conditional method keeps a "
+                             "clause by its evidence, not by a p-value")
+        changes = {k: v for k, v in (("max_length", max_length), ("random", random), ("epsilon", epsilon))
+                   if v is not None}
+        cond = replace(cond, **changes)
+        max_length, random, epsilon = cond.max_length, cond.random, cond.epsilon
+    else:
+        max_length = 2 if max_length is None else max_length
+        random = 100 if random is None else random
+        epsilon = 0.01 if epsilon is None else epsilon
+        p_cutoff = 0.05 if p_cutoff is None else p_cutoff
+        if not (0 < p_cutoff <= 1):
+            raise UsageError(f"the p cut-off must be in (0, 1], got {p_cutoff}")
+    _check_inputs(demos, nonspec, max_length)
+    if not isinstance(seed, int) or seed < 0:
+        raise UsageError(f"the seed must be a whole number ≥ 0, got {seed}")
+    if nonspec is None and random < 1:
+        raise UsageError(f"the number of random scenes must be at least 1, got {random}")
+    if not (0 < epsilon <= 1):
+        raise UsageError(f"epsilon must be in (0, 1], got {epsilon}")
+    tpl = template if isinstance(template, Template) else Template.named(template, negation=negation)
+    if negation and not tpl.negation:
+        tpl = tpl.with_negation()
+    if method == "conditional" and tpl.mixes_related and max_length > 1:
+        raise UsageError(
+            f"the conditional method needs a template whose clauses keep to one related class; "
+            f"'{tpl.name}' mixes them: use --method paper, or --template paper, strict or loose"
+        )
+
+    movable, classes = classes_of(demos)
+    # The conditional method searches without negated literals ("never touches" is one hypothesis).
+    counted = tpl.with_negation(False) if method == "conditional" else tpl
+    total = counted.count(movable, classes, max_length)
+    if total > budget:
+        raise BudgetExceeded(total=total, budget=budget, template=tpl.name, max_length=max_length)
+
+    if method == "conditional":
+        result = _conditional(demos, tpl, movable, classes, nonspec, seed, cond)
+    else:
+        result = _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon, progress)
+    if minimal if minimal is not None else method == "conditional":
+        result = with_minimal(result, demos, threads=cond.threads)
+    return replace(result, seconds=time.perf_counter() - t0)
+
+
+def with_minimal(result: InferenceResult, demos: Sequence[Scene], *, threads: int = 2) -> InferenceResult:
+    """The result with its shortened view (``minimal``) and each left-out clause's reasons."""
+    short = shorten(result.spec, demos, threads=threads)
+    clauses = tuple(replace(s, implied_by=short.implied.get(s.clause, ())) for s in result.clauses)
+    scored = tuple(replace(s, implied_by=short.implied.get(s.clause, ())) for s in result.scored)
+    notes = result.settings.notes
+    if short.undecided:
+        notes += (f"shortened view: {len(short.undecided)} clause(s) kept because the solver could not decide "
+                  f"in its limit: " + "; ".join(to_text(c) for c in short.undecided),)
+    settings = replace(result.settings, minimal_bound=short.bound.describe(), notes=notes)
+    return replace(result, clauses=clauses, scored=scored, minimal=short.spec, settings=settings)
+
+
+def _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon,
+           progress) -> InferenceResult:
+    bar = Progress(tpl.count(movable, classes, max_length), progress)
+    try:
+        truth = ObjectTruth(demos)
+        cands = search_candidates(
+            truth, tpl.groups(movable, classes), max_length, mixes_related=tpl.mixes_related, progress=bar
+        )
+    finally:
+        bar.close()
+    null = list(nonspec) if nonspec is not None else sample_rand_demos(demos, random, seed)
+    if not null:
+        raise InferenceError("no non-specification scenes: use --random K with K ≥ 1, or --nonspec FILE")
+    scores = score_clauses(cands, truth, ObjectTruth(null), p_cutoff=p_cutoff, epsilon=epsilon)
+    kept = sorted((s for s in scores if s.kept), key=lambda s: to_text(s.clause))
+    settings = InferenceSettings(
+        method="paper", template=tpl.name, max_length=max_length, negation=tpl.negation,
+        nonspec="given" if nonspec is not None else f"random {random}", seed=seed, epsilon=epsilon,
+        p_cutoff=p_cutoff,
+    )
+    return InferenceResult(Spec(tuple(s.clause for s in kept)), tuple(kept), len(cands), settings, tuple(scores))
+
+
+def _conditional(demos, tpl, movable, classes, nonspec, seed, s: ConditionalSettings) -> InferenceResult:
+    s = replace(s, negation=tpl.negation or s.negation)
+    if tpl.negation != s.negation:
+        tpl = tpl.with_negation(s.negation)
+    run = infer_conditional(demos, movable, classes, settings=s, template=tpl, seed=seed, nonspec=nonspec)
+    by_clause = {r.clause: r for r in run.scored}
+    settings = InferenceSettings(
+        method="conditional", template=tpl.name, max_length=s.max_length, negation=s.negation,
+        nonspec="given" if nonspec is not None else f"random {s.random}", seed=seed, epsilon=s.epsilon,
+        violation_budget=run.violation_budget, noise=s.noise, rounds=run.rounds, rechecks=run.rechecks,
+        thresholds=tuple(s.thresholds), notes=tuple(run.notes),
+    )
+    return InferenceResult(run.spec, tuple(by_clause[c] for c in run.spec.clauses), run.candidates, settings,
+                           tuple(run.scored), preferences=tuple(run.preferences))

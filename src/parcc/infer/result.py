@@ -1,0 +1,168 @@
+"""What inference returns: one scored-clause record and one result type for every method.
+
+Every method (the paper's, the conditional one) produces :class:`ScoredClause`
+rows and an :class:`InferenceResult` with typed :class:`InferenceSettings`, so
+the command line, the studio and the benchmarks read one shape.
+
+``InferenceResult.spec`` is every accepted clause: the specification a robot
+is given, true on any inventory.  ``InferenceResult.minimal`` is a shortened
+view that leaves out clauses the rest implies for every inventory within the
+stated bound (:mod:`parcc.infer.minimal`); it is only a view.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from ..logic.ast import Clause, Spec
+from ..logic.nl import describe
+from ..logic.printer import to_text
+
+__all__ = ["ScoredClause", "Preference", "InferenceSettings", "InferenceResult"]
+
+
+@dataclass(frozen=True, slots=True)
+class ScoredClause:
+    """One candidate clause with the numbers its method judged it by.
+
+    ``f`` is the share of non-specification objects of the clause's class
+    that satisfy it (None for a clause with several related classes: see
+    ``group_f``), ``p`` the chance that the demonstrations satisfied it
+    without intent, ``support`` the demonstration objects that satisfy it,
+    ``tested`` the null objects ``f`` was measured on.  ``score`` and
+    ``threshold`` are a log likelihood ratio and the evidence it needed
+    (methods other than the paper's); ``implied_by`` names the clauses of the
+    specification that imply it, when the shortened view leaves it out.
+    """
+
+    clause: Clause
+    p: float
+    f: float | None
+    support: int
+    tested: int
+    kept: bool = False
+    group_f: tuple[float | None, ...] = ()
+    score: float | None = None
+    threshold: float | None = None
+    violating: int = 0                   # demonstration objects that break the clause
+    broken_demos: int = 0                # demonstrations that break it
+    null: str | None = None              # what f was measured on ("uniform", "planned", ...)
+    implied_by: tuple[Clause, ...] = ()
+
+    @property
+    def confidence(self) -> float | None:
+        """The logistic of score − threshold, in (0, 1); None for the paper's method."""
+        if self.score is None or self.threshold is None:
+            return None
+        z = self.score - self.threshold
+        return 1.0 / (1.0 + math.exp(-max(min(z, 50.0), -50.0)))
+
+    def to_dict(self) -> dict[str, Any]:
+        """One row of ``clauses`` in ``parcc infer --format json``."""
+        d: dict[str, Any] = {
+            "clause": to_text(self.clause),
+            "english": describe(self.clause),
+            "p": self.p,
+            "f": self.f,
+            "support": self.support,
+            "tested": self.tested,
+        }
+        if self.score is not None:
+            d.update(score=self.score, confidence=self.confidence, violating=self.violating, kept=self.kept)
+        if self.implied_by:
+            d["implied_by"] = [to_text(c) for c in self.implied_by]
+        return d
+
+
+@dataclass(frozen=True, slots=True)
+class Preference:
+    """A clause most demonstrations follow but some do not: a soft preference."""
+
+    clause: Clause
+    demos: int        # demonstrations that satisfy it
+    of: int           # demonstrations in all
+    score: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"clause": to_text(self.clause), "english": describe(self.clause), "demos": self.demos,
+                "of": self.of, "support": self.demos / self.of, "score": self.score}
+
+
+@dataclass(frozen=True, slots=True)
+class InferenceSettings:
+    """The settings a result was made with (``settings`` in the JSON).
+
+    The common ones first; the rest are the conditional method's (None or
+    empty for the paper's).  ``minimal_bound`` says for which inventories the
+    shortened view is proven (None when it was not computed).
+    """
+
+    method: str
+    template: str
+    max_length: int
+    negation: bool
+    nonspec: str
+    seed: int
+    epsilon: float
+    p_cutoff: float | None = None
+    violation_budget: int | None = None
+    noise: float | None = None
+    rounds: int | None = None
+    rechecks: int | None = None
+    thresholds: tuple[float, ...] = ()
+    notes: tuple[str, ...] = ()
+    minimal_bound: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["thresholds"] = list(self.thresholds)
+        d["notes"] = list(self.notes)
+        return d
+
+
+@dataclass(frozen=True)
+class InferenceResult:
+    """An inferred specification, with every candidate's numbers."""
+
+    spec: Spec                               # every accepted clause: what a robot is given
+    clauses: tuple[ScoredClause, ...]        # the accepted clauses, in the order of ``spec``
+    candidates: int                          # Algorithm 1's count, before the intent filter (conditional:
+                                             # its robust candidates and "never touches" hypotheses)
+    settings: InferenceSettings
+    scored: tuple[ScoredClause, ...] = ()    # every candidate, kept or not
+    seconds: float = 0.0
+    preferences: tuple[Preference, ...] = ()  # soft rules: most demonstrations, not all
+    minimal: Spec | None = None              # the shortened view (None: not computed)
+
+    @property
+    def implied(self) -> tuple[ScoredClause, ...]:
+        """Accepted clauses that the shortened view leaves out, because the others imply them."""
+        return tuple(s for s in self.clauses if s.implied_by)
+
+    def ranked(self, k: int | None = None) -> list[ScoredClause]:
+        """Candidates by confidence, most confident first (``--top K``)."""
+        def key(s: ScoredClause) -> tuple[float, str]:
+            c = s.confidence
+            return (-(c if c is not None else 1.0 - s.p), to_text(s.clause))
+
+        rows = sorted(self.scored, key=key)
+        return rows if k is None else rows[:k]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``parcc infer --format json`` (SPEC.md §7)."""
+        d: dict[str, Any] = {
+            "spec": to_text(self.spec),
+            "clauses": [s.to_dict() for s in self.clauses],
+            "candidates": self.candidates,
+            "settings": self.settings.to_dict(),
+            "preferences": [p.to_dict() for p in self.preferences],
+            "seconds": round(self.seconds, 3),
+        }
+        # The shortened view: what it leaves out, why, and for which inventories that is proven.
+        d["implied"] = [{"clause": to_text(s.clause), "implied_by": [to_text(c) for c in s.implied_by]}
+                        for s in self.implied]
+        if self.minimal is not None:
+            d["minimal"] = {"spec": to_text(self.minimal), "bound": self.settings.minimal_bound}
+        return d
