@@ -243,7 +243,7 @@ def test_schema_is_versioned_and_reopens(tmp_path):
     assert db.version() == SCHEMA_VERSION
     db.create_session("s1", "h", "everyday", lambda c: None)
     db2 = Database(tmp_path / "v.db")  # migrating again is a no-op
-    assert db2.version() == SCHEMA_VERSION and db2.session("s1")["mode"] == "everyday"
+    assert db2.version() == SCHEMA_VERSION and db2.session("s1").mode == "everyday"
     with sqlite3.connect(tmp_path / "v.db") as conn:
         conn.execute("UPDATE schema_version SET version = 999")
     with pytest.raises(RuntimeError, match="newer"):

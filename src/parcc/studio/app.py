@@ -24,7 +24,7 @@ from ..errors import ParccError, ParseError, SceneError
 from ..limits import json_depth
 from . import auth
 from .config import StudioConfig, load_config
-from .db import Database
+from .db import Database, Session
 from .models import (
     AnswerIn,
     ComparisonOut,
@@ -228,11 +228,11 @@ def create_app(db_path: str | Path, admin_token: str | None = None, config: Stud
         return JSONResponse({"detail": str(exc)}, status_code=422)
 
     # -- access ------------------------------------------------------------------
-    def session_of(id: str, request: Request) -> dict[str, Any]:
+    def session_of(id: str, request: Request) -> Session:
         token = auth.bearer(request)
         s = db.session(id)
         auth.authorise_session(token, s, admin_token)
-        return s  # type: ignore[return-value]
+        return s  # type: ignore[return-value]  # authorise_session refused None
 
     def admin(request: Request) -> None:
         if admin_token is None:
@@ -281,39 +281,39 @@ def create_app(db_path: str | Path, admin_token: str | None = None, config: Stud
         return {"id": sid, "token": token, "mode": body.mode, "group": group}
 
     @app.get("/api/sessions/{id}", response_model=SessionInfo, tags=["sessions"], summary="A session and its progress")
-    def get_session(s: dict = Depends(session_of)):
-        return {"id": s["id"], "mode": s["mode"], "group": s["grp"], "created": s["created"], "progress": db.progress(s["id"])}
+    def get_session(s: Session = Depends(session_of)):
+        return {"id": s.id, "mode": s.mode, "group": s.group, "created": s.created, "progress": db.progress(s.id)}
 
     @app.post("/api/sessions/{id}/demonstrations", status_code=201, response_model=Created, tags=["sessions"], summary="Store a demonstration")
-    def post_demonstration(body: DemonstrationIn, s: dict = Depends(session_of)):
+    def post_demonstration(body: DemonstrationIn, s: Session = Depends(session_of)):
         scene = _scene(body.scene, cfg)
-        return {"id": db.add_demonstration(s["id"], body.phase, scene.to_dict())}
+        return {"id": db.add_demonstration(s.id, body.phase, scene.to_dict())}
 
     @app.get("/api/sessions/{id}/demonstrations", response_model=list[Demonstration], tags=["sessions"], summary="This session's demonstrations")
-    def get_demonstrations(s: dict = Depends(session_of), phase: str | None = Query(default=None)):
-        return db.demonstrations(s["id"], phase)
+    def get_demonstrations(s: Session = Depends(session_of), phase: str | None = Query(default=None)):
+        return db.demonstrations(s.id, phase)
 
     @app.post("/api/sessions/{id}/answers", status_code=201, response_model=Created, tags=["study"], summary="Store an answer of the study")
-    def post_answer(body: AnswerIn, s: dict = Depends(session_of)):
-        return {"id": db.add_answer(s["id"], body.key, _answer_value(body.key, body.value, s))}
+    def post_answer(body: AnswerIn, s: Session = Depends(session_of)):
+        return {"id": db.add_answer(s.id, body.key, _answer_value(body.key, body.value, s))}
 
     @app.get("/api/sessions/{id}/answers", tags=["study"], summary="This session's answers")
-    def get_answers(s: dict = Depends(session_of)):
-        return db.answers(s["id"])
+    def get_answers(s: Session = Depends(session_of)):
+        return db.answers(s.id)
 
     @app.post("/api/sessions/{id}/events", status_code=201, response_model=Created, tags=["study"], summary="Log an interface event")
-    def post_event(body: EventIn, s: dict = Depends(session_of)):
-        return {"id": db.add_event(s["id"], body.kind, body.data)}
+    def post_event(body: EventIn, s: Session = Depends(session_of)):
+        return {"id": db.add_event(s.id, body.kind, body.data)}
 
     @app.get("/api/sessions/{id}/export", tags=["sessions"], summary="Everything stored about this session")
-    def export_session(s: dict = Depends(session_of)):
-        sid = s["id"]
+    def export_session(s: Session = Depends(session_of)):
+        sid = s.id
         return {
-            "id": sid, "mode": s["mode"], "group": s["grp"], "created": s["created"],
+            "id": sid, "mode": s.mode, "group": s.group, "created": s.created,
             "demonstrations": db.demonstrations(sid), "answers": db.answers(sid), "events": db.events(sid), "results": db.results(sid),
         }
 
-    def _answer_value(key: str, value: Any, s: dict) -> Any:
+    def _answer_value(key: str, value: Any, s: Session) -> Any:
         lim = cfg.limits.max_text_chars
         if key == "consent":
             if value is not True:
@@ -338,13 +338,13 @@ def create_app(db_path: str | Path, admin_token: str | None = None, config: Stud
                 if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 5:
                     raise HTTPException(422, f"likert: field {q!r}: must be an integer from 1 to 5, got {v!r}")
                 out[q] = v
-            comp = db.results(s["id"], "comparison")
+            comp = db.results(s.id, "comparison")
             if comp:
                 # Which side was C_D is recorded with the ratings, so the
                 # ratings can be read without a join on timestamps.
                 out["left"] = comp[0]["data"]["left"]
                 out["comparison"] = comp[0]["id"]
-            elif s["mode"] == "study":
+            elif s.mode == "study":
                 raise HTTPException(409, "likert: there is no comparison to rate yet (POST /api/sessions/{id}/comparison first)")
             value = out
         return value
@@ -370,12 +370,12 @@ def create_app(db_path: str | Path, admin_token: str | None = None, config: Stud
         return {"ok": True, "spec": to_text(spec), "english": describe_lines(spec), "clauses": len(spec.clauses), "warnings": warnings}
 
     # -- inference and planning ------------------------------------------------------
-    def run_inference(s: dict, phase: str, opts: InferIn | None = None) -> dict[str, Any]:
+    def run_inference(s: Session, phase: str, opts: InferIn | None = None) -> dict[str, Any]:
         infer = _needs("parcc.infer", "infer")
         from ..logic.nl import describe_lines
         from ..scene import Scene
 
-        rows = db.demonstrations(s["id"], phase)
+        rows = db.demonstrations(s.id, phase)
         if not rows:
             raise HTTPException(422, f"no demonstrations in phase {phase!r} in this session yet")
         demos = [Scene.from_dict(r["scene"]) for r in rows]
@@ -386,12 +386,12 @@ def create_app(db_path: str | Path, admin_token: str | None = None, config: Stud
                     kw[k] = getattr(opts, k)
         want = opts.nonspec if opts is not None else "auto"
         if want == "auto":
-            want = "training" if (s["grp"] is not None and s["grp"] != cfg.study.groups[0] and cfg.study.group_b_nonspec == "training") else "random"
+            want = "training" if (s.group is not None and s.group != cfg.study.groups[0] and cfg.study.group_b_nonspec == "training") else "random"
         source = {"kind": "random", "count": int(kw.get("random", 100))}
         nonspec = None
         if want == "training":
-            others = [g for g in cfg.study.groups if g != s["grp"]] or cfg.study.groups
-            found = db.other_training_scenes(s["id"], others, _training_phase(cfg), cfg.study.nonspec_count)
+            others = [g for g in cfg.study.groups if g != s.group] or cfg.study.groups
+            found = db.other_training_scenes(s.id, others, _training_phase(cfg), cfg.study.nonspec_count)
             if found:
                 nonspec = [Scene.from_dict(d) for d in found]
                 source = {"kind": "training", "groups": others, "count": len(nonspec)}
@@ -429,26 +429,26 @@ def create_app(db_path: str | Path, admin_token: str | None = None, config: Stud
         return out
 
     @app.post("/api/sessions/{id}/infer", tags=["inference"], summary="Infer a specification from this session's demonstrations")
-    def post_infer(body: InferIn = Body(default_factory=InferIn), s: dict = Depends(session_of)):
+    def post_infer(body: InferIn = Body(default_factory=InferIn), s: Session = Depends(session_of)):
         out = run_inference(s, body.phase, body)
-        db.add_results(s["id"], [("inference", out)])
+        db.add_results(s.id, [("inference", out)])
         return out
 
     @app.post("/api/sessions/{id}/plan", response_model=PlanOut, tags=["planning"], summary="Plan arrangements that satisfy a specification")
-    def post_plan(body: PlanIn, s: dict = Depends(session_of)):
+    def post_plan(body: PlanIn, s: Session = Depends(session_of)):
         spec = _spec(body.spec, cfg)
         inventory = _scene(body.objects, cfg, require_positions=False, what="objects")
         if body.count > cfg.limits.max_plan_count:
             raise HTTPException(422, f"count: {body.count}; at most {cfg.limits.max_plan_count} arrangements per request (limits.max_plan_count)")
         out = run_plan(spec, inventory, count=body.count, seed=body.seed, soft=body.soft, time_limit=body.time_limit)
-        db.add_results(s["id"], [("plan", {"spec": body.spec, "status": out["status"], "scenes": out["scenes"]})])
+        db.add_results(s.id, [("plan", {"spec": body.spec, "status": out["status"], "scenes": out["scenes"]})])
         return out
 
     @app.post("/api/sessions/{id}/comparison", response_model=ComparisonOut, tags=["study"], summary="Infer Φ_D, plan C_D and C_S, show them side by side")
-    def post_comparison(s: dict = Depends(session_of)):
+    def post_comparison(s: Session = Depends(session_of)):
         from ..scene import Scene
 
-        sid = s["id"]
+        sid = s.id
         existing = db.results(sid, "comparison")
         if existing:
             return _sides(existing[0]["data"])

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 from fastapi import HTTPException, Request
 
+from .db import Session
+
 __all__ = ["new_token", "hash_token", "bearer", "Principal", "admin_token_from_env"]
 
 _MIN_ADMIN_TOKEN = 16
@@ -66,17 +68,17 @@ def is_admin(token: str, admin_token: str | None) -> bool:
     return admin_token is not None and hmac.compare_digest(token.encode("utf-8"), admin_token.encode("utf-8"))
 
 
-def authorise_session(token: str, session: dict | None, admin_token: str | None) -> Principal:
+def authorise_session(token: str, session: Session | None, admin_token: str | None) -> Principal:
     """403/404 unless the token is this session's or the admin's."""
     if is_admin(token, admin_token):
         if session is None:
             raise HTTPException(404, "no such session")
-        return Principal(True, session["id"])
+        return Principal(True, session.id)
     if session is None:
         raise HTTPException(404, "no such session")
-    if not hmac.compare_digest(hash_token(token), session["token_hash"]):
+    if not hmac.compare_digest(hash_token(token), session.token_hash):
         raise HTTPException(403, "this token does not belong to this session")
-    return Principal(False, session["id"])
+    return Principal(False, session.id)
 
 
 def authorise_admin(token: str, admin_token: str | None) -> Principal:

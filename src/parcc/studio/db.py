@@ -16,10 +16,11 @@ import sqlite3
 import threading
 import time
 from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
-__all__ = ["Database", "SCHEMA_VERSION", "MIGRATIONS"]
+__all__ = ["Database", "Session", "SCHEMA_VERSION", "MIGRATIONS"]
 
 #: Migration n (1-based) takes the schema from version n-1 to n.  Never edit
 #: a released migration: append a new one.
@@ -72,6 +73,22 @@ SCHEMA_VERSION = len(MIGRATIONS)
 
 _RECORD_TABLES = ("demonstrations", "answers", "events", "results")
 _RECORD_FIELD = {"demonstrations": ("phase", "scene"), "answers": ("key", "value"), "events": ("kind", "data"), "results": ("kind", "data")}
+
+
+@dataclass(frozen=True, slots=True)
+class Session:
+    """One row of ``sessions``: who the session is, not what it stored.
+
+    ``group`` is the column ``grp`` (``GROUP`` is an SQL keyword); it is
+    ``None`` for everyday sessions.
+    """
+
+    id: str
+    token_hash: str
+    mode: str
+    group: str | None
+    created: float
+    meta: dict[str, Any] = field(default_factory=dict)
 
 
 def _dumps(value: Any) -> str:
@@ -171,7 +188,9 @@ class Database:
         return SCHEMA_VERSION
 
     # -- sessions --------------------------------------------------------------
-    def create_session(self, id: str, token_hash: str, mode: str, group_chooser, meta: dict[str, Any] | None = None) -> str | None:
+    def create_session(
+        self, id: str, token_hash: str, mode: str, group_chooser: Callable[[dict[str | None, int]], str | None], meta: dict[str, Any] | None = None
+    ) -> str | None:
         """Insert a session; ``group_chooser(counts)`` picks its group inside the
         same transaction, so that balanced assignment holds under concurrency."""
         with self.write() as conn:
@@ -185,14 +204,13 @@ class Database:
             )
         return grp
 
-    def session(self, id: str) -> dict[str, Any] | None:
+    def session(self, id: str) -> Session | None:
+        """The session ``id``, or ``None`` when there is none."""
         with self.read() as conn:
-            row = conn.execute("SELECT * FROM sessions WHERE id = ?", (id,)).fetchone()
+            row = conn.execute("SELECT id, token_hash, mode, grp, created, meta FROM sessions WHERE id = ?", (id,)).fetchone()
         if row is None:
             return None
-        d = dict(row)
-        d["meta"] = json.loads(d["meta"])
-        return d
+        return Session(row["id"], row["token_hash"], row["mode"], row["grp"], row["created"], json.loads(row["meta"]))
 
     # -- records ---------------------------------------------------------------
     def _add(self, table: str, session_id: str, name: str, payload: Any) -> int:
