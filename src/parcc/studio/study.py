@@ -1,0 +1,375 @@
+"""The study's logic: what the studio does for a session, over the database and the config.
+
+Plain functions, with no HTTP in them: the routers (``api_*.py``) read the
+request, call one of these and send back what it returns.  A request the
+study refuses raises :class:`StudyError` (a :class:`~parcc.errors.ParccError`,
+so 422 over HTTP) with a message that names the field or the limit, or
+:class:`OutOfOrder` (409) for a step asked for before the step it needs.
+Errors of the library (a bad scene or specification) pass through as they are.
+
+>>> from parcc.studio.config import load_config
+>>> cfg = load_config({"study": {"assignment": "alternate"}})
+>>> choose_group(cfg, {"A": 1})
+'B'
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import secrets
+import time
+from typing import Any, Mapping
+
+from .. import Scene, Spec, parse_spec, to_text
+from ..errors import BudgetExceeded, ParccError, ParseError, SceneError
+from ..logic.nl import describe_lines
+from .config import StudioConfig
+from .db import Database, Session
+from .models import InferIn, PlanIn
+
+__all__ = [
+    "StudyError", "OutOfOrder",
+    "choose_group", "session_info", "export_session", "add_demonstration", "add_answer",
+    "validate", "infer", "plan", "comparison", "export_csv", "CSV_COLUMNS",
+]
+
+
+class StudyError(ParccError):
+    """A request the study refuses: a bad value, or one over a limit of the config."""
+
+
+class OutOfOrder(StudyError):
+    """A step asked for before the step it needs (a rating before the comparison)."""
+
+
+# ------------------------------------------------------------------------------
+# Sessions
+
+
+def choose_group(cfg: StudioConfig, counts: Mapping[str | None, int]) -> str:
+    """The group of a new study session, given the study sessions per group so far."""
+    groups = cfg.study.groups
+    rule = cfg.study.assignment
+    if rule in groups:
+        return rule
+    if rule == "random":
+        return groups[secrets.randbelow(len(groups))]
+    if rule == "alternate":
+        return groups[sum(counts.values()) % len(groups)]
+    return min(groups, key=lambda g: (counts.get(g, 0), groups.index(g)))  # balanced
+
+
+def session_info(db: Database, session: Session) -> dict[str, Any]:
+    """The session and its progress (demonstrations per phase, answer keys, result kinds)."""
+    return {"id": session.id, "mode": session.mode, "group": session.group, "created": session.created, "progress": db.progress(session.id)}
+
+
+def export_session(db: Database, session: Session) -> dict[str, Any]:
+    """Everything stored about the session."""
+    sid = session.id
+    return {
+        "id": sid, "mode": session.mode, "group": session.group, "created": session.created,
+        "demonstrations": db.demonstrations(sid), "answers": db.answers(sid), "events": db.events(sid), "results": db.results(sid),
+    }
+
+
+# ------------------------------------------------------------------------------
+# Scenes and specifications from people, checked against the limits
+
+
+def _scene(data: Any, cfg: StudioConfig, *, require_positions: bool = True, what: str = "scene") -> Scene:
+    objs = data.get("objects") if isinstance(data, dict) else None
+    if isinstance(objs, list) and len(objs) > cfg.limits.max_objects:
+        raise StudyError(
+            f"{what}: {len(objs)} objects; the studio accepts at most {cfg.limits.max_objects} per scene "
+            f"(limits.max_objects in the studio config)"
+        )
+    try:
+        return Scene.from_dict(data, require_positions=require_positions)
+    except SceneError as e:
+        raise StudyError(f"{what}: {e}") from None
+
+
+def _text(text: str, cfg: StudioConfig, what: str) -> str:
+    if len(text) > cfg.limits.max_text_chars:
+        raise StudyError(f"{what}: {len(text)} characters; at most {cfg.limits.max_text_chars} are accepted (limits.max_text_chars)")
+    return text
+
+
+def _spec(text: Any, cfg: StudioConfig, what: str = "spec") -> Spec:
+    if not isinstance(text, str):
+        raise StudyError(f"{what}: must be text, got {type(text).__name__}")
+    try:
+        return parse_spec(_text(text, cfg, what))
+    except ParseError as e:
+        raise StudyError(f"{what}: {e}") from None
+
+
+def add_demonstration(db: Database, cfg: StudioConfig, session: Session, phase: str, scene: Any) -> int:
+    """Store a demonstration (a scene as in SPEC.md §1, validated); returns its id."""
+    return db.add_demonstration(session.id, phase, _scene(scene, cfg).to_dict())
+
+
+def validate(cfg: StudioConfig, text: str, classes: list[str] | None = None) -> dict[str, Any]:
+    """Parse a specification and say it in English; a parse error is a result, not an error.
+
+    Classes used by the specification that are not in ``classes`` (when given)
+    are reported as warnings.
+    """
+    _text(text, cfg, "spec")
+    try:
+        spec = parse_spec(text)
+    except ParseError as e:
+        return {"ok": False, "error": {"message": e.message, "line": e.line, "column": e.column, "text": str(e), "source_line": e.source_line}}
+    warnings = []
+    if classes is not None:
+        known = set(classes)
+        used = sorted({c for cl in spec.clauses for lit in cl.literals for c in (lit.related, lit.target)})
+        warnings = [f"unknown class {c!r} (the classes are {', '.join(classes)})" for c in used if c not in known]
+    return {"ok": True, "spec": to_text(spec), "english": describe_lines(spec), "clauses": len(spec.clauses), "warnings": warnings}
+
+
+# ------------------------------------------------------------------------------
+# Answers
+
+
+def _likert(db: Database, session: Session, value: Any) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise StudyError("likert: must be an object {\"q1\": 1-5, \"q2\": 1-5, \"q3\": 1-5}")
+    out: dict[str, Any] = {}
+    for q in ("q1", "q2", "q3"):
+        v = value.get(q)
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 5:
+            raise StudyError(f"likert: field {q!r}: must be an integer from 1 to 5, got {v!r}")
+        out[q] = v
+    comp = db.results(session.id, "comparison")
+    if comp:
+        # Which side was C_D is recorded with the ratings, so the ratings can
+        # be read without a join on timestamps.
+        out["left"] = comp[0]["data"]["left"]
+        out["comparison"] = comp[0]["id"]
+    elif session.mode == "study":
+        raise OutOfOrder("likert: there is no comparison to rate yet (POST /api/sessions/{id}/comparison first)")
+    return out
+
+
+def _answer_value(db: Database, cfg: StudioConfig, session: Session, key: str, value: Any) -> Any:
+    """The value to store for an answer: checked, and for some keys completed."""
+    if key == "consent":
+        if value is not True:
+            raise StudyError("consent: the value must be true (consent given)")
+    elif key == "description":
+        if not isinstance(value, str):
+            raise StudyError("description: must be text")
+        _text(value, cfg, "description")
+    elif key == "specification":
+        text = value.get("text") if isinstance(value, dict) else value
+        spec = _spec(text, cfg, "specification")
+        value = {"text": text, "canonical": to_text(spec), "mode": value.get("mode") if isinstance(value, dict) else None}
+    elif key == "likert":
+        value = _likert(db, session, value)
+    return value
+
+
+def add_answer(db: Database, cfg: StudioConfig, session: Session, key: str, value: Any) -> int:
+    """Store an answer of the study (see docs/studio.md for the keys with rules); returns its id."""
+    return db.add_answer(session.id, key, _answer_value(db, cfg, session, key, value))
+
+
+# ------------------------------------------------------------------------------
+# Inference and planning
+
+
+def _step_phase(cfg: StudioConfig, kind: str, default: str) -> str:
+    return next((st.phase for st in cfg.study.steps if st.kind == kind and st.phase), default)
+
+
+def _over_budget(e: BudgetExceeded, cfg: StudioConfig) -> str:
+    key = "limits.max_candidates" if e.budget >= cfg.limits.max_candidates else "inference.budget"
+    return (
+        f"the template '{e.template}' allows {e.total:,} candidate clauses of length up to {e.max_length}, "
+        f"over the studio's budget of {e.budget:,} ({key} in the studio config): "
+        f"choose a narrower template (paper or strict) or a smaller max_length"
+    )
+
+
+def _nonspec(db: Database, cfg: StudioConfig, session: Session, want: str, random_count: int) -> tuple[list[Scene] | None, dict[str, Any]]:
+    """The non-specification scenes ℛ (``None``: random ones) and where they came from."""
+    if want == "auto":
+        later_group = session.group is not None and session.group != cfg.study.groups[0]
+        want = "training" if later_group and cfg.study.group_b_nonspec == "training" else "random"
+    source: dict[str, Any] = {"kind": "random", "count": random_count}
+    if want == "training":
+        others = [g for g in cfg.study.groups if g != session.group] or cfg.study.groups
+        found = db.other_training_scenes(session.id, others, _step_phase(cfg, "training", "training"), cfg.study.nonspec_count)
+        if found:
+            return [Scene.from_dict(d) for d in found], {"kind": "training", "groups": others, "count": len(found)}
+        source["note"] = "no earlier training scenes: random non-specification scenes were used"
+    return None, source
+
+
+def _run_inference(db: Database, cfg: StudioConfig, session: Session, phase: str, options: InferIn | None = None) -> dict[str, Any]:
+    from ..infer import infer as infer_spec
+
+    rows = db.demonstrations(session.id, phase)
+    if not rows:
+        raise StudyError(f"no demonstrations in phase {phase!r} in this session yet")
+    demos = [Scene.from_dict(r["scene"]) for r in rows]
+    kw = dict(cfg.inference)
+    if options is not None:
+        kw.update(options.model_dump(include={"method", "template", "max_length", "negation", "seed"}, exclude_none=True))
+    nonspec, source = _nonspec(db, cfg, session, options.nonspec if options is not None else "auto", int(kw.get("random", 100)))
+    cap = cfg.limits.max_candidates
+    kw["budget"] = min(int(kw.get("budget", cap)), cap)
+    started = time.perf_counter()
+    try:
+        result = infer_spec(demos, nonspec=nonspec, **kw)
+    except BudgetExceeded as e:
+        raise StudyError(_over_budget(e, cfg)) from None
+    out = dict(result.to_dict())
+    out["english"] = describe_lines(result.spec)
+    out["nonspec_source"] = source
+    out["demonstrations"] = [r["id"] for r in rows]
+    out["phase"] = phase
+    out["seconds"] = round(time.perf_counter() - started, 4)
+    return out
+
+
+def infer(db: Database, cfg: StudioConfig, session: Session, options: InferIn) -> dict[str, Any]:
+    """Infer a specification from the session's demonstrations of ``options.phase``, and store it.
+
+    The config's ``inference`` settings, overridden by the options that are
+    set; the candidate budget is at most ``limits.max_candidates``.
+    """
+    out = _run_inference(db, cfg, session, options.phase, options)
+    db.add_results(session.id, [("inference", out)])
+    return out
+
+
+def _run_plan(cfg: StudioConfig, spec: Spec, inventory: Scene, *, count: int = 1, seed: int | None = None,
+              soft: bool = False, time_limit: float | None = None) -> dict[str, Any]:
+    from ..plan import plan as plan_scenes
+
+    lim = cfg.limits
+    tl = min(float(time_limit or cfg.planning.get("time_limit", 10.0)), lim.max_time_limit)
+    result = plan_scenes(spec, inventory, count=min(count, lim.max_plan_count), seed=cfg.planning.get("seed", 0) if seed is None else seed,
+                         time_limit=tl, soft=soft)
+    out = dict(result.to_dict())
+    out["status"] = result.status
+    out["scenes"] = [sc.to_dict() for sc in result.scenes]
+    return out
+
+
+def plan(db: Database, cfg: StudioConfig, session: Session, request: PlanIn) -> dict[str, Any]:
+    """Plan arrangements of ``request.objects`` that satisfy ``request.spec``, and store them.
+
+    An infeasible plan is a result (status ``infeasible``), not an error.
+    """
+    spec = _spec(request.spec, cfg)
+    inventory = _scene(request.objects, cfg, require_positions=False, what="objects")
+    if request.count > cfg.limits.max_plan_count:
+        raise StudyError(f"count: {request.count}; at most {cfg.limits.max_plan_count} arrangements per request (limits.max_plan_count)")
+    out = _run_plan(cfg, spec, inventory, count=request.count, seed=request.seed, soft=request.soft, time_limit=request.time_limit)
+    db.add_results(session.id, [("plan", {"spec": request.spec, "status": out["status"], "scenes": out["scenes"]})])
+    return out
+
+
+# ------------------------------------------------------------------------------
+# The comparison step
+
+
+def _strip_positions(scene: dict[str, Any]) -> dict[str, Any]:
+    """The inventory of a scene: fixed objects stay, movable ones lose x and y."""
+    objs = []
+    for o in scene["objects"]:
+        o = dict(o)
+        if not o.get("fixed"):
+            o.pop("x", None)
+            o.pop("y", None)
+        objs.append(o)
+    return {**{k: v for k, v in scene.items() if k != "objects"}, "objects": objs}
+
+
+def _optimised_plan(cfg: StudioConfig, spec: Spec, inventory: Scene, seed: int) -> dict[str, Any]:
+    try:
+        p = _run_plan(cfg, spec, inventory, seed=seed)
+        if not p["scenes"]:
+            # The paper's C_D and C_S *optimise* satisfaction: when not every
+            # clause can hold, satisfy as many as possible.
+            p = _run_plan(cfg, spec, inventory, seed=seed, soft=True)
+            p["soft"] = True
+    except ParccError as e:
+        # A spec the planner refuses is a result of the study too: the
+        # participant sees that no arrangement could be made.
+        p = {"status": "error", "message": str(e), "scenes": []}
+    return p
+
+
+def _sides(c: Mapping[str, Any]) -> dict[str, Any]:
+    def side(name: str) -> dict[str, Any]:
+        return {"scene": c[name]["scene"], "status": c[name]["status"]}
+
+    return {"left": side(c["left"]), "right": side(c["right"])}
+
+
+def comparison(db: Database, cfg: StudioConfig, session: Session) -> dict[str, Any]:
+    """Study step 7: infer Φ_D, plan C_D from it and C_S from Φ_S; ``{"left", "right"}``.
+
+    Idempotent: the first comparison of a session stands, and is what later
+    calls return.  Its inference and its comparison are written in one
+    transaction.
+    """
+    sid = session.id
+    existing = db.results(sid, "comparison")
+    if existing:
+        return _sides(existing[0]["data"])
+    phase = _step_phase(cfg, "comparison", "demonstration")
+    spec_answer = db.latest("answers", sid, "specification")
+    if spec_answer is None:
+        raise OutOfOrder("comparison: the participant's specification (answer 'specification') is missing")
+    inference = _run_inference(db, cfg, session, phase)
+    rows = db.demonstrations(sid, phase)
+    inventory = Scene.from_dict(_strip_positions(rows[-1]["scene"]), require_positions=False)
+    seed = int(cfg.planning.get("seed", 0))
+    plans = {
+        "C_D": _optimised_plan(cfg, parse_spec(inference["spec"]), inventory, seed),
+        "C_S": _optimised_plan(cfg, parse_spec(spec_answer["value"]["text"]), inventory, seed),
+    }
+    left = ("C_D", "C_S")[secrets.randbelow(2)] if cfg.study.randomise_sides else "C_D"
+    record = {
+        "left": left,
+        "right": "C_S" if left == "C_D" else "C_D",
+        "phi_d": inference["spec"],
+        "phi_s": spec_answer["value"]["canonical"],
+        "specification_answer": spec_answer["id"],
+        **{
+            k: {"status": p["status"], "scene": (p["scenes"] or [None])[0], "soft": p.get("soft", False), "message": p.get("message")}
+            for k, p in plans.items()
+        },
+    }
+    return _sides(db.add_comparison(sid, [("inference", inference), ("comparison", record)]))
+
+
+# ------------------------------------------------------------------------------
+# The admin's export
+
+CSV_COLUMNS = ("session", "mode", "group", "session_created", "record", "record_id", "name", "created", "data")
+
+_NAME = {"demonstrations": "phase", "answers": "key", "events": "kind", "results": "kind"}
+_VALUE = {"demonstrations": "scene", "answers": "value", "events": "data", "results": "data"}
+
+
+def export_csv(data: Mapping[str, Any]) -> str:
+    """:meth:`Database.export` in long format, one row per stored record; ``data`` is the record's JSON."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(CSV_COLUMNS)
+    for s in data["sessions"]:
+        head = (s["id"], s["mode"], s["group"] or "", s["created"])
+        w.writerow((*head, "session", "", "", s["created"], json.dumps(s["meta"], ensure_ascii=False)))
+        for table in ("demonstrations", "answers", "events", "results"):
+            for r in s[table]:
+                w.writerow((*head, table[:-1], r["id"], r[_NAME[table]], r["created"], json.dumps(r[_VALUE[table]], ensure_ascii=False)))
+    return buf.getvalue()
