@@ -1,0 +1,49 @@
+"""Sessions and what they store: demonstrations, interface events, the export."""
+
+from __future__ import annotations
+
+from functools import partial
+from typing import Any
+
+from fastapi import APIRouter, Body, Query
+
+from . import auth, study
+from .deps import DB, Config, CurrentSession
+from .models import Created, Demonstration, DemonstrationIn, EventIn, SessionCreate, SessionCreated, SessionInfo
+
+__all__ = ["router"]
+
+router = APIRouter(prefix="/api/sessions")
+
+
+@router.post("", status_code=201, response_model=SessionCreated, tags=["sessions"], summary="Start a session")
+def create_session(db: DB, cfg: Config, body: SessionCreate = Body(default_factory=SessionCreate)) -> dict[str, Any]:
+    token = auth.new_token()
+    sid = auth.new_session_id()
+    group = db.create_session(sid, auth.hash_token(token), body.mode, partial(study.choose_group, cfg), body.meta)
+    return {"id": sid, "token": token, "mode": body.mode, "group": group}
+
+
+@router.get("/{id}", response_model=SessionInfo, tags=["sessions"], summary="A session and its progress")
+def get_session(db: DB, s: CurrentSession) -> dict[str, Any]:
+    return study.session_info(db, s)
+
+
+@router.post("/{id}/demonstrations", status_code=201, response_model=Created, tags=["sessions"], summary="Store a demonstration")
+def post_demonstration(body: DemonstrationIn, db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
+    return {"id": study.add_demonstration(db, cfg, s, body.phase, body.scene)}
+
+
+@router.get("/{id}/demonstrations", response_model=list[Demonstration], tags=["sessions"], summary="This session's demonstrations")
+def get_demonstrations(db: DB, s: CurrentSession, phase: str | None = Query(default=None)) -> list[dict[str, Any]]:
+    return db.demonstrations(s.id, phase)
+
+
+@router.post("/{id}/events", status_code=201, response_model=Created, tags=["study"], summary="Log an interface event")
+def post_event(body: EventIn, db: DB, s: CurrentSession) -> dict[str, Any]:
+    return {"id": db.add_event(s.id, body.kind, body.data)}
+
+
+@router.get("/{id}/export", response_model=None, tags=["sessions"], summary="Everything stored about this session")
+def export_session(db: DB, s: CurrentSession) -> dict[str, Any]:
+    return study.export_session(db, s)

@@ -1,0 +1,30 @@
+"""The study's own steps: answers and the comparison of C_D with C_S."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+
+from . import study
+from .deps import DB, Config, CurrentSession
+from .models import AnswerIn, ComparisonOut, Created
+
+__all__ = ["router"]
+
+router = APIRouter(prefix="/api/sessions/{id}", tags=["study"])
+
+
+@router.post("/answers", status_code=201, response_model=Created, summary="Store an answer of the study")
+def post_answer(body: AnswerIn, db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
+    return {"id": study.add_answer(db, cfg, s, body.key, body.value)}
+
+
+@router.get("/answers", response_model=None, summary="This session's answers")
+def get_answers(db: DB, s: CurrentSession) -> list[dict[str, Any]]:
+    return db.answers(s.id)
+
+
+@router.post("/comparison", response_model=ComparisonOut, summary="Infer Φ_D, plan C_D and C_S, show them side by side")
+def post_comparison(db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
+    return study.comparison(db, cfg, s)

@@ -1,0 +1,51 @@
+"""What the routers depend on: the app's state (database, config) and who is asking.
+
+``create_app`` puts the database, the config and the admin token in
+``app.state``; these dependencies read them from the request, so a router
+module holds no state of its own.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import Depends, Request
+
+from . import auth
+from .config import StudioConfig
+from .db import Database, Session
+
+__all__ = ["database", "config", "current_session", "admin", "DB", "Config", "CurrentSession", "Admin"]
+
+
+def database(request: Request) -> Database:
+    """The app's database."""
+    return request.app.state.db
+
+
+def config(request: Request) -> StudioConfig:
+    """The app's config."""
+    return request.app.state.config
+
+
+def current_session(id: str, request: Request) -> Session:
+    """The session ``id`` of the path, if the bearer token is its own or the admin's (401/403/404)."""
+    token = auth.bearer(request)
+    session = database(request).session(id)
+    auth.authorise_session(token, session, request.app.state.admin_token)
+    assert session is not None  # authorise_session answered 404 otherwise
+    return session
+
+
+def admin(request: Request) -> None:
+    """Nothing, if the bearer token is the admin's (403 otherwise)."""
+    admin_token = request.app.state.admin_token
+    # Disabled beats unauthenticated: with no admin token, every request gets
+    # the same 403, with or without a bearer token.
+    auth.authorise_admin(auth.bearer(request) if admin_token is not None else "", admin_token)
+
+
+DB = Annotated[Database, Depends(database)]
+Config = Annotated[StudioConfig, Depends(config)]
+CurrentSession = Annotated[Session, Depends(current_session)]
+Admin = Annotated[None, Depends(admin)]
