@@ -20,7 +20,7 @@ from functools import singledispatch
 
 from .ast import And, Clause, Literal, Not, Or, Spec, _coerce
 
-__all__ = ["describe", "describe_lines", "DIRECTION_WORDS", "RELATION_PHRASES"]
+__all__ = ["describe", "describe_lines", "relation_phrases", "DIRECTION_WORDS", "RELATION_PHRASES"]
 
 DIRECTION_WORDS = {"N": "north", "S": "south", "E": "east", "W": "west"}
 
@@ -144,3 +144,31 @@ def describe_lines(f) -> list[str]:
     f = _coerce(f)
     items = f.clauses if isinstance(f, Spec) else f.args if isinstance(f, And) else (f,)
     return [describe(i) for i in items]
+
+
+def relation_phrases() -> dict[str, dict[str, str]]:
+    """The phrase table of a user interface, in the words of :func:`describe`.
+
+    ``directions`` maps ``N`` … ``W`` to their words; ``relations`` maps
+    ``DR``, ``!DR``, ``EC`` and ``!EC`` to the verb phrase with ``…`` where
+    the direction and the other class go (for a menu); ``literals`` maps
+    every literal over the classes ``A`` and ``B``, by its text, to its
+    sentence.  The studio serves this table, so that its pages hold no copy.
+
+    >>> table = relation_phrases()
+    >>> table["relations"]["DR"], table["relations"]["!EC"]
+    ('lies … of every …', 'touches no … on its … side')
+    >>> table["literals"]["EC_N(A, B)"]
+    'Every A touches a B on its north side'
+    """
+    gap = "…"
+    relations = {
+        ("!" if negated else "") + kind: template.format(dirs=gap, target=gap, a="a", sides=f"its {gap}")
+        for (kind, negated), template in RELATION_PHRASES.items()
+    }
+    literals = {
+        f"{'!' if negated else ''}{kind}_{d}(A, B)": describe(Literal(kind, d, "A", "B", negated))
+        for (kind, negated) in RELATION_PHRASES
+        for d in DIRECTION_WORDS
+    }
+    return {"directions": dict(DIRECTION_WORDS), "relations": relations, "literals": literals}
