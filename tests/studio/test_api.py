@@ -297,3 +297,25 @@ def test_static_pages_never_put_data_in_inner_html():
         text = js.read_text()
         for bad in ("innerHTML", "outerHTML", "insertAdjacentHTML", "document.write", "eval("):
             assert bad not in text, f"{js.name} uses {bad}"
+
+
+def test_relation_phrases_are_served_from_nl_not_copied(client):
+    import re
+    from pathlib import Path
+
+    import parcc.studio
+    from parcc.logic.nl import relation_phrases
+
+    phrases = relation_phrases()
+    assert client.get("/api/config").json()["phrases"] == phrases
+    static = Path(parcc.studio.__file__).parent / "static"
+    verbs = {p.split()[0] for r, p in phrases["relations"].items() if not r.startswith("!")}  # "lies", "touches"
+    assert verbs == {"lies", "touches"}
+    for path in [*static.glob("*.js"), *static.glob("*.html")]:
+        text = path.read_text()
+        for words in [*phrases["relations"].values(), *phrases["literals"].values()]:
+            assert words not in text, f"{path.name} copies {words!r}"
+        for verb in verbs:
+            assert not re.search(rf"\b{verb}\b", text), f"{path.name} words a relation itself: {verb!r}"
+        for word in phrases["directions"].values():
+            assert not re.search(rf"[\"'`]{word}[\"'`]", text), f"{path.name} holds the direction word {word!r}"

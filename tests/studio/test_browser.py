@@ -168,7 +168,17 @@ def test_whole_study_flow_for_one_participant(page, live):
     page.wait_for_selector("#own-description:not(:empty)")
     assert page.text_content("#own-description") == evil  # shown as typed, not run
     page.click("text=Add a rule")
+    # The menus are worded by the server's phrase table (parcc.logic.nl).
+    from parcc.logic.nl import relation_phrases
+
+    phrases = relation_phrases()
+    assert page.locator("select[aria-label='rule 1 part 1: relation'] option").all_text_contents() == list(phrases["relations"].values())
+    assert page.locator("select[aria-label='rule 1 part 1: direction'] option").all_text_contents() == list(phrases["directions"].values())
+    assert phrases["literals"]["DR_N(A, B)"] in page.text_content(".parcc-intro")
     page.select_option("select[aria-label='rule 1 part 1: class']", "R")
+    page.select_option("select[aria-label='rule 1 part 1: relation']", "!EC")
+    page.select_option("select[aria-label='rule 1 part 1: other class']", "WallS")
+    page.wait_for_selector(".spec-feedback .english:has-text('No R touches a WallS on its north side')")
     page.select_option("select[aria-label='rule 1 part 1: relation']", "DR")
     page.select_option("select[aria-label='rule 1 part 1: direction']", "N")
     page.select_option("select[aria-label='rule 1 part 1: other class']", "WallS")

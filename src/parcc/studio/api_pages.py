@@ -8,6 +8,7 @@ from typing import Any
 from fastapi import APIRouter
 from fastapi.responses import FileResponse
 
+from ..logic.nl import relation_phrases
 from .deps import Config
 
 __all__ = ["router", "STATIC"]
@@ -36,6 +37,7 @@ def workbench_page() -> FileResponse:
     return _page("workbench.html")
 
 
-@router.get("/api/config", tags=["studio"], summary="The environment and the study flow")
+@router.get("/api/config", tags=["studio"], summary="The environment, the study flow and the English phrases of the relations")
 def get_config(cfg: Config) -> dict[str, Any]:
-    return cfg.public()
+    # The pages word the relations as parcc.logic.nl does: served, not copied.
+    return {**cfg.public(), "phrases": relation_phrases()}

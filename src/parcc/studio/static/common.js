@@ -65,15 +65,15 @@ export function download(name, data, type = "application/json") {
   setTimeout(() => { URL.revokeObjectURL(a.href); a.remove(); }, 1000);
 }
 
-const DIRS = { N: "north", S: "south", E: "east", W: "west" };
-const RELS = { DR: "lies entirely to the … of every", EC: "touches, on its … side, some" };
-
 // A specification editor: a clause builder (menus with live English) and a
 // text box with live validation.  ``value()`` is the text of the active mode.
+// ``phrases`` is the server's table (``/api/config``, from parcc.logic.nl):
+// the menus word the relations as the live English does.
 export class SpecInput {
-  constructor(container, api, classes, { onChange = () => {}, negation = true } = {}) {
+  constructor(container, api, classes, phrases, { onChange = () => {}, negation = true } = {}) {
     this.api = api;
     this.classes = classes;
+    this.phrases = phrases;
     this.onChange = onChange;
     this.negation = negation;
     this.mode = "builder";
@@ -116,20 +116,20 @@ export class SpecInput {
   renderBuilder() {
     this.builder.replaceChildren();
     const cls = this.classes.map((c) => [c, c]);
+    // A negated relation is a menu entry of its own ("!DR"), worded by the server.
+    const rels = Object.entries(this.phrases.relations).filter(([r]) => this.negation || !r.startsWith("!"));
+    const dirs = Object.entries(this.phrases.directions);
     this.clauses.forEach((clause, ci) => {
       const row = h("div", { class: "clause" }, h("span", { class: "clause-no", text: `Rule ${ci + 1}:` }));
       clause.forEach((lit, li) => {
         const set = (k) => (v) => { lit[k] = v; this.renderBuilder(); this.check(); };
         const box = h("span", { class: "literal" });
         if (li > 0) box.append(h("span", { class: "or", text: " or " }));
-        if (this.negation) {
-          const neg = h("input", { type: "checkbox", "aria-label": `rule ${ci + 1} part ${li + 1}: not`, checked: lit.neg, onchange: (e) => { lit.neg = e.target.checked; this.check(); } });
-          box.append(h("label", {}, neg, " not "));
-        }
+        const setRel = (v) => { lit.neg = v.startsWith("!"); lit.rel = v.replace("!", ""); this.renderBuilder(); this.check(); };
         box.append(
           this.select(cls, lit.a, `rule ${ci + 1} part ${li + 1}: class`, set("a")),
-          this.select(Object.entries(RELS), lit.rel, `rule ${ci + 1} part ${li + 1}: relation`, set("rel")),
-          this.select(Object.entries(DIRS), lit.dir, `rule ${ci + 1} part ${li + 1}: direction`, set("dir")),
+          this.select(rels, `${lit.neg ? "!" : ""}${lit.rel}`, `rule ${ci + 1} part ${li + 1}: relation`, setRel),
+          this.select(dirs, lit.dir, `rule ${ci + 1} part ${li + 1}: direction`, set("dir")),
           this.select(cls, lit.b, `rule ${ci + 1} part ${li + 1}: other class`, set("b")),
           h("button", { type: "button", class: "small", "aria-label": `remove rule ${ci + 1} part ${li + 1}`, onclick: () => { clause.splice(li, 1); if (!clause.length) this.clauses.splice(ci, 1); this.renderBuilder(); this.check(); } }, "×"));
         row.append(box);

@@ -143,12 +143,25 @@ function description(step) {
   page("Describe the patterns", h("p", { text: step.text || "In your own words, describe the patterns you followed in your arrangements." }), ta, go);
 }
 
+// Where each direction is on the screen.  The relations' own words come
+// from the server (``cfg.phrases``, from parcc.logic.nl).
+const ON_SCREEN = { N: "up", S: "down", E: "right", W: "left" };
+
+function relationHelp(p) {
+  const [n, ...others] = Object.keys(p.directions);
+  const dirs = others.map((d) => `${d} (${p.directions[d]}, ${ON_SCREEN[d]})`);
+  return [
+    `DR_${n}(A, B): ${p.literals[`DR_${n}(A, B)`]}, ${p.directions[n]} being ${ON_SCREEN[n]}. Likewise ${dirs.slice(0, -1).join(", ")} and ${dirs[dirs.length - 1]}.`,
+    `EC_${n}(A, B): ${p.literals[`EC_${n}(A, B)`]}, sharing an edge with it.`,
+  ];
+}
+
 function specification(step) {
   const env = cfg.environment;
   const classes = Object.keys(env.classes).concat(env.fixed.map((o) => o.class).filter((c, i, a) => a.indexOf(c) === i));
   const go = h("button", { type: "button", id: "spec-next" }, "Continue");
   const holder = h("div", { class: "spec-holder" });
-  const input = new SpecInput(holder, api, classes, { onChange: (s) => { go.disabled = !s.valid; } });
+  const input = new SpecInput(holder, api, classes, cfg.phrases, { onChange: (s) => { go.disabled = !s.valid; } });
   go.addEventListener("click", async () => {
     if (!input.valid) return;
     go.disabled = true;
@@ -157,8 +170,7 @@ function specification(step) {
   const intro = h("div", { class: "parcc-intro" },
     h("p", { text: step.text || "Now write down the rules of your arrangements in PARCC. Each rule is about every object of one class:" }),
     h("ul", {},
-      h("li", { text: "DR_N(A, B): every A lies entirely north of (above) every B. Likewise S (south, below), E (east, right) and W (west, left)." }),
-      h("li", { text: "EC_N(A, B): every A touches some B with A on the north side of it, sharing an edge." }),
+      ...relationHelp(cfg.phrases).map((text) => h("li", { text })),
       h("li", { text: "A rule can offer choices joined by 'or'; all rules must hold together. The walls are WallN, WallS, WallE and WallW." })));
   const mine = h("blockquote", { class: "own-description", id: "own-description" });
   page("Your rules in PARCC", intro, legend(), h("p", { text: "Your description of the patterns:" }), mine, holder, go);
