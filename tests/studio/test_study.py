@@ -42,7 +42,7 @@ def _demos(db, cfg, s, n: int = 3, phase: str = "demonstration") -> None:
 
 def test_the_study_module_needs_no_web_framework():
     code = "import sys, parcc.studio.study; sys.exit('fastapi' in sys.modules or 'starlette' in sys.modules)"
-    assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
 
 
 def test_a_session_is_a_frozen_row(db, cfg):

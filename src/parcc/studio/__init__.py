@@ -6,10 +6,12 @@ or for mounting elsewhere.  See ``docs/studio.md``.
 
 from __future__ import annotations
 
+from typing import Any
+
 __all__ = ["create_app"]
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> Any:
     # FastAPI is imported only when the app is wanted, not for parcc.studio.db
     # (which ``parcc report`` reads).
     if name == "create_app":

@@ -3,13 +3,21 @@
 from __future__ import annotations
 
 from functools import partial
-from typing import Any
+from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Query
 
 from . import auth, study
 from .deps import DB, Config, CurrentSession
-from .models import Created, Demonstration, DemonstrationIn, EventIn, SessionCreate, SessionCreated, SessionInfo
+from .models import (
+    Created,
+    Demonstration,
+    DemonstrationIn,
+    EventIn,
+    SessionCreate,
+    SessionCreated,
+    SessionInfo,
+)
 
 __all__ = ["router"]
 
@@ -17,7 +25,7 @@ router = APIRouter(prefix="/api/sessions")
 
 
 @router.post("", status_code=201, response_model=SessionCreated, tags=["sessions"], summary="Start a session")
-def create_session(db: DB, cfg: Config, body: SessionCreate = Body(default_factory=SessionCreate)) -> dict[str, Any]:
+def create_session(db: DB, cfg: Config, body: Annotated[SessionCreate, Body(default_factory=SessionCreate)]) -> dict[str, Any]:
     token = auth.new_token()
     sid = auth.new_session_id()
     group = db.create_session(sid, auth.hash_token(token), body.mode, partial(study.choose_group, cfg), body.meta)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any
 
 from fastapi import APIRouter, Body
 
@@ -21,7 +21,7 @@ def validate(body: ValidateIn, cfg: Config) -> dict[str, Any]:
 
 
 @router.post("/sessions/{id}/infer", response_model=None, tags=["inference"], summary="Infer a specification from this session's demonstrations")
-def post_infer(db: DB, cfg: Config, s: CurrentSession, body: InferIn = Body(default_factory=InferIn)) -> dict[str, Any]:
+def post_infer(db: DB, cfg: Config, s: CurrentSession, body: Annotated[InferIn, Body(default_factory=InferIn)]) -> dict[str, Any]:
     return study.infer(db, cfg, s, body)
 
 

@@ -18,7 +18,10 @@ from fastapi import HTTPException, Request
 
 from .db import Session
 
-__all__ = ["new_token", "hash_token", "bearer", "Principal", "admin_token_from_env"]
+__all__ = [
+    "new_token", "new_session_id", "hash_token", "admin_token_from_env", "check_admin_token",
+    "bearer", "Principal", "is_admin", "authorise_session", "authorise_admin",
+]
 
 _MIN_ADMIN_TOKEN = 16
 

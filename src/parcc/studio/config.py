@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import copy
 import json
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
@@ -92,7 +93,7 @@ class ClassConfig(_Strict):
     pattern: Literal["horizontal", "vertical", "diagonal", "dots", "cross", "none"] = "none"
 
     @model_validator(mode="after")
-    def _range(self):
+    def _range(self) -> ClassConfig:
         if self.max < self.min:
             raise ValueError(f"max ({self.max}) is smaller than min ({self.min})")
         return self
@@ -108,7 +109,7 @@ class Environment(_Strict):
     appearance: dict[str, str] = {}
 
     @model_validator(mode="after")
-    def _scene(self):
+    def _scene(self) -> Environment:
         from ..scene import Scene
 
         # The fixed objects must form a valid scene on their own: the same
@@ -182,7 +183,7 @@ def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _where(err: dict[str, Any]) -> str:
+def _where(err: Mapping[str, Any]) -> str:
     return ".".join(str(p) for p in err.get("loc", ())) or "(top level)"
 
 

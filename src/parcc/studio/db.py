@@ -15,10 +15,11 @@ import json
 import sqlite3
 import threading
 import time
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterator, Sequence
+from typing import Any
 
 __all__ = ["Database", "Session", "SCHEMA_VERSION", "MIGRATIONS"]
 
@@ -89,6 +90,12 @@ class Session:
     group: str | None
     created: float
     meta: dict[str, Any] = field(default_factory=dict)
+
+
+def _rowid(cur: sqlite3.Cursor) -> int:
+    # Set by every INSERT; None only on a cursor that never inserted.
+    assert cur.lastrowid is not None
+    return cur.lastrowid
 
 
 def _dumps(value: Any) -> str:
@@ -220,7 +227,7 @@ class Database:
                 f"INSERT INTO {table} (session_id, {a}, {b}, created) VALUES (?, ?, ?, ?)",  # table/columns are constants
                 (session_id, name, _dumps(payload), time.time()),
             )
-            return int(cur.lastrowid)
+            return _rowid(cur)
 
     def add_demonstration(self, session_id: str, phase: str, scene: dict[str, Any]) -> int:
         return self._add("demonstrations", session_id, phase, scene)
@@ -236,7 +243,7 @@ class Database:
         with self.write() as conn:
             now = time.time()
             return [
-                int(conn.execute("INSERT INTO results (session_id, kind, data, created) VALUES (?, ?, ?, ?)", (session_id, k, _dumps(v), now)).lastrowid)
+                _rowid(conn.execute("INSERT INTO results (session_id, kind, data, created) VALUES (?, ?, ?, ?)", (session_id, k, _dumps(v), now)))
                 for k, v in items
             ]
 

@@ -37,7 +37,7 @@ class ServerProcess:
     def url(self) -> str:
         return f"http://127.0.0.1:{self.port}"
 
-    def start(self, timeout: float = 30) -> "ServerProcess":
+    def start(self, timeout: float = 30) -> ServerProcess:
         """Start, and wait until it answers (``startup_seconds`` records how long that took)."""
         cmd = [sys.executable, "-m", "parcc", "serve", "--port", str(self.port), "--db", str(self.db)]
         if self.config:
@@ -47,7 +47,7 @@ class ServerProcess:
         self.proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         while time.perf_counter() - t0 < timeout:
             if self.proc.poll() is not None:
-                raise RuntimeError(f"server exited: {self.proc.stderr.read().decode()}")
+                raise RuntimeError(f"server exited: {self.proc.stderr.read().decode() if self.proc.stderr else ''}")
             try:
                 with urllib.request.urlopen(self.url + "/api/config", timeout=1) as r:
                     if r.status == 200:

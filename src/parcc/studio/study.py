@@ -20,7 +20,8 @@ import io
 import json
 import secrets
 import time
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 from .. import Scene, Spec, parse_spec, to_text
 from ..errors import BudgetExceeded, ParccError, ParseError, SceneError
