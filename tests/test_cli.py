@@ -241,7 +241,7 @@ def test_scene_error_in_process(capsys, tmp_path):
 
 
 def test_internal_errors_have_no_traceback(capsys, monkeypatch):
-    check_mod = sys.modules["parcc.check"]
+    check_mod = sys.modules["parcc.cli"]  # the command calls the check it imported
 
     def boom(*a, **k):
         raise RuntimeError("boom")

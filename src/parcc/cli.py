@@ -2,40 +2,48 @@
 
 Exit codes: 0 success or "holds"; 1 "does not hold" (or "infeasible", or
 problems reported); 2 bad usage or bad input, with one line on stderr and no
-traceback.  Each subcommand is a small function over the public API; the
-subcommands of later features register themselves in :data:`COMMANDS`.
+traceback.  Each subcommand is a small function over the public API; each
+subpackage's ``cli.py`` adds its commands in ``register(subparsers)``
+(:data:`COMMANDS` says which module has which command), with the helpers of
+:mod:`parcc.cliutil`.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
 import sys
-from typing import Callable
+from importlib.metadata import PackageNotFoundError, version
 
+from .check import check
+from .cliutil import Parser, add_command, out, stdin_once
 from .errors import ParccError, ParseError, UsageError
+from .logic.nl import describe_lines
+from .logic.parser import load_spec
+from .logic.printer import to_text
+from .scene import load_scenes, validate_scene
 
-__all__ = ["main", "build_parser", "COMMANDS"]
+__all__ = ["main", "build_parser", "register", "COMMANDS"]
 
-#: name -> (add_arguments, run, help); ``run(args) -> exit code``.
-COMMANDS: dict[str, tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int], str]] = {}
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line on stderr and exit code 2."""
-
-    def error(self, message: str):  # type: ignore[override]
-        raise UsageError(f"{message} (see '{self.prog} --help')")
-
-
-def _out(text: str) -> None:
-    sys.stdout.write(text if text.endswith("\n") or not text else text + "\n")
-
-
-def _stdin_once(*paths: str) -> None:
-    if sum(1 for p in paths if p == "-") > 1:
-        raise UsageError("only one input can be read from standard input ('-')")
+#: command -> the module whose ``register(subparsers)`` adds it.  Only the module
+#: of the command being run is imported, so ``parcc check`` never pays for the
+#: solver or the web stack; ``parcc --help`` imports them all.
+COMMANDS: dict[str, str] = {
+    "check": "parcc.cli",
+    "validate": "parcc.cli",
+    "fmt": "parcc.cli",
+    "describe": "parcc.cli",
+    "infer": "parcc.infer.cli",
+    "plan": "parcc.plan.cli",
+    "place": "parcc.plan.cli",
+    "render": "parcc.io.cli",
+    "import": "parcc.io.cli",
+    "export": "parcc.io.cli",
+    "serve": "parcc.studio.cli",
+    "report": "parcc.report.cli",
+}
 
 
 # ------------------------------------------------------------------------------
@@ -49,18 +57,13 @@ def _add_check(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", choices=("text", "json"), default="text")
 
 
-def _run_check(args) -> int:
-    from .check import check
-    from .logic.parser import load_spec
-    from .logic.printer import to_text
-    from .scene import load_scenes
-
-    _stdin_once(args.spec, args.scenes)
+def _run_check(args: argparse.Namespace) -> int:
+    stdin_once(args.spec, args.scenes)
     formula = load_spec(args.spec)
     scenes = load_scenes(args.scenes)
     result = check(formula, scenes, explain=args.explain or args.format == "json")
     if args.format == "json":
-        _out(json.dumps(result.to_dict(), indent=1))
+        out(json.dumps(result.to_dict(), indent=1))
     else:
         lines = []
         for s in result.scenes:
@@ -76,7 +79,7 @@ def _run_check(args) -> int:
                     lines.append(f"  {text}: {who}")
         good = sum(s.holds for s in result.scenes)
         lines.append(f"holds on {good} of {len(result.scenes)} scene{'s' if len(result.scenes) != 1 else ''}")
-        _out("\n".join(lines))
+        out("\n".join(lines))
     return 0 if result.holds else 1
 
 
@@ -89,13 +92,11 @@ def _add_validate(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", choices=("text", "json"), default="text")
 
 
-def _run_validate(args) -> int:
-    from .scene import load_scenes, validate_scene
-
+def _run_validate(args: argparse.Namespace) -> int:
     scenes = load_scenes(args.scenes)
     reports = [validate_scene(s) for s in scenes]
     if args.format == "json":
-        _out(json.dumps({
+        out(json.dumps({
             "ok": all(r.ok for r in reports),
             "scenes": [
                 {"index": i, "ok": r.ok, "overlaps": [list(p) for p in r.overlaps], "outside": list(r.outside), "classes": r.classes}
@@ -114,7 +115,7 @@ def _run_validate(args) -> int:
                 lines.append(f"  outside the space: {o}")
         bad = sum(not r.ok for r in reports)
         lines.append(f"{bad} of {len(reports)} scene{'s' if len(reports) != 1 else ''} with problems")
-        _out("\n".join(lines))
+        out("\n".join(lines))
     return 0 if all(r.ok for r in reports) else 1
 
 
@@ -126,56 +127,22 @@ def _add_spec_only(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="specification file, '-' for stdin")
 
 
-def _run_fmt(args) -> int:
-    from .logic.parser import load_spec
-    from .logic.printer import to_text
-
-    _out(to_text(load_spec(args.spec)))
+def _run_fmt(args: argparse.Namespace) -> int:
+    out(to_text(load_spec(args.spec)))
     return 0
 
 
-def _run_describe(args) -> int:
-    from .logic.nl import describe_lines
-    from .logic.parser import load_spec
-
-    _out("\n".join(describe_lines(load_spec(args.spec))))
+def _run_describe(args: argparse.Namespace) -> int:
+    out("\n".join(describe_lines(load_spec(args.spec))))
     return 0
 
 
-COMMANDS["check"] = (_add_check, _run_check, "does every scene satisfy the specification")
-COMMANDS["validate"] = (_add_validate, _run_validate, "report overlaps, objects outside the space, classes")
-COMMANDS["fmt"] = (_add_spec_only, _run_fmt, "print a specification in canonical form")
-COMMANDS["describe"] = (_add_spec_only, _run_describe, "print each clause in plain English")
-
-
-#: Commands that live in other subpackages: name -> (module, help).  Only the
-#: module of the command being run is imported, so ``parcc check`` never pays
-#: for the solver or the web stack.  Each module registers its commands in
-#: :data:`COMMANDS` when imported, and keeps its heavy imports inside ``run``.
-PLUGINS: dict[str, tuple[str, str]] = {
-    "infer": ("parcc.infer.cli", "infer a specification from demonstrations"),
-    "plan": ("parcc.plan.cli", "place objects so that a specification holds"),
-    "place": ("parcc.plan.cli", "place new objects into a scene, keeping the others"),
-    "render": ("parcc.io.cli", "draw scenes as SVG or PNG"),
-    "import": ("parcc.io.cli", "convert detection data (COCO, YOLO, VOC, CSV) to scenes"),
-    "export": ("parcc.io.cli", "convert scenes to COCO, YOLO or CSV"),
-    "serve": ("parcc.studio.cli", "run the demonstration studio (web)"),
-    "report": ("parcc.report.cli", "statistics and figures of a study database"),
-}
-
-
-def _load_plugin(name: str) -> bool:
-    """Import the module of one plugin command; False when it is not installed."""
-    import importlib
-
-    mod = PLUGINS[name][0]
-    try:
-        importlib.import_module(mod)
-    except ModuleNotFoundError as e:
-        if e.name and (mod == e.name or mod.startswith(e.name + ".")):
-            return False
-        raise
-    return name in COMMANDS
+def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+    """The core commands: check, validate, fmt, describe."""
+    add_command(sub, "check", "does every scene satisfy the specification", _add_check, _run_check)
+    add_command(sub, "validate", "report overlaps, objects outside the space, classes", _add_validate, _run_validate)
+    add_command(sub, "fmt", "print a specification in canonical form", _add_spec_only, _run_fmt)
+    add_command(sub, "describe", "print each clause in plain English", _add_spec_only, _run_describe)
 
 
 def _chosen(argv: list[str]) -> str | None:
@@ -186,30 +153,22 @@ def _chosen(argv: list[str]) -> str | None:
 
 
 def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
-    """The argument parser; with ``argv``, only the chosen command's plugin is loaded."""
+    """The argument parser; with ``argv`` naming a command, only that command's module is loaded."""
     chosen = _chosen(argv) if argv is not None else None
-    names = [chosen] if chosen in PLUGINS else [] if argv is not None else list(PLUGINS)
-    for name in names:
-        _load_plugin(name)
-    parser = _Parser(prog="parcc", description="PARCC specifications of object placement, learned from demonstrations.")
+    modules = [COMMANDS[chosen]] if chosen in COMMANDS else list(dict.fromkeys(COMMANDS.values()))
+    parser = Parser(prog="parcc", description="PARCC specifications of object placement, learned from demonstrations.")
     parser.add_argument("--version", action="version", version=f"parcc {_version()}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in dict.fromkeys([*COMMANDS, *PLUGINS]):
-        if name in COMMANDS:
-            add, run, help = COMMANDS[name]
-            p = sub.add_parser(name, help=help, description=help)
-            add(p)
-            p.set_defaults(_run=run)
-        elif name in PLUGINS and name != chosen:
-            # Listed in --help without importing it.
-            sub.add_parser(name, help=PLUGINS[name][1], add_help=False)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    for mod in modules:
+        importlib.import_module(mod).register(sub)
     return parser
 
 
 def _version() -> str:
-    from . import __version__
-
-    return __version__
+    try:
+        return version("parcc")
+    except PackageNotFoundError:  # run from a source tree that is not installed
+        return "unknown"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -219,8 +178,6 @@ def main(argv: list[str] | None = None) -> int:
         parser = build_parser(argv)
         args = parser.parse_args(argv)
         if not getattr(args, "_run", None):
-            if getattr(args, "command", None):
-                raise UsageError(f"the command '{args.command}' is not available in this installation")
             parser.print_help(sys.stderr)
             return 2
         return args._run(args)

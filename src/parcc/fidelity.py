@@ -12,7 +12,8 @@ the fixed objects of the demonstrations):
   inventory; the share of them that the inferred specification accepts.
 * **sparse intent**: intent on inventories where some movable classes are
   absent (each class absent with chance 1/3, at least one present;
-  ``make_inventories(..., sparse=True)``).  A rule left out because, on the
+  ``make_inventories(..., sparse=True)``), among those the true
+  specification can be arranged on.  A rule left out because, on the
   demonstrations' inventories, other rules implied it shows up here.
 
 Each inventory is planned with its own seed, so the arrangements differ.
@@ -132,12 +133,19 @@ def fidelity(inferred, truth, inventories: Sequence[Scene], seed: int = 0, time_
 
 
 def _intent(inferred, truth, inventories: Sequence[Scene], seed: int, time_limit: float) -> float:
-    """The share of arrangements planned from ``inferred`` that satisfy ``truth`` (unplannable: a miss)."""
-    hits = 0
+    """The share of arrangements planned from ``inferred`` that satisfy ``truth`` (unplannable: a miss).
+
+    Only inventories that the truth can be arranged on count: without bolts, "every
+    nut rests on a bolt" cannot hold, so no learned rule could do what was meant.
+    """
+    hits = n = 0
     for i, inv in enumerate(inventories):
+        if _plan_one(truth, inv, seed + i, time_limit) is None:
+            continue
+        n += 1
         s = _plan_one(inferred, inv, seed + i, time_limit)
         hits += s is not None and holds(truth, s)
-    return hits / len(inventories) if inventories else 1.0
+    return hits / n if n else 1.0
 
 
 def corrupt(demos: Sequence[Scene], truth, seed: int) -> list[Scene]:

@@ -8,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..cli import COMMANDS, _out
+from ..cliutil import add_command, out, write_text
 from ..errors import UsageError
 from ..logic.nl import describe
 from ..logic.printer import to_text
@@ -16,7 +16,7 @@ from ..scene import load_scenes
 from .api import DEFAULT_BUDGET, METHODS, infer
 from .templates import TEMPLATES
 
-__all__ = ["format_table"]
+__all__ = ["format_table", "register"]
 
 
 def _add(p: argparse.ArgumentParser) -> None:
@@ -86,15 +86,15 @@ def _table(rows_in, *, conditional: bool) -> list[str]:
     return ["  ".join(r[i].ljust(widths[i]) for i in range(4)) + "  " + r[4] for r in rows]
 
 
-def _run(args) -> int:
+def _run(args: argparse.Namespace) -> int:
 
     if args.top < 0:
         raise UsageError(f"--top must be at least 0, got {args.top}")
     if args.output:
-        out = Path(args.output)
-        if out.is_dir() or not out.parent.is_dir():
+        target = Path(args.output)
+        if target.is_dir() or not target.parent.is_dir():
             raise UsageError(f"cannot write the specification to {args.output}: "
-                             + ("it is a directory" if out.is_dir() else "no such directory"))
+                             + ("it is a directory" if target.is_dir() else "no such directory"))
     if args.max_length is not None and args.max_length < 1:
         raise UsageError(f"--max-length must be at least 1, got {args.max_length}")
     if args.nonspec is not None and args.nonspec == args.demos == "-":
@@ -119,15 +119,12 @@ def _run(args) -> int:
     for note in result.settings.notes:
         print(f"parcc: note: {note}", file=sys.stderr)
     if args.output:
-        try:
-            Path(args.output).write_text(to_text(result.spec) + "\n", encoding="utf-8")
-        except OSError as e:
-            raise UsageError(f"cannot write the specification to {args.output}: {e.strerror}") from None
+        write_text(args.output, to_text(result.spec) + "\n", "the specification")
     if args.format == "json":
         d = result.to_dict()
         if args.top:
             d["top"] = [s.to_dict() for s in result.ranked(args.top)]
-        _out(json.dumps(d, indent=1))
+        out(json.dumps(d, indent=1))
         return 0
     text = format_table(result, minimal=args.minimal)
     if result.preferences:
@@ -145,8 +142,10 @@ def _run(args) -> int:
         text += f"\n\nthe {args.top} most confident candidates:\n" + "\n".join(
             ("* " if s.kept else "  ") + line for s, line in zip(result.ranked(args.top),
                                                                _table(result.ranked(args.top), conditional=result.settings.method != "paper")[1:]))
-    _out(text)
+    out(text)
     return 0
 
 
-COMMANDS["infer"] = (_add, _run, "infer a specification from demonstrations")
+def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+    """``parcc infer``."""
+    add_command(sub, "infer", "infer a specification from demonstrations", _add, _run)

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..cli import COMMANDS
+from ..cliutil import add_command
 from ..errors import UsageError
 
 FORMATS_IN = ("coco", "yolo", "voc", "csv")
@@ -175,6 +175,8 @@ def _run_export(args) -> int:
     return 0
 
 
-COMMANDS["render"] = (_add_render, _run_render, "draw scenes as SVG or PNG")
-COMMANDS["import"] = (_add_import, _run_import, "scenes from COCO, YOLO, Pascal VOC or CSV annotations")
-COMMANDS["export"] = (_add_export, _run_export, "scenes to COCO, CSV or YOLO annotations")
+def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+    """``parcc render``, ``parcc import`` and ``parcc export``."""
+    add_command(sub, "render", "draw scenes as SVG or PNG", _add_render, _run_render)
+    add_command(sub, "import", "scenes from COCO, YOLO, Pascal VOC or CSV annotations", _add_import, _run_import)
+    add_command(sub, "export", "scenes to COCO, CSV or YOLO annotations", _add_export, _run_export)

@@ -14,10 +14,16 @@ import json
 import sys
 from pathlib import Path
 
-from ..cli import COMMANDS
-from ..errors import UsageError
+from ..cliutil import add_command, stdin_once
+from ..errors import SceneError, UsageError
+from ..logic.parser import load_spec
+from ..logic.printer import to_text
+from ..scene import load_scenes
+from .inventory import load_inventory
+from .place import place
+from .solve import plan
 
-__all__ = ["add_plan_arguments", "run_plan", "add_place_arguments", "run_place"]
+__all__ = ["add_plan_arguments", "run_plan", "add_place_arguments", "run_place", "register"]
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -64,8 +70,6 @@ def _write(args, payload: dict) -> None:
 
 
 def _report(args, res) -> int:
-    from ..logic.printer import to_text
-
     if args.format == "json":
         _write(args, res.to_dict())
     elif res.ok:
@@ -82,13 +86,8 @@ def _report(args, res) -> int:
     return 0 if res.ok else 1
 
 
-def run_plan(args) -> int:
-    from ..cli import _stdin_once
-    from ..logic.parser import load_spec
-    from .inventory import load_inventory
-    from .solve import plan
-
-    _stdin_once(args.spec, args.objects)
+def run_plan(args: argparse.Namespace) -> int:
+    stdin_once(args.spec, args.objects)
     formula = load_spec(args.spec)
     inventory = load_inventory(args.objects)
     res = plan(formula, inventory, count=args.count, seed=args.seed, time_limit=args.time_limit,
@@ -96,16 +95,9 @@ def run_plan(args) -> int:
     return _report(args, res)
 
 
-def run_place(args) -> int:
-    from ..cli import _stdin_once
-    from ..errors import SceneError
-    from ..logic.parser import load_spec
-    from ..scene import load_scenes
-    from .inventory import load_inventory
-    from .place import place
-
+def run_place(args: argparse.Namespace) -> int:
     paths = [args.spec, args.scene] + ([args.inventory] if args.inventory else [])
-    _stdin_once(*paths)
+    stdin_once(*paths)
     formula = load_spec(args.spec)
     scenes = load_scenes(args.scene)
     if len(scenes) != 1:
@@ -116,5 +108,9 @@ def run_place(args) -> int:
     return _report(args, res)
 
 
-COMMANDS["plan"] = (add_plan_arguments, run_plan, "arrange the movable objects of an inventory so that a spec holds")
-COMMANDS["place"] = (add_place_arguments, run_place, "add objects to a scene, keeping the others, so that a spec holds")
+def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+    """``parcc plan`` and ``parcc place``."""
+    add_command(sub, "plan", "arrange the movable objects of an inventory so that a spec holds",
+                add_plan_arguments, run_plan)
+    add_command(sub, "place", "add objects to a scene, keeping the others, so that a spec holds",
+                add_place_arguments, run_place)

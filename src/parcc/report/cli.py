@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ..cli import COMMANDS
+from ..cliutil import add_command
 from ..errors import UsageError
 
 __all__ = ["write_report"]
@@ -101,4 +101,6 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS["report"] = (_add, _run, "statistics and figures of a studio study")
+def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+    """``parcc report``."""
+    add_command(sub, "report", "statistics and figures of a studio study", _add, _run)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..cli import COMMANDS
+from ..cliutil import add_command
 from ..errors import UsageError
 
 
@@ -29,4 +29,6 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS["serve"] = (_add, _run, "the demonstration studio (web)")
+def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+    """``parcc serve``."""
+    add_command(sub, "serve", "run the demonstration studio (web)", _add, _run)

@@ -1,0 +1,55 @@
+"""What every ``parcc`` subcommand shares: the parser class, output, and registration.
+
+Each subpackage's ``cli.py`` has ``register(subparsers)``, which adds its
+commands with :func:`add_command`; its help text is written there once.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from .errors import UsageError
+
+__all__ = ["Parser", "Run", "add_command", "out", "stdin_once", "write_text"]
+
+#: A command's body: parsed arguments in, exit code out.
+Run = Callable[[argparse.Namespace], int]
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line on stderr and exit code 2."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def add_command(sub: "argparse._SubParsersAction[Any]", name: str, help: str,
+                arguments: Callable[[argparse.ArgumentParser], None], run: Run) -> argparse.ArgumentParser:
+    """Add one subcommand: its help (also its description), its arguments, and what it runs."""
+    p = sub.add_parser(name, help=help, description=help)
+    arguments(p)
+    p.set_defaults(_run=run)
+    return p
+
+
+def out(text: str) -> None:
+    """Write ``text`` to standard output, ending with one newline."""
+    sys.stdout.write(text if text.endswith("\n") or not text else text + "\n")
+
+
+def stdin_once(*paths: str) -> None:
+    """Refuse reading more than one input from standard input ('-')."""
+    if sum(1 for p in paths if p == "-") > 1:
+        raise UsageError("only one input can be read from standard input ('-')")
+
+
+def write_text(path: str, text: str, what: str) -> None:
+    """Write ``text`` to ``path``, or a located UsageError naming ``what`` was to be written."""
+    try:
+        Path(path).write_text(text, encoding="utf-8")
+    except OSError as e:
+        raise UsageError(f"cannot write {what} to {path}: {e.strerror}") from None
