@@ -186,8 +186,8 @@ def test_bad_inputs():
     b = Scene(Space(0, 0, 12, 10), (Box("a", "A", 5, 5, 1, 1),))
     with pytest.raises(InferenceError, match="no demonstrations"):
         infer([])
-    with pytest.raises(InferenceError, match="share one space"):
-        infer([a, b])
+    # different spaces are allowed (SPEC.md §8): each null scene is drawn in its demonstration's own space
+    assert infer([a, b], method="paper").spec is not None
     with pytest.raises(InferenceError, match="at least 1"):
         infer([a], max_length=0)
     other = Scene(sp, (Box("c", "C", 5, 5, 1, 1),))
@@ -229,3 +229,12 @@ def test_text_table(bench_dir, run_cli):
         assert col in header
     assert "Every Orange touches another Orange on its north or its south side" in out
     assert lines[-1].startswith("17 of 17 candidate clauses kept")
+
+
+def test_random_scenes_are_drawn_in_each_demonstrations_own_space():
+    small = Scene(Space(0, 0, 10, 10), (Box("a", "A", 5, 5, 1, 1),))
+    wide = Scene(Space(0, 0, 40, 10), (Box("a", "A", 30, 5, 1, 1),))
+    for r in sample_rand_demos([small, wide], 200, seed=1):
+        o = r.objects[0]
+        assert r.space.xmin <= o.xmin and o.xmax <= r.space.xmax
+    assert {r.space.xmax for r in sample_rand_demos([small, wide], 50, seed=2)} == {10, 40}

@@ -2,7 +2,10 @@
 
 Input handling, where SPEC.md leaves a choice:
 
-* demonstrations must share one space (an error otherwise);
+* demonstrations may have different spaces (pages or images of different
+  sizes, SPEC.md §8): every method samples or plans each null scene in its own
+  demonstration's space, and the shortened view proves each fixed layout with
+  its own space;
 * demonstrations may hold different sets of classes: the classes are the union,
   a class missing from a demonstration is simply absent there (its literals
   read vacuously, SPEC.md §3), and a class is *movable* when some demonstration
@@ -51,13 +54,6 @@ def _check_inputs(demos: Sequence[Scene], nonspec: Sequence[Scene] | None, max_l
         raise InferenceError("no demonstrations: inference needs at least one scene")
     if not isinstance(max_length, int) or max_length < 1:
         raise InferenceError(f"the maximum clause length must be at least 1, got {max_length}")
-    sp = demos[0].space
-    for i, d in enumerate(demos):
-        if d.space != sp:
-            raise InferenceError(
-                f"demonstration {i} has space {d.space.to_dict()}, but demonstration 0 has {sp.to_dict()}: "
-                "all demonstrations must share one space"
-            )
     if nonspec is not None:
         if not nonspec:
             raise InferenceError("the non-specification scenes are empty")
