@@ -14,6 +14,9 @@ that satisfy them.
 
 from .check import CheckResult, check
 from .errors import InferenceError, ParccError, ParseError, PlanError, SceneError, UsageError
+
+# Sets the notebook display hooks of Scene and Spec: drawing lives in parcc.io, above both.
+from .io import notebook as _notebook  # noqa: F401
 from .logic import (
     And,
     Clause,

@@ -28,10 +28,13 @@ import sys
 from collections import Counter
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import IO, Any, Iterable, Mapping, Sequence
+from typing import IO, Any, Callable, ClassVar, Iterable, Mapping, Sequence
+
+import numpy as np
 
 from . import limits
 from .errors import SceneError
+from .geometry import Boxes
 
 __all__ = [
     "Space",
@@ -183,13 +186,14 @@ class Scene:
         """Validate one scene given as parsed JSON (SPEC.md §1)."""
         return _scene_from_json(data, index, filename, require_positions)
 
-    # -- notebook display (rendering lives in parcc.io when present) ----------
-    def _repr_svg_(self) -> str | None:  # pragma: no cover - optional extra
-        try:
-            from .io.render import scene_svg  # type: ignore[import-not-found]
-        except ImportError:
-            return None
-        return scene_svg(self)
+    #: How notebooks draw a scene (SVG text).  Set by :mod:`parcc.io.notebook`:
+    #: pictures belong to ``parcc.io``, a layer above; while it is None,
+    #: notebooks show the plain repr.
+    notebook_svg: ClassVar[Callable[[Scene], str] | None] = None
+
+    def _repr_svg_(self) -> str | None:
+        draw = Scene.notebook_svg
+        return None if draw is None else draw(self)
 
 
 def _num_out(v: float) -> float | int:
@@ -413,10 +417,6 @@ class SceneReport:
 
 def validate_scene(scene: Scene, block: int = 2048) -> SceneReport:
     """Overlapping pairs (interiors meet), objects outside the space, class counts."""
-    import numpy as np
-
-    from .geometry import Boxes
-
     objs = scene.objects
     t = scene.tolerance
     b = Boxes.of(objs)

@@ -37,10 +37,14 @@ import re
 import warnings
 from dataclasses import dataclass, field
 from html import escape
+from io import BytesIO
 from pathlib import Path
 from typing import Any, Sequence
 
+from ..check import check as check_scenes
 from ..errors import UsageError
+from ..logic.parser import parse
+from ..logic.printer import to_text
 from ..scene import Scene
 from .palette import FIXED_STYLE, Palette, Style
 
@@ -50,7 +54,6 @@ __all__ = [
     "scenes_png",
     "render",
     "picture_size",
-    "SceneList",
     "DEFAULT_SIZE",
 ]
 
@@ -182,8 +185,6 @@ def _coerce_formula(explain):
     if explain is None or explain is False:
         return None
     if isinstance(explain, str):
-        from ..logic.parser import parse
-
         return parse(explain)
     return explain
 
@@ -213,9 +214,7 @@ def _layout(scenes: Sequence[Scene], opt: _Options) -> _Picture:
     )
     checks = None
     if formula is not None:
-        from ..check import check
-
-        checks = check(formula, scenes, explain=True).scenes
+        checks = check_scenes(formula, scenes, explain=True).scenes
 
     cols, panel_w, panel_h = _grid(
         len(scenes), opt.size, opt.columns, titles is not None, checks is not None, opt.explain_lines
@@ -305,8 +304,6 @@ def _scene_group(scene: Scene, index: int, px: float, py: float, opt: _Options, 
 
 
 def _explain_lines(g: _Group, check, x: float, y: float, opt: _Options) -> None:
-    from ..logic.printer import to_text
-
     width = opt.size
     if check.holds:
         g.items.append(_Text(x, y + 12, "satisfies the specification", "holds", size=11, colour="#1b5e20"))
@@ -449,13 +446,13 @@ _PT = 72 / _DPI  # points per pixel
 
 
 def _to_png(pic: _Picture) -> bytes:
-    import io
-
+    # matplotlib only when a PNG is asked for: it is an optional extra, and slow to import.
     import matplotlib
+
     # The Agg canvas is used directly: no pyplot, no global backend switch.
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from matplotlib.patches import Rectangle
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # optional extra, as above
+    from matplotlib.figure import Figure  # optional extra, as above
+    from matplotlib.patches import Rectangle  # optional extra, as above
 
     with matplotlib.rc_context({"hatch.linewidth": 0.8, "font.family": "DejaVu Sans"}):
         fig = Figure(figsize=(pic.width / _DPI, pic.height / _DPI), dpi=_DPI, facecolor="#ffffff")
@@ -498,7 +495,7 @@ def _to_png(pic: _Picture) -> bytes:
 
         for g in pic.groups:
             draw(g)
-        buf = io.BytesIO()
+        buf = BytesIO()
         with warnings.catch_warnings():
             # Names in scripts the bundled font lacks are drawn as boxes; no need to warn on stderr.
             warnings.filterwarnings("ignore", message="Glyph .* missing from font")
@@ -570,19 +567,3 @@ def render(scenes: Sequence[Scene] | Scene, path: str | Path, **options) -> None
         Path(path).write_bytes(scenes_png(scenes, **options))
     else:
         raise UsageError(f"cannot tell the picture format of {str(path)!r}: use a name ending in .svg or .png")
-
-
-class SceneList(list):
-    """A list of scenes that notebooks show as a grid of pictures."""
-
-    def _repr_svg_(self) -> str | None:
-        if not self or not all(isinstance(s, Scene) for s in self):
-            return None
-        return scenes_svg(self)
-
-    def _repr_html_(self) -> str | None:
-        svg = self._repr_svg_()
-        if svg is None:
-            return None
-        n = len(self)
-        return f'<figure class="parcc-scenes">{svg}<figcaption>{n} scene{"s" if n != 1 else ""}</figcaption></figure>'

@@ -5,9 +5,9 @@ reference evaluator, ``vector`` the NumPy evaluator over many scenes, ``nl``
 the English rendering; the CP-SAT encoding lives in ``parcc.plan``.
 """
 
-from .ast import And, Clause, Formula, Literal, Not, Or, Spec, clause, conj, disj, literal, neg, spec
+from .ast import And, Clause, Formula, Literal, Not, Or, Spec, clause, conj, disj, neg, spec
 from .nl import describe, describe_lines
-from .parser import load_spec, parse, parse_clause, parse_literal, parse_spec
+from .parser import literal, load_spec, parse, parse_clause, parse_literal, parse_spec
 from .printer import to_text
 from .semantics import holds, violations
 

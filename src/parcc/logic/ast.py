@@ -31,7 +31,8 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Iterable, Union
+from functools import singledispatch
+from typing import Any, Callable, ClassVar, Iterable, Union
 
 from ..errors import UsageError
 from ..geometry import DIRECTIONS, KINDS
@@ -49,7 +50,7 @@ __all__ = [
     "conj",
     "disj",
     "neg",
-    "literal",
+    "to_text",
     "CLASS_RE",
 ]
 
@@ -112,13 +113,6 @@ class Literal:
         return f"{'!' if self.negated else ''}{self.kind}_{self.direction}({self.related}, {self.target})"
 
 
-def literal(text: str) -> Literal:
-    """One literal from its text, e.g. ``literal("!EC_N(A, B)")``."""
-    from .parser import parse_literal
-
-    return parse_literal(text)
-
-
 @dataclass(frozen=True, slots=True)
 class Clause:
     """A disjunction of literals, sorted and without repeats (a set).
@@ -168,8 +162,6 @@ class Clause:
         return set(self.literals) <= set(other.literals)
 
     def __str__(self) -> str:
-        from .printer import to_text
-
         return to_text(self)
 
 
@@ -200,20 +192,16 @@ class Spec:
         return frozenset(c for cl in self.clauses for c in cl.classes)
 
     def __str__(self) -> str:
-        from .printer import to_text
-
         return to_text(self)
 
-    def _repr_html_(self) -> str:  # pragma: no cover - notebook display
-        import html
+    #: How notebooks show a specification (a table of clauses and their English).
+    #: Set by :mod:`parcc.io.notebook`: display belongs to ``parcc.io``, a layer
+    #: above; while it is None, notebooks show the plain repr.
+    notebook_html: ClassVar[Callable[[Spec], str] | None] = None
 
-        from .nl import describe
-
-        rows = "".join(
-            f"<tr><td><code>{html.escape(str(c))}</code></td><td>{html.escape(describe(c))}</td></tr>"
-            for c in self.clauses
-        )
-        return f"<table><tr><th>clause</th><th>meaning</th></tr>{rows}</table>"
+    def _repr_html_(self) -> str | None:
+        show = Spec.notebook_html
+        return None if show is None else show(self)
 
 
 @dataclass(frozen=True, slots=True)
@@ -223,8 +211,6 @@ class And:
     args: tuple["Formula", ...]
 
     def __str__(self) -> str:
-        from .printer import to_text
-
         return to_text(self)
 
 
@@ -235,8 +221,6 @@ class Or:
     args: tuple["Formula", ...]
 
     def __str__(self) -> str:
-        from .printer import to_text
-
         return to_text(self)
 
 
@@ -252,8 +236,6 @@ class Not:
             raise UsageError("negate a single literal with neg() or ~literal, not Not()")
 
     def __str__(self) -> str:
-        from .printer import to_text
-
         return to_text(self)
 
 
@@ -361,3 +343,64 @@ def neg(f) -> Formula:
     if isinstance(f, Not):
         return f.arg
     return Not(f)
+
+
+# ------------------------------------------------------------------------------
+# The canonical text (parcc.logic.printer's to_text).  It lives with the nodes
+# because their ``str()`` is that text: the nodes and their printer are one
+# module, and no import goes round in a circle.
+
+
+@singledispatch
+def _text(f, level: int) -> str:
+    """``level``: 0 top (a line), 1 inside '|', 2 inside '&', 3 inside '!'."""
+    raise TypeError(f"not a PARCC formula: {f!r}")
+
+
+@_text.register
+def _(f: Literal, level: int) -> str:
+    return str(f)
+
+
+@_text.register
+def _(f: Clause, level: int) -> str:
+    body = " | ".join(str(l) for l in f.literals)
+    if len(f.literals) > 1 and level >= 2:
+        return f"({body})"
+    return body
+
+
+def _conjunction(items, level: int) -> str:
+    if level == 0:
+        return "\n".join(_text(i, 0) for i in items)
+    body = " & ".join(_text(i, 2) for i in items)
+    return f"({body})" if len(items) > 1 else body
+
+
+@_text.register
+def _(f: Spec, level: int) -> str:
+    return _conjunction(f.clauses, level)
+
+
+@_text.register
+def _(f: And, level: int) -> str:
+    return _conjunction(f.args, level)
+
+
+@_text.register
+def _(f: Or, level: int) -> str:
+    body = " | ".join(_text(a, 1) for a in f.args)
+    return f"({body})" if level >= 2 else body
+
+
+@_text.register
+def _(f: Not, level: int) -> str:
+    inner = _text(f.arg, 3)
+    if not inner.startswith("("):
+        inner = f"({inner})"
+    return "!" + inner
+
+
+def to_text(f) -> str:
+    """The canonical text of a literal, clause, specification or formula."""
+    return _text(f, 0)

@@ -20,10 +20,15 @@ from importlib import resources
 from pathlib import Path
 from typing import IO
 
+from lark import Lark, Token, Transformer
+from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
+
 from ..errors import ParseError, UsageError
+from ..limits import check_spec_text
+from ..scene import read_text
 from .ast import Clause, Formula, Literal, Spec, conj, disj, neg
 
-__all__ = ["parse", "parse_spec", "parse_clause", "parse_literal", "load_spec"]
+__all__ = ["parse", "parse_spec", "parse_clause", "parse_literal", "literal", "load_spec"]
 
 _DESCRIBE = {
     "RELDIR": "a relation such as DR_N or EC_S",
@@ -76,37 +81,34 @@ class _LineJoiner:
 
 @lru_cache(maxsize=1)
 def _parser():
-    from lark import Lark
-
     grammar = resources.files("parcc.logic").joinpath("grammar.lark").read_text(encoding="utf-8")
     return Lark(grammar, parser="lalr", lexer="basic", postlex=_LineJoiner(), maybe_placeholders=False)
 
 
-@lru_cache(maxsize=1)
-def _transformer():
-    from lark import Transformer
+class _ToAst(Transformer[Token, Formula]):
+    """Parse tree -> AST nodes, through the smart constructors."""
 
-    class ToAst(Transformer):
-        def literal(self, c):
-            rel = str(c[0])
-            return Clause((Literal(rel[:2], rel[3], str(c[2]), str(c[4])),))
+    def literal(self, c: list[Token]) -> Clause:
+        rel = str(c[0])
+        return Clause((Literal(rel[:2], rel[3], str(c[2]), str(c[4])),))
 
-        def negation(self, c):
-            return neg(c[0])
+    def negation(self, c: list[Formula]) -> Formula:
+        return neg(c[0])
 
-        def group(self, c):
-            return c[1]
+    def group(self, c: list[Formula]) -> Formula:
+        return c[1]
 
-        def or_expr(self, c):
-            return disj(*c)
+    def or_expr(self, c: list[Formula]) -> Formula:
+        return disj(*c)
 
-        def and_expr(self, c):
-            return conj(*c)
+    def and_expr(self, c: list[Formula]) -> Formula:
+        return conj(*c)
 
-        def start(self, c):
-            return conj(*c) if c else Spec(())
+    def start(self, c: list[Formula]) -> Formula:
+        return conj(*c) if c else Spec(())
 
-    return ToAst()
+
+_TRANSFORMER = _ToAst()
 
 
 def _expected_text(names) -> str:
@@ -119,8 +121,6 @@ def _expected_text(names) -> str:
 
 def _accepts(prefix: str) -> set[str]:
     """What the grammar accepts after ``prefix`` (which parses without error)."""
-    from lark.exceptions import UnexpectedInput
-
     try:
         ip = _parser().parse_interactive(prefix)
         ip.exhaust_lexer()
@@ -164,8 +164,6 @@ def _strip_tail(text: str) -> str:
 
 
 def _error(text: str, e, filename: str | None) -> ParseError:
-    from lark.exceptions import UnexpectedCharacters, UnexpectedToken
-
     if isinstance(e, UnexpectedToken) and e.token.type != "$END":
         line, col, pos = e.line, e.column, e.token.start_pos
         expected = set(e.expected) - {"_NL"} if e.token.type == "_NL" else set(e.expected)
@@ -216,16 +214,12 @@ def parse(text: str, filename: str | None = None) -> Formula:
     Lines (and ``&``) are joined by conjunction.  Text whose every line is a
     clause gives a :class:`Spec`; other text gives a general formula.
     """
-    from lark.exceptions import UnexpectedInput
-
     if not isinstance(text, str):
         raise UsageError(f"parse() takes text, got {type(text).__name__}")
-    from ..limits import check_spec_text
-
     check_spec_text(text, filename)
     try:
         tree = _parser().parse(text)
-        return _transformer().transform(tree)
+        return _TRANSFORMER.transform(tree)
     except UnexpectedInput as e:
         raise _error(text, e, filename) from None
     except RecursionError:  # only when PARCC_MAX_FORMULA_DEPTH was raised too far
@@ -264,10 +258,13 @@ def parse_literal(text: str) -> Literal:
     return c.literals[0]
 
 
+def literal(text: str) -> Literal:
+    """One literal from its text, e.g. ``literal("!EC_N(A, B)")`` (the same as :func:`parse_literal`)."""
+    return parse_literal(text)
+
+
 def load_spec(path: str | Path | IO[str], *, cnf: bool = False) -> Formula:
     """Read and parse a specification file (``-`` is standard input)."""
-    from ..scene import read_text
-
     try:
         raw, name = read_text(path)
     except Exception as e:  # SceneError from read_text names the file already

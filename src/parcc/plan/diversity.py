@@ -83,6 +83,7 @@ def add_distance(enc: Encoding, previous: Position, distance: int):
 
 
 def _displacement(a: Scene, b: Scene) -> float:
+    # scipy only to measure how far apart two plans are (a report, not the planning): slow to import.
     from scipy.optimize import linear_sum_assignment
 
     total, n = 0.0, 0

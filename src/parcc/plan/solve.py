@@ -32,9 +32,11 @@ from ortools.sat.python import cp_model
 
 from ..errors import PlanError, UsageError
 from ..logic.ast import _coerce
+from ..logic.parser import parse
 from ..logic.printer import to_text
 from ..logic.semantics import holds, literal_holds, violations
 from ..scene import Scene, validate_scene
+from .core import find_core
 from .diversity import add_distance, random_objective, scatter_objective
 from .encode import Encoding, Lit
 from .grid import Grid, check_resolution, derive_resolution
@@ -146,8 +148,6 @@ def plan(
 
 def _formula(spec):
     if isinstance(spec, str):
-        from ..logic.parser import parse
-
         return parse(spec)
     return _coerce(spec)
 
@@ -284,8 +284,6 @@ def solve_placement(
         if soft:
             return PlanResult("infeasible", message="the objects do not fit in the space without overlapping",
                               elapsed=elapsed, **base)
-        from .core import find_core
-
         core, minimal = find_core(formula, scene, movable, grid, deadline, seed, roles)
         elapsed = time.monotonic() - start
         if not core:

@@ -27,6 +27,11 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ..errors import UsageError
+from ..geometry import OPPOSITE
+from ..logic.ast import Literal
+from ..logic.parser import parse_spec
+from ..logic.printer import to_text
+from ..studio.db import Database
 
 __all__ = ["Participant", "load_participants", "analyse", "includes", "clause_implies"]
 
@@ -54,8 +59,6 @@ class Participant:
 
 def load_participants(db_path: str | Path) -> list[Participant]:
     """The study sessions of a studio database, opened read-only."""
-    from ..studio.db import Database
-
     path = Path(db_path)
     if not path.is_file():
         raise UsageError(f"{db_path}: no such database file")
@@ -97,9 +100,6 @@ def load_participants(db_path: str | Path) -> list[Participant]:
 
 
 def _converse(lit):
-    from ..geometry import OPPOSITE
-    from ..logic.ast import Literal
-
     return Literal(lit.kind, OPPOSITE[lit.direction], lit.target, lit.related, lit.negated)
 
 
@@ -129,7 +129,7 @@ def _clean(p: float) -> float | None:
 
 def wilcoxon_vs(values: Sequence[int], mu: float, alternative: str) -> dict[str, Any]:
     """One-sample signed-rank test of ``values`` against ``mu``."""
-    from scipy import stats
+    from scipy import stats  # scipy only for the statistics: an optional extra, slow to import
 
     x = [float(v) for v in values]
     res: dict[str, Any] = {"test": f"Wilcoxon signed-rank vs {mu:g}", "n": len(x), "alternative": alternative,
@@ -151,7 +151,7 @@ def wilcoxon_vs(values: Sequence[int], mu: float, alternative: str) -> dict[str,
 
 
 def mann_whitney(a: Sequence[int], b: Sequence[int], names: tuple[str, str]) -> dict[str, Any]:
-    from scipy import stats
+    from scipy import stats  # scipy only for the statistics: an optional extra, slow to import
 
     res: dict[str, Any] = {"test": "Mann-Whitney U (two-sided)", "groups": list(names), "n": [len(a), len(b)],
                            "median": [_median(a), _median(b)], "statistic": None, "p": None, "note": None}
@@ -166,7 +166,7 @@ def mann_whitney(a: Sequence[int], b: Sequence[int], names: tuple[str, str]) -> 
 
 
 def paired_wilcoxon(x: Sequence[float], y: Sequence[float]) -> dict[str, Any]:
-    from scipy import stats
+    from scipy import stats  # scipy only for the statistics: an optional extra, slow to import
 
     res: dict[str, Any] = {"test": "Wilcoxon signed-rank, paired by clause (Φ_D vs Φ_S)", "n": len(x), "statistic": None, "p": None, "note": None}
     diffs = [a - b for a, b in zip(x, y)]
@@ -193,9 +193,6 @@ def _median(x: Sequence[float]) -> float | None:
 
 def analyse(participants: list[Participant], truth=None, groups: tuple[str, str] = ("A", "B")) -> dict[str, Any]:
     """Every statistic of the report, as plain JSON-able data."""
-    from ..logic.parser import parse_spec
-    from ..logic.printer import to_text
-
     done = [p for p in participants if p.complete]
     q1 = [p.q_cd for p in done]
     q2 = [p.q_cs for p in done]

@@ -3,90 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 from pathlib import Path
-from typing import Any
 
 from ..cli import COMMANDS
-from ..errors import UsageError
-
-__all__ = ["write_report"]
-
-
-def _p(x: float | None) -> str:
-    return "-" if x is None else f"{x:.2g}" if x < 0.001 else f"{x:.3f}"
-
-
-def _num(x: Any) -> str:
-    return "-" if x is None else f"{x:g}" if isinstance(x, (int, float)) else str(x)
-
-
-def _markdown(res: dict[str, Any], truth_name: str | None, figures: list[Path]) -> str:
-    L = ["# Study report", ""]
-    L.append(f"{res['participants']} study participants, {res['complete']} with Likert answers "
-             f"({', '.join(f'group {g}: {n}' for g, n in res['by_group'].items()) or 'none'}). "
-             f"C_D was shown on the left to {res['left_is_cd']} of them.")
-    L += ["", "Q1 is the rating of C_D (planned from the inferred Φ_D) and Q2 that of C_S (planned from the participant's Φ_S), "
-          "whichever side they were shown on; 1 = strongly disagree, 5 = strongly agree.", ""]
-    L += ["| hypothesis | test | n | median | statistic | p (one-sided) | p (two-sided) | note |", "|---|---|---|---|---|---|---|---|"]
-    q1, q2, h3 = res["q1"], res["q2"], res["h3"]
-    L.append(f"| H1: Q1 > 3 | {q1['test']} | {q1['n']} | {_num(q1['median'])} | {_num(q1['statistic'])} | {_p(q1['p'])} | {_p(q1['p_two_sided'])} | {q1['note'] or ''} |")
-    L.append(f"| H2: Q2 < 3 | {q2['test']} | {q2['n']} | {_num(q2['median'])} | {_num(q2['statistic'])} | {_p(q2['p'])} | {_p(q2['p_two_sided'])} | {q2['note'] or ''} |")
-    L.append(f"| H3: Q1, A = B | {h3['test']} | {h3['n'][0]} + {h3['n'][1]} | {' / '.join(_num(m) for m in h3['median'])} | {_num(h3['statistic'])} | | {_p(h3['p'])} | {h3['note'] or ''} |")
-    if "h4" in res:
-        h4 = res["h4"]
-        L.append(f"| H4: Φ_D ≠ Φ_S | {h4['test']} | {res['table1']['n']} participants | | {_num(h4.get('statistic'))} | | {_p(h4.get('p'))} | {h4.get('note') or ''} |")
-    L += ["", f"Q3 (1 = strongly C_D, 5 = strongly C_S): median {_num(res['q3']['median'])} over {res['q3']['n']} answers."]
-    if "table1" in res:
-        t = res["table1"]
-        L += ["", f"## Inclusion of the true clauses ({truth_name})", "",
-              f"Share of the {t['n']} participants with both specifications whose Φ_D and whose Φ_S include each clause "
-              "(a clause of theirs implies it; see `parcc.report.analysis`).", ""]
-        L.append("| | " + " | ".join(f"φ{i + 1}" for i in range(len(t["clauses"]))) + " |")
-        L.append("|---|" + "---|" * len(t["clauses"]))
-        for key, name in (("phi_d", "Φ_D (demonstrations)"), ("phi_s", "Φ_S (specification)")):
-            L.append(f"| {name} | " + " | ".join("-" if v is None else f"{v:.2f}" for v in t[key]) + " |")
-        L += [""] + [f"- φ{i + 1}: `{c}`" for i, c in enumerate(t["clauses"])]
-    L += ["", "## Figures", ""] + [f"- [{p.name}]({p.name})" for p in figures]
-    if res["notes"]:
-        L += ["", "## Notes", ""] + [f"- {n}" for n in res["notes"]]
-    return "\n".join(L) + "\n"
-
-
-def write_report(db: str | Path, out_dir: str | Path, truth: str | Path | None = None) -> dict[str, Any]:
-    """Write ``summary.md``, ``results.json``, ``participants.csv`` and the box plots."""
-    from ..logic.parser import load_spec
-    from ..logic.ast import Spec
-    from .analysis import analyse, load_participants, participants_table
-    from .figures import likert_boxplots
-
-    truth_spec = None
-    if truth is not None:
-        truth_spec = load_spec(truth)
-        if not isinstance(truth_spec, Spec):
-            raise UsageError(f"{truth}: the truth must be a specification in CNF (one clause per line)")
-    people = load_participants(db)
-    res = analyse(people, truth_spec)
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UsageError(f"{out_dir}: cannot create the output folder ({e.strerror})") from None
-    done = [p for p in people if p.complete]
-    groups = {g: [p.q_cd for p in done if p.group == g] for g in sorted({p.group for p in done if p.group})}
-    figures = likert_boxplots([p.q_cd for p in done], [p.q_cs for p in done], groups, out)
-    (out / "results.json").write_text(json.dumps(res, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
-    rows = participants_table(people)
-    with open(out / "participants.csv", "w", newline="", encoding="utf-8") as f:
-        cols = ["id", "group", "created", "left", "q_cd", "q_cs", "q3_cs", "phi_d", "phi_s", "description", "demonstrations"]
-        w = csv.DictWriter(f, fieldnames=cols)
-        w.writeheader()
-        # A cell that starts like a formula would run in a spreadsheet: quote it.
-        w.writerows({k: ("'" + v if isinstance(v, str) and v[:1] in ("=", "+", "-", "@") else v)
-                     for k, v in row.items()} for row in rows)
-    (out / "summary.md").write_text(_markdown(res, str(truth) if truth else None, figures), encoding="utf-8")
-    return res
+from .study import write_report
 
 
 def _add(p: argparse.ArgumentParser) -> None:

@@ -25,10 +25,11 @@ def _box(ax, data: Sequence[Sequence[int]], labels: Sequence[str], title: str) -
 
 def likert_boxplots(q_cd: Sequence[int], q_cs: Sequence[int], by_group: dict[str, Sequence[int]], out_dir: Path) -> list[Path]:
     """Write ``likert.png``/``.svg`` (Q1 vs Q2) and ``q1_by_group.png``/``.svg``."""
+    # matplotlib only when figures are written: an optional extra, slow to import.
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # optional extra, as above
 
     written = []
 
