@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import struct
+import subprocess
+import sys
 import xml.etree.ElementTree as ET
 from collections import Counter
 from dataclasses import replace
@@ -96,29 +99,51 @@ def test_y_is_flipped_and_boxes_are_scaled():
     assert float(rect["bottom"].get("width")) == pytest.approx(40)
 
 
-def test_paper_styles_for_the_first_three_movable_classes():
-    svg = scene_svg(load_scenes(FRUIT / "demos.json")[0])
+def fills(svg: str) -> dict[str, str]:
     _, els = elements(svg)
-    fill = {e.get("data-class"): e.get("fill") for e in els if "object" in e.get("class", "").split()}
-    # Sorted movable classes: Apple, Can, Orange.
-    assert fill["Apple"] == "url(#hatch-horizontal-d62728)"
-    assert fill["Can"] == "url(#hatch-vertical-2ca02c)"
-    assert fill["Orange"] == "url(#hatch-diagonal-1f77b4)"
+    return {e.get("data-class"): e.get("fill") for e in els if "object" in e.get("class", "").split()}
+
+
+def test_classes_named_for_colours_get_them_and_the_papers_hatches():
+    svg = scene_svg(scene([{"class": c, "x": 1 + 2 * i, "y": 5, "width": 1, "height": 1}
+                           for i, c in enumerate(["R", "G", "B", "red", "Orange"])]))
+    fill = fills(svg)
+    assert fill["R"] == fill["red"] == "url(#hatch-horizontal-d62728)"
+    assert fill["G"] == "url(#hatch-vertical-2ca02c)"
+    assert fill["B"] == "url(#hatch-diagonal-1f77b4)"
+    assert fill["Orange"].endswith("-ff7f0e)")
+
+
+def test_fruit_picture_styles():
+    svg = scene_svg(load_scenes(FRUIT / "demos.json")[0])
+    fill = fills(svg)
+    assert fill["Apple"] == "url(#hatch-{}-{})".format(hashed_style("Apple").hatch, hashed_style("Apple").colour[1:])
     assert fill["WallS"] == FIXED_STYLE.fill
+    _, els = elements(svg)
     ids = {e.get("id") for e in els if e.tag == SVG_NS + "pattern"}
-    assert ids == {"hatch-horizontal-d62728", "hatch-vertical-2ca02c", "hatch-diagonal-1f77b4"}
+    assert ids == {fill[c][5:-1] for c in ("Apple", "Can", "Orange")}
 
 
-def test_other_classes_keep_their_style_whatever_is_drawn_with_them():
-    p1 = Palette.for_classes(["A", "B", "C", "Plate"])
-    p2 = Palette.for_classes(["Plate", "Cup", "Zed", "Bowl", "Apple"])  # sorted, Plate is fourth
-    assert p1.style("Plate") == p2.style("Plate") == hashed_style("Plate")
-    assert p1.style("A") == PAPER_STYLES[0] and p2.style("Apple") == PAPER_STYLES[0]
-    assert p2.style("Cup") == PAPER_STYLES[2] and p2.style("Zed") == hashed_style("Zed")
-    assert Palette.for_classes(["Plate", "Zed"]).style("Plate") == PAPER_STYLES[0]
-    assert p1.style("A", fixed=True) == FIXED_STYLE
+def test_a_class_keeps_its_style_whatever_is_drawn_with_it():
+    # Issue #15: the same class was red in one picture and blue in another, by the classes beside it.
+    few = scene([{"class": c, "x": 1 + 2 * i, "y": 5, "width": 1, "height": 1} for i, c in enumerate(["Plate", "Cup"])])
+    many = scene([{"class": c, "x": 1 + 2 * i, "y": 5, "width": 1, "height": 1}
+                  for i, c in enumerate(["A", "Apple", "Bowl", "Cup", "Plate"])])
+    f1, f2 = fills(scenes_svg([few])), fills(scenes_svg([many, few]))
+    assert f1["Plate"] == f2["Plate"] and f1["Cup"] == f2["Cup"]
+    assert Palette().style("Plate") == hashed_style("Plate")
+    assert Palette().style("R", fixed=True) == FIXED_STYLE
     # Hashed styles never take the paper's colours.
     assert all(hashed_style(c).colour not in {s.colour for s in PAPER_STYLES} for c in map(str, range(200)))
+
+
+def test_styles_are_the_same_in_another_run():
+    # Not Python's salted hash(): a fresh interpreter with another hash seed picks the same styles.
+    code = "from parcc.io.palette import Palette; p = Palette(); print([p.style(c) for c in ('Plate', 'Cup', 'Y')])"
+    runs = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                           env={**os.environ, "PYTHONHASHSEED": seed}).stdout for seed in ("1", "2")}
+    assert len(runs) == 1
+    assert str(Palette().style("Plate")) in runs.pop()
 
 
 def test_legend_can_be_left_out_and_sizes_follow_the_formula():

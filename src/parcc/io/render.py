@@ -39,10 +39,11 @@ from dataclasses import dataclass, field
 from html import escape
 from io import BytesIO
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Sequence, Union
 
 from ..check import check as check_scenes
 from ..errors import UsageError
+from ..logic.ast import Formula, Literal
 from ..logic.parser import parse
 from ..logic.printer import to_text
 from ..scene import Scene
@@ -128,10 +129,10 @@ class _Options:
     explain: Any = None
     titles: tuple[str, ...] | None = None
     explain_lines: int = EXPLAIN_LINES
+    palette: Palette | None = None
 
 
 def _legend_entries(scenes: Sequence[Scene], palette: Palette) -> list[tuple[str, Style]]:
-    # Sorted order puts the three classes with the paper's styles first.
     movable = sorted({o.cls for s in scenes for o in s.objects if not o.fixed})
     entries = [(c, palette.style(c)) for c in movable]
     if any(o.fixed for s in scenes for o in s.objects):
@@ -200,7 +201,7 @@ def _layout(scenes: Sequence[Scene], opt: _Options) -> _Picture:
     if opt.explain_lines < 1:
         raise UsageError(f"explain_lines must be at least 1, got {opt.explain_lines}")
     formula = _coerce_formula(opt.explain)
-    palette = Palette.for_scenes(scenes)
+    palette = opt.palette or Palette()
     entries = _legend_entries(scenes, palette) if opt.legend else []
     titles = opt.titles
     width, height = picture_size(
@@ -507,59 +508,65 @@ def _to_png(pic: _Picture) -> bytes:
 # Public functions
 
 
-def _options(scenes, *, ids, legend, explain, columns, size, titles, explain_lines) -> _Options:
+#: What ``explain`` takes: a formula, its text, or None (no explanations).
+Explain = Union[Formula, Literal, str, None]
+
+
+def _options(scenes: Sequence[Scene], *, ids: bool, legend: bool, explain: Explain, columns: int | None, size: int,
+             titles: Sequence[str] | None, explain_lines: int, palette: Palette | None) -> _Options:
     if titles is not None:
         titles = tuple(titles)
         if len(titles) != len(scenes):
             raise UsageError(f"{len(titles)} titles for {len(scenes)} scenes")
     return _Options(size=size, columns=columns, ids=ids, legend=legend, explain=explain, titles=titles,
-                    explain_lines=explain_lines)
+                    explain_lines=explain_lines, palette=palette)
 
 
-def _scene_list(scenes) -> list[Scene]:
+def _scene_list(scenes: Sequence[Scene] | Scene) -> list[Scene]:
     if isinstance(scenes, Scene):
         return [scenes]
     return list(scenes)
 
 
-def scene_svg(scene: Scene, *, ids: bool = False, legend: bool = True, explain=None, title: str | None = None,
-              size: int = DEFAULT_SIZE) -> str:
+def scene_svg(scene: Scene, *, ids: bool = False, legend: bool = True, explain: Explain = None,
+              title: str | None = None, size: int = DEFAULT_SIZE, palette: Palette | None = None) -> str:
     """One scene as SVG text; no title row unless ``title`` is given.
 
     ``explain`` is a formula (or its text): objects that break a clause are
-    outlined and the violated clauses are listed under the scene.
+    outlined and the violated clauses are listed under the scene.  ``palette``
+    overrides the class styles of :mod:`parcc.io.palette`.
     """
     opt = _options([scene], ids=ids, legend=legend, explain=explain, columns=1, size=size,
-                   titles=None if title is None else [title], explain_lines=EXPLAIN_LINES)
+                   titles=None if title is None else [title], explain_lines=EXPLAIN_LINES, palette=palette)
     return _to_svg(_layout([scene], opt))
 
 
-def _default_titles(scenes, titles):
+def _default_titles(scenes: Sequence[Scene], titles: Sequence[str] | None) -> Sequence[str]:
     return [f"scene {i}" for i in range(len(scenes))] if titles is None else titles
 
 
-def scenes_svg(scenes: Sequence[Scene], *, ids: bool = False, legend: bool = True, explain=None,
+def scenes_svg(scenes: Sequence[Scene] | Scene, *, ids: bool = False, legend: bool = True, explain: Explain = None,
                columns: int | None = None, size: int = DEFAULT_SIZE, titles: Sequence[str] | None = None,
-               explain_lines: int = EXPLAIN_LINES) -> str:
+               explain_lines: int = EXPLAIN_LINES, palette: Palette | None = None) -> str:
     """Several scenes as one SVG grid, titled ``scene 0``, ``scene 1``, … unless ``titles`` are given."""
     scenes = _scene_list(scenes)
     opt = _options(scenes, ids=ids, legend=legend, explain=explain, columns=columns, size=size,
-                   titles=_default_titles(scenes, titles), explain_lines=explain_lines)
+                   titles=_default_titles(scenes, titles), explain_lines=explain_lines, palette=palette)
     return _to_svg(_layout(scenes, opt))
 
 
-def scenes_png(scenes: Sequence[Scene], *, ids: bool = False, legend: bool = True, explain=None,
+def scenes_png(scenes: Sequence[Scene] | Scene, *, ids: bool = False, legend: bool = True, explain: Explain = None,
                columns: int | None = None, size: int = DEFAULT_SIZE, titles: Sequence[str] | None = None,
-               explain_lines: int = EXPLAIN_LINES) -> bytes:
+               explain_lines: int = EXPLAIN_LINES, palette: Palette | None = None) -> bytes:
     """The same picture as :func:`scenes_svg`, as PNG bytes of :func:`picture_size` pixels."""
     scenes = _scene_list(scenes)
     opt = _options(scenes, ids=ids, legend=legend, explain=explain, columns=columns, size=size,
-                   titles=_default_titles(scenes, titles), explain_lines=explain_lines)
+                   titles=_default_titles(scenes, titles), explain_lines=explain_lines, palette=palette)
     return _to_png(_layout(scenes, opt))
 
 
-def render(scenes: Sequence[Scene] | Scene, path: str | Path, **options) -> None:
-    """Write ``scenes`` to ``path``: SVG or PNG, chosen by the file's suffix."""
+def render(scenes: Sequence[Scene] | Scene, path: str | Path, **options: Any) -> None:
+    """Write ``scenes`` to ``path``: SVG or PNG, chosen by the file's suffix (``options``: as :func:`scenes_svg`)."""
     suffix = Path(path).suffix.lower()
     if suffix == ".svg":
         Path(path).write_text(scenes_svg(scenes, **options), encoding="utf-8")
