@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Sequence
 
-from .logic.ast import _coerce
+from .logic.ast import FormulaLike, _coerce
 from .logic.printer import to_text
 from .logic.vector import SceneBatch, evaluate, explain_batch
 from .scene import Scene
@@ -55,7 +55,7 @@ class CheckResult:
         return {"holds": self.holds, "scenes": [s.to_dict() for s in self.scenes]}
 
 
-def check(formula, scenes: Sequence[Scene] | Scene, *, explain: bool = True) -> CheckResult:
+def check(formula: FormulaLike, scenes: Sequence[Scene] | Scene, *, explain: bool = True) -> CheckResult:
     """Evaluate ``formula`` on every scene (vectorised), with explanations."""
     if isinstance(scenes, Scene):
         scenes = [scenes]

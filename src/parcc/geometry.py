@@ -25,9 +25,10 @@ relation holds for any two boxes.
 
 from __future__ import annotations
 
-from typing import NamedTuple, Protocol
+from typing import Any, Callable, NamedTuple, Protocol, Sequence, Union
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "DIRECTIONS",
@@ -76,23 +77,31 @@ class HasEdges(Protocol):
     def ymax(self) -> float: ...
 
 
+#: Edges or extents of boxes, as floats.
+FloatArray = NDArray[np.float64]
+#: The truth of a relation for every pair that the boxes broadcast to.
+BoolArray = NDArray[np.bool_]
+#: A tolerance: one number, or one per box or per scene (it broadcasts too).
+Tolerance = Union[float, FloatArray]
+
+
 class Boxes(NamedTuple):
     """Arrays of box edges that broadcast together (any matching shapes)."""
 
-    xmin: np.ndarray
-    ymin: np.ndarray
-    xmax: np.ndarray
-    ymax: np.ndarray
+    xmin: FloatArray
+    ymin: FloatArray
+    xmax: FloatArray
+    ymax: FloatArray
 
     @classmethod
-    def from_centres(cls, x, y, width, height) -> "Boxes":
+    def from_centres(cls, x: ArrayLike, y: ArrayLike, width: ArrayLike, height: ArrayLike) -> "Boxes":
         """Boxes from centres and extents (the scene format of SPEC.md §1)."""
         x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
         hw, hh = np.asarray(width, dtype=float) / 2, np.asarray(height, dtype=float) / 2
         return cls(x - hw, y - hh, x + hw, y + hh)
 
     @classmethod
-    def of(cls, objects) -> "Boxes":
+    def of(cls, objects: Sequence[HasEdges]) -> "Boxes":
         """Boxes of a sequence of objects with edge attributes."""
         return cls(
             np.array([o.xmin for o in objects], dtype=float),
@@ -101,7 +110,7 @@ class Boxes(NamedTuple):
             np.array([o.ymax for o in objects], dtype=float),
         )
 
-    def take(self, index) -> "Boxes":
+    def take(self, index: Any) -> "Boxes":
         """The boxes at ``index`` (anything NumPy indexing accepts)."""
         return Boxes(self.xmin[index], self.ymin[index], self.xmax[index], self.ymax[index])
 
@@ -160,8 +169,13 @@ def ec_w(a: HasEdges, b: HasEdges, t: float = DEFAULT_TOLERANCE) -> bool:
     return abs(a.xmax - b.xmin) <= t and overlap_y(a, b) > t
 
 
+#: A scalar relation ``rel(a, b, t)``.
+ScalarRelation = Callable[[HasEdges, HasEdges, float], bool]
+#: A vectorised relation ``rel(a, b, t)`` over broadcasting boxes.
+VectorRelation = Callable[[Boxes, Boxes, Tolerance], BoolArray]
+
 #: ``(kind, direction) -> scalar predicate``.
-PARCC_SCALAR = {
+PARCC_SCALAR: dict[tuple[str, str], ScalarRelation] = {
     ("DR", "N"): dr_n, ("DR", "S"): dr_s, ("DR", "E"): dr_e, ("DR", "W"): dr_w,
     ("EC", "N"): ec_n, ("EC", "S"): ec_s, ("EC", "E"): ec_e, ("EC", "W"): ec_w,
 }
@@ -176,54 +190,54 @@ def parcc_relation(kind: str, direction: str, a: HasEdges, b: HasEdges, t: float
 # Vectorised PARCC relations: the same tests over broadcasting arrays.
 
 
-def _v_dr_n(a: Boxes, b: Boxes, t):
+def _v_dr_n(a: Boxes, b: Boxes, t: Tolerance) -> BoolArray:
     return a.ymin >= b.ymax - t
 
 
-def _v_dr_s(a: Boxes, b: Boxes, t):
+def _v_dr_s(a: Boxes, b: Boxes, t: Tolerance) -> BoolArray:
     return a.ymax <= b.ymin + t
 
 
-def _v_dr_e(a: Boxes, b: Boxes, t):
+def _v_dr_e(a: Boxes, b: Boxes, t: Tolerance) -> BoolArray:
     return a.xmin >= b.xmax - t
 
 
-def _v_dr_w(a: Boxes, b: Boxes, t):
+def _v_dr_w(a: Boxes, b: Boxes, t: Tolerance) -> BoolArray:
     return a.xmax <= b.xmin + t
 
 
-def _v_overlap_x(a: Boxes, b: Boxes):
+def _v_overlap_x(a: Boxes, b: Boxes) -> FloatArray:
     return np.minimum(a.xmax, b.xmax) - np.maximum(a.xmin, b.xmin)
 
 
-def _v_overlap_y(a: Boxes, b: Boxes):
+def _v_overlap_y(a: Boxes, b: Boxes) -> FloatArray:
     return np.minimum(a.ymax, b.ymax) - np.maximum(a.ymin, b.ymin)
 
 
-def _v_ec_n(a: Boxes, b: Boxes, t):
+def _v_ec_n(a: Boxes, b: Boxes, t: Tolerance) -> BoolArray:
     return (np.abs(a.ymin - b.ymax) <= t) & (_v_overlap_x(a, b) > t)
 
 
-def _v_ec_s(a: Boxes, b: Boxes, t):
+def _v_ec_s(a: Boxes, b: Boxes, t: Tolerance) -> BoolArray:
     return (np.abs(a.ymax - b.ymin) <= t) & (_v_overlap_x(a, b) > t)
 
 
-def _v_ec_e(a: Boxes, b: Boxes, t):
+def _v_ec_e(a: Boxes, b: Boxes, t: Tolerance) -> BoolArray:
     return (np.abs(a.xmin - b.xmax) <= t) & (_v_overlap_y(a, b) > t)
 
 
-def _v_ec_w(a: Boxes, b: Boxes, t):
+def _v_ec_w(a: Boxes, b: Boxes, t: Tolerance) -> BoolArray:
     return (np.abs(a.xmax - b.xmin) <= t) & (_v_overlap_y(a, b) > t)
 
 
 #: ``(kind, direction) -> vectorised predicate over Boxes``.
-PARCC_VECTOR = {
+PARCC_VECTOR: dict[tuple[str, str], VectorRelation] = {
     ("DR", "N"): _v_dr_n, ("DR", "S"): _v_dr_s, ("DR", "E"): _v_dr_e, ("DR", "W"): _v_dr_w,
     ("EC", "N"): _v_ec_n, ("EC", "S"): _v_ec_s, ("EC", "E"): _v_ec_e, ("EC", "W"): _v_ec_w,
 }
 
 
-def relation(kind: str, direction: str, a: Boxes, b: Boxes, t=DEFAULT_TOLERANCE) -> np.ndarray:
+def relation(kind: str, direction: str, a: Boxes, b: Boxes, t: Tolerance = DEFAULT_TOLERANCE) -> BoolArray:
     """The vectorised PARCC relation ``kind_direction(a, b)``; arrays broadcast.
 
     ``t`` may be an array too (one tolerance per scene, say).
@@ -231,12 +245,12 @@ def relation(kind: str, direction: str, a: Boxes, b: Boxes, t=DEFAULT_TOLERANCE)
     return PARCC_VECTOR[(kind, direction)](a, b, t)
 
 
-def dr(direction: str, a: Boxes, b: Boxes, t=DEFAULT_TOLERANCE) -> np.ndarray:
+def dr(direction: str, a: Boxes, b: Boxes, t: Tolerance = DEFAULT_TOLERANCE) -> BoolArray:
     """Vectorised ``DR_direction(a, b)``."""
     return PARCC_VECTOR[("DR", direction)](a, b, t)
 
 
-def ec(direction: str, a: Boxes, b: Boxes, t=DEFAULT_TOLERANCE) -> np.ndarray:
+def ec(direction: str, a: Boxes, b: Boxes, t: Tolerance = DEFAULT_TOLERANCE) -> BoolArray:
     """Vectorised ``EC_direction(a, b)``."""
     return PARCC_VECTOR[("EC", direction)](a, b, t)
 
@@ -358,14 +372,14 @@ def Pi(a: HasEdges, b: HasEdges, t: float = DEFAULT_TOLERANCE) -> bool:
 
 
 #: Every RCC relation by name, scalar.
-RCC_SCALAR = {
+RCC_SCALAR: dict[str, ScalarRelation] = {
     "C": C, "DC": DC, "O": O, "DR": DR, "EC": EC, "PO": PO, "EQ": EQ,
     "P": P, "PP": PP, "TPP": TPP, "NTPP": NTPP,
     "Pi": Pi, "PPi": PPi, "TPPi": TPPi, "NTPPi": NTPPi,
 }
 
 
-def rcc8_v(a: Boxes, b: Boxes, t=DEFAULT_TOLERANCE) -> np.ndarray:
+def rcc8_v(a: Boxes, b: Boxes, t: Tolerance = DEFAULT_TOLERANCE) -> NDArray[np.int_]:
     """Vectorised RCC8: an integer array of indices into :data:`RCC8`."""
     ox, oy = _v_overlap_x(a, b), _v_overlap_y(a, b)
     conn = (ox >= -t) & (oy >= -t)
@@ -376,7 +390,7 @@ def rcc8_v(a: Boxes, b: Boxes, t=DEFAULT_TOLERANCE) -> np.ndarray:
         (np.abs(a.xmin - b.xmin) <= t) | (np.abs(a.xmax - b.xmax) <= t)
         | (np.abs(a.ymin - b.ymin) <= t) | (np.abs(a.ymax - b.ymax) <= t)
     )
-    out = np.select(
+    out: NDArray[np.int_] = np.select(
         [
             ~conn,
             ~over,

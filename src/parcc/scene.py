@@ -28,7 +28,7 @@ import sys
 from collections import Counter
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import IO, Any, Callable, ClassVar, Iterable, Mapping, Sequence
+from typing import IO, Any, Callable, ClassVar, Iterable, Mapping, Sequence, cast
 
 import numpy as np
 
@@ -204,11 +204,12 @@ def _num_out(v: float) -> float | int:
 # Validation
 
 
-def _err(msg: str, filename, scene, obj=None, fld=None) -> SceneError:
+def _err(msg: str, filename: str | None, scene: int | None, obj: str | int | None = None,
+         fld: str | None = None) -> SceneError:
     return SceneError(msg, filename=filename, scene=scene, obj=obj, field=fld)
 
 
-def _number(value: Any, what: str, filename, scene, obj=None) -> float:
+def _number(value: Any, what: str, filename: str | None, scene: int | None, obj: str | int | None = None) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise _err(f"must be a number, got {_show(value)}", filename, scene, obj, what)
     try:
@@ -276,7 +277,7 @@ def _scene_from_json(data: Any, index: int | None, filename: str | None, require
     return Scene(space, tuple(objects), tol, meta)
 
 
-def _object_from_json(od: Any, i: int, scene: int | None, filename, require_positions: bool) -> Box:
+def _object_from_json(od: Any, i: int, scene: int | None, filename: str | None, require_positions: bool) -> Box:
     if not isinstance(od, dict):
         raise _err(f"an object must be a JSON object, got {_show(od)}", filename, scene, i)
     raw_id = od.get("id", f"o{i}")
@@ -296,7 +297,7 @@ def _object_from_json(od: Any, i: int, scene: int | None, filename, require_posi
     fixed = od.get("fixed", False)
     if not isinstance(fixed, bool):
         raise _err(f"must be true or false, got {_show(fixed)}", filename, scene, ref, "fixed")
-    nums = {}
+    nums: dict[str, float] = {}
     for k in ("x", "y", "width", "height"):
         if k not in od or od[k] is None:
             if k in ("x", "y") and not require_positions and not fixed:
@@ -364,7 +365,8 @@ def loads_scenes(text: str | bytes, filename: str | None = None, *, require_posi
 def read_text(path: str | Path | IO[str]) -> tuple[bytes | str, str]:
     """The contents of a path (``-`` is standard input) and the name to report."""
     if hasattr(path, "read"):
-        return path.read(), getattr(path, "name", "<stream>")  # type: ignore[union-attr]
+        stream = cast(IO[str], path)
+        return stream.read(), getattr(stream, "name", "<stream>")
     if str(path) == "-":
         return sys.stdin.buffer.read(), "<stdin>"
     p = Path(path)

@@ -32,7 +32,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from functools import singledispatch
-from typing import Any, Callable, ClassVar, Iterable, Union
+from typing import Callable, ClassVar, Iterable, Iterator, Sequence, Union
 
 from ..errors import UsageError
 from ..geometry import DIRECTIONS, KINDS
@@ -45,6 +45,7 @@ __all__ = [
     "Or",
     "Not",
     "Formula",
+    "FormulaLike",
     "clause",
     "spec",
     "conj",
@@ -100,7 +101,7 @@ class Literal:
         """``"DR_N"`` and so on."""
         return f"{self.kind}_{self.direction}"
 
-    def sort_key(self) -> tuple:
+    def sort_key(self) -> tuple[str, str, str, int, bool]:
         """The canonical order of literals within a clause.
 
         Related class, then kind (DR before EC), then target class, then
@@ -154,7 +155,7 @@ class Clause:
     def __len__(self) -> int:
         return len(self.literals)
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Literal]:
         return iter(self.literals)
 
     def issubset(self, other: "Clause") -> bool:
@@ -184,7 +185,7 @@ class Spec:
     def __len__(self) -> int:
         return len(self.clauses)
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Clause]:
         return iter(self.clauses)
 
     @property
@@ -240,6 +241,8 @@ class Not:
 
 
 Formula = Union[Clause, Spec, And, Or, Not]
+#: What the functions that take a formula accept: a formula, or a literal (a one-literal clause).
+FormulaLike = Union[Formula, Literal]
 
 
 # ------------------------------------------------------------------------------
@@ -273,7 +276,7 @@ def spec(*clauses: Clause | Literal | Iterable[Clause]) -> Spec:
     return Spec(tuple(flat))
 
 
-def _coerce(f) -> Formula:
+def _coerce(f: object) -> Formula:
     if isinstance(f, Literal):
         return clause(f)
     if isinstance(f, (Clause, Spec, And, Or, Not)):
@@ -281,7 +284,7 @@ def _coerce(f) -> Formula:
     raise UsageError(f"not a PARCC formula: {f!r}")
 
 
-def conj(*args) -> Formula:
+def conj(*args: FormulaLike) -> Formula:
     """Conjunction.  All clauses: a :class:`Spec`; otherwise an :class:`And`."""
     items: list[Formula] = []
     for a in map(_coerce, args):
@@ -299,7 +302,7 @@ def conj(*args) -> Formula:
     return And(tuple(items))
 
 
-def disj(*args) -> Formula:
+def disj(*args: FormulaLike) -> Formula:
     """Disjunction.  Every literal joins one clause, so the per-object reading
     spans all literals of a related class in the disjunction."""
     lits: list[Literal] = []
@@ -331,7 +334,7 @@ def disj(*args) -> Formula:
     return Or(tuple(others))
 
 
-def neg(f) -> Formula:
+def neg(f: FormulaLike) -> Formula:
     """Negation.  Of a single literal: the paper's negation (a negated literal)."""
     f = _coerce(f)
     if isinstance(f, Clause) and len(f.literals) == 1:
@@ -352,7 +355,7 @@ def neg(f) -> Formula:
 
 
 @singledispatch
-def _text(f, level: int) -> str:
+def _text(f: object, level: int) -> str:
     """``level``: 0 top (a line), 1 inside '|', 2 inside '&', 3 inside '!'."""
     raise TypeError(f"not a PARCC formula: {f!r}")
 
@@ -370,7 +373,7 @@ def _(f: Clause, level: int) -> str:
     return body
 
 
-def _conjunction(items, level: int) -> str:
+def _conjunction(items: Sequence[Formula], level: int) -> str:
     if level == 0:
         return "\n".join(_text(i, 0) for i in items)
     body = " & ".join(_text(i, 2) for i in items)
@@ -401,6 +404,6 @@ def _(f: Not, level: int) -> str:
     return "!" + inner
 
 
-def to_text(f) -> str:
+def to_text(f: FormulaLike) -> str:
     """The canonical text of a literal, clause, specification or formula."""
     return _text(f, 0)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from functools import singledispatch
 
-from .ast import And, Clause, Literal, Not, Or, Spec, _coerce
+from .ast import And, Clause, Formula, FormulaLike, Literal, Not, Or, Spec, _coerce
 
 __all__ = ["describe", "describe_lines", "DIRECTION_WORDS", "RELATION_PHRASES"]
 
@@ -65,7 +65,7 @@ def _phrase(lits: list[Literal]) -> str:
 
 
 def _group_phrases(lits: tuple[Literal, ...]) -> list[str]:
-    buckets: dict[tuple, list[Literal]] = {}
+    buckets: dict[tuple[object, ...], list[Literal]] = {}
     for l in lits:
         # Negated literals are never merged: "touches no B on its north or south
         # side" would read as a conjunction.
@@ -91,7 +91,7 @@ def _clause_sentence(c: Clause) -> str:
 
 
 @singledispatch
-def _describe(f) -> str:
+def _describe(f: object) -> str:
     raise TypeError(f"not a PARCC formula: {f!r}")
 
 
@@ -126,12 +126,12 @@ def _(f: Not) -> str:
     return f"it is not the case that ({_nested(f.arg)})"
 
 
-def _nested(f) -> str:
+def _nested(f: Formula) -> str:
     # Only the whole sentence starts with a capital, not a part in parentheses.
     return _lower(_describe(f))
 
 
-def describe(f) -> str:
+def describe(f: FormulaLike) -> str:
     """One English sentence for a literal, clause or formula (no final period)."""
     if isinstance(f, Literal):
         f = Clause((f,))
@@ -139,7 +139,7 @@ def describe(f) -> str:
     return s[0].upper() + s[1:]
 
 
-def describe_lines(f) -> list[str]:
+def describe_lines(f: FormulaLike) -> list[str]:
     """One sentence per top-level conjunct (per clause of a specification)."""
     f = _coerce(f)
     items = f.clauses if isinstance(f, Spec) else f.args if isinstance(f, And) else (f,)

@@ -18,7 +18,7 @@ from __future__ import annotations
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import IO
+from typing import IO, Any, Iterable, Iterator
 
 from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
@@ -54,10 +54,10 @@ class _LineJoiner:
 
     always_accept = ("_NL",)
 
-    def process(self, stream):
+    def process(self, stream: Iterator[Token]) -> Iterator[Token]:
         depth = 0
-        prev = None
-        pending = None
+        prev: str | None = None
+        pending: Token | None = None
         for tok in stream:
             if tok.type == "_NL":
                 if depth > 0 or prev in (None, "_OR", "_AND", "_NOT", "LPAR", "COMMA", "RELDIR", "CLASS"):
@@ -80,7 +80,7 @@ class _LineJoiner:
 
 
 @lru_cache(maxsize=1)
-def _parser():
+def _parser() -> Lark:
     grammar = resources.files("parcc.logic").joinpath("grammar.lark").read_text(encoding="utf-8")
     return Lark(grammar, parser="lalr", lexer="basic", postlex=_LineJoiner(), maybe_placeholders=False)
 
@@ -95,8 +95,9 @@ class _ToAst(Transformer[Token, Formula]):
     def negation(self, c: list[Formula]) -> Formula:
         return neg(c[0])
 
-    def group(self, c: list[Formula]) -> Formula:
-        return c[1]
+    def group(self, c: list[Any]) -> Formula:
+        inner: Formula = c[1]  # '(' formula ')'
+        return inner
 
     def or_expr(self, c: list[Formula]) -> Formula:
         return disj(*c)
@@ -111,9 +112,10 @@ class _ToAst(Transformer[Token, Formula]):
 _TRANSFORMER = _ToAst()
 
 
-def _expected_text(names) -> str:
-    names = [n for n in _ORDER if n in set(names)] + sorted(set(names) - set(_ORDER))
-    words = [_DESCRIBE.get(n, repr(n)) for n in names]
+def _expected_text(names: Iterable[str]) -> str:
+    given = set(names)
+    ordered = [n for n in _ORDER if n in given] + sorted(given - set(_ORDER))
+    words = [_DESCRIBE.get(n, repr(n)) for n in ordered]
     if len(words) <= 1:
         return "".join(words) or "something else"
     return ", ".join(words[:-1]) + " or " + words[-1]
@@ -124,7 +126,7 @@ def _accepts(prefix: str) -> set[str]:
     try:
         ip = _parser().parse_interactive(prefix)
         ip.exhaust_lexer()
-        return set(ip.accepts())
+        return set(ip.accepts())  # type: ignore[no-untyped-call]  # lark leaves accepts() unannotated
     except UnexpectedInput:
         return set()
 
@@ -163,7 +165,7 @@ def _strip_tail(text: str) -> str:
     return "\n".join(lines)
 
 
-def _error(text: str, e, filename: str | None) -> ParseError:
+def _error(text: str, e: UnexpectedInput, filename: str | None) -> ParseError:
     if isinstance(e, UnexpectedToken) and e.token.type != "$END":
         line, col, pos = e.line, e.column, e.token.start_pos
         expected = set(e.expected) - {"_NL"} if e.token.type == "_NL" else set(e.expected)
@@ -173,7 +175,8 @@ def _error(text: str, e, filename: str | None) -> ParseError:
         else:
             got = _word_at(text, pos)
     elif isinstance(e, UnexpectedCharacters):
-        line, col, pos = e.line, e.column, e.pos_in_stream
+        line, col = e.line, e.column
+        pos = len(text) if e.pos_in_stream is None else e.pos_in_stream
         expected = _accepts(text[:pos])
         got = _word_at(text, pos)
     else:  # UnexpectedEOF, or UnexpectedToken at $END

@@ -25,10 +25,11 @@ for many scenes, ``parcc.infer`` for truth vectors).
 from __future__ import annotations
 
 from functools import singledispatch
+from typing import Sequence
 
 from ..geometry import PARCC_SCALAR
 from ..scene import Box, Scene
-from .ast import And, Clause, Literal, Not, Or, Spec, _coerce
+from .ast import And, Clause, Formula, FormulaLike, Literal, Not, Or, Spec, _coerce
 
 __all__ = ["literal_holds", "clause_holds", "holds", "violations", "failing_objects"]
 
@@ -61,7 +62,7 @@ def clause_holds(c: Clause, scene: Scene) -> bool:
 
 
 @singledispatch
-def _holds(f, scene: Scene) -> bool:
+def _holds(f: object, scene: Scene) -> bool:
     raise TypeError(f"not a PARCC formula: {f!r}")
 
 
@@ -90,21 +91,21 @@ def _(f: Not, scene: Scene) -> bool:
     return not _holds(f.arg, scene)
 
 
-def holds(f, scene: Scene) -> bool:
+def holds(f: FormulaLike, scene: Scene) -> bool:
     """Does ``scene`` satisfy the formula ``f`` (a literal counts as a clause)?"""
     return _holds(_coerce(f), scene)
 
 
-def violations(f, scene: Scene) -> list[tuple[object, tuple[str, ...]]]:
+def violations(f: FormulaLike, scene: Scene) -> list[tuple[Formula, tuple[str, ...]]]:
     """The explanation of SPEC.md §4: each violated conjunct and its culprits.
 
     For a clause, the culprits are the objects of its related classes that
     satisfy none of its literals.  A violated conjunct that is a general
     formula has no single culprit and lists none.
     """
-    f = _coerce(f)
-    conjuncts = f.clauses if isinstance(f, Spec) else f.args if isinstance(f, And) else (f,)
-    out = []
+    g = _coerce(f)
+    conjuncts: Sequence[Formula] = g.clauses if isinstance(g, Spec) else g.args if isinstance(g, And) else (g,)
+    out: list[tuple[Formula, tuple[str, ...]]] = []
     for c in conjuncts:
         if isinstance(c, Clause):
             bad = failing_objects(c, scene)

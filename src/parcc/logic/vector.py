@@ -24,12 +24,15 @@ from functools import singledispatch
 from typing import Callable, Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
-from ..geometry import PARCC_VECTOR, Boxes
+from ..geometry import PARCC_VECTOR, BoolArray, Boxes
 from ..scene import Scene
-from .ast import And, Clause, Literal, Not, Or, Spec, _coerce
+from .ast import And, Clause, Formula, FormulaLike, Literal, Not, Or, Spec, _coerce
 
 __all__ = ["SceneBatch", "ClassBlock", "compile_formula", "evaluate", "explain_batch"]
+
+IntArray = NDArray[np.int64]
 
 
 @dataclass(frozen=True)
@@ -37,18 +40,18 @@ class ClassBlock:
     """The objects of one class across a batch of scenes, padded to ``(S, m)``."""
 
     boxes: Boxes          # each array (S, m)
-    valid: np.ndarray     # (S, m) bool: a real object, not padding
-    index: np.ndarray     # (S, m) int: the object's index in its scene, -1 for padding
+    valid: BoolArray      # (S, m) bool: a real object, not padding
+    index: IntArray       # (S, m) int: the object's index in its scene, -1 for padding
 
     @property
     def width(self) -> int:
-        return self.valid.shape[1]
+        return int(self.valid.shape[1])
 
 
 class SceneBatch:
     """Many scenes, laid out per class for vectorised evaluation."""
 
-    def __init__(self, scenes: Sequence[Scene]):
+    def __init__(self, scenes: Sequence[Scene]) -> None:
         self.scenes = list(scenes)
         S = len(self.scenes)
         self.tolerance = np.array([s.tolerance for s in self.scenes], dtype=float)
@@ -76,7 +79,7 @@ class SceneBatch:
                     [objs[i].ymax for i in r],
                 ]
             self.blocks[cls] = ClassBlock(Boxes(*edges), index >= 0, index)
-        self._cache: dict[Literal, np.ndarray] = {}
+        self._cache: dict[Literal, BoolArray] = {}
 
     def __len__(self) -> int:
         return len(self.scenes)
@@ -90,7 +93,7 @@ class SceneBatch:
             b = ClassBlock(Boxes(z, z, z, z), np.zeros((S, 0), bool), np.zeros((S, 0), np.int64))
         return b
 
-    def literal(self, lit: Literal) -> np.ndarray:
+    def literal(self, lit: Literal) -> BoolArray:
         """Per-object truth of a literal: ``(S, m_A)`` bool (padding is False)."""
         hit = self._cache.get(lit)
         if hit is not None:
@@ -118,9 +121,9 @@ class SceneBatch:
             return hit
         return base
 
-    def clause_objects(self, c: Clause) -> dict[str, np.ndarray]:
+    def clause_objects(self, c: Clause) -> dict[str, BoolArray]:
         """Per related class: ``(S, m)`` truth of the clause's group per object."""
-        out = {}
+        out: dict[str, BoolArray] = {}
         for cls, lits in c.groups().items():
             v = self.literal(lits[0])
             for l in lits[1:]:
@@ -128,7 +131,7 @@ class SceneBatch:
             out[cls] = v
         return out
 
-    def clause(self, c: Clause) -> np.ndarray:
+    def clause(self, c: Clause) -> BoolArray:
         """``(S,)`` truth of a clause per scene."""
         result = np.zeros(len(self.scenes), dtype=bool)
         for cls, v in self.clause_objects(c).items():
@@ -136,19 +139,23 @@ class SceneBatch:
         return result
 
 
+#: A compiled formula: a batch of S scenes -> ``(S,)`` truth.
+Compiled = Callable[["SceneBatch"], BoolArray]
+
+
 @singledispatch
-def _compile(f) -> Callable[[SceneBatch], np.ndarray]:
+def _compile(f: object) -> Compiled:
     raise TypeError(f"not a PARCC formula: {f!r}")
 
 
 @_compile.register
-def _(f: Clause):
+def _(f: Clause) -> Compiled:
     return lambda batch: batch.clause(f)
 
 
 @_compile.register
-def _(f: Spec):
-    def run(batch: SceneBatch) -> np.ndarray:
+def _(f: Spec) -> Compiled:
+    def run(batch: SceneBatch) -> BoolArray:
         out = np.ones(len(batch), dtype=bool)
         for c in f.clauses:
             out &= batch.clause(c)
@@ -158,10 +165,10 @@ def _(f: Spec):
 
 
 @_compile.register
-def _(f: And):
+def _(f: And) -> Compiled:
     parts = [_compile(a) for a in f.args]
 
-    def run(batch):
+    def run(batch: SceneBatch) -> BoolArray:
         out = np.ones(len(batch), dtype=bool)
         for p in parts:
             out &= p(batch)
@@ -171,10 +178,10 @@ def _(f: And):
 
 
 @_compile.register
-def _(f: Or):
+def _(f: Or) -> Compiled:
     parts = [_compile(a) for a in f.args]
 
-    def run(batch):
+    def run(batch: SceneBatch) -> BoolArray:
         out = np.zeros(len(batch), dtype=bool)
         for p in parts:
             out |= p(batch)
@@ -184,28 +191,28 @@ def _(f: Or):
 
 
 @_compile.register
-def _(f: Not):
+def _(f: Not) -> Compiled:
     part = _compile(f.arg)
     return lambda batch: ~part(batch)
 
 
-def compile_formula(f) -> Callable[[SceneBatch], np.ndarray]:
+def compile_formula(f: FormulaLike) -> Compiled:
     """Compile once, apply to many batches: ``compile_formula(f)(batch) -> (S,) bool``."""
     return _compile(_coerce(f))
 
 
-def evaluate(f, scenes: SceneBatch | Sequence[Scene]) -> np.ndarray:
+def evaluate(f: FormulaLike, scenes: SceneBatch | Sequence[Scene]) -> BoolArray:
     """``(S,)`` bool: which scenes satisfy ``f``."""
     batch = scenes if isinstance(scenes, SceneBatch) else SceneBatch(scenes)
     return compile_formula(f)(batch)
 
 
-def explain_batch(f, scenes: SceneBatch | Sequence[Scene]) -> list[list[tuple[object, tuple[str, ...]]]]:
+def explain_batch(f: FormulaLike, scenes: SceneBatch | Sequence[Scene]) -> list[list[tuple[Formula, tuple[str, ...]]]]:
     """Per scene, the same explanation as :func:`parcc.logic.semantics.violations`."""
     batch = scenes if isinstance(scenes, SceneBatch) else SceneBatch(scenes)
-    f = _coerce(f)
-    conjuncts = f.clauses if isinstance(f, Spec) else f.args if isinstance(f, And) else (f,)
-    out: list[list] = [[] for _ in range(len(batch))]
+    g = _coerce(f)
+    conjuncts: Sequence[Formula] = g.clauses if isinstance(g, Spec) else g.args if isinstance(g, And) else (g,)
+    out: list[list[tuple[Formula, tuple[str, ...]]]] = [[] for _ in range(len(batch))]
     for c in conjuncts:
         if isinstance(c, Clause):
             per = batch.clause_objects(c)
@@ -215,7 +222,7 @@ def explain_batch(f, scenes: SceneBatch | Sequence[Scene]) -> list[list[tuple[ob
                 violated &= b.any(axis=1)
             for si in np.flatnonzero(violated):
                 objs = batch.scenes[si].objects
-                ids = []
+                ids: list[str] = []
                 for cls, b in bad.items():
                     idx = batch.block(cls).index[si][b[si]]
                     ids.extend(objs[i].id for i in sorted(idx))
