@@ -117,10 +117,10 @@ def coco_to_scenes(
             tol = finite(im["parcc_tolerance"], filename=fn, record=rec, fld="parcc_tolerance")
             if tol < 0:
                 raise err("must not be negative", rec, "parcc_tolerance")
-        meta = {"source": "coco", "image_id": iid}
+        image_meta: dict[str, Any] = {"source": "coco", "image_id": iid}
         if isinstance(im.get("file_name"), str):
-            meta["file_name"] = im["file_name"]
-        info[iid] = {"w": w, "h": h, "tol": tol, "meta": meta, "objects": []}
+            image_meta["file_name"] = im["file_name"]
+        info[iid] = {"w": w, "h": h, "tol": tol, "meta": image_meta, "objects": []}
         order.append(iid)
 
     for i, a in enumerate(anns):
@@ -176,7 +176,8 @@ def scenes_to_coco(scenes: Sequence[Scene]) -> dict[str, Any]:
     """
     classes = sorted({o.cls for s in scenes for o in s.objects})
     cat_id = {c: k + 1 for k, c in enumerate(classes)}
-    images, anns = [], []
+    images: list[dict[str, Any]] = []
+    anns: list[dict[str, Any]] = []
     for i, s in enumerate(scenes):
         sp = s.space
         meta = s.meta or {}

@@ -258,7 +258,7 @@ def _scene_group(scene: Scene, index: int, px: float, py: float, opt: _Options, 
     ox = px + PAD + (S - (exmax - exmin) * s) / 2
     oy = top + (S - (eymax - eymin) * s) / 2
 
-    def box(xmin, ymin, xmax, ymax):
+    def box(xmin: float, ymin: float, xmax: float, ymax: float) -> tuple[float, float, float, float]:
         # y flips here: the top edge of a box is its ymax.
         return ox + (xmin - exmin) * s, oy + (eymax - ymax) * s, (xmax - xmin) * s, (ymax - ymin) * s
 

@@ -43,6 +43,11 @@ class _Node:
     def all(self, tag: str) -> list["_Node"]:
         return [c for c in self.children if c.tag == tag]
 
+    def line_of(self, tag: str) -> int:
+        """The line of child ``tag``, or this node's own line without one."""
+        child = self.find(tag)
+        return self.line if child is None else child.line
+
 
 def _parse_xml(data: bytes | str, filename: str | None) -> _Node:
     root = _Node("", 0)
@@ -108,10 +113,10 @@ def voc_text_to_scene(
         x0, y0, x1, y1 = (number(bb, t, f"bndbox.{t}", rec) for t in ("xmin", "ymin", "xmax", "ymax"))
         if x1 <= x0:
             raise AnnotationError(f"xmax ({x1:g}) must be greater than xmin ({x0:g})", filename=fn,
-                                  line=bb.find("xmax").line, record=rec, field="bndbox.xmax")
+                                  line=bb.line_of("xmax"), record=rec, field="bndbox.xmax")
         if y1 <= y0:
             raise AnnotationError(f"ymax ({y1:g}) must be greater than ymin ({y0:g})", filename=fn,
-                                  line=bb.find("ymax").line, record=rec, field="bndbox.ymax")
+                                  line=bb.line_of("ymax"), record=rec, field="bndbox.ymax")
         # Image y runs down: the centre's height above the bottom edge is H - (ymin + ymax)/2.
         objects.append(RawObject(name.text.strip(), (x0 + x1) / 2, H - (y0 + y1) / 2, x1 - x0, y1 - y0,
                                  None, False, None, (fn, ob.line, rec)))

@@ -87,10 +87,11 @@ def yolo_text_to_scene(
         meta = {"score": finite(fields[5], filename=filename, line=n, fld="confidence")} if len(fields) == 6 else None
         # Normalised, y down -> scene units, y up.
         objects.append(RawObject(names[k], cx * W, H - cy * H, w * W, h * H, None, False, meta, (filename, n, None)))
-    meta = {"source": "yolo"}
+    scene_meta = {"source": "yolo"}
     if filename:
-        meta["file_name"] = Path(filename).name
-    return build_scene(Space(0.0, 0.0, float(W), float(H)), objects, opts or ImportOptions(), meta=meta, filename=filename)
+        scene_meta["file_name"] = Path(filename).name
+    return build_scene(Space(0.0, 0.0, float(W), float(H)), objects, opts or ImportOptions(), meta=scene_meta,
+                       filename=filename)
 
 
 def _find_names(folder: Path) -> Path | None:

@@ -20,9 +20,10 @@ import random as _random
 from typing import Sequence
 
 import numpy as np
+from ortools.sat.python import cp_model
 
 from ..scene import Scene
-from .encode import Encoding
+from .encode import Encoding, Item
 
 #: Grid corners of the movable objects of one arrangement, by id.
 Position = dict[str, tuple[int, int]]
@@ -30,12 +31,19 @@ Position = dict[str, tuple[int, int]]
 __all__ = ["random_objective", "scatter_objective", "add_distance", "mean_displacement", "pairwise_displacement"]
 
 
+def position(it: Item) -> tuple[cp_model.IntVar, cp_model.IntVar]:
+    """The grid corner variables of a movable item (fixed items have none)."""
+    if it.var is None:
+        raise TypeError(f"{it.box.id!r} is fixed and has no position variables")
+    return it.var
+
+
 def random_objective(enc: Encoding, rng: _random.Random):
     """A random linear function of the movable positions (to maximise)."""
     terms = []
     for it in enc.movable:
         wx, wy = rng.randint(-100, 100), rng.randint(-100, 100)
-        terms.append(wx * it.var[0] + wy * it.var[1])
+        terms.append(wx * position(it)[0] + wy * position(it)[1])
     return sum(terms)
 
 
@@ -53,9 +61,9 @@ def scatter_objective(enc: Encoding, rng: _random.Random):
         for axis in (0, 1):
             lo, hi = it.dom[axis]
             target = rng.randint(lo, hi)
-            m.add_hint(it.var[axis], target)  # start the search at the targets
+            m.add_hint(position(it)[axis], target)  # start the search at the targets
             d = m.new_int_var(0, max(hi - target, target - lo), f"t{axis}[{it.box.id}]")
-            m.add_abs_equality(d, it.var[axis] - target)
+            m.add_abs_equality(d, position(it)[axis] - target)
             parts.append(d)
     return sum(parts)
 
@@ -74,7 +82,7 @@ def add_distance(enc: Encoding, previous: Position, distance: int):
             lo, hi = it.dom[axis]
             big = max(abs(hi - p), abs(p - lo))
             d = m.new_int_var(0, big, f"d{axis}[{it.box.id}]")
-            m.add_abs_equality(d, it.var[axis] - p)
+            m.add_abs_equality(d, position(it)[axis] - p)
             parts.append(d)
             top += big
     total = m.new_int_var(min(distance, top), top, "distance")

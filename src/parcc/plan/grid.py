@@ -76,7 +76,7 @@ def derive_resolution(scene: Scene, movable: Iterable[int]) -> Fraction:
                     "give a resolution (--resolution) that divides it"
                 )
             extents.append(f)
-    edges: list[Fraction] = []
+    edges: list[Fraction | None] = []
     sp = scene.space
     for v in (sp.xmin, sp.ymin, sp.xmax, sp.ymax):
         edges.append(as_fraction(v))
@@ -108,7 +108,7 @@ def check_resolution(scene: Scene, movable: Iterable[int], resolution: float) ->
         o = scene.objects[i]
         for fld, v in (("width", o.width), ("height", o.height)):
             q = Fraction(v) / r
-            if abs(q - round(q)) > Fraction(1, 10**9) * max(1, abs(q)):
+            if abs(q - round(q)) > Fraction(1, 10**9) * max(Fraction(1), abs(q)):
                 raise PlanError(
                     f"object {o.id!r}, field {fld!r}: the resolution {float(r):g} does not divide {v:g}"
                 )

@@ -37,7 +37,7 @@ from ..logic.printer import to_text
 from ..logic.semantics import holds, literal_holds, violations
 from ..scene import Scene, validate_scene
 from .core import find_core
-from .diversity import add_distance, random_objective, scatter_objective
+from .diversity import add_distance, position, random_objective, scatter_objective
 from .encode import Encoding, Lit
 from .grid import Grid, check_resolution, derive_resolution
 from .inventory import inventory_from_dict
@@ -120,7 +120,7 @@ def plan(
     resolution: float | None = None,
     workers: int = 1,
     style: str = "extreme",
-    effort: float = None,
+    effort: float | None = None,
 ) -> PlanResult:
     """Arrange the movable objects of ``inventory`` so that ``spec`` holds.
 
@@ -194,7 +194,7 @@ def solve_placement(
     grid = Grid(r)
     # -- variables and the geometric constraints (inside, no overlap): the Encoding
     enc = Encoding(scene, movable, grid, symmetry_groups=roles)
-    base = dict(resolution=float(r))
+    base: dict[str, Any] = {"resolution": float(r)}
     if enc.unfit:
         o = enc.unfit[0]
         return PlanResult("infeasible", message=(
@@ -346,7 +346,7 @@ def _decode(enc: Encoding, solver) -> tuple[Scene, dict[str, tuple[int, int]]]:
     corners = {}
     objects = list(enc.scene.objects)
     for it in enc.movable:
-        gx, gy = solver.value(it.var[0]), solver.value(it.var[1])
+        gx, gy = (solver.value(v) for v in position(it))
         corners[it.box.id] = (gx, gy)
         o = it.box
         objects[it.index] = o.moved(float(r * gx + Fraction(o.width) / 2), float(r * gy + Fraction(o.height) / 2))

@@ -194,31 +194,33 @@ def _median(x: Sequence[float]) -> float | None:
 def analyse(participants: list[Participant], truth=None, groups: tuple[str, str] = ("A", "B")) -> dict[str, Any]:
     """Every statistic of the report, as plain JSON-able data."""
     done = [p for p in participants if p.complete]
-    q1 = [p.q_cd for p in done]
-    q2 = [p.q_cs for p in done]
+    # ``complete`` means both ratings are there; the filters say so to the type checker too.
+    q1 = [p.q_cd for p in done if p.q_cd is not None]
+    q2 = [p.q_cs for p in done if p.q_cs is not None]
+    q3 = [p.q3_cs for p in done if p.q3_cs is not None]
     out: dict[str, Any] = {
         "participants": len(participants),
         "complete": len(done),
         "by_group": {g: sum(p.group == g for p in done) for g in sorted({str(p.group) for p in participants})},
         "q1": wilcoxon_vs(q1, 3, "greater"),
         "q2": wilcoxon_vs(q2, 3, "less"),
-        "q3": {"n": len(done), "median": _median([p.q3_cs for p in done])},
-        "h3": mann_whitney([p.q_cd for p in done if p.group == groups[0]], [p.q_cd for p in done if p.group == groups[1]], groups),
+        "q3": {"n": len(q3), "median": _median(q3)},
+        "h3": mann_whitney([p.q_cd for p in done if p.group == groups[0] and p.q_cd is not None],
+                           [p.q_cd for p in done if p.group == groups[1] and p.q_cd is not None], groups),
         "left_is_cd": sum(p.left == "C_D" for p in done),
         "notes": [],
     }
     if not done:
         out["notes"].append("no participant has answered the Likert questions yet")
     if truth is not None:
-        both = [p for p in participants if p.phi_d is not None and p.phi_s is not None]
-        rows = {"phi_d": [], "phi_s": []}
+        pairs = [(p.phi_d, p.phi_s) for p in participants if p.phi_d is not None and p.phi_s is not None]
         clauses = list(truth.clauses)
-        parsed = [(parse_spec(p.phi_d), parse_spec(p.phi_s)) for p in both]
-        for phi in clauses:
-            for key, idx in (("phi_d", 0), ("phi_s", 1)):
-                k = sum(includes(pair[idx], phi) for pair in parsed)
-                rows[key].append(k / len(parsed) if parsed else None)
-        out["table1"] = {"clauses": [to_text(c) for c in clauses], "n": len(both), **rows}
+        parsed = [(parse_spec(d), parse_spec(s)) for d, s in pairs]
+        # The share of participants whose Φ_D (Φ_S) includes each true clause.
+        rows = {key: [sum(includes(pair[idx], phi) for pair in parsed) / len(parsed) for phi in clauses] if parsed else []
+                for key, idx in (("phi_d", 0), ("phi_s", 1))}
+        out["table1"] = {"clauses": [to_text(c) for c in clauses], "n": len(pairs),
+                         **{key: row or [None] * len(clauses) for key, row in rows.items()}}
         if parsed:
             out["h4"] = paired_wilcoxon(rows["phi_d"], rows["phi_s"])
         else:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import csv
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 from ..errors import UsageError
 from ..logic.ast import Spec
@@ -71,8 +71,14 @@ def write_report(db: str | Path, out_dir: str | Path, truth: str | Path | None =
     except OSError as e:
         raise UsageError(f"{out_dir}: cannot create the output folder ({e.strerror})") from None
     done = [p for p in people if p.complete]
-    groups = {g: [p.q_cd for p in done if p.group == g] for g in sorted({p.group for p in done if p.group})}
-    figures = likert_boxplots([p.q_cd for p in done], [p.q_cs for p in done], groups, out)
+    # ``complete`` means both ratings are there; the filters say so to the type checker too.
+    q_cd = [p.q_cd for p in done if p.q_cd is not None]
+    q_cs = [p.q_cs for p in done if p.q_cs is not None]
+    groups: dict[str, Sequence[int]] = {
+        g: [p.q_cd for p in done if p.group == g and p.q_cd is not None]
+        for g in sorted({p.group for p in done if p.group})
+    }
+    figures = likert_boxplots(q_cd, q_cs, groups, out)
     (out / "results.json").write_text(json.dumps(res, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
     rows = participants_table(people)
     with open(out / "participants.csv", "w", newline="", encoding="utf-8") as f:
