@@ -14,7 +14,7 @@ between classes actually hold in a good share of the examples.
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Any, Sequence
 
 from hypothesis import strategies as st
 
@@ -56,7 +56,7 @@ def sizes(max_size: int = 6) -> st.SearchStrategy[float]:
 
 
 @st.composite
-def boxes(draw, classes: Sequence[str] = CLASSES, *, id: str | None = None, fixed: bool = False) -> Box:
+def boxes(draw: st.DrawFn, classes: Sequence[str] = CLASSES, *, id: str | None = None, fixed: bool = False) -> Box:
     """One :class:`~parcc.scene.Box` with grid-aligned edges."""
     return Box(
         id if id is not None else draw(st.sampled_from(("a", "b", "c", "d"))),
@@ -70,7 +70,7 @@ def boxes(draw, classes: Sequence[str] = CLASSES, *, id: str | None = None, fixe
 
 
 @st.composite
-def box_pairs(draw) -> tuple[Box, Box]:
+def box_pairs(draw: st.DrawFn) -> tuple[Box, Box]:
     """Two boxes, often touching, edge-aligned, nested or equal."""
     a = draw(boxes(id="a"))
     how = draw(st.sampled_from(("free", "copy", "nest", "touch", "align")))
@@ -117,7 +117,7 @@ def spaces() -> st.SearchStrategy[Space]:
 
 @st.composite
 def scenes(
-    draw,
+    draw: st.DrawFn,
     classes: Sequence[str] = CLASSES,
     *,
     min_objects: int = 0,
@@ -136,7 +136,7 @@ def scenes(
     objs: list[Box] = []
     for i in range(n):
         b = draw(boxes(classes, id=f"o{i}"))
-        if objs and draw(st.booleans()):
+        if len(objs) > 0 and draw(st.booleans()):
             other = draw(st.sampled_from(objs))
             side = draw(st.sampled_from(DIRECTIONS))
             slide = draw(st.integers(-4, 4)) / 2
@@ -163,7 +163,9 @@ def scenes(
     return Scene(draw(spaces()), tuple(objs), tol)
 
 
-def scene_lists(classes: Sequence[str] = CLASSES, *, min_size: int = 1, max_size: int = 5, **kw):
+def scene_lists(
+    classes: Sequence[str] = CLASSES, *, min_size: int = 1, max_size: int = 5, **kw: Any
+) -> st.SearchStrategy[list[Scene]]:
     """Lists of scenes (a batch), of differing sizes so that padding is exercised."""
     return st.lists(scenes(classes, **kw), min_size=min_size, max_size=max_size)
 
@@ -173,7 +175,7 @@ def _all_classes(classes: Sequence[str], walls: bool) -> tuple[str, ...]:
 
 
 @st.composite
-def literals(draw, classes: Sequence[str] = CLASSES, *, negation: bool = True, targets: Sequence[str] | None = None) -> Literal:
+def literals(draw: st.DrawFn, classes: Sequence[str] = CLASSES, *, negation: bool = True, targets: Sequence[str] | None = None) -> Literal:
     """A literal over ``classes`` (targets from ``targets``, default the same)."""
     return Literal(
         draw(st.sampled_from(KINDS)),

@@ -34,7 +34,8 @@ from .common import AnnotationError, ImportOptions, RawObject, build_scene, fini
 __all__ = ["load_coco", "coco_to_scenes", "scenes_to_coco"]
 
 
-def load_coco(path: str | Path, opts: ImportOptions | None = None, *, image_size=None) -> list[Scene]:
+def load_coco(path: str | Path, opts: ImportOptions | None = None, *,
+              image_size: tuple[float, float] | None = None) -> list[Scene]:
     """Read a COCO JSON file (``-`` is standard input) into scenes."""
     raw, name = read_text(path)
     if isinstance(raw, bytes):
@@ -57,7 +58,8 @@ def _key(v: Any) -> Any:
 
 
 def coco_to_scenes(
-    data: Any, opts: ImportOptions | None = None, *, filename: str | None = None, image_size=None
+    data: Any, opts: ImportOptions | None = None, *, filename: str | None = None,
+    image_size: tuple[float, float] | None = None,
 ) -> list[Scene]:
     """Scenes from parsed COCO JSON, one per image, in the order of ``images``."""
     opts = opts or ImportOptions()

@@ -279,7 +279,8 @@ def _jpeg_size(f, name: str) -> tuple[int, int]:
     raise AnnotationError("JPEG without a frame header (cannot read its size)", filename=name)
 
 
-def finite(value: Any, *, filename, line=None, record=None, fld=None, positive=False) -> float:
+def finite(value: Any, *, filename: str | None, line: int | None = None, record: str | None = None,
+           fld: str | None = None, positive: bool = False) -> float:
     """A finite float from ``value``, or a located :class:`AnnotationError`."""
     if isinstance(value, bool):
         raise AnnotationError(f"must be a number, got {value!r}", filename=filename, line=line, record=record, field=fld)

@@ -78,7 +78,8 @@ def _parse_xml(data: bytes | str, filename: str | None) -> _Node:
 
 
 def voc_text_to_scene(
-    data: bytes | str, opts: ImportOptions | None = None, *, filename: str | None = None, image_size=None
+    data: bytes | str, opts: ImportOptions | None = None, *, filename: str | None = None,
+    image_size: tuple[float, float] | None = None,
 ) -> Scene:
     """One scene from the text of a VOC XML file."""
     fn = filename
@@ -127,7 +128,8 @@ def voc_text_to_scene(
     return build_scene(Space(0.0, 0.0, W, H), objects, opts or ImportOptions(), meta=meta, filename=fn)
 
 
-def load_voc(path: str | Path, opts: ImportOptions | None = None, *, image_size=None) -> list[Scene]:
+def load_voc(path: str | Path, opts: ImportOptions | None = None, *,
+             image_size: tuple[float, float] | None = None) -> list[Scene]:
     """Scenes from a VOC XML file, or from every ``*.xml`` in a folder (sorted by name)."""
     p = Path(path)
     if p.is_dir():

@@ -18,6 +18,7 @@ from typing import Mapping, Sequence
 
 from ortools.sat.python import cp_model
 
+from ..logic.ast import Formula
 from ..scene import Scene
 from .encode import Encoding, conjuncts
 from .grid import Grid
@@ -29,7 +30,7 @@ SHRINK_TIME = 1.0
 
 
 def find_core(
-    formula,
+    formula: Formula,
     scene: Scene,
     movable: Sequence[int],
     grid: Grid,

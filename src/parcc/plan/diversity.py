@@ -38,7 +38,7 @@ def position(it: Item) -> tuple[cp_model.IntVar, cp_model.IntVar]:
     return it.var
 
 
-def random_objective(enc: Encoding, rng: _random.Random):
+def random_objective(enc: Encoding, rng: _random.Random) -> cp_model.LinearExprT:
     """A random linear function of the movable positions (to maximise)."""
     terms = []
     for it in enc.movable:
@@ -47,7 +47,7 @@ def random_objective(enc: Encoding, rng: _random.Random):
     return sum(terms)
 
 
-def scatter_objective(enc: Encoding, rng: _random.Random):
+def scatter_objective(enc: Encoding, rng: _random.Random) -> cp_model.LinearExprT:
     """The total distance from random target positions (to minimise).
 
     Each movable object gets a target drawn uniformly over its domain; the
@@ -68,7 +68,7 @@ def scatter_objective(enc: Encoding, rng: _random.Random):
     return sum(parts)
 
 
-def add_distance(enc: Encoding, previous: Position, distance: int):
+def add_distance(enc: Encoding, previous: Position, distance: int) -> cp_model.IntVar:
     """The total displacement from ``previous`` (grid units), required to be at least ``distance``.
 
     Returns the variable holding the total: its lower bound is the required

@@ -122,7 +122,7 @@ class Grid:
 
     __slots__ = ("r",)
 
-    def __init__(self, r: Fraction):
+    def __init__(self, r: Fraction) -> None:
         self.r = r
 
     def units(self, v: float | Fraction) -> Fraction:

@@ -14,6 +14,7 @@ import math
 from typing import Iterable, Sequence
 
 from ..errors import UsageError
+from ..logic.ast import FormulaLike
 from ..scene import Box, Scene
 from .inventory import parse_object_arg
 from .solve import PlanResult, _formula, solve_placement
@@ -55,7 +56,7 @@ def _as_boxes(items, taken: set[str], what: str) -> list[Box]:
 
 
 def place(
-    spec,
+    spec: FormulaLike | str,
     scene: Scene,
     new_objects: Iterable,
     remaining: Scene | Sequence | None = None,

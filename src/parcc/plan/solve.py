@@ -31,7 +31,7 @@ from typing import Any, Mapping, Sequence
 from ortools.sat.python import cp_model
 
 from ..errors import PlanError, UsageError
-from ..logic.ast import _coerce
+from ..logic.ast import Formula, FormulaLike, _coerce
 from ..logic.parser import parse
 from ..logic.printer import to_text
 from ..logic.semantics import holds, literal_holds, violations
@@ -110,7 +110,7 @@ class PlanResult:
 
 
 def plan(
-    spec,
+    spec: FormulaLike | str,
     inventory: Scene | Mapping,
     *,
     count: int = 1,
@@ -167,7 +167,7 @@ def _check_args(count, time_limit, workers) -> None:
 
 
 def solve_placement(
-    formula,
+    formula: Formula,
     scene: Scene,
     movable: Sequence[int],
     *,

@@ -28,7 +28,7 @@ from typing import Any, Sequence
 
 from ..errors import UsageError
 from ..geometry import OPPOSITE
-from ..logic.ast import Literal
+from ..logic.ast import Clause, Literal, Spec
 from ..logic.parser import parse_spec
 from ..logic.printer import to_text
 from ..studio.db import Database
@@ -99,11 +99,11 @@ def load_participants(db_path: str | Path) -> list[Participant]:
 # Inclusion of true clauses
 
 
-def _converse(lit):
+def _converse(lit: Literal) -> Literal:
     return Literal(lit.kind, OPPOSITE[lit.direction], lit.target, lit.related, lit.negated)
 
 
-def clause_implies(c, phi) -> bool:
+def clause_implies(c: Clause, phi: Clause) -> bool:
     """Clause ``c`` implies clause ``phi`` (syntactically; see the module doc)."""
     lits = set(phi.literals)
     if set(c.literals) <= lits:
@@ -115,7 +115,7 @@ def clause_implies(c, phi) -> bool:
     return False
 
 
-def includes(spec, phi) -> bool:
+def includes(spec: Spec, phi: Clause) -> bool:
     return any(clause_implies(c, phi) for c in spec.clauses)
 
 
@@ -191,7 +191,7 @@ def _median(x: Sequence[float]) -> float | None:
     return float(s[n // 2]) if n % 2 else (s[n // 2 - 1] + s[n // 2]) / 2
 
 
-def analyse(participants: list[Participant], truth=None, groups: tuple[str, str] = ("A", "B")) -> dict[str, Any]:
+def analyse(participants: list[Participant], truth: Spec | None = None, groups: tuple[str, str] = ("A", "B")) -> dict[str, Any]:
     """Every statistic of the report, as plain JSON-able data."""
     done = [p for p in participants if p.complete]
     # ``complete`` means both ratings are there; the filters say so to the type checker too.

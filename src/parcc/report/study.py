@@ -58,11 +58,12 @@ def _markdown(res: dict[str, Any], truth_name: str | None, figures: list[Path]) 
 
 def write_report(db: str | Path, out_dir: str | Path, truth: str | Path | None = None) -> dict[str, Any]:
     """Write ``summary.md``, ``results.json``, ``participants.csv`` and the box plots."""
-    truth_spec = None
+    truth_spec: Spec | None = None
     if truth is not None:
-        truth_spec = load_spec(truth)
-        if not isinstance(truth_spec, Spec):
+        formula = load_spec(truth)
+        if not isinstance(formula, Spec):
             raise UsageError(f"{truth}: the truth must be a specification in CNF (one clause per line)")
+        truth_spec = formula
     people = load_participants(db)
     res = analyse(people, truth_spec)
     out = Path(out_dir)
