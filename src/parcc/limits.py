@@ -17,7 +17,7 @@ Nesting is measured by scanning the text, without recursion, so that a file of
 >>> check_object_count(10, "f.json", 0)
 Traceback (most recent call last):
 ...
-parcc.errors.SceneError: f.json, scene 0: 10 objects is over the limit of 5 objects per scene (set PARCC_MAX_OBJECTS to raise it)
+parcc.errors.SceneError: f.json, scene 0: 10 objects is over the limit of 5 objects per scene (set PARCC_MAX_...)
 >>> del os.environ["PARCC_MAX_OBJECTS"]
 """
 

@@ -239,7 +239,8 @@ def _scene_from_json(data: Any, index: int | None, filename: str | None, require
         raise _err("missing field", filename, index, None, "space")
     space_d = data["space"]
     if not isinstance(space_d, dict):
-        raise _err(f"must be an object with xmin, ymin, xmax, ymax, got {_show(space_d)}", filename, index, None, "space")
+        raise _err(f"must be an object with xmin, ymin, xmax, ymax, got {_show(space_d)}", filename, index, None,
+                   "space")
     vals = []
     for k in _SPACE_FIELDS:
         if k not in space_d:
@@ -437,5 +438,5 @@ def validate_scene(scene: Scene, block: int = 2048) -> SceneReport:
         ii, jj = np.nonzero(hit)
         ii = ii + start
         keep = jj > ii
-        pairs.extend((objs[i].id, objs[j].id) for i, j in zip(ii[keep], jj[keep]))
+        pairs.extend((objs[i].id, objs[j].id) for i, j in zip(ii[keep], jj[keep], strict=True))
     return SceneReport(tuple(pairs), outside, scene.class_counts())

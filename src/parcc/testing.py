@@ -175,7 +175,9 @@ def _all_classes(classes: Sequence[str], walls: bool) -> tuple[str, ...]:
 
 
 @st.composite
-def literals(draw: st.DrawFn, classes: Sequence[str] = CLASSES, *, negation: bool = True, targets: Sequence[str] | None = None) -> Literal:
+def literals(
+    draw: st.DrawFn, classes: Sequence[str] = CLASSES, *, negation: bool = True, targets: Sequence[str] | None = None
+) -> Literal:
     """A literal over ``classes`` (targets from ``targets``, default the same)."""
     return Literal(
         draw(st.sampled_from(KINDS)),

@@ -27,7 +27,8 @@ SVG_NS = "{http://www.w3.org/2000/svg}"
 
 
 def scene(objects, space=(0, 0, 10, 10)):
-    return Scene.from_dict({"space": dict(zip(("xmin", "ymin", "xmax", "ymax"), space)), "objects": objects})
+    edges = dict(zip(("xmin", "ymin", "xmax", "ymax"), space, strict=True))
+    return Scene.from_dict({"space": edges, "objects": objects})
 
 
 def elements(svg: str):

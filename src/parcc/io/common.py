@@ -148,7 +148,8 @@ def build_scene(
             oid = o.id
             if oid in seen:
                 fn, line, record = (o.where + (None, None, None))[:3]
-                raise AnnotationError(f"duplicate id {oid!r}", filename=fn or filename, line=line, record=record, field="id")
+                raise AnnotationError(f"duplicate id {oid!r}", filename=fn or filename, line=line, record=record,
+                                      field="id")
             seen[oid] = o.where
         else:
             k = counters.get(cls, 0)
@@ -282,15 +283,19 @@ def _jpeg_size(f, name: str) -> tuple[int, int]:
 def finite(value: Any, *, filename: str | None, line: int | None = None, record: str | None = None,
            fld: str | None = None, positive: bool = False) -> float:
     """A finite float from ``value``, or a located :class:`AnnotationError`."""
+
+    def bad(msg: str) -> AnnotationError:
+        return AnnotationError(msg, filename=filename, line=line, record=record, field=fld)
+
     if isinstance(value, bool):
-        raise AnnotationError(f"must be a number, got {value!r}", filename=filename, line=line, record=record, field=fld)
+        raise bad(f"must be a number, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError, OverflowError):
         shown = repr(value) if len(repr(value)) <= 40 else repr(value)[:37] + "..."
-        raise AnnotationError(f"must be a number, got {shown}", filename=filename, line=line, record=record, field=fld) from None
+        raise bad(f"must be a number, got {shown}") from None
     if not math.isfinite(v):
-        raise AnnotationError(f"must be a finite number, got {value!r}", filename=filename, line=line, record=record, field=fld)
+        raise bad(f"must be a finite number, got {value!r}")
     if positive and v <= 0:
-        raise AnnotationError(f"must be positive, got {value!r}", filename=filename, line=line, record=record, field=fld)
+        raise bad(f"must be positive, got {value!r}")
     return v

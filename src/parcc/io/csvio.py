@@ -79,22 +79,24 @@ def csv_text_to_scenes(
                 continue
             if len(row) != len(cols):
                 raise AnnotationError(f"expected {len(cols)} fields, got {len(row)}", filename=fn, line=n)
-            get = lambda c: row[at[c]].strip()  # noqa: E731
-            key = get("scene")
+            fields = {c: row[k].strip() for c, k in at.items()}
+            key = fields["scene"]
             if not key:
                 raise AnnotationError("must not be empty", filename=fn, line=n, field="scene")
-            cls = get("class")
+            cls = fields["class"]
             if not cls:
                 raise AnnotationError("must not be empty", filename=fn, line=n, field="class")
-            x, y = (finite(get(c), filename=fn, line=n, fld=c) for c in ("x", "y"))
-            w, h = (finite(get(c), filename=fn, line=n, fld=c, positive=True) for c in ("width", "height"))
+            x, y = (finite(fields[c], filename=fn, line=n, fld=c) for c in ("x", "y"))
+            w, h = (finite(fields[c], filename=fn, line=n, fld=c, positive=True) for c in ("width", "height"))
             fixed = False
             if "fixed" in at:
-                v = get("fixed").lower()
+                v = fields["fixed"].lower()
                 if v not in _TRUE | _FALSE:
-                    raise AnnotationError(f"must be true or false, got {get('fixed')!r}", filename=fn, line=n, field="fixed")
+                    raise AnnotationError(f"must be true or false, got {fields['fixed']!r}", filename=fn, line=n,
+                                          field="fixed")
                 fixed = v in _TRUE
-            groups.setdefault(key, []).append(RawObject(cls, x, y, w, h, get("id") or None, fixed, None, (fn, n, None)))
+            obj = RawObject(cls, x, y, w, h, fields["id"] or None, fixed, None, (fn, n, None))
+            groups.setdefault(key, []).append(obj)
     except csv.Error as e:
         raise AnnotationError(f"bad CSV: {e}", filename=fn, line=reader.line_num) from None
 
@@ -123,5 +125,6 @@ def scenes_to_csv(scenes: Sequence[Scene]) -> str:
         for o in s.objects:
             if not (math.isfinite(o.x) and math.isfinite(o.y)):
                 raise UsageError(f"scene {i}, object {o.id!r}: has no position, so it cannot be exported")
-            w.writerow([i, o.id, o.cls, _fmt(o.x), _fmt(o.y), _fmt(o.width), _fmt(o.height), "true" if o.fixed else "false"])
+            w.writerow([i, o.id, o.cls, _fmt(o.x), _fmt(o.y), _fmt(o.width), _fmt(o.height),
+                        "true" if o.fixed else "false"])
     return out.getvalue()

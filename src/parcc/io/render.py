@@ -41,6 +41,7 @@ from io import BytesIO
 from pathlib import Path
 from typing import Any, Sequence, Union
 
+from ..check import SceneCheck
 from ..check import check as check_scenes
 from ..errors import UsageError
 from ..logic.ast import Formula, Literal
@@ -240,7 +241,8 @@ def _layout(scenes: Sequence[Scene], opt: _Options) -> _Picture:
     return _Picture(width, height, groups)
 
 
-def _scene_group(scene: Scene, index: int, px: float, py: float, opt: _Options, palette: Palette, *, title, check) -> _Group:
+def _scene_group(scene: Scene, index: int, px: float, py: float, opt: _Options, palette: Palette, *,
+                 title: str | None, check: SceneCheck | None) -> _Group:
     g = _Group("scene", data={"index": str(index)})
     top = py + PAD
     if title is not None:
@@ -316,9 +318,11 @@ def _explain_lines(g: _Group, check, x: float, y: float, opt: _Options) -> None:
         text = to_text(v.clause).replace("\n", " & ")
         who = ", ".join(v.objects) if v.objects else "the scene"
         full = f"✗ {text}  ({who})"
-        g.items.append(_Text(x, y + 12 + k * LINE_H, _fit(full, width, 11), "clause", size=11, colour="#b00020", tooltip=full))
+        g.items.append(_Text(x, y + 12 + k * LINE_H, _fit(full, width, 11), "clause", size=11, colour="#b00020",
+                             tooltip=full))
     if len(shown) < len(vs):
-        g.items.append(_Text(x, y + 12 + len(shown) * LINE_H, f"… and {len(vs) - len(shown)} more violated clauses", "more", size=11, colour="#b00020"))
+        more = f"… and {len(vs) - len(shown)} more violated clauses"
+        g.items.append(_Text(x, y + 12 + len(shown) * LINE_H, more, "more", size=11, colour="#b00020"))
 
 
 def _legend_group(entries, width: int, top: float) -> _Group:
@@ -328,7 +332,8 @@ def _legend_group(entries, width: int, top: float) -> _Group:
         x = PAD + (k % per_row) * LEGEND_W
         y = top + PAD / 2 + (k // per_row) * LEGEND_ROW_H
         e = _Group("legend-entry", data={"class": name})
-        e.items.append(_Rect(x, y + 3, 14, 14, "swatch", fill=st.fill, hatch=st.hatch, hatch_colour=st.colour, stroke=st.colour))
+        e.items.append(_Rect(x, y + 3, 14, 14, "swatch", fill=st.fill, hatch=st.hatch, hatch_colour=st.colour,
+                             stroke=st.colour))
         e.items.append(_Text(x + 20, y + 10, _fit(name, LEGEND_W - 24), "legend-label", middle=True))
         g.items.append(e)
     return g
@@ -392,7 +397,8 @@ def _svg_item(item, out: list[str], patterns: dict[str, str]) -> None:
             pid = _pattern_id(item.hatch, item.hatch_colour)
             patterns.setdefault(pid, _pattern_svg(item.hatch, item.hatch_colour, item.fill or "#ffffff"))
             fill = f"url(#{pid})"
-        attrs = f'class="{item.css}" x="{_n(item.x)}" y="{_n(item.y)}" width="{_n(item.w)}" height="{_n(item.h)}" fill="{fill}"'
+        attrs = (f'class="{item.css}" x="{_n(item.x)}" y="{_n(item.y)}" '
+                 f'width="{_n(item.w)}" height="{_n(item.h)}" fill="{fill}"')
         if item.stroke:
             attrs += f' stroke="{item.stroke}" stroke-width="{_n(item.stroke_width)}"'
         attrs += "".join(f' data-{k}="{_x(v)}"' for k, v in item.data.items())

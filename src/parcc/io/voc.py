@@ -72,7 +72,8 @@ def _parse_xml(data: bytes | str, filename: str | None) -> _Node:
         p.Parse(data, True)
     except expat.ExpatError as e:
         raise AnnotationError(
-            f"not well-formed XML at column {e.offset + 1}: {expat.ErrorString(e.code)}", filename=filename, line=e.lineno
+            f"not well-formed XML at column {e.offset + 1}: {expat.ErrorString(e.code)}", filename=filename,
+            line=e.lineno,
         ) from None
     return root.children[0]
 

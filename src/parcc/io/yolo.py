@@ -75,10 +75,12 @@ def yolo_text_to_scene(
         try:
             k = int(fields[0])
         except ValueError:
-            raise AnnotationError(f"must be a class index, got {fields[0]!r}", filename=filename, line=n, field="class") from None
+            raise AnnotationError(f"must be a class index, got {fields[0]!r}", filename=filename, line=n,
+                                  field="class") from None
         if not 0 <= k < len(names):
             raise AnnotationError(
-                f"class index {k} is out of range: there are {len(names)} class names", filename=filename, line=n, field="class"
+                f"class index {k} is out of range: there are {len(names)} class names", filename=filename, line=n,
+                field="class",
             )
         cx = finite(fields[1], filename=filename, line=n, fld="cx")
         cy = finite(fields[2], filename=filename, line=n, fld="cy")
@@ -189,7 +191,7 @@ def export_yolo(scenes: Sequence[Scene], folder: str | Path) -> tuple[float, flo
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
     (out / "classes.txt").write_text("".join(c + "\n" for c in classes), encoding="utf-8")
-    for i, (s, stem) in enumerate(zip(scenes, _stems(scenes))):
+    for i, (s, stem) in enumerate(zip(scenes, _stems(scenes), strict=True)):
         lines = []
         sp = s.space
         for o in s.objects:

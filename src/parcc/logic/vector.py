@@ -218,7 +218,7 @@ def explain_batch(f: FormulaLike, scenes: SceneBatch | Sequence[Scene]) -> list[
             per = batch.clause_objects(c)
             bad = {cls: batch.block(cls).valid & ~v for cls, v in per.items()}
             violated = np.ones(len(batch), dtype=bool)
-            for cls, b in bad.items():
+            for b in bad.values():
                 violated &= b.any(axis=1)
             for si in np.flatnonzero(violated):
                 objs = batch.scenes[si].objects

@@ -43,7 +43,7 @@ def find_core(
     # -- variables and constraints, each conjunct under an assumption ------------
     enc = Encoding(scene, movable, grid, symmetry_groups=roles)
     assume = [enc.model.new_bool_var(f"assume[{i}]") for i in range(len(cs))]
-    for c, a in zip(cs, assume):
+    for c, a in zip(cs, assume, strict=True):
         enc.enforce(c, when=a)
     position = {a.index: i for i, a in enumerate(assume)}
 

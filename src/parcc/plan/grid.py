@@ -103,7 +103,10 @@ def check_resolution(scene: Scene, movable: Iterable[int], resolution: float) ->
     """A resolution given by the caller, checked against the movable extents."""
     if isinstance(resolution, bool) or not isinstance(resolution, (int, float, Fraction)) or not resolution > 0:
         raise UsageError(f"the resolution must be a positive number, got {resolution!r}")
-    r = Fraction(resolution) if isinstance(resolution, Fraction) else (as_fraction(float(resolution)) or Fraction(resolution))
+    if isinstance(resolution, Fraction):
+        r = resolution
+    else:
+        r = as_fraction(float(resolution)) or Fraction(resolution)
     for i in movable:
         o = scene.objects[i]
         for fld, v in (("width", o.width), ("height", o.height)):

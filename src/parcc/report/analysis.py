@@ -168,8 +168,9 @@ def mann_whitney(a: Sequence[int], b: Sequence[int], names: tuple[str, str]) -> 
 def paired_wilcoxon(x: Sequence[float], y: Sequence[float]) -> dict[str, Any]:
     from scipy import stats  # scipy only for the statistics: an optional extra, slow to import
 
-    res: dict[str, Any] = {"test": "Wilcoxon signed-rank, paired by clause (Φ_D vs Φ_S)", "n": len(x), "statistic": None, "p": None, "note": None}
-    diffs = [a - b for a, b in zip(x, y)]
+    res: dict[str, Any] = {"test": "Wilcoxon signed-rank, paired by clause (Φ_D vs Φ_S)", "n": len(x),
+                           "statistic": None, "p": None, "note": None}
+    diffs = [a - b for a, b in zip(x, y, strict=True)]
     if not diffs:
         res["note"] = "no clauses to compare"
         return res
@@ -191,7 +192,9 @@ def _median(x: Sequence[float]) -> float | None:
     return float(s[n // 2]) if n % 2 else (s[n // 2 - 1] + s[n // 2]) / 2
 
 
-def analyse(participants: list[Participant], truth: Spec | None = None, groups: tuple[str, str] = ("A", "B")) -> dict[str, Any]:
+def analyse(
+    participants: list[Participant], truth: Spec | None = None, groups: tuple[str, str] = ("A", "B")
+) -> dict[str, Any]:
     """Every statistic of the report, as plain JSON-able data."""
     done = [p for p in participants if p.complete]
     # ``complete`` means both ratings are there; the filters say so to the type checker too.
@@ -217,16 +220,18 @@ def analyse(participants: list[Participant], truth: Spec | None = None, groups: 
         clauses = list(truth.clauses)
         parsed = [(parse_spec(d), parse_spec(s)) for d, s in pairs]
         # The share of participants whose Φ_D (Φ_S) includes each true clause.
-        rows = {key: [sum(includes(pair[idx], phi) for pair in parsed) / len(parsed) for phi in clauses] if parsed else []
-                for key, idx in (("phi_d", 0), ("phi_s", 1))}
+        rows = {key: [sum(includes(pair[idx], phi) for pair in parsed) / len(parsed) for phi in clauses]
+                if parsed else [] for key, idx in (("phi_d", 0), ("phi_s", 1))}
         out["table1"] = {"clauses": [to_text(c) for c in clauses], "n": len(pairs),
                          **{key: row or [None] * len(clauses) for key, row in rows.items()}}
         if parsed:
             out["h4"] = paired_wilcoxon(rows["phi_d"], rows["phi_s"])
         else:
-            out["h4"] = {"test": "Wilcoxon signed-rank, paired by clause (Φ_D vs Φ_S)", "p": None, "note": "no participant has both Φ_D and Φ_S yet"}
+            out["h4"] = {"test": "Wilcoxon signed-rank, paired by clause (Φ_D vs Φ_S)", "p": None,
+                         "note": "no participant has both Φ_D and Φ_S yet"}
     return out
 
 
 def participants_table(participants: list[Participant]) -> list[dict[str, Any]]:
-    return [{k: v for k, v in asdict(p).items() if k != "demonstrations"} | {"demonstrations": sum(p.demonstrations.values())} for p in participants]
+    return [{k: v for k, v in asdict(p).items() if k != "demonstrations"}
+            | {"demonstrations": sum(p.demonstrations.values())} for p in participants]

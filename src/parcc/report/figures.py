@@ -23,7 +23,9 @@ def _box(ax, data: Sequence[Sequence[int]], labels: Sequence[str], title: str) -
         ax.text(0.5, 0.5, "no answers yet", ha="center", va="center", transform=ax.transAxes)
 
 
-def likert_boxplots(q_cd: Sequence[int], q_cs: Sequence[int], by_group: dict[str, Sequence[int]], out_dir: Path) -> list[Path]:
+def likert_boxplots(
+    q_cd: Sequence[int], q_cs: Sequence[int], by_group: dict[str, Sequence[int]], out_dir: Path
+) -> list[Path]:
     """Write ``likert.png``/``.svg`` (Q1 vs Q2) and ``q1_by_group.png``/``.svg``."""
     # matplotlib only when figures are written: an optional extra, slow to import.
     import matplotlib

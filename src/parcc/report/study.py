@@ -24,27 +24,38 @@ def _num(x: Any) -> str:
     return "-" if x is None else f"{x:g}" if isinstance(x, (int, float)) else str(x)
 
 
+def _row(*cells: Any) -> str:
+    """One row of a Markdown table."""
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
 def _markdown(res: dict[str, Any], truth_name: str | None, figures: list[Path]) -> str:
     L = ["# Study report", ""]
     L.append(f"{res['participants']} study participants, {res['complete']} with Likert answers "
              f"({', '.join(f'group {g}: {n}' for g, n in res['by_group'].items()) or 'none'}). "
              f"C_D was shown on the left to {res['left_is_cd']} of them.")
-    L += ["", "Q1 is the rating of C_D (planned from the inferred Φ_D) and Q2 that of C_S (planned from the participant's Φ_S), "
-          "whichever side they were shown on; 1 = strongly disagree, 5 = strongly agree.", ""]
-    L += ["| hypothesis | test | n | median | statistic | p (one-sided) | p (two-sided) | note |", "|---|---|---|---|---|---|---|---|"]
+    L += ["", "Q1 is the rating of C_D (planned from the inferred Φ_D) and Q2 that of C_S (planned from the "
+          "participant's Φ_S), whichever side they were shown on; 1 = strongly disagree, 5 = strongly agree.", ""]
+    L += [_row("hypothesis", "test", "n", "median", "statistic", "p (one-sided)", "p (two-sided)", "note"),
+          "|---|---|---|---|---|---|---|---|"]
     q1, q2, h3 = res["q1"], res["q2"], res["h3"]
-    L.append(f"| H1: Q1 > 3 | {q1['test']} | {q1['n']} | {_num(q1['median'])} | {_num(q1['statistic'])} | {_p(q1['p'])} | {_p(q1['p_two_sided'])} | {q1['note'] or ''} |")
-    L.append(f"| H2: Q2 < 3 | {q2['test']} | {q2['n']} | {_num(q2['median'])} | {_num(q2['statistic'])} | {_p(q2['p'])} | {_p(q2['p_two_sided'])} | {q2['note'] or ''} |")
-    L.append(f"| H3: Q1, A = B | {h3['test']} | {h3['n'][0]} + {h3['n'][1]} | {' / '.join(_num(m) for m in h3['median'])} | {_num(h3['statistic'])} | | {_p(h3['p'])} | {h3['note'] or ''} |")
+    for name, q in (("H1: Q1 > 3", q1), ("H2: Q2 < 3", q2)):
+        L.append(_row(name, q["test"], q["n"], _num(q["median"]), _num(q["statistic"]), _p(q["p"]),
+                      _p(q["p_two_sided"]), q["note"] or ""))
+    medians = " / ".join(_num(m) for m in h3["median"])
+    L.append(_row("H3: Q1, A = B", h3["test"], f"{h3['n'][0]} + {h3['n'][1]}", medians, _num(h3["statistic"]), "",
+                  _p(h3["p"]), h3["note"] or ""))
     if "h4" in res:
         h4 = res["h4"]
-        L.append(f"| H4: Φ_D ≠ Φ_S | {h4['test']} | {res['table1']['n']} participants | | {_num(h4.get('statistic'))} | | {_p(h4.get('p'))} | {h4.get('note') or ''} |")
-    L += ["", f"Q3 (1 = strongly C_D, 5 = strongly C_S): median {_num(res['q3']['median'])} over {res['q3']['n']} answers."]
+        L.append(_row("H4: Φ_D ≠ Φ_S", h4["test"], f"{res['table1']['n']} participants", "",
+                      _num(h4.get("statistic")), "", _p(h4.get("p")), h4.get("note") or ""))
+    L += ["", f"Q3 (1 = strongly C_D, 5 = strongly C_S): median {_num(res['q3']['median'])} "
+          f"over {res['q3']['n']} answers."]
     if "table1" in res:
         t = res["table1"]
         L += ["", f"## Inclusion of the true clauses ({truth_name})", "",
-              f"Share of the {t['n']} participants with both specifications whose Φ_D and whose Φ_S include each clause "
-              "(a clause of theirs implies it; see `parcc.report.analysis`).", ""]
+              f"Share of the {t['n']} participants with both specifications whose Φ_D and whose Φ_S include each "
+              "clause (a clause of theirs implies it; see `parcc.report.analysis`).", ""]
         L.append("| | " + " | ".join(f"φ{i + 1}" for i in range(len(t["clauses"]))) + " |")
         L.append("|---|" + "---|" * len(t["clauses"]))
         for key, name in (("phi_d", "Φ_D (demonstrations)"), ("phi_s", "Φ_S (specification)")):
@@ -83,7 +94,8 @@ def write_report(db: str | Path, out_dir: str | Path, truth: str | Path | None =
     (out / "results.json").write_text(json.dumps(res, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
     rows = participants_table(people)
     with open(out / "participants.csv", "w", newline="", encoding="utf-8") as f:
-        cols = ["id", "group", "created", "left", "q_cd", "q_cs", "q3_cs", "phi_d", "phi_s", "description", "demonstrations"]
+        cols = ["id", "group", "created", "left", "q_cd", "q_cs", "q3_cs", "phi_d", "phi_s", "description",
+                "demonstrations"]
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
         # A cell that starts like a formula would run in a spreadsheet: quote it.
