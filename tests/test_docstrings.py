@@ -8,7 +8,9 @@ import importlib
 import pytest
 
 
-@pytest.mark.parametrize("name", ["parcc.limits", "parcc.io.palette", "parcc.io.render", "parcc.io.notebook", "parcc.plan.grid"])
+@pytest.mark.parametrize(
+    "name", ["parcc.limits", "parcc.io.palette", "parcc.io.render", "parcc.io.notebook", "parcc.plan.grid"]
+)
 def test_docstring_examples(name: str) -> None:
     mod = importlib.import_module(name)
     result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)

@@ -15,6 +15,7 @@ __all__ = [
     "BudgetExceeded",
     "PlanError",
     "UsageError",
+    "MissingDependency",
 ]
 
 
@@ -24,6 +25,19 @@ class ParccError(Exception):
 
 class UsageError(ParccError):
     """A call that makes no sense, such as an option out of its range."""
+
+
+class MissingDependency(UsageError):
+    """An optional package that one part of ``parcc`` needs is not installed.
+
+    The message names the extra that installs it (``pip install 'parcc[png]'``);
+    the command line reports it as bad usage (exit 2), without a traceback.
+    """
+
+    def __init__(self, package: str, extra: str, what: str) -> None:
+        self.package = package
+        self.extra = extra
+        super().__init__(f"{what} needs {package}, which is not installed: pip install 'parcc[{extra}]'")
 
 
 class ParseError(ParccError):

@@ -43,7 +43,7 @@ from typing import Any, Sequence, Union
 
 from ..check import SceneCheck
 from ..check import check as check_scenes
-from ..errors import UsageError
+from ..errors import MissingDependency, UsageError
 from ..logic.ast import Formula, Literal
 from ..logic.parser import parse
 from ..logic.printer import to_text
@@ -453,13 +453,16 @@ _PT = 72 / _DPI  # points per pixel
 
 
 def _to_png(pic: _Picture) -> bytes:
-    # matplotlib only when a PNG is asked for: it is an optional extra, and slow to import.
-    import matplotlib
+    try:
+        # matplotlib only when a PNG is asked for: the [png] extra, and slow to import.
+        import matplotlib
 
-    # The Agg canvas is used directly: no pyplot, no global backend switch.
-    from matplotlib.backends.backend_agg import FigureCanvasAgg  # optional extra, as above
-    from matplotlib.figure import Figure  # optional extra, as above
-    from matplotlib.patches import Rectangle  # optional extra, as above
+        # The Agg canvas is used directly: no pyplot, no global backend switch.
+        from matplotlib.backends.backend_agg import FigureCanvasAgg  # the [png] extra, as above
+        from matplotlib.figure import Figure  # the [png] extra, as above
+        from matplotlib.patches import Rectangle  # the [png] extra, as above
+    except ImportError:
+        raise MissingDependency("matplotlib", "png", "drawing PNG pictures") from None
 
     with matplotlib.rc_context({"hatch.linewidth": 0.8, "font.family": "DejaVu Sans"}):
         fig = Figure(figsize=(pic.width / _DPI, pic.height / _DPI), dpi=_DPI, facecolor="#ffffff")

@@ -22,6 +22,7 @@ from typing import Sequence
 import numpy as np
 from ortools.sat.python import cp_model
 
+from ..errors import MissingDependency
 from ..scene import Scene
 from .encode import Encoding, Item
 
@@ -91,8 +92,11 @@ def add_distance(enc: Encoding, previous: Position, distance: int) -> cp_model.I
 
 
 def _displacement(a: Scene, b: Scene) -> float:
-    # scipy only to measure how far apart two plans are (a report, not the planning): slow to import.
-    from scipy.optimize import linear_sum_assignment
+    try:
+        # scipy only to measure how far apart plans are (not to plan): the [report] extra, and slow to import.
+        from scipy.optimize import linear_sum_assignment
+    except ImportError:
+        raise MissingDependency("scipy", "report", "measuring how far apart plans are") from None
 
     total, n = 0.0, 0
     for cls in a.classes:

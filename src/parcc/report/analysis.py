@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
-from ..errors import UsageError
+from ..errors import MissingDependency, UsageError
 from ..geometry import OPPOSITE
 from ..logic.ast import Clause, Literal, Spec
 from ..logic.parser import parse_spec
@@ -127,10 +127,18 @@ def _clean(p: float) -> float | None:
     return None if p is None or (isinstance(p, float) and math.isnan(p)) else float(p)
 
 
+def _scipy_stats() -> Any:
+    try:
+        # scipy only for the statistics: the [report] extra, and slow to import.
+        from scipy import stats
+    except ImportError:
+        raise MissingDependency("scipy", "report", "the study statistics") from None
+    return stats
+
+
 def wilcoxon_vs(values: Sequence[int], mu: float, alternative: str) -> dict[str, Any]:
     """One-sample signed-rank test of ``values`` against ``mu``."""
-    from scipy import stats  # scipy only for the statistics: an optional extra, slow to import
-
+    stats = _scipy_stats()
     x = [float(v) for v in values]
     res: dict[str, Any] = {"test": f"Wilcoxon signed-rank vs {mu:g}", "n": len(x), "alternative": alternative,
                            "median": _median(x), "statistic": None, "p": None, "p_two_sided": None, "note": None}
@@ -151,8 +159,7 @@ def wilcoxon_vs(values: Sequence[int], mu: float, alternative: str) -> dict[str,
 
 
 def mann_whitney(a: Sequence[int], b: Sequence[int], names: tuple[str, str]) -> dict[str, Any]:
-    from scipy import stats  # scipy only for the statistics: an optional extra, slow to import
-
+    stats = _scipy_stats()
     res: dict[str, Any] = {"test": "Mann-Whitney U (two-sided)", "groups": list(names), "n": [len(a), len(b)],
                            "median": [_median(a), _median(b)], "statistic": None, "p": None, "note": None}
     if not a or not b:
@@ -166,8 +173,7 @@ def mann_whitney(a: Sequence[int], b: Sequence[int], names: tuple[str, str]) -> 
 
 
 def paired_wilcoxon(x: Sequence[float], y: Sequence[float]) -> dict[str, Any]:
-    from scipy import stats  # scipy only for the statistics: an optional extra, slow to import
-
+    stats = _scipy_stats()
     res: dict[str, Any] = {"test": "Wilcoxon signed-rank, paired by clause (Φ_D vs Φ_S)", "n": len(x),
                            "statistic": None, "p": None, "note": None}
     diffs = [a - b for a, b in zip(x, y, strict=True)]

@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
+from ..errors import MissingDependency
+
 __all__ = ["likert_boxplots"]
 
 
@@ -27,11 +29,14 @@ def likert_boxplots(
     q_cd: Sequence[int], q_cs: Sequence[int], by_group: dict[str, Sequence[int]], out_dir: Path
 ) -> list[Path]:
     """Write ``likert.png``/``.svg`` (Q1 vs Q2) and ``q1_by_group.png``/``.svg``."""
-    # matplotlib only when figures are written: an optional extra, slow to import.
-    import matplotlib
+    try:
+        # matplotlib only when figures are written: the [report] extra, and slow to import.
+        import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # optional extra, as above
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt  # the [report] extra, as above
+    except ImportError:
+        raise MissingDependency("matplotlib", "report", "the report's figures") from None
 
     written = []
 
