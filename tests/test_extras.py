@@ -19,8 +19,9 @@ FRUIT = Path(__file__).resolve().parents[1] / "examples" / "fruit"
 
 
 def block(monkeypatch: pytest.MonkeyPatch, package: str) -> None:
-    """Make ``import package`` fail, as if it were not installed."""
-    monkeypatch.setitem(sys.modules, package, None)
+    """Make ``import package`` (and of its submodules, even ones loaded already) fail, as if it were not installed."""
+    for name in [m for m in sys.modules if m == package or m.startswith(package + ".")] or [package]:
+        monkeypatch.setitem(sys.modules, name, None)
 
 
 def test_png_needs_the_png_extra(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
@@ -38,6 +39,7 @@ def test_png_needs_the_png_extra(monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 
 
 def test_statistics_need_the_report_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    pytest.importorskip("scipy.optimize")  # loaded before it goes missing: the harder case
     block(monkeypatch, "scipy")
     with pytest.raises(MissingDependency, match=r"parcc\[report\]"):
         wilcoxon_vs([4, 5, 4, 5, 4], 3, "greater")
