@@ -47,7 +47,8 @@ def _add_render(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-legend", dest="legend", action="store_false", help="leave out the legend")
     p.add_argument("--columns", type=_positive_int, metavar="N", help="scenes per row (default: up to 4)")
     p.add_argument("--size", type=_positive_int, default=240, metavar="PX", help="pixels for the longer side of each scene (default 240)")
-    p.add_argument("--palette", metavar="FILE", help="JSON file of class colours and hatches, overriding the defaults (docs/tutorial.md)")
+    p.add_argument("--palette", metavar="FILE",
+                   help="JSON file of class colours and hatches, overriding the defaults (docs/tutorial.md)")
 
 
 def _run_render(args) -> int:
@@ -60,7 +61,8 @@ def _run_render(args) -> int:
     scenes = load_scenes(args.scenes, require_positions=False)
     formula = load_spec(args.explain) if args.explain else None
     palette = load_palette(args.palette) if args.palette else None
-    opts = dict(ids=args.ids, legend=args.legend, explain=formula, columns=args.columns, size=args.size, palette=palette)
+    opts = dict(ids=args.ids, legend=args.legend, explain=formula, columns=args.columns, size=args.size,
+                palette=palette)
     if args.output == "-":
         sys.stdout.write(scenes_svg(scenes, **opts))
         return 0
