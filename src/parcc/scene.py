@@ -28,10 +28,13 @@ import sys
 from collections import Counter
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import IO, Any, Iterable, Mapping, Sequence
+from typing import IO, Any, Callable, ClassVar, Iterable, Mapping, Sequence, cast
+
+import numpy as np
 
 from . import limits
 from .errors import SceneError
+from .geometry import Boxes
 
 __all__ = [
     "Space",
@@ -183,13 +186,14 @@ class Scene:
         """Validate one scene given as parsed JSON (SPEC.md §1)."""
         return _scene_from_json(data, index, filename, require_positions)
 
-    # -- notebook display (rendering lives in parcc.io when present) ----------
-    def _repr_svg_(self) -> str | None:  # pragma: no cover - optional extra
-        try:
-            from .io.render import scene_svg  # type: ignore[import-not-found]
-        except ImportError:
-            return None
-        return scene_svg(self)
+    #: How notebooks draw a scene (SVG text).  Set by :mod:`parcc.io.notebook`:
+    #: pictures belong to ``parcc.io``, a layer above; while it is None,
+    #: notebooks show the plain repr.
+    notebook_svg: ClassVar[Callable[[Scene], str] | None] = None
+
+    def _repr_svg_(self) -> str | None:
+        draw = Scene.notebook_svg
+        return None if draw is None else draw(self)
 
 
 def _num_out(v: float) -> float | int:
@@ -200,11 +204,12 @@ def _num_out(v: float) -> float | int:
 # Validation
 
 
-def _err(msg: str, filename, scene, obj=None, fld=None) -> SceneError:
+def _err(msg: str, filename: str | None, scene: int | None, obj: str | int | None = None,
+         fld: str | None = None) -> SceneError:
     return SceneError(msg, filename=filename, scene=scene, obj=obj, field=fld)
 
 
-def _number(value: Any, what: str, filename, scene, obj=None) -> float:
+def _number(value: Any, what: str, filename: str | None, scene: int | None, obj: str | int | None = None) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise _err(f"must be a number, got {_show(value)}", filename, scene, obj, what)
     try:
@@ -234,7 +239,8 @@ def _scene_from_json(data: Any, index: int | None, filename: str | None, require
         raise _err("missing field", filename, index, None, "space")
     space_d = data["space"]
     if not isinstance(space_d, dict):
-        raise _err(f"must be an object with xmin, ymin, xmax, ymax, got {_show(space_d)}", filename, index, None, "space")
+        raise _err(f"must be an object with xmin, ymin, xmax, ymax, got {_show(space_d)}", filename, index, None,
+                   "space")
     vals = []
     for k in _SPACE_FIELDS:
         if k not in space_d:
@@ -272,7 +278,7 @@ def _scene_from_json(data: Any, index: int | None, filename: str | None, require
     return Scene(space, tuple(objects), tol, meta)
 
 
-def _object_from_json(od: Any, i: int, scene: int | None, filename, require_positions: bool) -> Box:
+def _object_from_json(od: Any, i: int, scene: int | None, filename: str | None, require_positions: bool) -> Box:
     if not isinstance(od, dict):
         raise _err(f"an object must be a JSON object, got {_show(od)}", filename, scene, i)
     raw_id = od.get("id", f"o{i}")
@@ -292,7 +298,7 @@ def _object_from_json(od: Any, i: int, scene: int | None, filename, require_posi
     fixed = od.get("fixed", False)
     if not isinstance(fixed, bool):
         raise _err(f"must be true or false, got {_show(fixed)}", filename, scene, ref, "fixed")
-    nums = {}
+    nums: dict[str, float] = {}
     for k in ("x", "y", "width", "height"):
         if k not in od or od[k] is None:
             if k in ("x", "y") and not require_positions and not fixed:
@@ -360,7 +366,8 @@ def loads_scenes(text: str | bytes, filename: str | None = None, *, require_posi
 def read_text(path: str | Path | IO[str]) -> tuple[bytes | str, str]:
     """The contents of a path (``-`` is standard input) and the name to report."""
     if hasattr(path, "read"):
-        return path.read(), getattr(path, "name", "<stream>")  # type: ignore[union-attr]
+        stream = cast(IO[str], path)
+        return stream.read(), getattr(stream, "name", "<stream>")
     if str(path) == "-":
         return sys.stdin.buffer.read(), "<stdin>"
     p = Path(path)
@@ -413,10 +420,6 @@ class SceneReport:
 
 def validate_scene(scene: Scene, block: int = 2048) -> SceneReport:
     """Overlapping pairs (interiors meet), objects outside the space, class counts."""
-    import numpy as np
-
-    from .geometry import Boxes
-
     objs = scene.objects
     t = scene.tolerance
     b = Boxes.of(objs)
@@ -435,5 +438,5 @@ def validate_scene(scene: Scene, block: int = 2048) -> SceneReport:
         ii, jj = np.nonzero(hit)
         ii = ii + start
         keep = jj > ii
-        pairs.extend((objs[i].id, objs[j].id) for i, j in zip(ii[keep], jj[keep]))
+        pairs.extend((objs[i].id, objs[j].id) for i, j in zip(ii[keep], jj[keep], strict=True))
     return SceneReport(tuple(pairs), outside, scene.class_counts())

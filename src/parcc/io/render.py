@@ -37,10 +37,16 @@ import re
 import warnings
 from dataclasses import dataclass, field
 from html import escape
+from io import BytesIO
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Sequence, Union
 
-from ..errors import UsageError
+from ..check import SceneCheck
+from ..check import check as check_scenes
+from ..errors import MissingDependency, UsageError
+from ..logic.ast import Formula, Literal
+from ..logic.parser import parse
+from ..logic.printer import to_text
 from ..scene import Scene
 from .palette import FIXED_STYLE, Palette, Style
 
@@ -50,7 +56,6 @@ __all__ = [
     "scenes_png",
     "render",
     "picture_size",
-    "SceneList",
     "DEFAULT_SIZE",
 ]
 
@@ -125,10 +130,10 @@ class _Options:
     explain: Any = None
     titles: tuple[str, ...] | None = None
     explain_lines: int = EXPLAIN_LINES
+    palette: Palette | None = None
 
 
 def _legend_entries(scenes: Sequence[Scene], palette: Palette) -> list[tuple[str, Style]]:
-    # Sorted order puts the three classes with the paper's styles first.
     movable = sorted({o.cls for s in scenes for o in s.objects if not o.fixed})
     entries = [(c, palette.style(c)) for c in movable]
     if any(o.fixed for s in scenes for o in s.objects):
@@ -182,8 +187,6 @@ def _coerce_formula(explain):
     if explain is None or explain is False:
         return None
     if isinstance(explain, str):
-        from ..logic.parser import parse
-
         return parse(explain)
     return explain
 
@@ -199,7 +202,7 @@ def _layout(scenes: Sequence[Scene], opt: _Options) -> _Picture:
     if opt.explain_lines < 1:
         raise UsageError(f"explain_lines must be at least 1, got {opt.explain_lines}")
     formula = _coerce_formula(opt.explain)
-    palette = Palette.for_scenes(scenes)
+    palette = opt.palette or Palette()
     entries = _legend_entries(scenes, palette) if opt.legend else []
     titles = opt.titles
     width, height = picture_size(
@@ -213,9 +216,7 @@ def _layout(scenes: Sequence[Scene], opt: _Options) -> _Picture:
     )
     checks = None
     if formula is not None:
-        from ..check import check
-
-        checks = check(formula, scenes, explain=True).scenes
+        checks = check_scenes(formula, scenes, explain=True).scenes
 
     cols, panel_w, panel_h = _grid(
         len(scenes), opt.size, opt.columns, titles is not None, checks is not None, opt.explain_lines
@@ -240,7 +241,8 @@ def _layout(scenes: Sequence[Scene], opt: _Options) -> _Picture:
     return _Picture(width, height, groups)
 
 
-def _scene_group(scene: Scene, index: int, px: float, py: float, opt: _Options, palette: Palette, *, title, check) -> _Group:
+def _scene_group(scene: Scene, index: int, px: float, py: float, opt: _Options, palette: Palette, *,
+                 title: str | None, check: SceneCheck | None) -> _Group:
     g = _Group("scene", data={"index": str(index)})
     top = py + PAD
     if title is not None:
@@ -258,7 +260,7 @@ def _scene_group(scene: Scene, index: int, px: float, py: float, opt: _Options, 
     ox = px + PAD + (S - (exmax - exmin) * s) / 2
     oy = top + (S - (eymax - eymin) * s) / 2
 
-    def box(xmin, ymin, xmax, ymax):
+    def box(xmin: float, ymin: float, xmax: float, ymax: float) -> tuple[float, float, float, float]:
         # y flips here: the top edge of a box is its ymax.
         return ox + (xmin - exmin) * s, oy + (eymax - ymax) * s, (xmax - xmin) * s, (ymax - ymin) * s
 
@@ -305,8 +307,6 @@ def _scene_group(scene: Scene, index: int, px: float, py: float, opt: _Options, 
 
 
 def _explain_lines(g: _Group, check, x: float, y: float, opt: _Options) -> None:
-    from ..logic.printer import to_text
-
     width = opt.size
     if check.holds:
         g.items.append(_Text(x, y + 12, "satisfies the specification", "holds", size=11, colour="#1b5e20"))
@@ -318,9 +318,11 @@ def _explain_lines(g: _Group, check, x: float, y: float, opt: _Options) -> None:
         text = to_text(v.clause).replace("\n", " & ")
         who = ", ".join(v.objects) if v.objects else "the scene"
         full = f"✗ {text}  ({who})"
-        g.items.append(_Text(x, y + 12 + k * LINE_H, _fit(full, width, 11), "clause", size=11, colour="#b00020", tooltip=full))
+        g.items.append(_Text(x, y + 12 + k * LINE_H, _fit(full, width, 11), "clause", size=11, colour="#b00020",
+                             tooltip=full))
     if len(shown) < len(vs):
-        g.items.append(_Text(x, y + 12 + len(shown) * LINE_H, f"… and {len(vs) - len(shown)} more violated clauses", "more", size=11, colour="#b00020"))
+        more = f"… and {len(vs) - len(shown)} more violated clauses"
+        g.items.append(_Text(x, y + 12 + len(shown) * LINE_H, more, "more", size=11, colour="#b00020"))
 
 
 def _legend_group(entries, width: int, top: float) -> _Group:
@@ -330,7 +332,8 @@ def _legend_group(entries, width: int, top: float) -> _Group:
         x = PAD + (k % per_row) * LEGEND_W
         y = top + PAD / 2 + (k // per_row) * LEGEND_ROW_H
         e = _Group("legend-entry", data={"class": name})
-        e.items.append(_Rect(x, y + 3, 14, 14, "swatch", fill=st.fill, hatch=st.hatch, hatch_colour=st.colour, stroke=st.colour))
+        e.items.append(_Rect(x, y + 3, 14, 14, "swatch", fill=st.fill, hatch=st.hatch, hatch_colour=st.colour,
+                             stroke=st.colour))
         e.items.append(_Text(x + 20, y + 10, _fit(name, LEGEND_W - 24), "legend-label", middle=True))
         g.items.append(e)
     return g
@@ -394,7 +397,8 @@ def _svg_item(item, out: list[str], patterns: dict[str, str]) -> None:
             pid = _pattern_id(item.hatch, item.hatch_colour)
             patterns.setdefault(pid, _pattern_svg(item.hatch, item.hatch_colour, item.fill or "#ffffff"))
             fill = f"url(#{pid})"
-        attrs = f'class="{item.css}" x="{_n(item.x)}" y="{_n(item.y)}" width="{_n(item.w)}" height="{_n(item.h)}" fill="{fill}"'
+        attrs = (f'class="{item.css}" x="{_n(item.x)}" y="{_n(item.y)}" '
+                 f'width="{_n(item.w)}" height="{_n(item.h)}" fill="{fill}"')
         if item.stroke:
             attrs += f' stroke="{item.stroke}" stroke-width="{_n(item.stroke_width)}"'
         attrs += "".join(f' data-{k}="{_x(v)}"' for k, v in item.data.items())
@@ -449,13 +453,16 @@ _PT = 72 / _DPI  # points per pixel
 
 
 def _to_png(pic: _Picture) -> bytes:
-    import io
+    try:
+        # matplotlib only when a PNG is asked for: the [png] extra, and slow to import.
+        import matplotlib
 
-    import matplotlib
-    # The Agg canvas is used directly: no pyplot, no global backend switch.
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from matplotlib.patches import Rectangle
+        # The Agg canvas is used directly: no pyplot, no global backend switch.
+        from matplotlib.backends.backend_agg import FigureCanvasAgg  # the [png] extra, as above
+        from matplotlib.figure import Figure  # the [png] extra, as above
+        from matplotlib.patches import Rectangle  # the [png] extra, as above
+    except ImportError:
+        raise MissingDependency("matplotlib", "png", "drawing PNG pictures") from None
 
     with matplotlib.rc_context({"hatch.linewidth": 0.8, "font.family": "DejaVu Sans"}):
         fig = Figure(figsize=(pic.width / _DPI, pic.height / _DPI), dpi=_DPI, facecolor="#ffffff")
@@ -498,7 +505,7 @@ def _to_png(pic: _Picture) -> bytes:
 
         for g in pic.groups:
             draw(g)
-        buf = io.BytesIO()
+        buf = BytesIO()
         with warnings.catch_warnings():
             # Names in scripts the bundled font lacks are drawn as boxes; no need to warn on stderr.
             warnings.filterwarnings("ignore", message="Glyph .* missing from font")
@@ -510,59 +517,65 @@ def _to_png(pic: _Picture) -> bytes:
 # Public functions
 
 
-def _options(scenes, *, ids, legend, explain, columns, size, titles, explain_lines) -> _Options:
+#: What ``explain`` takes: a formula, its text, or None (no explanations).
+Explain = Union[Formula, Literal, str, None]
+
+
+def _options(scenes: Sequence[Scene], *, ids: bool, legend: bool, explain: Explain, columns: int | None, size: int,
+             titles: Sequence[str] | None, explain_lines: int, palette: Palette | None) -> _Options:
     if titles is not None:
         titles = tuple(titles)
         if len(titles) != len(scenes):
             raise UsageError(f"{len(titles)} titles for {len(scenes)} scenes")
     return _Options(size=size, columns=columns, ids=ids, legend=legend, explain=explain, titles=titles,
-                    explain_lines=explain_lines)
+                    explain_lines=explain_lines, palette=palette)
 
 
-def _scene_list(scenes) -> list[Scene]:
+def _scene_list(scenes: Sequence[Scene] | Scene) -> list[Scene]:
     if isinstance(scenes, Scene):
         return [scenes]
     return list(scenes)
 
 
-def scene_svg(scene: Scene, *, ids: bool = False, legend: bool = True, explain=None, title: str | None = None,
-              size: int = DEFAULT_SIZE) -> str:
+def scene_svg(scene: Scene, *, ids: bool = False, legend: bool = True, explain: Explain = None,
+              title: str | None = None, size: int = DEFAULT_SIZE, palette: Palette | None = None) -> str:
     """One scene as SVG text; no title row unless ``title`` is given.
 
     ``explain`` is a formula (or its text): objects that break a clause are
-    outlined and the violated clauses are listed under the scene.
+    outlined and the violated clauses are listed under the scene.  ``palette``
+    overrides the class styles of :mod:`parcc.io.palette`.
     """
     opt = _options([scene], ids=ids, legend=legend, explain=explain, columns=1, size=size,
-                   titles=None if title is None else [title], explain_lines=EXPLAIN_LINES)
+                   titles=None if title is None else [title], explain_lines=EXPLAIN_LINES, palette=palette)
     return _to_svg(_layout([scene], opt))
 
 
-def _default_titles(scenes, titles):
+def _default_titles(scenes: Sequence[Scene], titles: Sequence[str] | None) -> Sequence[str]:
     return [f"scene {i}" for i in range(len(scenes))] if titles is None else titles
 
 
-def scenes_svg(scenes: Sequence[Scene], *, ids: bool = False, legend: bool = True, explain=None,
+def scenes_svg(scenes: Sequence[Scene] | Scene, *, ids: bool = False, legend: bool = True, explain: Explain = None,
                columns: int | None = None, size: int = DEFAULT_SIZE, titles: Sequence[str] | None = None,
-               explain_lines: int = EXPLAIN_LINES) -> str:
+               explain_lines: int = EXPLAIN_LINES, palette: Palette | None = None) -> str:
     """Several scenes as one SVG grid, titled ``scene 0``, ``scene 1``, … unless ``titles`` are given."""
     scenes = _scene_list(scenes)
     opt = _options(scenes, ids=ids, legend=legend, explain=explain, columns=columns, size=size,
-                   titles=_default_titles(scenes, titles), explain_lines=explain_lines)
+                   titles=_default_titles(scenes, titles), explain_lines=explain_lines, palette=palette)
     return _to_svg(_layout(scenes, opt))
 
 
-def scenes_png(scenes: Sequence[Scene], *, ids: bool = False, legend: bool = True, explain=None,
+def scenes_png(scenes: Sequence[Scene] | Scene, *, ids: bool = False, legend: bool = True, explain: Explain = None,
                columns: int | None = None, size: int = DEFAULT_SIZE, titles: Sequence[str] | None = None,
-               explain_lines: int = EXPLAIN_LINES) -> bytes:
+               explain_lines: int = EXPLAIN_LINES, palette: Palette | None = None) -> bytes:
     """The same picture as :func:`scenes_svg`, as PNG bytes of :func:`picture_size` pixels."""
     scenes = _scene_list(scenes)
     opt = _options(scenes, ids=ids, legend=legend, explain=explain, columns=columns, size=size,
-                   titles=_default_titles(scenes, titles), explain_lines=explain_lines)
+                   titles=_default_titles(scenes, titles), explain_lines=explain_lines, palette=palette)
     return _to_png(_layout(scenes, opt))
 
 
-def render(scenes: Sequence[Scene] | Scene, path: str | Path, **options) -> None:
-    """Write ``scenes`` to ``path``: SVG or PNG, chosen by the file's suffix."""
+def render(scenes: Sequence[Scene] | Scene, path: str | Path, **options: Any) -> None:
+    """Write ``scenes`` to ``path``: SVG or PNG, chosen by the file's suffix (``options``: as :func:`scenes_svg`)."""
     suffix = Path(path).suffix.lower()
     if suffix == ".svg":
         Path(path).write_text(scenes_svg(scenes, **options), encoding="utf-8")
@@ -570,19 +583,3 @@ def render(scenes: Sequence[Scene] | Scene, path: str | Path, **options) -> None
         Path(path).write_bytes(scenes_png(scenes, **options))
     else:
         raise UsageError(f"cannot tell the picture format of {str(path)!r}: use a name ending in .svg or .png")
-
-
-class SceneList(list):
-    """A list of scenes that notebooks show as a grid of pictures."""
-
-    def _repr_svg_(self) -> str | None:
-        if not self or not all(isinstance(s, Scene) for s in self):
-            return None
-        return scenes_svg(self)
-
-    def _repr_html_(self) -> str | None:
-        svg = self._repr_svg_()
-        if svg is None:
-            return None
-        n = len(self)
-        return f'<figure class="parcc-scenes">{svg}<figcaption>{n} scene{"s" if n != 1 else ""}</figcaption></figure>'

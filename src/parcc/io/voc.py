@@ -43,6 +43,11 @@ class _Node:
     def all(self, tag: str) -> list["_Node"]:
         return [c for c in self.children if c.tag == tag]
 
+    def line_of(self, tag: str) -> int:
+        """The line of child ``tag``, or this node's own line without one."""
+        child = self.find(tag)
+        return self.line if child is None else child.line
+
 
 def _parse_xml(data: bytes | str, filename: str | None) -> _Node:
     root = _Node("", 0)
@@ -67,13 +72,15 @@ def _parse_xml(data: bytes | str, filename: str | None) -> _Node:
         p.Parse(data, True)
     except expat.ExpatError as e:
         raise AnnotationError(
-            f"not well-formed XML at column {e.offset + 1}: {expat.ErrorString(e.code)}", filename=filename, line=e.lineno
+            f"not well-formed XML at column {e.offset + 1}: {expat.ErrorString(e.code)}", filename=filename,
+            line=e.lineno,
         ) from None
     return root.children[0]
 
 
 def voc_text_to_scene(
-    data: bytes | str, opts: ImportOptions | None = None, *, filename: str | None = None, image_size=None
+    data: bytes | str, opts: ImportOptions | None = None, *, filename: str | None = None,
+    image_size: tuple[float, float] | None = None,
 ) -> Scene:
     """One scene from the text of a VOC XML file."""
     fn = filename
@@ -108,10 +115,10 @@ def voc_text_to_scene(
         x0, y0, x1, y1 = (number(bb, t, f"bndbox.{t}", rec) for t in ("xmin", "ymin", "xmax", "ymax"))
         if x1 <= x0:
             raise AnnotationError(f"xmax ({x1:g}) must be greater than xmin ({x0:g})", filename=fn,
-                                  line=bb.find("xmax").line, record=rec, field="bndbox.xmax")
+                                  line=bb.line_of("xmax"), record=rec, field="bndbox.xmax")
         if y1 <= y0:
             raise AnnotationError(f"ymax ({y1:g}) must be greater than ymin ({y0:g})", filename=fn,
-                                  line=bb.find("ymax").line, record=rec, field="bndbox.ymax")
+                                  line=bb.line_of("ymax"), record=rec, field="bndbox.ymax")
         # Image y runs down: the centre's height above the bottom edge is H - (ymin + ymax)/2.
         objects.append(RawObject(name.text.strip(), (x0 + x1) / 2, H - (y0 + y1) / 2, x1 - x0, y1 - y0,
                                  None, False, None, (fn, ob.line, rec)))
@@ -122,7 +129,8 @@ def voc_text_to_scene(
     return build_scene(Space(0.0, 0.0, W, H), objects, opts or ImportOptions(), meta=meta, filename=fn)
 
 
-def load_voc(path: str | Path, opts: ImportOptions | None = None, *, image_size=None) -> list[Scene]:
+def load_voc(path: str | Path, opts: ImportOptions | None = None, *,
+             image_size: tuple[float, float] | None = None) -> list[Scene]:
     """Scenes from a VOC XML file, or from every ``*.xml`` in a folder (sorted by name)."""
     p = Path(path)
     if p.is_dir():

@@ -31,7 +31,8 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Iterable, Union
+from functools import singledispatch
+from typing import Callable, ClassVar, Iterable, Iterator, Sequence, Union
 
 from ..errors import UsageError
 from ..geometry import DIRECTIONS, KINDS
@@ -44,12 +45,13 @@ __all__ = [
     "Or",
     "Not",
     "Formula",
+    "FormulaLike",
     "clause",
     "spec",
     "conj",
     "disj",
     "neg",
-    "literal",
+    "to_text",
     "CLASS_RE",
 ]
 
@@ -99,7 +101,7 @@ class Literal:
         """``"DR_N"`` and so on."""
         return f"{self.kind}_{self.direction}"
 
-    def sort_key(self) -> tuple:
+    def sort_key(self) -> tuple[str, str, str, int, bool]:
         """The canonical order of literals within a clause.
 
         Related class, then kind (DR before EC), then target class, then
@@ -110,13 +112,6 @@ class Literal:
 
     def __str__(self) -> str:
         return f"{'!' if self.negated else ''}{self.kind}_{self.direction}({self.related}, {self.target})"
-
-
-def literal(text: str) -> Literal:
-    """One literal from its text, e.g. ``literal("!EC_N(A, B)")``."""
-    from .parser import parse_literal
-
-    return parse_literal(text)
 
 
 @dataclass(frozen=True, slots=True)
@@ -160,7 +155,7 @@ class Clause:
     def __len__(self) -> int:
         return len(self.literals)
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Literal]:
         return iter(self.literals)
 
     def issubset(self, other: "Clause") -> bool:
@@ -168,8 +163,6 @@ class Clause:
         return set(self.literals) <= set(other.literals)
 
     def __str__(self) -> str:
-        from .printer import to_text
-
         return to_text(self)
 
 
@@ -192,7 +185,7 @@ class Spec:
     def __len__(self) -> int:
         return len(self.clauses)
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Clause]:
         return iter(self.clauses)
 
     @property
@@ -200,20 +193,16 @@ class Spec:
         return frozenset(c for cl in self.clauses for c in cl.classes)
 
     def __str__(self) -> str:
-        from .printer import to_text
-
         return to_text(self)
 
-    def _repr_html_(self) -> str:  # pragma: no cover - notebook display
-        import html
+    #: How notebooks show a specification (a table of clauses and their English).
+    #: Set by :mod:`parcc.io.notebook`: display belongs to ``parcc.io``, a layer
+    #: above; while it is None, notebooks show the plain repr.
+    notebook_html: ClassVar[Callable[[Spec], str] | None] = None
 
-        from .nl import describe
-
-        rows = "".join(
-            f"<tr><td><code>{html.escape(str(c))}</code></td><td>{html.escape(describe(c))}</td></tr>"
-            for c in self.clauses
-        )
-        return f"<table><tr><th>clause</th><th>meaning</th></tr>{rows}</table>"
+    def _repr_html_(self) -> str | None:
+        show = Spec.notebook_html
+        return None if show is None else show(self)
 
 
 @dataclass(frozen=True, slots=True)
@@ -223,8 +212,6 @@ class And:
     args: tuple["Formula", ...]
 
     def __str__(self) -> str:
-        from .printer import to_text
-
         return to_text(self)
 
 
@@ -235,8 +222,6 @@ class Or:
     args: tuple["Formula", ...]
 
     def __str__(self) -> str:
-        from .printer import to_text
-
         return to_text(self)
 
 
@@ -252,12 +237,12 @@ class Not:
             raise UsageError("negate a single literal with neg() or ~literal, not Not()")
 
     def __str__(self) -> str:
-        from .printer import to_text
-
         return to_text(self)
 
 
 Formula = Union[Clause, Spec, And, Or, Not]
+#: What the functions that take a formula accept: a formula, or a literal (a one-literal clause).
+FormulaLike = Union[Formula, Literal]
 
 
 # ------------------------------------------------------------------------------
@@ -291,7 +276,7 @@ def spec(*clauses: Clause | Literal | Iterable[Clause]) -> Spec:
     return Spec(tuple(flat))
 
 
-def _coerce(f) -> Formula:
+def _coerce(f: object) -> Formula:
     if isinstance(f, Literal):
         return clause(f)
     if isinstance(f, (Clause, Spec, And, Or, Not)):
@@ -299,7 +284,7 @@ def _coerce(f) -> Formula:
     raise UsageError(f"not a PARCC formula: {f!r}")
 
 
-def conj(*args) -> Formula:
+def conj(*args: FormulaLike) -> Formula:
     """Conjunction.  All clauses: a :class:`Spec`; otherwise an :class:`And`."""
     items: list[Formula] = []
     for a in map(_coerce, args):
@@ -317,7 +302,7 @@ def conj(*args) -> Formula:
     return And(tuple(items))
 
 
-def disj(*args) -> Formula:
+def disj(*args: FormulaLike) -> Formula:
     """Disjunction.  Every literal joins one clause, so the per-object reading
     spans all literals of a related class in the disjunction."""
     lits: list[Literal] = []
@@ -349,7 +334,7 @@ def disj(*args) -> Formula:
     return Or(tuple(others))
 
 
-def neg(f) -> Formula:
+def neg(f: FormulaLike) -> Formula:
     """Negation.  Of a single literal: the paper's negation (a negated literal)."""
     f = _coerce(f)
     if isinstance(f, Clause) and len(f.literals) == 1:
@@ -361,3 +346,64 @@ def neg(f) -> Formula:
     if isinstance(f, Not):
         return f.arg
     return Not(f)
+
+
+# ------------------------------------------------------------------------------
+# The canonical text (parcc.logic.printer's to_text).  It lives with the nodes
+# because their ``str()`` is that text: the nodes and their printer are one
+# module, and no import goes round in a circle.
+
+
+@singledispatch
+def _text(f: object, level: int) -> str:
+    """``level``: 0 top (a line), 1 inside '|', 2 inside '&', 3 inside '!'."""
+    raise TypeError(f"not a PARCC formula: {f!r}")
+
+
+@_text.register
+def _(f: Literal, level: int) -> str:
+    return str(f)
+
+
+@_text.register
+def _(f: Clause, level: int) -> str:
+    body = " | ".join(str(l) for l in f.literals)
+    if len(f.literals) > 1 and level >= 2:
+        return f"({body})"
+    return body
+
+
+def _conjunction(items: Sequence[Formula], level: int) -> str:
+    if level == 0:
+        return "\n".join(_text(i, 0) for i in items)
+    body = " & ".join(_text(i, 2) for i in items)
+    return f"({body})" if len(items) > 1 else body
+
+
+@_text.register
+def _(f: Spec, level: int) -> str:
+    return _conjunction(f.clauses, level)
+
+
+@_text.register
+def _(f: And, level: int) -> str:
+    return _conjunction(f.args, level)
+
+
+@_text.register
+def _(f: Or, level: int) -> str:
+    body = " | ".join(_text(a, 1) for a in f.args)
+    return f"({body})" if level >= 2 else body
+
+
+@_text.register
+def _(f: Not, level: int) -> str:
+    inner = _text(f.arg, 3)
+    if not inner.startswith("("):
+        inner = f"({inner})"
+    return "!" + inner
+
+
+def to_text(f: FormulaLike) -> str:
+    """The canonical text of a literal, clause, specification or formula."""
+    return _text(f, 0)

@@ -18,12 +18,17 @@ from __future__ import annotations
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import IO
+from typing import IO, Any, Iterable, Iterator
+
+from lark import Lark, Token, Transformer
+from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 
 from ..errors import ParseError, UsageError
+from ..limits import check_spec_text
+from ..scene import read_text
 from .ast import Clause, Formula, Literal, Spec, conj, disj, neg
 
-__all__ = ["parse", "parse_spec", "parse_clause", "parse_literal", "load_spec"]
+__all__ = ["parse", "parse_spec", "parse_clause", "parse_literal", "literal", "load_spec"]
 
 _DESCRIBE = {
     "RELDIR": "a relation such as DR_N or EC_S",
@@ -49,10 +54,10 @@ class _LineJoiner:
 
     always_accept = ("_NL",)
 
-    def process(self, stream):
+    def process(self, stream: Iterator[Token]) -> Iterator[Token]:
         depth = 0
-        prev = None
-        pending = None
+        prev: str | None = None
+        pending: Token | None = None
         for tok in stream:
             if tok.type == "_NL":
                 if depth > 0 or prev in (None, "_OR", "_AND", "_NOT", "LPAR", "COMMA", "RELDIR", "CLASS"):
@@ -75,43 +80,42 @@ class _LineJoiner:
 
 
 @lru_cache(maxsize=1)
-def _parser():
-    from lark import Lark
-
+def _parser() -> Lark:
     grammar = resources.files("parcc.logic").joinpath("grammar.lark").read_text(encoding="utf-8")
     return Lark(grammar, parser="lalr", lexer="basic", postlex=_LineJoiner(), maybe_placeholders=False)
 
 
-@lru_cache(maxsize=1)
-def _transformer():
-    from lark import Transformer
+class _ToAst(Transformer[Token, Formula]):
+    """Parse tree -> AST nodes, through the smart constructors."""
 
-    class ToAst(Transformer):
-        def literal(self, c):
-            rel = str(c[0])
-            return Clause((Literal(rel[:2], rel[3], str(c[2]), str(c[4])),))
+    def literal(self, c: list[Token]) -> Clause:
+        rel = str(c[0])
+        return Clause((Literal(rel[:2], rel[3], str(c[2]), str(c[4])),))
 
-        def negation(self, c):
-            return neg(c[0])
+    def negation(self, c: list[Formula]) -> Formula:
+        return neg(c[0])
 
-        def group(self, c):
-            return c[1]
+    def group(self, c: list[Any]) -> Formula:
+        inner: Formula = c[1]  # '(' formula ')'
+        return inner
 
-        def or_expr(self, c):
-            return disj(*c)
+    def or_expr(self, c: list[Formula]) -> Formula:
+        return disj(*c)
 
-        def and_expr(self, c):
-            return conj(*c)
+    def and_expr(self, c: list[Formula]) -> Formula:
+        return conj(*c)
 
-        def start(self, c):
-            return conj(*c) if c else Spec(())
-
-    return ToAst()
+    def start(self, c: list[Formula]) -> Formula:
+        return conj(*c) if c else Spec(())
 
 
-def _expected_text(names) -> str:
-    names = [n for n in _ORDER if n in set(names)] + sorted(set(names) - set(_ORDER))
-    words = [_DESCRIBE.get(n, repr(n)) for n in names]
+_TRANSFORMER = _ToAst()
+
+
+def _expected_text(names: Iterable[str]) -> str:
+    given = set(names)
+    ordered = [n for n in _ORDER if n in given] + sorted(given - set(_ORDER))
+    words = [_DESCRIBE.get(n, repr(n)) for n in ordered]
     if len(words) <= 1:
         return "".join(words) or "something else"
     return ", ".join(words[:-1]) + " or " + words[-1]
@@ -119,12 +123,10 @@ def _expected_text(names) -> str:
 
 def _accepts(prefix: str) -> set[str]:
     """What the grammar accepts after ``prefix`` (which parses without error)."""
-    from lark.exceptions import UnexpectedInput
-
     try:
         ip = _parser().parse_interactive(prefix)
         ip.exhaust_lexer()
-        return set(ip.accepts())
+        return set(ip.accepts())  # type: ignore[no-untyped-call]  # lark leaves accepts() unannotated
     except UnexpectedInput:
         return set()
 
@@ -163,9 +165,7 @@ def _strip_tail(text: str) -> str:
     return "\n".join(lines)
 
 
-def _error(text: str, e, filename: str | None) -> ParseError:
-    from lark.exceptions import UnexpectedCharacters, UnexpectedToken
-
+def _error(text: str, e: UnexpectedInput, filename: str | None) -> ParseError:
     if isinstance(e, UnexpectedToken) and e.token.type != "$END":
         line, col, pos = e.line, e.column, e.token.start_pos
         expected = set(e.expected) - {"_NL"} if e.token.type == "_NL" else set(e.expected)
@@ -175,7 +175,8 @@ def _error(text: str, e, filename: str | None) -> ParseError:
         else:
             got = _word_at(text, pos)
     elif isinstance(e, UnexpectedCharacters):
-        line, col, pos = e.line, e.column, e.pos_in_stream
+        line, col = e.line, e.column
+        pos = len(text) if e.pos_in_stream is None else e.pos_in_stream
         expected = _accepts(text[:pos])
         got = _word_at(text, pos)
     else:  # UnexpectedEOF, or UnexpectedToken at $END
@@ -216,16 +217,12 @@ def parse(text: str, filename: str | None = None) -> Formula:
     Lines (and ``&``) are joined by conjunction.  Text whose every line is a
     clause gives a :class:`Spec`; other text gives a general formula.
     """
-    from lark.exceptions import UnexpectedInput
-
     if not isinstance(text, str):
         raise UsageError(f"parse() takes text, got {type(text).__name__}")
-    from ..limits import check_spec_text
-
     check_spec_text(text, filename)
     try:
         tree = _parser().parse(text)
-        return _transformer().transform(tree)
+        return _TRANSFORMER.transform(tree)
     except UnexpectedInput as e:
         raise _error(text, e, filename) from None
     except RecursionError:  # only when PARCC_MAX_FORMULA_DEPTH was raised too far
@@ -264,10 +261,13 @@ def parse_literal(text: str) -> Literal:
     return c.literals[0]
 
 
+def literal(text: str) -> Literal:
+    """One literal from its text, e.g. ``literal("!EC_N(A, B)")`` (the same as :func:`parse_literal`)."""
+    return parse_literal(text)
+
+
 def load_spec(path: str | Path | IO[str], *, cnf: bool = False) -> Formula:
     """Read and parse a specification file (``-`` is standard input)."""
-    from ..scene import read_text
-
     try:
         raw, name = read_text(path)
     except Exception as e:  # SceneError from read_text names the file already

@@ -18,6 +18,7 @@ from typing import Mapping, Sequence
 
 from ortools.sat.python import cp_model
 
+from ..logic.ast import Formula
 from ..scene import Scene
 from .encode import Encoding, conjuncts
 from .grid import Grid
@@ -29,7 +30,7 @@ SHRINK_TIME = 1.0
 
 
 def find_core(
-    formula,
+    formula: Formula,
     scene: Scene,
     movable: Sequence[int],
     grid: Grid,
@@ -42,7 +43,7 @@ def find_core(
     # -- variables and constraints, each conjunct under an assumption ------------
     enc = Encoding(scene, movable, grid, symmetry_groups=roles)
     assume = [enc.model.new_bool_var(f"assume[{i}]") for i in range(len(cs))]
-    for c, a in zip(cs, assume):
+    for c, a in zip(cs, assume, strict=True):
         enc.enforce(c, when=a)
     position = {a.index: i for i, a in enumerate(assume)}
 

@@ -76,7 +76,7 @@ def derive_resolution(scene: Scene, movable: Iterable[int]) -> Fraction:
                     "give a resolution (--resolution) that divides it"
                 )
             extents.append(f)
-    edges: list[Fraction] = []
+    edges: list[Fraction | None] = []
     sp = scene.space
     for v in (sp.xmin, sp.ymin, sp.xmax, sp.ymax):
         edges.append(as_fraction(v))
@@ -103,12 +103,15 @@ def check_resolution(scene: Scene, movable: Iterable[int], resolution: float) ->
     """A resolution given by the caller, checked against the movable extents."""
     if isinstance(resolution, bool) or not isinstance(resolution, (int, float, Fraction)) or not resolution > 0:
         raise UsageError(f"the resolution must be a positive number, got {resolution!r}")
-    r = Fraction(resolution) if isinstance(resolution, Fraction) else (as_fraction(float(resolution)) or Fraction(resolution))
+    if isinstance(resolution, Fraction):
+        r = resolution
+    else:
+        r = as_fraction(float(resolution)) or Fraction(resolution)
     for i in movable:
         o = scene.objects[i]
         for fld, v in (("width", o.width), ("height", o.height)):
             q = Fraction(v) / r
-            if abs(q - round(q)) > Fraction(1, 10**9) * max(1, abs(q)):
+            if abs(q - round(q)) > Fraction(1, 10**9) * max(Fraction(1), abs(q)):
                 raise PlanError(
                     f"object {o.id!r}, field {fld!r}: the resolution {float(r):g} does not divide {v:g}"
                 )
@@ -122,7 +125,7 @@ class Grid:
 
     __slots__ = ("r",)
 
-    def __init__(self, r: Fraction):
+    def __init__(self, r: Fraction) -> None:
         self.r = r
 
     def units(self, v: float | Fraction) -> Fraction:

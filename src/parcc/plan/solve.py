@@ -31,11 +31,13 @@ from typing import Any, Mapping, Sequence
 from ortools.sat.python import cp_model
 
 from ..errors import PlanError, UsageError
-from ..logic.ast import _coerce
+from ..logic.ast import Formula, FormulaLike, _coerce
+from ..logic.parser import parse
 from ..logic.printer import to_text
 from ..logic.semantics import holds, literal_holds, violations
 from ..scene import Scene, validate_scene
-from .diversity import add_distance, random_objective, scatter_objective
+from .core import find_core
+from .diversity import add_distance, position, random_objective, scatter_objective
 from .encode import Encoding, Lit
 from .grid import Grid, check_resolution, derive_resolution
 from .inventory import inventory_from_dict
@@ -108,7 +110,7 @@ class PlanResult:
 
 
 def plan(
-    spec,
+    spec: FormulaLike | str,
     inventory: Scene | Mapping,
     *,
     count: int = 1,
@@ -118,7 +120,7 @@ def plan(
     resolution: float | None = None,
     workers: int = 1,
     style: str = "extreme",
-    effort: float = None,
+    effort: float | None = None,
 ) -> PlanResult:
     """Arrange the movable objects of ``inventory`` so that ``spec`` holds.
 
@@ -146,8 +148,6 @@ def plan(
 
 def _formula(spec):
     if isinstance(spec, str):
-        from ..logic.parser import parse
-
         return parse(spec)
     return _coerce(spec)
 
@@ -167,7 +167,7 @@ def _check_args(count, time_limit, workers) -> None:
 
 
 def solve_placement(
-    formula,
+    formula: Formula,
     scene: Scene,
     movable: Sequence[int],
     *,
@@ -194,7 +194,7 @@ def solve_placement(
     grid = Grid(r)
     # -- variables and the geometric constraints (inside, no overlap): the Encoding
     enc = Encoding(scene, movable, grid, symmetry_groups=roles)
-    base = dict(resolution=float(r))
+    base: dict[str, Any] = {"resolution": float(r)}
     if enc.unfit:
         o = enc.unfit[0]
         return PlanResult("infeasible", message=(
@@ -284,8 +284,6 @@ def solve_placement(
         if soft:
             return PlanResult("infeasible", message="the objects do not fit in the space without overlapping",
                               elapsed=elapsed, **base)
-        from .core import find_core
-
         core, minimal = find_core(formula, scene, movable, grid, deadline, seed, roles)
         elapsed = time.monotonic() - start
         if not core:
@@ -348,7 +346,7 @@ def _decode(enc: Encoding, solver) -> tuple[Scene, dict[str, tuple[int, int]]]:
     corners = {}
     objects = list(enc.scene.objects)
     for it in enc.movable:
-        gx, gy = solver.value(it.var[0]), solver.value(it.var[1])
+        gx, gy = (solver.value(v) for v in position(it))
         corners[it.box.id] = (gx, gy)
         o = it.box
         objects[it.index] = o.moved(float(r * gx + Fraction(o.width) / 2), float(r * gy + Fraction(o.height) / 2))

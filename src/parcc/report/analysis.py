@@ -26,7 +26,12 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
-from ..errors import UsageError
+from ..errors import MissingDependency, UsageError
+from ..geometry import OPPOSITE
+from ..logic.ast import Clause, Literal, Spec
+from ..logic.parser import parse_spec
+from ..logic.printer import to_text
+from ..studio.db import Database
 
 __all__ = ["Participant", "load_participants", "analyse", "includes", "clause_implies"]
 
@@ -54,8 +59,6 @@ class Participant:
 
 def load_participants(db_path: str | Path) -> list[Participant]:
     """The study sessions of a studio database, opened read-only."""
-    from ..studio.db import Database
-
     path = Path(db_path)
     if not path.is_file():
         raise UsageError(f"{db_path}: no such database file")
@@ -96,14 +99,11 @@ def load_participants(db_path: str | Path) -> list[Participant]:
 # Inclusion of true clauses
 
 
-def _converse(lit):
-    from ..geometry import OPPOSITE
-    from ..logic.ast import Literal
-
+def _converse(lit: Literal) -> Literal:
     return Literal(lit.kind, OPPOSITE[lit.direction], lit.target, lit.related, lit.negated)
 
 
-def clause_implies(c, phi) -> bool:
+def clause_implies(c: Clause, phi: Clause) -> bool:
     """Clause ``c`` implies clause ``phi`` (syntactically; see the module doc)."""
     lits = set(phi.literals)
     if set(c.literals) <= lits:
@@ -115,7 +115,7 @@ def clause_implies(c, phi) -> bool:
     return False
 
 
-def includes(spec, phi) -> bool:
+def includes(spec: Spec, phi: Clause) -> bool:
     return any(clause_implies(c, phi) for c in spec.clauses)
 
 
@@ -127,10 +127,18 @@ def _clean(p: float) -> float | None:
     return None if p is None or (isinstance(p, float) and math.isnan(p)) else float(p)
 
 
+def _scipy_stats() -> Any:
+    try:
+        # scipy only for the statistics: the [report] extra, and slow to import.
+        from scipy import stats
+    except ImportError:
+        raise MissingDependency("scipy", "report", "the study statistics") from None
+    return stats
+
+
 def wilcoxon_vs(values: Sequence[int], mu: float, alternative: str) -> dict[str, Any]:
     """One-sample signed-rank test of ``values`` against ``mu``."""
-    from scipy import stats
-
+    stats = _scipy_stats()
     x = [float(v) for v in values]
     res: dict[str, Any] = {"test": f"Wilcoxon signed-rank vs {mu:g}", "n": len(x), "alternative": alternative,
                            "median": _median(x), "statistic": None, "p": None, "p_two_sided": None, "note": None}
@@ -151,8 +159,7 @@ def wilcoxon_vs(values: Sequence[int], mu: float, alternative: str) -> dict[str,
 
 
 def mann_whitney(a: Sequence[int], b: Sequence[int], names: tuple[str, str]) -> dict[str, Any]:
-    from scipy import stats
-
+    stats = _scipy_stats()
     res: dict[str, Any] = {"test": "Mann-Whitney U (two-sided)", "groups": list(names), "n": [len(a), len(b)],
                            "median": [_median(a), _median(b)], "statistic": None, "p": None, "note": None}
     if not a or not b:
@@ -166,10 +173,10 @@ def mann_whitney(a: Sequence[int], b: Sequence[int], names: tuple[str, str]) -> 
 
 
 def paired_wilcoxon(x: Sequence[float], y: Sequence[float]) -> dict[str, Any]:
-    from scipy import stats
-
-    res: dict[str, Any] = {"test": "Wilcoxon signed-rank, paired by clause (Φ_D vs Φ_S)", "n": len(x), "statistic": None, "p": None, "note": None}
-    diffs = [a - b for a, b in zip(x, y)]
+    stats = _scipy_stats()
+    res: dict[str, Any] = {"test": "Wilcoxon signed-rank, paired by clause (Φ_D vs Φ_S)", "n": len(x),
+                           "statistic": None, "p": None, "note": None}
+    diffs = [a - b for a, b in zip(x, y, strict=True)]
     if not diffs:
         res["note"] = "no clauses to compare"
         return res
@@ -191,43 +198,46 @@ def _median(x: Sequence[float]) -> float | None:
     return float(s[n // 2]) if n % 2 else (s[n // 2 - 1] + s[n // 2]) / 2
 
 
-def analyse(participants: list[Participant], truth=None, groups: tuple[str, str] = ("A", "B")) -> dict[str, Any]:
+def analyse(
+    participants: list[Participant], truth: Spec | None = None, groups: tuple[str, str] = ("A", "B")
+) -> dict[str, Any]:
     """Every statistic of the report, as plain JSON-able data."""
-    from ..logic.parser import parse_spec
-    from ..logic.printer import to_text
-
     done = [p for p in participants if p.complete]
-    q1 = [p.q_cd for p in done]
-    q2 = [p.q_cs for p in done]
+    # ``complete`` means both ratings are there; the filters say so to the type checker too.
+    q1 = [p.q_cd for p in done if p.q_cd is not None]
+    q2 = [p.q_cs for p in done if p.q_cs is not None]
+    q3 = [p.q3_cs for p in done if p.q3_cs is not None]
     out: dict[str, Any] = {
         "participants": len(participants),
         "complete": len(done),
         "by_group": {g: sum(p.group == g for p in done) for g in sorted({str(p.group) for p in participants})},
         "q1": wilcoxon_vs(q1, 3, "greater"),
         "q2": wilcoxon_vs(q2, 3, "less"),
-        "q3": {"n": len(done), "median": _median([p.q3_cs for p in done])},
-        "h3": mann_whitney([p.q_cd for p in done if p.group == groups[0]], [p.q_cd for p in done if p.group == groups[1]], groups),
+        "q3": {"n": len(q3), "median": _median(q3)},
+        "h3": mann_whitney([p.q_cd for p in done if p.group == groups[0] and p.q_cd is not None],
+                           [p.q_cd for p in done if p.group == groups[1] and p.q_cd is not None], groups),
         "left_is_cd": sum(p.left == "C_D" for p in done),
         "notes": [],
     }
     if not done:
         out["notes"].append("no participant has answered the Likert questions yet")
     if truth is not None:
-        both = [p for p in participants if p.phi_d is not None and p.phi_s is not None]
-        rows = {"phi_d": [], "phi_s": []}
+        pairs = [(p.phi_d, p.phi_s) for p in participants if p.phi_d is not None and p.phi_s is not None]
         clauses = list(truth.clauses)
-        parsed = [(parse_spec(p.phi_d), parse_spec(p.phi_s)) for p in both]
-        for phi in clauses:
-            for key, idx in (("phi_d", 0), ("phi_s", 1)):
-                k = sum(includes(pair[idx], phi) for pair in parsed)
-                rows[key].append(k / len(parsed) if parsed else None)
-        out["table1"] = {"clauses": [to_text(c) for c in clauses], "n": len(both), **rows}
+        parsed = [(parse_spec(d), parse_spec(s)) for d, s in pairs]
+        # The share of participants whose Φ_D (Φ_S) includes each true clause.
+        rows = {key: [sum(includes(pair[idx], phi) for pair in parsed) / len(parsed) for phi in clauses]
+                if parsed else [] for key, idx in (("phi_d", 0), ("phi_s", 1))}
+        out["table1"] = {"clauses": [to_text(c) for c in clauses], "n": len(pairs),
+                         **{key: row or [None] * len(clauses) for key, row in rows.items()}}
         if parsed:
             out["h4"] = paired_wilcoxon(rows["phi_d"], rows["phi_s"])
         else:
-            out["h4"] = {"test": "Wilcoxon signed-rank, paired by clause (Φ_D vs Φ_S)", "p": None, "note": "no participant has both Φ_D and Φ_S yet"}
+            out["h4"] = {"test": "Wilcoxon signed-rank, paired by clause (Φ_D vs Φ_S)", "p": None,
+                         "note": "no participant has both Φ_D and Φ_S yet"}
     return out
 
 
 def participants_table(participants: list[Participant]) -> list[dict[str, Any]]:
-    return [{k: v for k, v in asdict(p).items() if k != "demonstrations"} | {"demonstrations": sum(p.demonstrations.values())} for p in participants]
+    return [{k: v for k, v in asdict(p).items() if k != "demonstrations"}
+            | {"demonstrations": sum(p.demonstrations.values())} for p in participants]
