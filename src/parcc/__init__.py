@@ -40,8 +40,7 @@ from .logic import (
     violations,
 )
 from .scene import Box, Scene, Space, dump_scenes, load_scenes, loads_scenes, validate_scene
-
-__version__ = "0.1.0"
+from .version import __version__
 
 __all__ = [
     "Box", "Scene", "Space", "load_scenes", "loads_scenes", "dump_scenes", "validate_scene",

@@ -15,7 +15,6 @@ import importlib
 import json
 import os
 import sys
-from importlib.metadata import PackageNotFoundError, version
 
 from .check import check
 from .cliutil import Parser, add_command, out, stdin_once
@@ -24,6 +23,7 @@ from .logic.nl import describe_lines
 from .logic.parser import load_spec
 from .logic.printer import to_text
 from .scene import load_scenes, validate_scene
+from .version import __version__
 
 __all__ = ["main", "build_parser", "register", "COMMANDS"]
 
@@ -165,10 +165,7 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
 
 
 def _version() -> str:
-    try:
-        return version("parcc")
-    except PackageNotFoundError:  # run from a source tree that is not installed
-        return "unknown"
+    return __version__
 
 
 def main(argv: list[str] | None = None) -> int:

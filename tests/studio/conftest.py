@@ -38,7 +38,7 @@ def scene(n_red: int = 2, *, x0: float = 5, tolerance: float | None = None) -> d
 
 @pytest.fixture
 def app(tmp_path):
-    from parcc.studio import create_app
+    from parcc.studio.app import create_app
 
     return create_app(tmp_path / "studio.db", admin_token=ADMIN)
 

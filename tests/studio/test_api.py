@@ -103,7 +103,7 @@ def test_tokens_are_stored_hashed(client, tmp_path):
 def test_admin_disabled_without_token(tmp_path, monkeypatch):
     from fastapi.testclient import TestClient
 
-    from parcc.studio import create_app
+    from parcc.studio.app import create_app
 
     monkeypatch.delenv("PARCC_ADMIN_TOKEN", raising=False)
     with TestClient(create_app(tmp_path / "x.db")) as c:
@@ -119,7 +119,7 @@ def test_admin_disabled_without_token(tmp_path, monkeypatch):
 
 def test_short_admin_token_is_refused(tmp_path):
     from parcc.errors import UsageError
-    from parcc.studio import create_app
+    from parcc.studio.app import create_app
 
     with pytest.raises(UsageError, match="too short"):
         create_app(tmp_path / "x.db", admin_token="short")
@@ -197,7 +197,7 @@ def test_export_json_and_csv(client):
 def test_limits(tmp_path):
     from fastapi.testclient import TestClient
 
-    from parcc.studio import create_app
+    from parcc.studio.app import create_app
 
     app = create_app(tmp_path / "l.db", admin_token=ADMIN, config={"limits": {"max_body_bytes": 4096, "max_objects": 5}})
     with TestClient(app) as c:
@@ -230,7 +230,7 @@ def test_group_assignment_is_balanced(client):
 def test_group_assignment_configurable(tmp_path):
     from fastapi.testclient import TestClient
 
-    from parcc.studio import create_app
+    from parcc.studio.app import create_app
 
     with TestClient(create_app(tmp_path / "g.db", admin_token=ADMIN, config={"study": {"assignment": "B"}})) as c:
         assert {new_session(c, "study")[2]["group"] for _ in range(3)} == {"B"}

@@ -62,7 +62,7 @@ def test_bad_config_is_located(over, where):
 def test_custom_environment_runs(tmp_path):
     from fastapi.testclient import TestClient
 
-    from parcc.studio import create_app
+    from parcc.studio.app import create_app
 
     over = {"environment": {"classes": {"A": {"label": "apple", "width": 1, "height": 1}}}, "study": {"assignment": "alternate"}}
     with TestClient(create_app(tmp_path / "c.db", admin_token=ADMIN, config=over)) as c:

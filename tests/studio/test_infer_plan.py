@@ -128,7 +128,7 @@ def test_comparison_and_likert_record_the_sides(client):
 def test_sides_are_randomised(tmp_path):
     from fastapi.testclient import TestClient
 
-    from parcc.studio import create_app
+    from parcc.studio.app import create_app
 
     lefts = set()
     with TestClient(create_app(tmp_path / "r.db", admin_token=ADMIN)) as c:

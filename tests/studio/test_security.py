@@ -68,7 +68,7 @@ def test_hostile_bodies_are_refused_not_crashed_on(client, body, status, words):
 def test_json_depth_limit_is_configurable(tmp_path):
     from fastapi.testclient import TestClient
 
-    from parcc.studio import create_app
+    from parcc.studio.app import create_app
 
     deep = {"k": 1}
     for _ in range(40):
@@ -266,7 +266,7 @@ def test_sigkill_during_a_multi_row_step_leaves_no_half_step(tmp_path):
 def test_inference_candidate_budget_is_a_studio_limit(tmp_path):
     from fastapi.testclient import TestClient
 
-    from parcc.studio import create_app
+    from parcc.studio.app import create_app
 
     with TestClient(create_app(tmp_path / "b.db", admin_token=ADMIN, config={"limits": {"max_candidates": 1000}})) as c:
         sid, h, _ = new_session(c)

@@ -57,6 +57,7 @@ import numpy as np
 
 from ..errors import InferenceError
 from ..logic.ast import Clause, Literal, Spec
+from ..logic.printer import to_text
 from ..plan import plan
 from ..scene import Scene
 from .candidates import search_candidates
@@ -528,8 +529,6 @@ def _movable_classes(c: Clause, fixed: set[str]) -> set[str]:
 
 
 def _text(c: Clause) -> str:
-    from ..logic.printer import to_text
-
     return to_text(c)
 
 
@@ -556,13 +555,11 @@ def _overfit(c: Clause, truth: ObjectTruth, candidates: set[Clause], k: int) -> 
     """
     if len(c) < 2:
         return False
-    from itertools import combinations as _comb
-
     cls = c.literals[0].related
     scene_of = truth.objects(cls)[1]
     full = _object_truth(truth, c)
     for size in range(1, len(c)):
-        for sub in _comb(c.literals, size):
+        for sub in combinations(c.literals, size):
             phi = Clause(sub)
             if phi not in candidates:
                 continue

@@ -44,8 +44,12 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from fractions import Fraction
 
+from ortools.sat.python import cp_model
+
 from ..geometry import OPPOSITE
 from ..logic.ast import Clause, Literal, Spec
+from ..plan.encode import Encoding
+from ..plan.grid import Grid, as_fraction, gcd_of
 from ..scene import Box, Scene
 
 __all__ = ["Bound", "Shortened", "bound_of", "can_break", "shorten"]
@@ -93,8 +97,6 @@ def _converse(c: Clause) -> Clause | None:
 
 def bound_of(demos: Sequence[Scene]) -> Bound:
     """The bound of inventories that the demonstrations stand for."""
-    from ..plan.grid import as_fraction, gcd_of
-
     counts: dict[str, int] = {}
     sizes: dict[str, dict[tuple[float, float], None]] = {}
     layouts: dict[tuple, Scene] = {}
@@ -148,12 +150,6 @@ def can_break(rest: Spec, c: Clause, bound: Bound, layout: Scene, time_limit: fl
 
     True: yes; False: proved not; None: the solver reached its limit.
     """
-    # CP-SAT is heavy and only the proofs need it.
-    from ortools.sat.python import cp_model
-
-    from ..plan.encode import Encoding
-    from ..plan.grid import Grid
-
     assert bound.step is not None
     classes = set(c.classes) | {k for o in rest.clauses for k in o.classes}
     scene, optional = _universe(bound, layout, classes)

@@ -9,7 +9,15 @@ from pathlib import Path
 
 from ..cliutil import add_command
 from ..errors import UsageError
+from ..logic.parser import load_spec
+from ..scene import dump_scenes, load_scenes
+from .coco import load_coco, scenes_to_coco
+from .common import ImportOptions, parse_class_list, parse_image_size, parse_rename, parse_space
+from .csvio import load_csv, scenes_to_csv
 from .palette import load_palette
+from .render import render, scenes_svg
+from .voc import load_voc
+from .yolo import export_yolo, load_yolo
 
 FORMATS_IN = ("coco", "yolo", "voc", "csv")
 FORMATS_OUT = ("coco", "csv", "yolo")
@@ -52,10 +60,6 @@ def _add_render(p: argparse.ArgumentParser) -> None:
 
 
 def _run_render(args) -> int:
-    from ..logic.parser import load_spec
-    from ..scene import load_scenes
-    from .render import render, scenes_svg
-
     if args.explain == "-" and args.scenes == "-":
         raise UsageError("only one input can be read from standard input ('-')")
     scenes = load_scenes(args.scenes, require_positions=False)
@@ -93,13 +97,6 @@ def _add_import(p: argparse.ArgumentParser) -> None:
 
 
 def _run_import(args) -> int:
-    from ..scene import dump_scenes
-    from .coco import load_coco
-    from .common import ImportOptions, parse_class_list, parse_image_size, parse_rename, parse_space
-    from .csvio import load_csv
-    from .voc import load_voc
-    from .yolo import load_yolo
-
     if args.classes and args.fmt != "yolo":
         raise UsageError("--classes is for --from yolo (use --only to keep some classes)")
     if args.space and args.fmt != "csv":
@@ -153,11 +150,6 @@ def _add_export(p: argparse.ArgumentParser) -> None:
 
 
 def _run_export(args) -> int:
-    from ..scene import load_scenes
-    from .coco import scenes_to_coco
-    from .csvio import scenes_to_csv
-    from .yolo import export_yolo
-
     scenes = load_scenes(args.scenes)
     if args.fmt == "yolo":
         if args.output == "-":

@@ -25,6 +25,7 @@ from .config import StudioConfig, load_config
 from .db import Database
 from .middleware import BodyLimit, SecurityHeaders
 from .study import OutOfOrder
+from ..version import __version__
 
 __all__ = ["create_app"]
 
@@ -73,6 +74,4 @@ def create_app(db_path: str | Path, admin_token: str | None = None, config: Stud
 
 
 def _version() -> str:
-    from .. import __version__
-
     return __version__

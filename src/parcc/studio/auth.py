@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from fastapi import HTTPException, Request
 
+from ..errors import UsageError
 from .db import Session
 
 __all__ = [
@@ -46,8 +47,6 @@ def admin_token_from_env() -> str | None:
 def check_admin_token(token: str | None) -> str | None:
     """The admin token, or an error for one too short to be safe."""
     if token is not None and len(token) < _MIN_ADMIN_TOKEN:
-        from ..errors import UsageError
-
         raise UsageError(f"PARCC_ADMIN_TOKEN is too short ({len(token)} characters; use at least {_MIN_ADMIN_TOKEN}, e.g. from 'python -c \"import secrets; print(secrets.token_urlsafe())\"')")
     return token
 

@@ -5,7 +5,16 @@ from __future__ import annotations
 import argparse
 
 from ..cliutil import add_command
-from ..errors import UsageError
+from ..errors import MissingDependency, UsageError
+
+try:  # the web stack is the [studio] extra: `parcc --help` lists serve without it
+    import uvicorn
+
+    from .app import create_app
+except ModuleNotFoundError as e:
+    _MISSING: str | None = e.name or "fastapi"
+else:
+    _MISSING = None
 
 
 def _add(p: argparse.ArgumentParser) -> None:
@@ -17,10 +26,8 @@ def _add(p: argparse.ArgumentParser) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    import uvicorn
-
-    from .app import create_app
-
+    if _MISSING is not None:
+        raise MissingDependency(_MISSING, "studio", "the studio")
     if not 0 < args.port < 65536:
         raise UsageError(f"--port: {args.port} is not a port number (1-65535)")
     app = create_app(args.db, config=args.config)

@@ -21,7 +21,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from ..errors import UsageError
+from ..errors import SceneError, UsageError
+from ..scene import Scene, scenes_from_json, scenes_to_json
 
 __all__ = ["StudioConfig", "Environment", "ClassConfig", "Step", "Study", "Limits", "load_config", "default_config_dict"]
 
@@ -110,8 +111,6 @@ class Environment(_Strict):
 
     @model_validator(mode="after")
     def _scene(self) -> Environment:
-        from ..scene import Scene
-
         # The fixed objects must form a valid scene on their own: the same
         # rules (and messages) as any demonstration.
         Scene.from_dict({"space": self.space, "objects": [dict(o, fixed=True) for o in self.fixed]})
@@ -188,9 +187,6 @@ def _where(err: Mapping[str, Any]) -> str:
 
 
 def _load_examples(step: Step, base: Path | None, name: str) -> list[dict[str, Any]]:
-    from ..errors import SceneError
-    from ..scene import scenes_from_json, scenes_to_json
-
     if step.scenes is None:
         return []
     if isinstance(step.scenes, list):
@@ -218,8 +214,6 @@ def load_config(source: str | Path | dict[str, Any] | None) -> StudioConfig:
 
     Raises :class:`~parcc.errors.UsageError` naming the file and the key.
     """
-    from ..errors import SceneError
-
     base: Path | None = None
     name = "config"
     over: dict[str, Any] = {}

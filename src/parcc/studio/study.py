@@ -23,9 +23,14 @@ import time
 from collections.abc import Mapping
 from typing import Any
 
-from .. import Scene, Spec, parse_spec, to_text
 from ..errors import BudgetExceeded, ParccError, ParseError, SceneError
+from ..infer import infer as infer_spec
+from ..logic.ast import Spec
 from ..logic.nl import describe_lines
+from ..logic.parser import parse_spec
+from ..logic.printer import to_text
+from ..plan import plan as plan_scenes
+from ..scene import Scene
 from .config import StudioConfig
 from .db import Database, Session
 from .models import InferIn, PlanIn
@@ -212,8 +217,6 @@ def _nonspec(db: Database, cfg: StudioConfig, session: Session, want: str, rando
 
 
 def _run_inference(db: Database, cfg: StudioConfig, session: Session, phase: str, options: InferIn | None = None) -> dict[str, Any]:
-    from ..infer import infer as infer_spec
-
     rows = db.demonstrations(session.id, phase)
     if not rows:
         raise StudyError(f"no demonstrations in phase {phase!r} in this session yet")
@@ -253,8 +256,6 @@ def infer(db: Database, cfg: StudioConfig, session: Session, options: InferIn) -
 
 def _run_plan(cfg: StudioConfig, spec: Spec, inventory: Scene, *, count: int = 1, seed: int | None = None,
               soft: bool = False, time_limit: float | None = None) -> dict[str, Any]:
-    from ..plan import plan as plan_scenes
-
     lim = cfg.limits
     tl = min(float(time_limit or cfg.planning.get("time_limit", 10.0)), lim.max_time_limit)
     result = plan_scenes(spec, inventory, count=min(count, lim.max_plan_count), seed=cfg.planning.get("seed", 0) if seed is None else seed,
