@@ -7,9 +7,9 @@ import json
 import pytest
 
 import parcc
+from conftest import bench_cases
 from parcc.logic import semantics
 from parcc.logic.vector import evaluate
-from conftest import bench_cases
 
 CASES = bench_cases() or ["(no data)"]
 

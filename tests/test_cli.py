@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 
 import parcc
-from parcc.cli import main
 from conftest import GOLDEN
+from parcc.cli import main
 
 CLI = GOLDEN / "cli"
 SPEC = CLI / "small.spec"

@@ -190,7 +190,7 @@ def _err(text, filename=None) -> ParseError:
 def test_error_location_and_expectation(text, line, column, expected, got):
     e = _err(text)
     assert (e.line, e.column) == (line, column)
-    assert f"expected " in e.message and expected in e.message
+    assert "expected " in e.message and expected in e.message
     assert e.message.endswith(f"got {got}") or f"got {got} (" in e.message
     assert e.expected
     assert str(e).startswith(f"{line}:{column}: ")

@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-
 import pytest
 from hypothesis import given
 
+from conftest import GOLDEN, bench_cases
 from parcc import describe, describe_lines, parse
 from parcc.cli import main
 from parcc.geometry import DIRECTIONS, KINDS
 from parcc.logic import nl
 from parcc.testing import formulas, specs
-from conftest import GOLDEN, bench_cases
 
 
 @pytest.mark.parametrize(

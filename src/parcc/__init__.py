@@ -49,4 +49,5 @@ __all__ = [
     "parse", "parse_spec", "load_spec", "to_text", "describe", "describe_lines",
     "holds", "violations", "check", "CheckResult",
     "ParccError", "ParseError", "SceneError", "InferenceError", "PlanError", "UsageError",
+    "__version__",
 ]

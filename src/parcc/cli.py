@@ -18,7 +18,7 @@ import sys
 
 from .check import check
 from .cliutil import Parser, add_command, out, stdin_once
-from .errors import ParccError, ParseError, UsageError
+from .errors import ParccError, ParseError
 from .logic.nl import describe_lines
 from .logic.parser import load_spec
 from .logic.printer import to_text

@@ -6,15 +6,16 @@ import random
 import time
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from conftest import bench_cases
 from parcc import Scene, holds, load_spec, parse, validate_scene
 from parcc.errors import PlanError, UsageError
 from parcc.logic.ast import clause, spec
 from parcc.plan import PlanResult, mean_displacement, plan
 from parcc.plan.inventory import inventory_from_dict
 
-from conftest import bench_cases
 from .helpers import all_literals, bench_inventory, inventory, random_scene
 
 

@@ -7,10 +7,7 @@ import os
 import subprocess
 import sys
 
-import pytest
-
 from .targets import base_scene
-
 
 GOOD_SPEC = "DR_N(A, Wall)\n"
 

@@ -15,7 +15,6 @@ from parcc.errors import ParseError, SceneError, UsageError
 from .targets import json_values
 
 
-
 def _scene(n: int) -> dict:
     side = int(n**0.5) + 1
     objs = [{"id": f"o{i}", "class": "AB"[i % 2], "x": 1 + 2 * (i % side), "y": 1 + 2 * (i // side), "width": 1, "height": 1} for i in range(n)]

@@ -31,7 +31,8 @@ from typing import Iterable, Sequence, Union
 
 from ortools.sat.python import cp_model
 
-from ..logic.ast import And, Clause, Literal, Not, Or, Spec, clause as make_clause
+from ..logic.ast import And, Clause, Literal, Not, Or, Spec
+from ..logic.ast import clause as make_clause
 from ..scene import Box, Scene
 from .grid import Grid
 
