@@ -71,8 +71,10 @@ def _run_check(args: argparse.Namespace) -> int:
                 lines.append(f"scene {s.index}: holds")
                 continue
             n = len(s.violations)
-            lines.append(f"scene {s.index}: violates {n} clause{'s' if n != 1 else ''}" if args.explain else f"scene {s.index}: does not hold")
-            if args.explain:
+            if not args.explain:
+                lines.append(f"scene {s.index}: does not hold")
+            else:
+                lines.append(f"scene {s.index}: violates {n} clause{'s' if n != 1 else ''}")
                 for v in s.violations:
                     text = to_text(v.clause).replace("\n", " & ")
                     who = ", ".join(v.objects) if v.objects else "(the scene as a whole)"
@@ -99,13 +101,14 @@ def _run_validate(args: argparse.Namespace) -> int:
         out(json.dumps({
             "ok": all(r.ok for r in reports),
             "scenes": [
-                {"index": i, "ok": r.ok, "overlaps": [list(p) for p in r.overlaps], "outside": list(r.outside), "classes": r.classes}
+                {"index": i, "ok": r.ok, "overlaps": [list(p) for p in r.overlaps], "outside": list(r.outside),
+                 "classes": r.classes}
                 for i, r in enumerate(reports)
             ],
         }, indent=1))
     else:
         lines = []
-        for i, (s, r) in enumerate(zip(scenes, reports)):
+        for i, (s, r) in enumerate(zip(scenes, reports, strict=True)):
             classes = ", ".join(f"{c} {n}" for c, n in r.classes.items())
             status = "ok" if r.ok else "problems"
             lines.append(f"scene {i}: {status}; {len(s.objects)} objects ({classes})")
