@@ -119,9 +119,10 @@ def infer(
         if p_cutoff is not None:
             raise UsageError("--p-cutoff is the paper's cut-off (--method paper); the conditional method keeps a "
                              "clause by its evidence, not by a p-value")
-        changes = {k: v for k, v in (("max_length", max_length), ("random", random), ("epsilon", epsilon))
-                   if v is not None}
-        cond = replace(cond, **changes)
+        cond = replace(cond,
+                       max_length=cond.max_length if max_length is None else max_length,
+                       random=cond.random if random is None else random,
+                       epsilon=cond.epsilon if epsilon is None else epsilon)
         max_length, random, epsilon = cond.max_length, cond.random, cond.epsilon
     else:
         max_length = 2 if max_length is None else max_length

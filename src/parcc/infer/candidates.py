@@ -41,7 +41,9 @@ def _covering(bits: np.ndarray) -> np.ndarray:
     return np.all(bits == _ALL, axis=1)
 
 
-def minimal_covers(truth: np.ndarray, max_length: int, progress: Callable[[int], None] | None = None) -> list[tuple[int, ...]]:
+def minimal_covers(
+    truth: np.ndarray, max_length: int, progress: Callable[[int], None] | None = None
+) -> list[tuple[int, ...]]:
     """Index sets of size ≤ max_length whose rows OR to all-true, minimal under inclusion.
 
     ``truth`` is (L, n) bool, one row per literal.  Results come level by level,
@@ -62,7 +64,7 @@ def minimal_covers(truth: np.ndarray, max_length: int, progress: Callable[[int],
     iu, ju = np.triu_indices(U, k=1)
     pair_bits = ub[iu] | ub[ju]
     pair_cover = _covering(pair_bits)
-    out.extend((int(usable[i]), int(usable[j])) for i, j in zip(iu[pair_cover], ju[pair_cover]))
+    out.extend((int(usable[i]), int(usable[j])) for i, j in zip(iu[pair_cover], ju[pair_cover], strict=True))
     if progress:
         progress(iu.size)
     if max_length < 3:
@@ -164,7 +166,11 @@ class _MixedChecker:
 
 
 def _mixed_candidates(
-    truth: ObjectTruth, literals: Sequence[Literal], max_length: int, covering_single: set[Literal], covering_same: set[frozenset]
+    truth: ObjectTruth,
+    literals: Sequence[Literal],
+    max_length: int,
+    covering_single: set[Literal],
+    covering_same: set[frozenset],
 ) -> list[Clause]:
     """Minimal covering clauses of 2..N literals that span ≥ 2 related classes."""
     if max_length < 2:
@@ -215,13 +221,13 @@ def search_candidates(
     classes are searched scene by scene.
     """
     out: list[Clause] = []
-    for key, lits in groups.items():
+    for lits in groups.values():
         by_related: dict[str, list[Literal]] = {}
         for l in lits:
             by_related.setdefault(l.related, []).append(l)
         single: set[Literal] = set()
         same: set[frozenset] = set()
-        for rel, rl in by_related.items():
+        for rl in by_related.values():
             m = truth.matrix(rl)
             for idx in minimal_covers(m, max_length, progress):
                 c = [rl[i] for i in idx]

@@ -138,9 +138,10 @@ def _run(args: argparse.Namespace) -> int:
                 " & ..." if len(s.implied_by) > 4 else "")
         text += f"\nproven for: {result.settings.minimal_bound}"
     if args.top:
+        top = result.ranked(args.top)
+        table = _table(top, conditional=result.settings.method != "paper")[1:]
         text += f"\n\nthe {args.top} most confident candidates:\n" + "\n".join(
-            ("* " if s.kept else "  ") + line for s, line in zip(result.ranked(args.top),
-                                                               _table(result.ranked(args.top), conditional=result.settings.method != "paper")[1:]))
+            ("* " if s.kept else "  ") + line for s, line in zip(top, table, strict=True))
     out(text)
     return 0
 

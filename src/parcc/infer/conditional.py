@@ -68,6 +68,9 @@ from .truth import ObjectTruth
 
 __all__ = ["ConditionalSettings", "ConditionalRun", "infer_conditional", "robust_candidates"]
 
+#: A hypothesis: a clause, or (A, B) for "no A touches a B" (its four parts: :func:`_parts`).
+_Key = Clause | tuple[str, str]
+
 
 @dataclass(frozen=True)
 class ConditionalSettings:
@@ -238,7 +241,7 @@ def infer_conditional(
     n_mov = len(related)
     n_fixed = len([t for t in targets if t in fixed_classes])
     groups = tpl.groups(related, targets)
-    family = {
+    family: dict[str | int, float] = {
         "relation": math.log(max(2, n_mov * (len(targets) - n_fixed) * 8)),
         "touch": math.log(max(2, n_mov * len(targets))),
     }
@@ -271,7 +274,11 @@ def infer_conditional(
         return _scene_capped_llr(_object_truth(truth, c), truth.objects(cls)[1], truth.n_scenes, f,
                                  s.noise, s.epsilon, None, s.scene_floor)
 
-    order = sorted(units, key=lambda c: (-unit_score(c, unit_f[c] if unit_f[c] is not None else 1.0), str(c)))
+    def unit_order(c: Clause) -> tuple[float, str]:
+        f = unit_f[c]
+        return (-unit_score(c, f if f is not None else 1.0), str(c))
+
+    order = sorted(units, key=unit_order)
     accepted_units: set[Clause] = set()
     unit_n = {c: null0.count(c.literals[0].related) for c in units}   # null objects each f is measured on
     for c in order:
@@ -324,10 +331,11 @@ def infer_conditional(
         rest = [c for c in rest if not _overfit(c, truth, set(cands), k)]
     touch_free = _touch_free_candidates(truth, related, targets, k) if s.negation else []
     # A key is a clause, or (A, B) for "no A touches a B" (its four parts, _parts).
-    pending: dict[object, tuple[Clause, ...]] = {key: _parts(key) for key in [*rest, *touch_free]}
-    final: dict[object, ScoredClause] = {}
+    keys: list[_Key] = [*rest, *touch_free]
+    pending: dict[_Key, tuple[Clause, ...]] = {key: _parts(key) for key in keys}
+    final: dict[_Key, ScoredClause] = {}
     rounds = rechecks = 0
-    history: list[tuple[int, object]] = []   # (round, key) in the order accepted
+    history: list[tuple[int, _Key]] = []   # (round, key) in the order accepted
     null_kind = "planned" if s.conditional else "uniform"
     while pending and rounds < s.rounds:
         rounds += 1
@@ -336,13 +344,14 @@ def infer_conditional(
                                     s.null_effort, s.threads)
             expected = len(demos) * s.planned
             if len(planned) < expected:
-                notes.append(f"round {rounds}: {expected - len(planned)} of {expected} null scenes could not be planned")
+                notes.append(f"round {rounds}: {expected - len(planned)} of {expected} "
+                             "null scenes could not be planned")
             if not planned:
                 notes.append(f"round {rounds}: judged against uniform scattering instead")
             null1 = ObjectTruth(planned) if planned else null0
         else:
             null1 = null0
-        round_scores: dict[object, ScoredClause] = {}
+        round_scores: dict[_Key, ScoredClause] = {}
         for key, parts in pending.items():
             shown = parts[0]
             cls_ = shown.literals[0].related
@@ -350,7 +359,7 @@ def infer_conditional(
             nv = _conj_truth(null1, parts) if null1.count(cls_) else None
             f = None if nv is None else float(nv.mean())
             st = _stats(v, truth.objects(cls_)[1])
-            if len(parts) == 1:
+            if isinstance(key, Clause):            # one part
                 th = threshold(shown)
             else:
                 base = s.wall_touch_threshold if key[1] in fixed_classes else s.touch_threshold
@@ -367,13 +376,14 @@ def infer_conditional(
         # in the next round.
         # Passing clauses that share no movable class with any stronger passing
         # one are accepted in the same round: nothing stronger could explain them away.
-        order = sorted(passing, key=lambda key: (
-            -(s.grounded_first and _grounded(key, fixed_classes)), -round_scores[key].score, str(round_scores[key].clause)))
-        taken = [order[0]]
+        strongest = sorted(passing, key=lambda key: (
+            -(s.grounded_first and _grounded(key, fixed_classes)), -_known(round_scores[key].score),
+            str(round_scores[key].clause)))
+        taken = [strongest[0]]
         if s.together and s.conditional:
-            for i, key in enumerate(order[1:], 1):
+            for i, key in enumerate(strongest[1:], 1):
                 mine = _movable_classes(round_scores[key].clause, fixed_classes)
-                if all(not (mine & _movable_classes(round_scores[o].clause, fixed_classes)) for o in order[:i]):
+                if all(not (mine & _movable_classes(round_scores[o].clause, fixed_classes)) for o in strongest[:i]):
                     taken.append(key)
         for key in taken:
             accepted.extend(pending.pop(key))
@@ -423,10 +433,11 @@ def infer_conditional(
             sc = _scene_capped_llr(v, truth.objects(cls_)[1], truth.n_scenes, f, s.noise, s.epsilon,
                                    s.scene_cap, s.scene_floor)
             old = final[key]
-            final[key] = replace(old, score=sc, f=f, kept=sc > old.threshold, null="planned, re-checked",
+            old_threshold = _known(old.threshold)
+            final[key] = replace(old, score=sc, f=f, kept=sc > old_threshold, null="planned, re-checked",
                                  tested=null2.count(cls_))
             rechecks += 1
-            if sc <= old.threshold:
+            if sc <= old_threshold:
                 accepted = rest
                 what = _text(old.clause) if isinstance(key, Clause) else f"no {key[0]} touches a {key[1]}"
                 notes.append(f"re-check: {what} is explained away by the rules accepted after it")
@@ -475,7 +486,14 @@ def _fraction_of(null: ObjectTruth, c: Clause, given: Sequence[Clause] = ()) -> 
     return float(v.sum()) / n, n
 
 
-def _parts(key) -> tuple[Clause, ...]:
+def _known(x: float | None) -> float:
+    """A score or threshold of a :class:`ScoredClause` this method judged (it always sets both)."""
+    if x is None:
+        raise InferenceError("internal error: a clause judged by the conditional method has no score")
+    return x
+
+
+def _parts(key: _Key) -> tuple[Clause, ...]:
     """The clauses of a hypothesis key: the clause itself, or the four of "no A touches a B"."""
     return (key,) if isinstance(key, Clause) else tuple(
         Clause((Literal("EC", d, key[0], key[1], True),)) for d in "NSEW")
@@ -519,7 +537,7 @@ def _touch_free_candidates(truth: ObjectTruth, related, targets, k: int) -> list
     return out
 
 
-def _grounded(key, fixed: set[str]) -> bool:
+def _grounded(key: _Key, fixed: set[str]) -> bool:
     """A positive clause with a literal about the environment (a fixed target)."""
     return isinstance(key, Clause) and any(l.target in fixed for l in key.literals)
 

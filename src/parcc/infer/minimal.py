@@ -116,7 +116,7 @@ def bound_of(demos: Sequence[Scene]) -> Bound:
     sizes_t = {c: tuple(s) for c, s in sizes.items()}
     n = sum(counts[c] * len(sizes_t[c]) for c in counts)
     values: list[Fraction | None] = []
-    for c, ss in sizes_t.items():
+    for ss in sizes_t.values():
         for w, h in ss:
             values += [as_fraction(w), as_fraction(h)]
     for lay in layouts.values():
@@ -128,8 +128,8 @@ def bound_of(demos: Sequence[Scene]) -> Bound:
     if all(v is not None for v in values):
         r = gcd_of([v for v in values if v is not None]) or Fraction(1)
         step = r / (n + 1)
-    mx = sum(Fraction(w) * counts[c] for c, ss in sizes_t.items() for w, _ in ss)
-    my = sum(Fraction(h) * counts[c] for c, ss in sizes_t.items() for _, h in ss)
+    mx = sum((Fraction(w) * counts[c] for c, ss in sizes_t.items() for w, _ in ss), Fraction(0))
+    my = sum((Fraction(h) * counts[c] for c, ss in sizes_t.items() for _, h in ss), Fraction(0))
     return Bound(counts, sizes_t, tuple(layouts.values()), step, (mx, my))
 
 

@@ -40,7 +40,7 @@ def sample_rand_demos(demos: Sequence[Scene], k: int, seed: int = 0) -> list[Sce
         xs = rng.uniform(lo_x, hi_x)
         ys = rng.uniform(lo_y, hi_y)
         objs = list(d.objects)
-        for j, x, y in zip(movable, xs.tolist(), ys.tolist()):
+        for j, x, y in zip(movable, xs.tolist(), ys.tolist(), strict=True):
             o = objs[j]
             objs[j] = Box(o.id, o.cls, x, y, o.width, o.height, False, o.meta)
         out.append(d.with_objects(objs))
@@ -64,7 +64,7 @@ def _layout(d: Scene):
 
 
 def _fractions(null: ObjectTruth, clause_groups: dict[str, list]) -> dict[str, tuple[float | None, int]]:
-    out = {}
+    out: dict[str, tuple[float | None, int]] = {}
     for cls, lits in clause_groups.items():
         n = null.count(cls)
         if n == 0:

@@ -99,7 +99,8 @@ class Template:
     # -- the literal universe and its groups ----------------------------------
     def literals(self, related: Sequence[str], targets: Sequence[str]) -> list[Literal]:
         """Every literal the template may use, in canonical order."""
-        return [l for l in literal_universe(related, targets, self.negation) if self.predicate is None or self.predicate(l)]
+        return [l for l in literal_universe(related, targets, self.negation)
+                if self.predicate is None or self.predicate(l)]
 
     def groups(self, related: Sequence[str], targets: Sequence[str]) -> dict[Hashable, list[Literal]]:
         """The literals split into groups that may share a clause."""

@@ -36,7 +36,8 @@ class ObjectTruth:
         blocks = [self.batch.blocks[c] for c in self._targets]
         widths = [b.width for b in blocks]
         self._offsets = np.cumsum([0] + widths[:-1]).astype(np.intp)
-        self._start = dict(zip(self._targets, self._offsets.tolist()))
+        # (with no targets, the offsets are [0]: zip drops it)
+        self._start = dict(zip(self._targets, self._offsets.tolist(), strict=False))
         if blocks:
             self._all = Boxes(*(np.concatenate([b.boxes[k] for b in blocks], axis=1)[:, None, :] for k in range(4)))
             self._all_valid = np.concatenate([b.valid for b in blocks], axis=1)[:, None, :]
