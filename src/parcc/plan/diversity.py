@@ -34,9 +34,7 @@ __all__ = ["random_objective", "scatter_objective", "add_distance", "mean_displa
 
 def position(it: Item) -> tuple[cp_model.IntVar, cp_model.IntVar]:
     """The grid corner variables of a movable item (fixed items have none)."""
-    if it.var is None:
-        raise TypeError(f"{it.box.id!r} is fixed and has no position variables")
-    return it.var
+    return it.corner()
 
 
 def random_objective(enc: Encoding, rng: _random.Random) -> cp_model.LinearExprT:

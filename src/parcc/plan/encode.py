@@ -58,6 +58,12 @@ class Item:
     dom: tuple[tuple[int, int], tuple[int, int]]  # movable: variable domains
     present: Lit = True                # optional objects: a boolean, true when the object is there
 
+    def corner(self) -> tuple[cp_model.IntVar, cp_model.IntVar]:
+        """The grid corner variables of a movable item (fixed items have none)."""
+        if self.var is None:
+            raise TypeError(f"{self.box.id!r} is fixed and has no position variables")
+        return self.var
+
 
 def conjuncts(f) -> tuple:
     """The top-level conjuncts of a formula (the clauses of a CNF)."""
@@ -143,8 +149,8 @@ class Encoding:
         m, g, t = self.model, self.grid, self.t
         if not self.movable:
             return
-        xs = [m.new_fixed_size_interval_var(it.var[_X], it.size[_X], f"ix[{it.box.id}]") for it in self.movable]
-        ys = [m.new_fixed_size_interval_var(it.var[_Y], it.size[_Y], f"iy[{it.box.id}]") for it in self.movable]
+        xs = [m.new_fixed_size_interval_var(it.corner()[_X], it.size[_X], f"ix[{it.box.id}]") for it in self.movable]
+        ys = [m.new_fixed_size_interval_var(it.corner()[_Y], it.size[_Y], f"iy[{it.box.id}]") for it in self.movable]
         lo_x = min(it.dom[_X][0] for it in self.movable)
         hi_x = max(it.dom[_X][1] + it.size[_X] for it in self.movable)
         lo_y = min(it.dom[_Y][0] for it in self.movable)
@@ -188,12 +194,14 @@ class Encoding:
                 continue
             # Optional copies are there in order (the first k of them), and the ones
             # that are there are ordered by position.
-            for a, b in zip(its, its[1:]):
+            for a, b in zip(its, its[1:], strict=False):
                 if not isinstance(b.present, bool):
                     self.model.add_implication(b.present, a.present)
             span = max(it.dom[_Y][1] - it.dom[_Y][0] for it in its) + 1
-            keys = [it.var[_X] * span + it.var[_Y] for it in its]
-            for (a, b), (ka, kb) in zip(zip(its, its[1:]), zip(keys, keys[1:])):
+            keys = [it.corner()[_X] * span + it.corner()[_Y] for it in its]
+            pairs = zip(its, its[1:], strict=False)
+            key_pairs = zip(keys, keys[1:], strict=False)
+            for (_, b), (ka, kb) in zip(pairs, key_pairs, strict=True):
                 c = self.model.add(ka < kb)
                 if not isinstance(b.present, bool):
                     c.only_enforce_if(b.present)
@@ -250,9 +258,10 @@ class Encoding:
 
     @staticmethod
     def negate(l: Lit) -> Lit:
-        if l is True or l is False:
+        if isinstance(l, bool):
             return not l
-        return ~l
+        # ortools' stub types ``~`` as its base Literal; it returns a NotBooleanVariable (or IntVar).
+        return ~l  # type: ignore[return-value]
 
     def post_or(self, lits: Sequence[Lit], when: Lit | None = None) -> None:
         """Require that one of ``lits`` holds (only if ``when``, when given)."""
@@ -300,7 +309,7 @@ class Encoding:
             key = (b.index, a.index, axis, -sense, -k)
         if key in self._atoms:
             return self._atoms[key]
-        expr = (a.var[axis] if a.movable else 0) - (b.var[axis] if b.movable else 0)
+        expr = (a.corner()[axis] if a.movable else 0) - (b.corner()[axis] if b.movable else 0)
         lit = self._bool("bound")
         if sense > 0:
             self.model.add(expr >= k).only_enforce_if(lit)
@@ -375,7 +384,7 @@ class Encoding:
         A single-group clause counts once per object of its related class; a
         clause with several groups, or a general formula, counts once.
         """
-        out = []
+        out: list[tuple[object, str | None, Lit]] = []
         for c in conjuncts(f):
             groups = c.groups() if isinstance(c, Clause) else None
             if groups is not None and len(groups) == 1:
