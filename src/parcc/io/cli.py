@@ -49,12 +49,15 @@ def _tolerance(text: str) -> float:
 
 def _add_render(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenes", help="scenes file (SPEC.md §1), '-' for stdin")
-    p.add_argument("-o", "--output", required=True, help="picture to write: a name ending in .svg or .png ('-': SVG to stdout)")
-    p.add_argument("--explain", metavar="SPEC", help="outline the objects that break a clause of this specification and name the clauses")
+    p.add_argument("-o", "--output", required=True,
+                   help="picture to write: a name ending in .svg or .png ('-': SVG to stdout)")
+    p.add_argument("--explain", metavar="SPEC",
+                   help="outline the objects that break a clause of this specification and name the clauses")
     p.add_argument("--ids", action="store_true", help="write each object's id in its box")
     p.add_argument("--no-legend", dest="legend", action="store_false", help="leave out the legend")
     p.add_argument("--columns", type=_positive_int, metavar="N", help="scenes per row (default: up to 4)")
-    p.add_argument("--size", type=_positive_int, default=240, metavar="PX", help="pixels for the longer side of each scene (default 240)")
+    p.add_argument("--size", type=_positive_int, default=240, metavar="PX",
+                   help="pixels for the longer side of each scene (default 240)")
     p.add_argument("--palette", metavar="FILE",
                    help="JSON file of class colours and hatches, overriding the defaults (docs/tutorial.md)")
 
@@ -88,12 +91,18 @@ def _add_import(p: argparse.ArgumentParser) -> None:
     p.add_argument("--from", dest="fmt", required=True, choices=FORMATS_IN, help="annotation format")
     p.add_argument("-o", "--output", default="-", help="scenes file to write (default: stdout)")
     p.add_argument("--classes", metavar="NAMES", help="yolo: class names, one per line (line k names class k)")
-    p.add_argument("--image-size", metavar="WxH", help="yolo: the image size; coco/voc: the size of images that lack one")
-    p.add_argument("--space", metavar="XMIN,YMIN,XMAX,YMAX", help="csv: the space of every scene (default: the objects' bounding box)")
-    p.add_argument("--fixed", action="append", metavar="CLASS[,CLASS]", help="mark the objects of these classes as fixed (walls, trays)")
-    p.add_argument("--rename", action="append", metavar="OLD=NEW", help="rename a class; renaming two classes to one name merges them")
-    p.add_argument("--only", action="append", metavar="CLASS[,CLASS]", help="keep only the objects of these classes (names after renaming)")
-    p.add_argument("--tolerance", type=_tolerance, metavar="T", help="the scenes' tolerance, in scene units (pixels for images); see docs/importers.md")
+    p.add_argument("--image-size", metavar="WxH",
+                   help="yolo: the image size; coco/voc: the size of images that lack one")
+    p.add_argument("--space", metavar="XMIN,YMIN,XMAX,YMAX",
+                   help="csv: the space of every scene (default: the objects' bounding box)")
+    p.add_argument("--fixed", action="append", metavar="CLASS[,CLASS]",
+                   help="mark the objects of these classes as fixed (walls, trays)")
+    p.add_argument("--rename", action="append", metavar="OLD=NEW",
+                   help="rename a class; renaming two classes to one name merges them")
+    p.add_argument("--only", action="append", metavar="CLASS[,CLASS]",
+                   help="keep only the objects of these classes (names after renaming)")
+    p.add_argument("--tolerance", type=_tolerance, metavar="T",
+                   help="the scenes' tolerance, in scene units (pixels for images); see docs/importers.md")
 
 
 def _run_import(args) -> int:
@@ -146,7 +155,8 @@ def _write_scenes(scenes, output: str, dump) -> None:
 def _add_export(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenes", help="scenes file, '-' for stdin")
     p.add_argument("--to", dest="fmt", required=True, choices=FORMATS_OUT, help="annotation format")
-    p.add_argument("-o", "--output", default="-", help="coco/csv: file to write (default stdout); yolo: folder to write")
+    p.add_argument("-o", "--output", default="-",
+                   help="coco/csv: file to write (default stdout); yolo: folder to write")
 
 
 def _run_export(args) -> int:

@@ -11,8 +11,10 @@ from .study import write_report
 
 def _add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--db", required=True, help="the studio's SQLite file")
-    p.add_argument("--truth", default=None, help="the specification that D_I was made from (for the Table 1 inclusion analysis)")
-    p.add_argument("-o", "--output", required=True, help="folder for summary.md, results.json, participants.csv and the figures")
+    p.add_argument("--truth", default=None,
+                   help="the specification that D_I was made from (for the Table 1 inclusion analysis)")
+    p.add_argument("-o", "--output", required=True,
+                   help="folder for summary.md, results.json, participants.csv and the figures")
 
 
 def _run(args: argparse.Namespace) -> int:
