@@ -64,7 +64,7 @@ def generated_case(n_classes: int, n_demos: int, seed: int = 0, size: float = 40
     counts = {c: int(rng.integers(3, 6)) for c in classes}
     band = (inner[1] - inner[0]) / n_classes
     scenes = []
-    for d in range(n_demos):
+    for _ in range(n_demos):
         objs = walls(size, inner)
         for k, c in enumerate(classes):
             w, h = dims[c]
@@ -100,16 +100,17 @@ def main() -> None:
         for case in ("fruit", "kitting", "stacking"):
             demos = load_scenes(bd / case / "demos.json")
             null = load_scenes(bd / case / "nonspec.json")
-            t = best_of(lambda: infer(demos, method="paper", nonspec=null, max_length=3), 5)
+            t = best_of(lambda demos=demos, null=null: infer(demos, method="paper", nonspec=null, max_length=3), 5)
             r = infer(demos, method="paper", nonspec=null, max_length=3)
-            print(f"  {case:9s} {t * 1000:7.1f} ms   candidates {r.candidates:3d}, kept {len(r.clauses):3d}   target < 200 ms")
+            print(f"  {case:9s} {t * 1000:7.1f} ms   candidates {r.candidates:3d}, kept {len(r.clauses):3d}"
+                  "   target < 200 ms")
 
     print("== default inference (--method conditional) on the public cases, whole process (target < 5 s)")
     if bd is not None:
         for case in ("fruit", "kitting", "stacking"):
             t = time.perf_counter()
-            out = subprocess.run([sys.executable, "-m", "parcc", "infer", str(bd / case / "demos.json"), "--format", "json"],
-                                 capture_output=True, text=True)
+            cmd = [sys.executable, "-m", "parcc", "infer", str(bd / case / "demos.json"), "--format", "json"]
+            out = subprocess.run(cmd, capture_output=True, text=True)
             dt = time.perf_counter() - t
             n = len(json.loads(out.stdout)["clauses"]) if out.returncode == 0 else -1
             print(f"  {case:9s} {dt:6.2f} s   {n} clauses")
@@ -152,7 +153,8 @@ def main() -> None:
                 continue
             demos = generated_case(n_classes, n_demos, seed=2)
             n_obj = sum(len(d.objects) for d in demos)
-            t = best_of(lambda: infer(demos, method="paper", max_length=3, random=100, seed=0, budget=10**10),
+            t = best_of(lambda demos=demos: infer(demos, method="paper", max_length=3, random=100, seed=0,
+                                                  budget=10**10),
                         1 if n_demos == 1000 else 2)
             print(f"  {n_classes:7d} {n_demos:6d} {n_obj:8d} {t:8.3f} {t / n_obj * 1e6:10.1f}")
 

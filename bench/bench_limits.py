@@ -28,9 +28,11 @@ SPEC = "DR_N(A, B) | DR_S(A, B) | DR_E(A, B) | DR_W(A, B)\nEC_E(A, B) | EC_W(B, 
 
 def scene_json(n: int) -> str:
     side = int(n**0.5) + 1
-    objs = [{"id": f"o{i}", "class": "AB"[i % 2], "x": 1 + 2 * (i % side), "y": 3 + 2 * (i // side), "width": 1, "height": 1}
+    objs = [{"id": f"o{i}", "class": "AB"[i % 2], "x": 1 + 2 * (i % side), "y": 3 + 2 * (i // side),
+             "width": 1, "height": 1}
             for i in range(n - 1)]
-    objs.append({"id": "wall", "class": "Wall", "x": side + 1, "y": 0.5, "width": 2 * side + 2, "height": 1, "fixed": True})
+    objs.append({"id": "wall", "class": "Wall", "x": side + 1, "y": 0.5, "width": 2 * side + 2, "height": 1,
+                 "fixed": True})
     return json.dumps({"space": {"xmin": 0, "ymin": 0, "xmax": 2 * side + 2, "ymax": 2 * side + 4}, "objects": objs})
 
 
@@ -52,24 +54,27 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         spec_path = Path(tmp) / "s.spec"
         spec_path.write_text(SPEC)
-        print(f"{'objects':>8} {'MB':>6} {'limits':>8} {'load':>8} {'check':>8} {'explain':>8} {'validate':>9} {'parcc check':>12}")
+        print(f"{'objects':>8} {'MB':>6} {'limits':>8} {'load':>8} {'check':>8} {'explain':>8} {'validate':>9}"
+              f" {'parcc check':>12}")
         for n in args.sizes:
             text = scene_json(n)
-            t_lim, _ = best(lambda: limits.check_text(text, "big.json"), args.repeat)
-            t_load, scenes = best(lambda: loads_scenes(text, "big.json"), args.repeat)
-            t_check, res = best(lambda: check(formula, scenes, explain=False), args.repeat)
-            t_explain, res_x = best(lambda: check(formula, scenes, explain=True), args.repeat)
-            t_val, _ = best(lambda: validate_scene(scenes[0]), args.repeat)
+            t_lim, _ = best(lambda text=text: limits.check_text(text, "big.json"), args.repeat)
+            t_load, scenes = best(lambda text=text: loads_scenes(text, "big.json"), args.repeat)
+            t_check, res = best(lambda scenes=scenes: check(formula, scenes, explain=False), args.repeat)
+            t_explain, res_x = best(lambda scenes=scenes: check(formula, scenes, explain=True), args.repeat)
+            t_val, _ = best(lambda scenes=scenes: validate_scene(scenes[0]), args.repeat)
             path = Path(tmp) / f"big{n}.json"
             path.write_text(text)
 
-            def cli():
-                return subprocess.run([sys.executable, "-m", "parcc", "check", str(spec_path), str(path)], capture_output=True)
+            def cli(path=path):
+                cmd = [sys.executable, "-m", "parcc", "check", str(spec_path), str(path)]
+                return subprocess.run(cmd, capture_output=True)
 
             t_cli, p = best(cli, args.repeat)
             assert p.returncode in (0, 1), p.stderr
             viol = sum(len(s.violations) for s in res_x.scenes)
-            print(f"{n:>8,} {len(text) / 1e6:>6.2f} {t_lim:>7.3f}s {t_load:>7.3f}s {t_check:>7.3f}s {t_explain:>7.3f}s {t_val:>8.3f}s {t_cli:>11.3f}s"
+            print(f"{n:>8,} {len(text) / 1e6:>6.2f} {t_lim:>7.3f}s {t_load:>7.3f}s {t_check:>7.3f}s"
+                  f" {t_explain:>7.3f}s {t_val:>8.3f}s {t_cli:>11.3f}s"
                   f"   (holds={res.holds}, {viol} violated clauses, exit {p.returncode})")
 
         print("refusals (time to refuse):")

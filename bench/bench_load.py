@@ -82,7 +82,8 @@ class Load:
                     return
                 t0 = time.perf_counter()
                 try:
-                    r = c.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "training", "scene": demo_scene(i, k)}, headers=h)
+                    r = c.post(f"/api/sessions/{sid}/demonstrations",
+                               json={"phase": "training", "scene": demo_scene(i, k)}, headers=h)
                 except httpx.HTTPError:
                     with self.lock:
                         self.errors += 1
@@ -167,14 +168,17 @@ def main() -> int:
         finally:
             srv.stop()
         lat = load.latencies
-        print(f"load: {args.clients} clients x {args.demos} demonstrations on 127.0.0.1 (server start-up {startup:.2f} s)")
-        print(f"  acknowledged {v['acked']} of {total} in {wall:.2f} s: {v['acked'] / wall:.1f} writes/s; errors {load.errors}")
+        print(f"load: {args.clients} clients x {args.demos} demonstrations on 127.0.0.1 "
+              f"(server start-up {startup:.2f} s)")
+        print(f"  acknowledged {v['acked']} of {total} in {wall:.2f} s: {v['acked'] / wall:.1f} writes/s; "
+              f"errors {load.errors}")
         print(f"  latency p50 {1000 * statistics.median(lat):.1f} ms, p95 {1000 * pct(lat, 0.95):.1f} ms, "
               f"p99 {1000 * pct(lat, 0.99):.1f} ms, max {1000 * max(lat):.1f} ms")
         print(f"  afterwards: stored {v['stored']}, acknowledged but missing {v['missing']}, "
               f"not byte-equal {v['not_byte_equal']}, in the wrong session {v['wrong_session']}, "
               f"sessions missing {v['sessions_missing']}, integrity {v['integrity']}")
-        failed |= bool(v["missing"] or v["not_byte_equal"] or v["wrong_session"] or v["sessions_missing"] or v["acked"] != total or v["integrity"] != "ok")
+        failed |= bool(v["missing"] or v["not_byte_equal"] or v["wrong_session"] or v["sessions_missing"]
+                       or v["acked"] != total or v["integrity"] != "ok")
 
         # -- crash ---------------------------------------------------------------------
         db = Path(tmp) / "crash.db"
@@ -184,7 +188,8 @@ def main() -> int:
             load = Load(srv.url, args.clients, args.demos)
             kill_after = max(1, int(args.crash_at * total))
             killed_at: list[float] = []
-            wall = load.run(kill_after=kill_after, on_kill=lambda: (srv.kill(), killed_at.append(len(load.acked))), deadline=args.deadline)
+            wall = load.run(kill_after=kill_after, on_kill=lambda: (srv.kill(), killed_at.append(len(load.acked))),
+                            deadline=args.deadline)
             acked_at_kill = len(load.acked)
             restart = srv.start().startup_seconds
             v = verify(srv.url, db, load)
@@ -192,13 +197,16 @@ def main() -> int:
             ok_after = httpx.post(srv.url + "/api/sessions", json={}, timeout=10).status_code == 201
         finally:
             srv.stop()
-        print(f"crash: kill -9 after {killed_at[0]} acknowledged writes ({wall:.2f} s of load), restart in {restart:.2f} s")
+        print(f"crash: kill -9 after {killed_at[0]} acknowledged writes ({wall:.2f} s of load), "
+              f"restart in {restart:.2f} s")
         print(f"  acknowledged {acked_at_kill}; stored after restart {v['stored']} "
-              f"(unacknowledged but committed {v['stored'] - acked_at_kill + v['missing']}); requests cut off {load.errors}")
+              f"(unacknowledged but committed {v['stored'] - acked_at_kill + v['missing']}); "
+              f"requests cut off {load.errors}")
         print(f"  acknowledged but missing {v['missing']}, not byte-equal {v['not_byte_equal']}, "
               f"in the wrong session {v['wrong_session']}, sessions missing {v['sessions_missing']}, "
               f"integrity {v['integrity']}, writes after restart {'ok' if ok_after else 'FAILED'}")
-        failed |= bool(v["missing"] or v["not_byte_equal"] or v["wrong_session"] or v["sessions_missing"] or v["integrity"] != "ok" or not ok_after)
+        failed |= bool(v["missing"] or v["not_byte_equal"] or v["wrong_session"] or v["sessions_missing"]
+                       or v["integrity"] != "ok" or not ok_after)
     return 1 if failed else 0
 
 

@@ -88,7 +88,8 @@ def rejection(formula, inv: Scene, rng: np.random.Generator, cap: int, batch: in
     for i in movable:
         o = inv.objects[i]
         lows[i] = (int(np.ceil(Fraction(sp.xmin) / r)), int(np.ceil(Fraction(sp.ymin) / r)))
-        highs[i] = (int((Fraction(sp.xmax) - Fraction(o.width)) // r), int((Fraction(sp.ymax) - Fraction(o.height)) // r))
+        highs[i] = (int((Fraction(sp.xmax) - Fraction(o.width)) // r),
+                    int((Fraction(sp.ymax) - Fraction(o.height)) // r))
     # One batch layout, reused: only the edges of the movable objects change.
     sb = SceneBatch([inv] * batch)
     slots = {}
@@ -151,7 +152,7 @@ def main() -> None:
         sizes = [sum(not o.fixed for o in inv.objects) for inv in invs]
         print(f"{case:10} {min(sizes):>3}-{max(sizes):<4} {len(invs):>3} {statistics.median(times):>9.3f} "
               f"{max(times):>7.3f}  {dict((s, statuses.count(s)) for s in sorted(set(statuses)))}")
-        problems += [(case, formula, inv, t) for inv, t in zip(invs[: args.rejection], times)]
+        problems += [(case, formula, inv, t) for inv, t in zip(invs[: args.rejection], times, strict=False)]
     print(f"{'all':10} {'':8} {len(all_times):>3} {statistics.median(all_times):>9.3f} {max(all_times):>7.3f}")
 
     big = big_inventory()
