@@ -212,4 +212,5 @@ def test_box_pairs_reach_every_parcc_relation_at_equality(rel):
 
 
 def test_box_pairs_reach_corner_contacts():
-    find(box_pairs(), lambda p: g.rcc8(*p) == "EC" and not any(g.PARCC_SCALAR[("EC", d)](*p) for d in g.DIRECTIONS), settings=FIND)
+    find(box_pairs(), lambda p: g.rcc8(*p) == "EC" and not any(g.PARCC_SCALAR[("EC", d)](*p) for d in g.DIRECTIONS),
+         settings=FIND)

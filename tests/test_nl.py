@@ -49,7 +49,7 @@ def test_nested_parts_are_not_capitalised():
 def test_one_sentence_per_clause(f):
     lines = describe_lines(f)
     assert len(lines) == len(f.clauses)
-    for line, c in zip(lines, f.clauses):
+    for line, c in zip(lines, f.clauses, strict=True):
         assert line[0].isupper() and "\n" not in line and "{" not in line
         for cls in c.related_classes:
             assert cls in line

@@ -248,7 +248,7 @@ def test_explanations(ss, f):
     assert vector.explain_batch(f, ss) == ref
     assert ref == [plain_violations(f, s) for s in ss]
     res = parcc.check(f, ss)
-    for s, sc, r in zip(ss, res.scenes, ref):
+    for s, sc, r in zip(ss, res.scenes, ref, strict=True):
         assert [(v.clause, v.objects) for v in sc.violations] == r
         # A scene holds exactly when nothing is violated.
         assert sc.holds == (not r) == plain_holds(f, s)
@@ -311,7 +311,8 @@ FIND = settings(max_examples=2000, phases=[Phase.generate], database=None)
 def test_scenes_reach_same_class_contacts_and_per_object_disjunctions():
     per_object = clause(Literal("EC", "N", "A", "A"), Literal("EC", "S", "A", "A"))
     find(scenes_w, lambda s: len(s.of_class("A")) >= 2 and plain_holds(per_object, s)
-         and not plain_holds(Literal("EC", "N", "A", "A"), s) and not plain_holds(Literal("EC", "S", "A", "A"), s), settings=FIND)
+         and not plain_holds(Literal("EC", "N", "A", "A"), s) and not plain_holds(Literal("EC", "S", "A", "A"), s),
+         settings=FIND)
 
 
 def test_scenes_reach_missing_classes_and_walls():

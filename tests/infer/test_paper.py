@@ -131,7 +131,8 @@ def test_sample_rand_demo_keeps_fixed_and_stays_inside(bench_dir):
     rs = sample_rand_demos(demos, 50, seed=3)
     assert len(rs) == 50
     for r in rs:
-        assert any(r.objects == d.objects or [o for o in r.objects if o.fixed] == [o for o in d.objects if o.fixed] for d in demos)
+        assert any(r.objects == d.objects or [o for o in r.objects if o.fixed] == [o for o in d.objects if o.fixed]
+                   for d in demos)
         for o in r.objects:
             if not o.fixed:
                 assert r.space.xmin <= o.xmin and o.xmax <= r.space.xmax

@@ -103,7 +103,8 @@ def test_clean_class_names_and_option_parsers():
 @pytest.mark.parametrize(
     "mutate, where",
     [
-        (lambda d: d["annotations"][1].__setitem__("bbox", [1, 2, -3, 4]), "annotations[1] (id 2), field 'bbox[2] (width)'"),
+        (lambda d: d["annotations"][1].__setitem__("bbox", [1, 2, -3, 4]),
+         "annotations[1] (id 2), field 'bbox[2] (width)'"),
         (lambda d: d["annotations"][2].__setitem__("bbox", [1, 2, 3]), "annotations[2] (id 3), field 'bbox'"),
         (lambda d: d["annotations"][0].__setitem__("image_id", 9), "annotations[0] (id 1), field 'image_id'"),
         (lambda d: d["annotations"][0].__setitem__("category_id", 7), "annotations[0] (id 1), field 'category_id'"),
@@ -242,7 +243,8 @@ def test_voc_folder(tmp_path, capsys):
 @pytest.mark.parametrize(
     "text, where",
     [
-        (VOC.replace("<xmax>30</xmax>", "<xmax>5</xmax>"), ":6, object #0, field 'bndbox.xmax': xmax (5) must be greater"),
+        (VOC.replace("<xmax>30</xmax>", "<xmax>5</xmax>"),
+         ":6, object #0, field 'bndbox.xmax': xmax (5) must be greater"),
         (VOC.replace("<ymin>60</ymin>", "<ymin>sixty</ymin>"), ":10, object #1, field 'bndbox.ymin': must be a number"),
         (VOC.replace("<name>tray</name>", ""), ":8, object #1, field 'name'"),
         (VOC.replace("</object>\n  <object>", "</object>\n  <objec>"), ":11: not well-formed XML"),

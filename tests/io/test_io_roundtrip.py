@@ -60,7 +60,7 @@ def literal_truth(scenes: list[Scene]) -> dict[Literal, np.ndarray]:
 
 def same_objects(a: Scene, b: Scene) -> None:
     assert [(o.id, o.cls, o.fixed) for o in a.objects] == [(o.id, o.cls, o.fixed) for o in b.objects]
-    for p, q in zip(a.objects, b.objects):
+    for p, q in zip(a.objects, b.objects, strict=True):
         assert q.width == pytest.approx(p.width, abs=1e-9)
         assert q.height == pytest.approx(p.height, abs=1e-9)
 
@@ -124,7 +124,7 @@ def test_coco_round_trip_keeps_relations(scenes):
     data = json.loads(json.dumps(scenes_to_coco(scenes)))  # through real JSON text
     back = coco_to_scenes(data)
     assert len(back) == len(scenes)
-    for a, b in zip(scenes, back):
+    for a, b in zip(scenes, back, strict=True):
         same_objects(a, b)
         assert b.tolerance == a.tolerance
         assert relations(b) == relations(a)
@@ -139,15 +139,15 @@ def test_yolo_round_trip_keeps_relations(tmp_path_factory, scenes):
     assert (w, h) == (12.0, 12.0)
     fixed = {o.cls for s in scenes for o in s.objects if o.fixed}
     back = []
-    for s, label in zip(scenes, sorted(p for p in out.glob("*.txt") if p.name != "classes.txt")):
+    for s, label in zip(scenes, sorted(p for p in out.glob("*.txt") if p.name != "classes.txt"), strict=True):
         # YOLO keeps neither tolerance nor fixedness: the importer's options give them back.
         (b,) = load_yolo(label, ImportOptions(fixed=frozenset(fixed), tolerance=s.tolerance),
                          classes=out / "classes.txt", image_size_=(w, h))
         back.append(b)
-    for a, b in zip(scenes, back):
+    for a, b in zip(scenes, back, strict=True):
         assert [(o.cls, o.fixed) for o in a.objects] == [(o.cls, o.fixed) for o in b.objects]
         # Ids are made up on import; relations are compared by position in the scene.
-        ids = {o.id: p.id for o, p in zip(a.objects, b.objects)}
+        ids = {o.id: p.id for o, p in zip(a.objects, b.objects, strict=True)}
         assert {(ids[x], ids[y], k, d): v for (x, y, k, d), v in relations(a).items()} == relations(b)
 
 
@@ -171,7 +171,7 @@ def test_fruit_round_trip_keeps_literal_truth(tmp_path):
 def test_csv_round_trip_keeps_ids_fixed_and_relations():
     demos = load_scenes(FRUIT)
     back = csv_text_to_scenes(scenes_to_csv(demos))
-    for a, b in zip(demos, back):
+    for a, b in zip(demos, back, strict=True):
         same_objects(a, b)
         assert relations(a) == relations(b)
         # The space becomes the objects' bounding box: here the walls' extent.

@@ -57,7 +57,7 @@ def test_literals_match_the_evaluator(seed, step, tolerance, fixed_share):
     cases = [(lit, it) for lit in all_literals(("A", "B", "C")) for it in enc.by_class.get(lit.related, ())]
     got = values(enc, [enc.literal(lit, it) for lit, it in cases])
     want = [literal_holds(lit, it.box, scene) for lit, it in cases]
-    bad = [(str(l), it.box.id) for (l, it), g, w in zip(cases, got, want) if g != w]
+    bad = [(str(l), it.box.id) for (l, it), g, w in zip(cases, got, want, strict=True) if g != w]
     assert not bad, bad[:5]
     # The reading is not trivially constant: both truth values occur.
     assert any(got) and not all(got)

@@ -49,7 +49,8 @@ SEED_SPECS = _seed_specs()
 
 # Heavy in the grammar's own characters, so that random text gets deep into it.
 SPEC_ALPHABET = st.sampled_from(
-    list("DR_N( ,)|&!#\n") * 4 + list("ECSWAB_0123456789 \t\r\"'\\{}[]:;.-") + ["DR_", "EC_", "or", "and", "not", "\u00e9", "\x00", "\u2028"]
+    list("DR_N( ,)|&!#\n") * 4 + list("ECSWAB_0123456789 \t\r\"'\\{}[]:;.-")
+    + ["DR_", "EC_", "or", "and", "not", "\u00e9", "\x00", "\u2028"]
 )
 
 spec_texts = st.lists(SPEC_ALPHABET, max_size=80).map("".join)
@@ -131,15 +132,17 @@ json_scalars = (
 )
 json_values = st.recursive(
     json_scalars,
-    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=6) | st.sampled_from(["space", "objects", "scenes", "x", "class"]), inner, max_size=4),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(
+        st.text(max_size=6) | st.sampled_from(["space", "objects", "scenes", "x", "class"]), inner, max_size=4),
     max_leaves=20,
 )
 
 #: Numbers at the edges: huge, tiny, negative zero, and the literals Python's
 #: json accepts although JSON does not.
 NUMBER_LITERALS = st.sampled_from(
-    ["NaN", "-NaN", "Infinity", "-Infinity", "1e999", "-1e999", "1e-999", "5e-324", "-0", "-0.0", "1.7976931348623157e308",
-     "0", "1" + "0" * 400, "123456789012345678901234567890", "0.000000000000000000000000001", "1E5", "2e", "01", "+1", ".5", "0x10"]
+    ["NaN", "-NaN", "Infinity", "-Infinity", "1e999", "-1e999", "1e-999", "5e-324", "-0", "-0.0",
+     "1.7976931348623157e308", "0", "1" + "0" * 400, "123456789012345678901234567890",
+     "0.000000000000000000000000001", "1E5", "2e", "01", "+1", ".5", "0x10"]
 ) | st.floats(allow_nan=False, allow_infinity=False).map(repr) | st.integers(-(10**400), 10**400).map(str)
 
 #: What goes where a number should: type confusion.
@@ -189,7 +192,8 @@ def corrupted_bytes(draw) -> bytes:
         i = draw(st.integers(0, len(data)))
         op = draw(st.sampled_from(("bad", "truncate", "bom", "nul")))
         if op == "bad":
-            data = data[:i] + draw(st.sampled_from([b"\xff", b"\xfe", b"\xc3", b"\xed\xa0\x80", b"\xf4\x90\x80\x80", b"\x80"])) + data[i:]
+            bad = draw(st.sampled_from([b"\xff", b"\xfe", b"\xc3", b"\xed\xa0\x80", b"\xf4\x90\x80\x80", b"\x80"]))
+            data = data[:i] + bad + data[i:]
         elif op == "truncate":
             data = data[:i]
         elif op == "bom":

@@ -62,7 +62,8 @@ def test_check_refuses_hostile_spec_files(tmp_path):
 
 def test_stdin_is_refused_the_same_way(tmp_path):
     (tmp_path / "ok.spec").write_text(GOOD_SPEC)
-    p = subprocess.run([sys.executable, "-m", "parcc", "check", "ok.spec", "-"], cwd=tmp_path, input=b"[" * 100_000, capture_output=True, timeout=60)
+    p = subprocess.run([sys.executable, "-m", "parcc", "check", "ok.spec", "-"], cwd=tmp_path, input=b"[" * 100_000,
+                       capture_output=True, timeout=60)
     _assert_refused(p, "<stdin>")
 
 

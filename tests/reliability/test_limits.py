@@ -17,7 +17,8 @@ from .targets import json_values
 
 def _scene(n: int) -> dict:
     side = int(n**0.5) + 1
-    objs = [{"id": f"o{i}", "class": "AB"[i % 2], "x": 1 + 2 * (i % side), "y": 1 + 2 * (i // side), "width": 1, "height": 1} for i in range(n)]
+    objs = [{"id": f"o{i}", "class": "AB"[i % 2], "x": 1 + 2 * (i % side), "y": 1 + 2 * (i // side),
+             "width": 1, "height": 1} for i in range(n)]
     return {"space": {"xmin": 0, "ymin": 0, "xmax": 2 * side + 2, "ymax": 2 * side + 2}, "objects": objs}
 
 
@@ -202,7 +203,8 @@ def test_ten_thousand_objects_load_and_check_in_seconds(tmp_path):
     text = json.dumps(_scene(10_000))
     t0 = time.perf_counter()
     (scene,) = loads_scenes(text, "big.json")
-    result = check(parse("DR_N(A, B) | DR_S(A, B) | DR_E(A, B) | DR_W(A, B)\nEC_E(A, B) | EC_W(B, A)"), [scene], explain=True)
+    formula = parse("DR_N(A, B) | DR_S(A, B) | DR_E(A, B) | DR_W(A, B)\nEC_E(A, B) | EC_W(B, A)")
+    result = check(formula, [scene], explain=True)
     elapsed = time.perf_counter() - t0
     assert len(scene.objects) == 10_000
     assert result.holds is False and result.scenes[0].violations  # real work was done

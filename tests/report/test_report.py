@@ -22,7 +22,8 @@ def _participant(db, i, group, cd, cs, q3, left, phi_d, phi_s, description="reds
     db.add_demonstration(sid, "demonstration", {"space": {"xmin": 0, "ymin": 0, "xmax": 1, "ymax": 1}, "objects": []})
     db.add_answer(sid, "description", description)
     db.add_answer(sid, "specification", {"text": phi_s, "canonical": phi_s, "mode": "text"})
-    db.add_comparison(sid, [("comparison", {"left": left, "right": "C_S" if left == "C_D" else "C_D", "phi_d": phi_d, "phi_s": phi_s})])
+    right = "C_S" if left == "C_D" else "C_D"
+    db.add_comparison(sid, [("comparison", {"left": left, "right": right, "phi_d": phi_d, "phi_s": phi_s})])
     # The raw answers are about the left and the right image.
     q1, q2, q3raw = (cd, cs, q3) if left == "C_D" else (cs, cd, 6 - q3)
     db.add_answer(sid, "likert", {"q1": q1, "q2": q2, "q3": q3raw, "left": left})
@@ -85,7 +86,9 @@ def test_statistics_match_scipy(study_db):
 def test_inclusion_rules():
     import parcc
 
-    c = lambda t: parcc.parse_spec(t).clauses[0]
+    def c(t):
+        return parcc.parse_spec(t).clauses[0]
+
     assert clause_implies(c("EC_N(G, G)"), c("EC_N(G, G) | EC_N(G, WallS)"))
     assert not clause_implies(c("EC_N(G, G) | EC_N(G, WallS)"), c("EC_N(G, G)"))
     assert clause_implies(c("DR_S(WallN, R)"), c("DR_N(R, WallN)"))
@@ -100,7 +103,8 @@ def test_cli_writes_everything(study_db, tmp_path, capsys):
     truth.write_text(TRUTH)
     out = tmp_path / "out"
     assert main(["report", "--db", str(path), "--truth", str(truth), "-o", str(out)]) == 0
-    for name in ("summary.md", "results.json", "participants.csv", "likert.png", "likert.svg", "q1_by_group.png", "q1_by_group.svg"):
+    for name in ("summary.md", "results.json", "participants.csv", "likert.png", "likert.svg",
+                 "q1_by_group.png", "q1_by_group.svg"):
         assert (out / name).stat().st_size > 0, name
     assert (out / "likert.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert b"<svg" in (out / "likert.svg").read_bytes()[:500]
