@@ -37,6 +37,7 @@ METHODS = {
     "paper-N2": dict(method="paper", max_length=2),
     "paper-N3": dict(method="paper", max_length=3),
     "conditional": dict(method="conditional", max_length=3),
+    "bayes": dict(method="bayes"),
 }
 # The ablation: the conditional method with one ingredient switched off.
 ABLATION = {

@@ -23,9 +23,11 @@ from ..errors import BudgetExceeded, InferenceError, UsageError
 from ..logic.ast import Spec
 from ..logic.printer import to_text
 from ..scene import Scene
+from .bayes import infer_bayes
 from .candidates import search_candidates
 from .conditional import ConditionalSettings, infer_conditional
 from .minimal import shorten
+from .model import BayesSettings
 from .paper import sample_rand_demos, score_clauses
 from .progress import Progress
 from .result import InferenceResult, InferenceSettings
@@ -36,7 +38,7 @@ __all__ = ["infer", "count_candidates", "classes_of", "DEFAULT_BUDGET", "METHODS
 
 #: Candidate clauses a search may consider before it refuses (``--budget``).
 DEFAULT_BUDGET = 20_000_000
-METHODS = ("conditional", "paper")  # the first is the default
+METHODS = ("conditional", "paper", "bayes")  # the first is the default
 
 
 def classes_of(demos: Sequence[Scene]) -> tuple[list[str], list[str]]:
@@ -92,6 +94,7 @@ def infer(
     budget: int = DEFAULT_BUDGET,
     progress: bool = True,
     conditional: ConditionalSettings | None = None,
+    bayes: BayesSettings | None = None,
     minimal: bool | None = None,
 ) -> InferenceResult:
     """Infer a specification from demonstrations.
@@ -104,7 +107,10 @@ def infer(
     100, seeded by ``seed``) with the cut-off ``p_cutoff`` (default 0.05; the
     paper's alone: other methods refuse it).  ``random``, ``epsilon`` and
     ``max_length`` override the conditional method's settings
-    (``conditional=ConditionalSettings(...)``) when given.
+    (``conditional=ConditionalSettings(...)``) when given.  ``method="bayes"``
+    (:mod:`parcc.infer.bayes`, settings ``bayes=BayesSettings(...)``) inverts
+    one generative model of demonstrations and draws no random scenes: it
+    refuses ``random``, ``epsilon``, ``p_cutoff`` and ``nonspec``.
 
     ``result.spec`` is every accepted clause.  ``minimal`` (default: on for
     the conditional method, off for the paper's) also computes the shortened
@@ -115,7 +121,16 @@ def infer(
         raise UsageError(f"unknown method {method!r}: choose one of {', '.join(METHODS)}")
     demos = list(demos)
     cond = conditional or ConditionalSettings()
-    if method == "conditional":
+    bset = bayes or BayesSettings()
+    if method == "bayes":
+        for name, v in (("--p-cutoff", p_cutoff), ("--random", random), ("--epsilon", epsilon),
+                        ("--nonspec", nonspec)):
+            if v is not None:
+                raise UsageError(f"{name} is not used by the bayes method, which judges each object against the "
+                                 "places it could have taken (docs/inference.md)")
+        bset = replace(bset, max_length=bset.max_length if max_length is None else max_length)
+        max_length, random, epsilon = bset.max_length, 1, 0.01
+    elif method == "conditional":
         if p_cutoff is not None:
             raise UsageError("--p-cutoff is the paper's cut-off (--method paper); the conditional method keeps a "
                              "clause by its evidence, not by a p-value")
@@ -141,24 +156,26 @@ def infer(
     tpl = template if isinstance(template, Template) else Template.named(template, negation=negation)
     if negation and not tpl.negation:
         tpl = tpl.with_negation()
-    if method == "conditional" and tpl.mixes_related and max_length > 1:
+    if method != "paper" and tpl.mixes_related and max_length > 1:
         raise UsageError(
-            f"the conditional method needs a template whose clauses keep to one related class; "
+            f"the {method} method needs a template whose clauses keep to one related class; "
             f"'{tpl.name}' mixes them: use --method paper, or --template paper, strict or loose"
         )
 
     movable, classes = classes_of(demos)
     # The conditional method searches without negated literals ("never touches" is one hypothesis).
-    counted = tpl.with_negation(False) if method == "conditional" else tpl
+    counted = tpl.with_negation(False) if method != "paper" else tpl
     total = counted.count(movable, classes, max_length)
     if total > budget:
         raise BudgetExceeded(total=total, budget=budget, template=tpl.name, max_length=max_length)
 
     if method == "conditional":
         result = _conditional(demos, tpl, movable, classes, nonspec, seed, cond)
+    elif method == "bayes":
+        result = _bayes(demos, tpl, movable, classes, seed, bset)
     else:
         result = _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon, progress)
-    if minimal if minimal is not None else method == "conditional":
+    if minimal if minimal is not None else method != "paper":
         result = with_minimal(result, demos, threads=cond.threads)
     return replace(result, seconds=time.perf_counter() - t0)
 
@@ -213,3 +230,15 @@ def _conditional(demos, tpl, movable, classes, nonspec, seed, s: ConditionalSett
     )
     return InferenceResult(run.spec, tuple(by_clause[c] for c in run.spec.clauses), run.candidates, settings,
                            tuple(run.scored), preferences=tuple(run.preferences))
+
+
+def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings) -> InferenceResult:
+    run = infer_bayes(demos, movable, classes, settings=s, template=tpl, negation=True)
+    by_clause = {r.clause: r for r in run.scored}
+    settings = InferenceSettings(
+        method="bayes", template=tpl.name, max_length=s.max_length, negation=True,
+        nonspec=f"none: q0 on a grid of step {run.step:g}", seed=seed, epsilon=0.0, noise=s.noise,
+        rounds=run.rounds, rechecks=run.dropped,
+    )
+    return InferenceResult(run.spec, tuple(by_clause[c] for c in run.spec.clauses), run.candidates, settings,
+                           tuple(run.scored))

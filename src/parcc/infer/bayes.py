@@ -1,0 +1,99 @@
+"""``--method bayes``: the specification that best explains the demonstrations under one generative model.
+
+The model is :mod:`parcc.infer.model` (demonstrations drawn from q₀
+restricted to φ, objects misplaced with probability η, a prior of ``cost``
+nats per literal); q₀'s places are :mod:`parcc.infer.positions`; the search
+is :mod:`parcc.infer.search`.  Candidates are Algorithm 1's
+(:func:`parcc.infer.conditional.robust_candidates`: from all demonstrations,
+and from all but one from 6 demonstrations on, so that a rule one slip breaks
+is still proposed; whether it is kept is the likelihood's business).
+
+Every number the search decides by comes from the model: no thresholds
+beyond the prior's cost, no cap, no set-aside.  The confidence of a clause is
+its posterior probability, the logistic of its posterior log-odds when last
+judged.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from ..logic.ast import Clause, Spec
+from ..scene import Scene
+from .conditional import robust_candidates
+from .model import BayesSettings
+from .positions import Layout, grid_step
+from .result import ScoredClause
+from .search import Hypothesis, Scored, never_touches, search
+from .templates import Template
+
+__all__ = ["BayesRun", "infer_bayes"]
+
+
+@dataclass(frozen=True)
+class BayesRun:
+    """What one run of the Bayesian method found."""
+
+    spec: Spec
+    scored: list[ScoredClause]
+    candidates: int
+    rounds: int
+    dropped: int
+    step: float
+    seconds: float
+
+
+def _hypotheses(cands: Sequence[Clause], demos: Sequence[Scene], related: Sequence[str], targets: Sequence[str],
+                fixed: frozenset[str], negation: bool) -> list[Hypothesis]:
+    out: list[Hypothesis] = []
+    box: dict[str, list[Clause]] = {}
+    for c in cands:
+        out.append(Hypothesis((c,), "clause"))
+        if len(c) == 1 and c.literals[0].target in fixed:
+            box.setdefault(c.literals[0].related, []).append(c)
+    for _, units in sorted(box.items()):
+        if len(units) > 1:
+            out.append(Hypothesis(tuple(sorted(units, key=str)), "box"))
+    if negation:
+        for a in related:
+            for b in targets:
+                out.append(never_touches(a, b))
+    return out
+
+
+def infer_bayes(
+    demos: Sequence[Scene],
+    related: Sequence[str],
+    targets: Sequence[str],
+    *,
+    settings: BayesSettings | None = None,
+    template: Template | None = None,
+    negation: bool = True,
+) -> BayesRun:
+    """Run the Bayesian method on the demonstrations."""
+    t0 = time.perf_counter()
+    s = settings or BayesSettings()
+    tpl = (template or Template.named("paper")).with_negation(False)
+    k = 1 if len(demos) >= 6 else 0
+    cands = robust_candidates(demos, tpl, related, targets, s.max_length, k)
+    fixed = frozenset(o.cls for d in demos for o in d.objects if o.fixed)
+    step = grid_step(list(demos), s.cells)
+    layouts = [Layout(d, step) for d in demos]
+    hyps = _hypotheses(cands, demos, related, targets, fixed, negation)
+    accepted, last, trace = search(hyps, layouts, fixed, s)
+    kept = set(accepted)
+    rows = [_row(c, last.get(c), c in kept) for c in sorted(last, key=str)]
+    spec = Spec(tuple(sorted(kept, key=str)))
+    return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0)
+
+
+def _row(c: Clause, x: Scored | None, kept: bool) -> ScoredClause:
+    if x is None:  # pragma: no cover - every clause the search returns was scored
+        return ScoredClause(c, 1.0, None, 0, 0, kept)
+    lo = x.log_odds
+    p = math.exp(-min(x.log_ratio, 745.0)) if x.log_ratio > 0 else 1.0
+    # threshold 0 on the log-odds scale: confidence is the posterior probability itself
+    return ScoredClause(c, p, None, x.satisfied, 0, kept, (), lo, 0.0, x.violating, 0, x.hypothesis.kind)

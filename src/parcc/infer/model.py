@@ -1,0 +1,69 @@
+"""The generative model of demonstrations that ``--method bayes`` inverts.
+
+A demonstration of an inventory under the intended specification φ is an
+arrangement drawn from the base distribution q₀ restricted to the arrangements
+that satisfy φ; each object is, independently with probability η
+(``noise``), misplaced: put where q₀ alone would put it, ignoring φ.  q₀ places
+each object uniformly on its places (:mod:`parcc.infer.positions`), never
+overlapping another.
+
+The evidence that a clause c belongs to φ is read one object at a time, with
+every other object where the person put it (a pseudo-likelihood): for object
+o with ``n_φ`` places where φ holds, ``n_c`` of them where c holds as well,
+and ``G`` places in all,
+
+* o satisfies c (and φ): ``((1-η)/n_c + η/G) / ((1-η)/n_φ + η/G)``, the size
+  principle with noise: the fewer places a rule leaves, the more a
+  demonstration that keeps to it says;
+* o breaks c but keeps φ: ``(η/G) / ((1-η)/n_φ + η/G)``: under φ ∧ c it must
+  have been misplaced;
+* o breaks φ: 1 (misplaced under both).
+
+A clause that φ already implies for o (``n_c = n_φ``) earns nothing there.
+The prior charges ``cost`` nats per literal, the same for every clause of one
+length, so the posterior log-odds that c belongs to φ is the summed log
+ratio minus ``cost · |c|``.
+
+>>> round(object_log_ratio(n_c=1, n_phi=100, total=100, satisfied=True, noise=0.0), 3)   # log 100
+4.605
+>>> object_log_ratio(n_c=100, n_phi=100, total=400, satisfied=True, noise=0.02)         # implied: nothing
+0.0
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["BayesSettings", "object_log_ratio", "prior_cost", "posterior"]
+
+
+@dataclass(frozen=True)
+class BayesSettings:
+    """The model's four free parameters (docs/inference.md says where each default comes from)."""
+
+    noise: float = 0.02        # η: the chance that one object is misplaced
+    cost: float = 3.0          # prior nats per literal
+    max_length: int = 3        # the longest clause considered
+    cells: int = 48            # q₀'s grid: at most this many places per axis of the space
+    threads: int = 2           # not the model's: the shortened view's solver threads
+
+
+def object_log_ratio(*, n_c: int, n_phi: int, total: int, satisfied: bool, noise: float) -> float:
+    """log P(o | φ ∧ c) / P(o | φ) for one object (module docstring)."""
+    eta = noise
+    base = (1.0 - eta) / n_phi + eta / total
+    if satisfied:
+        return math.log(((1.0 - eta) / max(n_c, 1) + eta / total) / base)
+    return math.log((eta / total) / base) if eta > 0 else -math.inf
+
+
+def prior_cost(length: int, settings: BayesSettings) -> float:
+    """The prior's charge for a clause of ``length`` literals, in nats."""
+    return settings.cost * length
+
+
+def posterior(log_odds: float) -> float:
+    """The posterior probability from posterior log-odds."""
+    z = max(min(log_odds, 50.0), -50.0)
+    return 1.0 / (1.0 + math.exp(-z))

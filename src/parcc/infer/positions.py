@@ -1,0 +1,211 @@
+"""Where each object of a demonstration could have been put: the support of the base distribution q₀.
+
+The Bayesian method (:mod:`parcc.infer.bayes`) asks, for one object of a
+demonstration with every other object where the person put it, how many of
+the places the object could have taken satisfy a rule.  q₀ places an object
+uniformly on a grid over the space (step :attr:`Layout.step`: the data's own
+resolution, or twice the tolerance when that is coarser, at most ``cells``
+positions per axis), never overlapping another object.  The object's own
+position is always one of its places, so a demonstration never has
+probability zero.
+
+:class:`Layout` holds one demonstration as arrays and answers, for object
+``i`` moved to each of its places at once, the per-object reading of a
+literal (SPEC.md §3) for ``i`` itself and for the objects that have ``i`` as a
+target.  Everything is NumPy over the places of one object: no Python loop
+over positions.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+
+from ..geometry import PARCC_VECTOR, Boxes
+from ..logic.ast import Clause, Literal
+from ..plan.grid import as_fraction, gcd_of
+from ..scene import Scene
+
+__all__ = ["Layout", "grid_step"]
+
+
+def grid_step(scenes: list[Scene], cells: int) -> float:
+    """q₀'s grid step: the data's resolution or twice the tolerance, whichever is coarser, within ``cells``."""
+    values: list[Fraction] = []
+    exact = True
+    for s in scenes:
+        for o in s.objects:
+            for v in (o.xmin, o.ymin, o.width, o.height):
+                f = as_fraction(v)
+                if f is None:
+                    exact = False
+                else:
+                    values.append(f)
+    span = max(max(s.space.width, s.space.height) for s in scenes)
+    r = float(gcd_of(values) or Fraction(1)) if exact else 0.0
+    tol = max(s.tolerance for s in scenes)
+    return max(r, 2 * tol, span / cells)
+
+
+class Layout:
+    """One demonstration, with the places q₀ gives each movable object."""
+
+    def __init__(self, scene: Scene, step: float):
+        self.scene = scene
+        objs = scene.objects
+        self.n = len(objs)
+        self.t = scene.tolerance
+        self.boxes = Boxes.of(objs)
+        self.cls = [o.cls for o in objs]
+        groups: dict[str, list[int]] = {}
+        for i, c in enumerate(self.cls):
+            groups.setdefault(c, []).append(i)
+        self.by_class: dict[str, np.ndarray] = {c: np.array(v, dtype=np.intp) for c, v in groups.items()}
+        self.movable = [i for i, o in enumerate(objs) if not o.fixed]
+        self._places: dict[int, Boxes] = {}
+        self._pairs: dict[tuple[str, str, str, str], np.ndarray] = {}
+        self.step = step
+
+    # -- places -------------------------------------------------------------------
+
+    def places(self, i: int) -> Boxes:
+        """(G,) the boxes of object ``i`` at each of its places; index 0 is where it was put."""
+        hit = self._places.get(i)
+        if hit is not None:
+            return hit
+        o = self.scene.objects[i]
+        sp = self.scene.space
+        xs = _axis(sp.xmin, sp.xmax, o.width, self.step)
+        ys = _axis(sp.ymin, sp.ymax, o.height, self.step)
+        gx, gy = np.meshgrid(xs, ys, indexing="ij")
+        cx = np.concatenate([[o.x], gx.ravel()])
+        cy = np.concatenate([[o.y], gy.ravel()])
+        b = Boxes.from_centres(cx, cy, np.full(cx.shape, o.width), np.full(cy.shape, o.height))
+        # No overlap with any other object (people do not put things inside each other).
+        others = [j for j in range(self.n) if j != i]
+        if others:
+            ob = self.boxes.take(np.array(others))
+            ox = np.minimum(b.xmax[:, None], ob.xmax[None, :]) - np.maximum(b.xmin[:, None], ob.xmin[None, :])
+            oy = np.minimum(b.ymax[:, None], ob.ymax[None, :]) - np.maximum(b.ymin[:, None], ob.ymin[None, :])
+            free = np.asarray(~((ox > self.t) & (oy > self.t)).any(axis=1), dtype=bool)
+            free[0] = True
+            b = b.take(np.flatnonzero(free))
+        self._places[i] = b
+        return b
+
+    def count(self, i: int) -> int:
+        """How many places object ``i`` has under q₀."""
+        return int(self.places(i).xmin.shape[0])
+
+    # -- literals --------------------------------------------------------------------
+
+    def _pair(self, kind: str, direction: str, related: str, target: str) -> np.ndarray:
+        """(n_A, n_B) the relation between every A and every B as placed, False on the diagonal."""
+        key = (kind, direction, related, target)
+        hit = self._pairs.get(key)
+        if hit is None:
+            a = self.by_class.get(related, np.zeros(0, np.intp))
+            b = self.by_class.get(target, np.zeros(0, np.intp))
+            ba, bb = self.boxes.take(a), self.boxes.take(b)
+            rel = PARCC_VECTOR[(kind, direction)](
+                Boxes(*(v[:, None] for v in ba)), Boxes(*(v[None, :] for v in bb)), self.t)
+            hit = self._pairs[key] = np.asarray(rel, dtype=bool) & (a[:, None] != b[None, :])
+        return hit
+
+    def own(self, lit: Literal, i: int) -> np.ndarray:
+        """(G,) the per-object reading of ``lit`` for object ``i`` at each of its places."""
+        b = self.by_class.get(lit.target, np.zeros(0, np.intp))
+        b = b[b != i]
+        p = self.places(i)
+        v: np.ndarray
+        if b.size == 0:
+            v = np.full(p.xmin.shape, lit.kind == "DR")
+        else:
+            tb = self.boxes.take(b)
+            rel = PARCC_VECTOR[(lit.kind, lit.direction)](
+                Boxes(p.xmin[:, None], p.ymin[:, None], p.xmax[:, None], p.ymax[:, None]),
+                Boxes(tb.xmin[None, :], tb.ymin[None, :], tb.xmax[None, :], tb.ymax[None, :]), self.t)
+            v = np.asarray(rel.all(axis=1) if lit.kind == "DR" else rel.any(axis=1), dtype=bool)
+        return ~v if lit.negated else v
+
+    def others(self, lit: Literal, i: int, who: np.ndarray) -> np.ndarray:
+        """(G, len(who)) the per-object reading of ``lit`` for objects ``who`` (≠ i) with ``i`` at each place."""
+        G = self.count(i)
+        a_all = self.by_class.get(lit.related, np.zeros(0, np.intp))
+        pos = {int(x): k for k, x in enumerate(a_all)}
+        rows = np.array([pos[int(w)] for w in who], dtype=np.intp)
+        pair = self._pair(lit.kind, lit.direction, lit.related, lit.target)[rows]     # (m, n_B)
+        b_all = self.by_class.get(lit.target, np.zeros(0, np.intp))
+        is_target = bool((b_all == i).any())
+        if is_target:
+            col = int(np.flatnonzero(b_all == i)[0])
+            rest = np.delete(pair, col, axis=1)
+            a = self.boxes.take(np.asarray(who, dtype=np.intp))
+            p = self.places(i)
+            rel = np.asarray(PARCC_VECTOR[(lit.kind, lit.direction)](
+                Boxes(a.xmin[None, :], a.ymin[None, :], a.xmax[None, :], a.ymax[None, :]),
+                Boxes(p.xmin[:, None], p.ymin[:, None], p.xmax[:, None], p.ymax[:, None]), self.t), dtype=bool)
+            if lit.kind == "DR":
+                # b ≠ a: the diagonal is False in the pair matrix, and must not count for DR
+                same = np.delete(a_all[rows][:, None] == b_all[None, :], col, axis=1)
+                base = (rest | same).all(axis=1)
+                v = base[None, :] & rel
+            else:
+                v = np.asarray(rest.any(axis=1), dtype=bool)[None, :] | rel
+        else:
+            if lit.kind == "DR":
+                same = a_all[rows][:, None] == b_all[None, :]
+                base = (pair | same).all(axis=1)
+            else:
+                base = pair.any(axis=1)
+            v = np.broadcast_to(base[None, :], (G, rows.size))
+        return ~v if lit.negated else v
+
+    def clause_own(self, c: Clause, i: int) -> np.ndarray:
+        """(G,) object ``i`` satisfies the single-group clause ``c`` at each place."""
+        v = self.own(c.literals[0], i)
+        for lit in c.literals[1:]:
+            v = v | self.own(lit, i)
+        return v
+
+    def clause_holds(self, c: Clause, i: int, required: np.ndarray) -> np.ndarray:
+        """(G,) every object of ``required`` satisfies ``c`` with object ``i`` at each place."""
+        ok = np.ones(self.count(i), dtype=bool)
+        if (required == i).any():
+            ok &= self.clause_own(c, i)
+        who = required[required != i]
+        if who.size:
+            v = self.others(c.literals[0], i, who)
+            for lit in c.literals[1:]:
+                v = v | self.others(lit, i, who)
+            ok &= v.all(axis=1)
+        return ok
+
+    def satisfies(self, c: Clause) -> np.ndarray:
+        """Indices of the objects of ``c``'s related class that satisfy it as placed."""
+        a = self.by_class.get(c.literals[0].related, np.zeros(0, np.intp))
+        if a.size == 0:
+            return a
+        keep = np.zeros(a.size, dtype=bool)
+        for lit in c.literals:
+            b = self.by_class.get(lit.target, np.zeros(0, np.intp))
+            w: np.ndarray
+            if b.size == 0:
+                w = np.full(a.size, lit.kind == "DR")
+            else:
+                pair = self._pair(lit.kind, lit.direction, lit.related, lit.target)
+                same = a[:, None] == b[None, :]
+                w = np.asarray((pair | same).all(axis=1) if lit.kind == "DR" else pair.any(axis=1), dtype=bool)
+            keep |= ~w if lit.negated else w
+        return a[keep]
+
+
+def _axis(lo: float, hi: float, extent: float, step: float) -> np.ndarray:
+    """Centres along one axis that keep a box of ``extent`` inside [lo, hi], ``step`` apart."""
+    first, last = lo + extent / 2, hi - extent / 2
+    if last < first:
+        return np.array([(lo + hi) / 2])
+    k = int(math.floor((last - first) / step + 1e-9))
+    return first + step * np.arange(k + 1)

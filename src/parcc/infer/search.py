@@ -1,0 +1,194 @@
+"""The search of ``--method bayes``: grow φ by the hypothesis with the best posterior, prune what the rest explains.
+
+A *hypothesis* is a set of clauses judged together, so that rules whose
+evidence lies in their conjunction can be found:
+
+* one candidate clause (Algorithm 1's, from all demonstrations or all but a
+  few: noise is the likelihood's business, not the candidates');
+* a class's *rules about the box*: every unit clause with a fixed target that
+  the class's objects keep (each wall rule alone leaves most places; together
+  "inside the box" leaves few);
+* "no A touches a B": the four ``!EC_d(A, B)`` at once.
+
+Each round scores every hypothesis against φ (:func:`score`), accepts the
+best while its posterior log-odds is positive, then scores each accepted
+clause about the same classes against the rest of φ and drops it when the rest
+explains it (its log likelihood ratio given the rest is not positive: the
+rest leaves its objects no place that breaks it).  A hypothesis is judged given only the accepted
+clauses among its own classes and the fixed ones: a rule about oranges and
+the walls must not be explained away by cans that a new inventory may not
+have (SPEC.md §8).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..logic.ast import Clause, Literal
+from .model import BayesSettings, object_log_ratio, prior_cost
+from .positions import Layout
+
+__all__ = ["Hypothesis", "Scored", "score", "search"]
+
+
+@dataclass(frozen=True)
+class Hypothesis:
+    """Clauses judged together (all about one related class)."""
+
+    clauses: tuple[Clause, ...]
+    kind: str               # "clause", "box" or "never touches"
+
+    @property
+    def related(self) -> str:
+        return self.clauses[0].literals[0].related
+
+    @property
+    def classes(self) -> frozenset[str]:
+        return frozenset(c for cl in self.clauses for c in cl.classes)
+
+    @property
+    def length(self) -> int:
+        return sum(len(c) for c in self.clauses)
+
+
+@dataclass(frozen=True)
+class Scored:
+    """A hypothesis with its evidence."""
+
+    hypothesis: Hypothesis
+    log_ratio: float        # the data's log likelihood ratio, summed over objects
+    log_odds: float         # minus the prior's cost
+    satisfied: int          # objects that keep it
+    violating: int          # objects that break it (and keep φ)
+
+
+def _targets(c: Clause) -> set[str]:
+    return {lit.target for lit in c.literals}
+
+
+def _given(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> tuple[Clause, ...]:
+    """The accepted clauses a hypothesis is judged given.
+
+    A rule about the box (fixed targets only) is judged given the class's other
+    rules about the box alone: with the other objects of its class held where
+    they are, a stack inside the box would explain "inside the box" away, though
+    the stack as a whole could sit anywhere.  Any other rule is judged given the
+    accepted clauses among its own classes and the fixed ones.
+    """
+    if all(_targets(c) <= fixed for c in h.clauses):
+        return tuple(c for c in accepted if c.literals[0].related == h.related and _targets(c) <= fixed)
+    allowed = h.classes | fixed
+    return tuple(c for c in accepted if c.classes <= allowed)
+
+
+def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], fixed: frozenset[str],
+          s: BayesSettings, cache: dict) -> Scored:
+    """The posterior log-odds that ``h`` belongs to φ, given the accepted clauses among its classes."""
+    given = _given(accepted, h, fixed)
+    total = 0.0
+    sat = viol = 0
+    for d, lay in enumerate(layouts):
+        objs = lay.by_class.get(h.related)
+        if objs is None:
+            continue
+        for i in objs.tolist():
+            G = lay.count(i)
+            phi = _feasible(lay, d, i, given, cache)
+            if not phi[0]:
+                continue                     # misplaced under φ already: no evidence either way
+            own = _own(lay, d, i, h, cache)
+            n_phi = int(phi.sum())
+            n_c = int((phi & own).sum())
+            ok = bool(own[0])
+            sat += ok
+            viol += not ok
+            total += object_log_ratio(n_c=n_c, n_phi=n_phi, total=G, satisfied=ok, noise=s.noise)
+    return Scored(h, total, total - prior_cost(h.length, s), sat, viol)
+
+
+def _own(lay: Layout, d: int, i: int, h: Hypothesis, cache: dict) -> np.ndarray:
+    key = ("own", d, i, h.clauses)
+    hit = cache.get(key)
+    if hit is None:
+        hit = lay.clause_own(h.clauses[0], i)
+        for c in h.clauses[1:]:
+            hit = hit & lay.clause_own(c, i)
+        cache[key] = hit
+    return hit
+
+
+def _feasible(lay: Layout, d: int, i: int, given: tuple[Clause, ...], cache: dict) -> np.ndarray:
+    """(G,) the places of object ``i`` where the clauses hold for every object that keeps them as placed."""
+    key = ("phi", d, i, given)
+    hit = cache.get(key)
+    if hit is None:
+        hit = np.ones(lay.count(i), dtype=bool)
+        for c in given:
+            ck = ("held", d, c)
+            req = cache.get(ck)
+            if req is None:
+                req = cache[ck] = lay.satisfies(c)
+            if req.size:
+                hit = hit & _holds(lay, d, i, c, req, cache)
+        cache[key] = hit
+    return hit
+
+
+def _holds(lay: Layout, d: int, i: int, c: Clause, req: np.ndarray, cache: dict) -> np.ndarray:
+    key = ("holds", d, i, c)
+    hit = cache.get(key)
+    if hit is None:
+        hit = cache[key] = lay.clause_holds(c, i, req)
+    return hit
+
+
+def never_touches(related: str, target: str) -> Hypothesis:
+    """The four ``!EC_d(related, target)`` as one hypothesis."""
+    return Hypothesis(tuple(Clause((Literal("EC", d, related, target, True),)) for d in "NSEW"), "never touches")
+
+
+@dataclass
+class SearchTrace:
+    """What the search did (for the result's notes and settings)."""
+
+    rounds: int = 0
+    dropped: int = 0
+
+
+def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: frozenset[str],
+           s: BayesSettings, max_rounds: int = 200) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace]:
+    """Grow and prune φ; returns (accepted clauses, the last score of every clause, trace)."""
+    cache: dict = {}
+    accepted: list[Clause] = []
+    last: dict[Clause, Scored] = {}
+    pending = list(hypotheses)
+    trace = SearchTrace()
+    while pending and trace.rounds < max_rounds:
+        trace.rounds += 1
+        scored = [score(h, accepted, layouts, fixed, s, cache) for h in pending]
+        for x in scored:
+            for c in x.hypothesis.clauses:
+                last[c] = x
+        best = max(scored, key=lambda x: (x.log_odds, -x.hypothesis.length))
+        if best.log_odds <= 0:
+            break
+        new = [c for c in best.hypothesis.clauses if c not in accepted]
+        accepted.extend(new)
+        pending = [h for h in pending if h is not best.hypothesis
+                   and not set(h.clauses) <= set(accepted)]
+        # Backward: what the rest now explains goes (each judged as one clause).
+        for c in sorted(accepted, key=str):
+            if not (c.classes & best.hypothesis.classes) or c in new and len(new) == 1:
+                continue
+            rest = [o for o in accepted if o != c]
+            x = score(Hypothesis((c,), "clause"), rest, layouts, fixed, s, cache)
+            last[c] = x
+            # Explained away: the rest leaves the objects no place that breaks it (or it fits worse
+            # than no rule).  A weak but genuine part of an accepted hypothesis stays: its prior was paid.
+            if x.log_ratio <= 0:
+                accepted.remove(c)
+                trace.dropped += 1
+    return accepted, last, trace

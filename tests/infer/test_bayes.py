@@ -1,0 +1,131 @@
+"""The Bayesian method: q₀'s places against the evaluator, the likelihood against a closed form, the search."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from parcc import Box, Scene, Space, holds, load_scenes, parse
+from parcc.errors import UsageError
+from parcc.infer import infer
+from parcc.infer.model import BayesSettings, object_log_ratio
+from parcc.infer.positions import Layout
+from parcc.infer.search import Hypothesis, score
+from parcc.infer.truth import ObjectTruth
+from parcc.logic.ast import Clause, Literal
+from parcc.logic.printer import to_text
+
+SPACE = Space(0, 0, 6, 6)
+
+
+@st.composite
+def small_scenes(draw):
+    """Scenes of 2 to 5 objects of classes A and B and a fixed Floor, on a half-unit grid."""
+    objs = [Box("floor", "Floor", 3.0, 0.5, 6.0, 1.0, fixed=True)]
+    n = draw(st.integers(2, 5))
+    for k in range(n):
+        w = draw(st.sampled_from([1.0, 2.0]))
+        x = draw(st.integers(int(w), int(12 - w))) / 2
+        y = draw(st.integers(3, 11)) / 2
+        objs.append(Box(f"o{k}", draw(st.sampled_from(["A", "B"])), x, y, w, 1.0))
+    return Scene(SPACE, tuple(objs))
+
+
+LITERALS = st.builds(Literal, st.sampled_from(["DR", "EC"]), st.sampled_from("NSEW"), st.sampled_from(["A", "B"]),
+                     st.sampled_from(["A", "B", "Floor"]), st.booleans())
+
+
+@settings(max_examples=60)
+@given(scene=small_scenes(), lit=LITERALS, data=st.data())
+def test_places_agree_with_the_evaluator(scene, lit, data):
+    lay = Layout(scene, 0.5)
+    i = data.draw(st.sampled_from(lay.movable))
+    places = lay.places(i)
+    own = lay.own(lit, i)
+    related = lay.by_class.get(lit.related, np.zeros(0, np.intp))
+    who = related[related != i]
+    others = lay.others(lit, i, who) if who.size else None
+    for g in data.draw(st.lists(st.integers(0, lay.count(i) - 1), min_size=1, max_size=6)):
+        o = scene.objects[i]
+        moved = list(scene.objects)
+        moved[i] = o.moved((places.xmin[g] + places.xmax[g]) / 2, (places.ymin[g] + places.ymax[g]) / 2)
+        truth = ObjectTruth([scene.with_objects(moved)])
+        ref = truth.vector(lit)
+        order = list(lay.by_class.get(lit.related, []))
+        if scene.objects[i].cls == lit.related:
+            assert own[g] == ref[order.index(i)]
+        if others is not None:
+            for k, a in enumerate(who.tolist()):
+                assert others[g, k] == ref[order.index(a)]
+
+
+def test_places_never_overlap_and_include_the_demonstrated_one():
+    scene = Scene(SPACE, (Box("floor", "Floor", 3.0, 0.5, 6.0, 1.0, fixed=True), Box("a", "A", 1.0, 1.5, 2.0, 1.0),
+                          Box("b", "A", 4.0, 4.5, 2.0, 1.0)))
+    lay = Layout(scene, 0.5)
+    p = lay.places(1)
+    assert (p.xmin[0], p.ymin[0]) == (0.0, 1.0)
+    # centres 1..5 in x and 1.5..5.5 in y (off the floor) on a 0.5 grid: 9 x 9; those overlapping
+    # the other A (centre x in 2.5..5, y in 4..5: 6 x 3) are not places; the demonstrated one is
+    assert lay.count(1) == 1 + 9 * 9 - 6 * 3
+
+
+def test_the_likelihood_is_the_size_principle_on_one_object():
+    # One 1x1 object on a 6x6 table above a floor: 36 - 6 = 30 places on a unit grid, 6 of them
+    # resting on the floor.  Without noise, "rests on the floor" earns log(30 / 6).
+    scene = Scene(SPACE, (Box("floor", "Floor", 3.0, 0.5, 6.0, 1.0, fixed=True), Box("a", "A", 2.5, 1.5, 1.0, 1.0)))
+    lay = Layout(scene, 1.0)
+    assert lay.count(1) == 1 + 30
+    h = Hypothesis((Clause((Literal("EC", "N", "A", "Floor"),)),), "clause")
+    s = BayesSettings(noise=0.0, cost=0.0)
+    x = score(h, [], [lay], frozenset({"Floor"}), s, {})
+    assert math.isclose(x.log_ratio, math.log(31 / 7))    # the demonstrated place counts once more
+    assert math.isclose(object_log_ratio(n_c=7, n_phi=31, total=31, satisfied=True, noise=0.0), math.log(31 / 7))
+    # with noise, a breaking object costs log(η / G) against log((1 - η)/n_φ + η/G)
+    assert object_log_ratio(n_c=7, n_phi=31, total=31, satisfied=False, noise=0.02) < math.log(0.02) + 0.1
+
+
+def test_a_clause_the_rest_implies_earns_nothing():
+    assert object_log_ratio(n_c=12, n_phi=12, total=40, satisfied=True, noise=0.02) == 0.0
+
+
+@pytest.fixture(scope="module")
+def fruit(bench_dir):
+    return load_scenes(bench_dir / "fruit" / "demos.json")
+
+
+def test_recovers_the_fruit_rules_exactly(fruit, bench_dir):
+    truth = parse((bench_dir / "fruit" / "gt.spec").read_text())
+    r = infer(fruit, method="bayes")
+    assert r.settings.method == "bayes"
+    learned = {to_text(c) for c in r.spec.clauses}
+    assert {"EC_N(Orange, Orange) | EC_S(Orange, Orange)", "EC_W(Apple, Apple) | EC_W(Apple, WallE)",
+            "DR_W(Orange, WallE)", "DR_N(Apple, WallS)"} <= learned
+    assert learned & {"DR_E(Can, Orange)", "DR_W(Orange, Can)"}
+    for d in fruit:
+        assert holds(r.spec, d)
+    # every learned clause holds on arrangements of the truth
+    from parcc.plan import plan
+
+    for i, d in enumerate(fruit[:3]):
+        s = plan(truth, d, count=1, seed=i, style="scatter").scenes[0]
+        assert holds(r.spec, s)
+    # confidence is the posterior probability: in (0, 1], above one half for every accepted clause
+    assert all(0.5 < row.confidence <= 1.0 for row in r.clauses)
+
+
+def test_same_input_same_result(fruit):
+    a = infer(fruit, method="bayes", minimal=False).to_dict()
+    b = infer(fruit, method="bayes", minimal=False).to_dict()
+    a.pop("seconds"), b.pop("seconds")
+    assert a == b
+
+
+def test_options_the_method_does_not_use_are_refused(fruit):
+    for kw in ({"random": 50}, {"epsilon": 0.1}, {"p_cutoff": 0.01}, {"nonspec": fruit}):
+        with pytest.raises(UsageError, match="not used by the bayes method"):
+            infer(fruit, method="bayes", **kw)
