@@ -86,3 +86,11 @@ def http(method: str, url: str, body=None, token: str | None = None, timeout: fl
             return r.status, json.loads(r.read() or b"null")
     except urllib.error.HTTPError as e:
         return e.code, json.loads(e.read() or b"null")
+
+
+def error_text(r) -> str:
+    """The messages of an error answer, after checking that it has the studio's one error shape."""
+    from parcc.studio.problems import Error
+
+    body = Error.model_validate(r.json())
+    return "; ".join(item.msg for item in body.detail)

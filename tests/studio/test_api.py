@@ -9,7 +9,7 @@ import sqlite3
 
 import pytest
 
-from .conftest import ADMIN, new_session, scene
+from .conftest import ADMIN, error_text, new_session, scene
 
 ADMIN_H = {"Authorization": f"Bearer {ADMIN}"}
 
@@ -35,23 +35,24 @@ def test_session_and_demonstration_roundtrip(client, tmp_path):
 
 
 @pytest.mark.parametrize(
-    "mutate, expected",
+    "mutate, expected, loc",
     [
-        (lambda s: s["objects"][2].update(width=-2), "object 'R0', field 'width': must be positive"),
-        (lambda s: s["objects"][3].pop("x"), "object 'R1', field 'x'"),
-        (lambda s: s["objects"][3].update(id="R0"), "R0"),
-        (lambda s: s["objects"][2].update({"class": ""}), "field 'class'"),
-        (lambda s: s.pop("space"), "space"),
+        (lambda s: s["objects"][2].update(width=-2), "object 'R0', field 'width': must be positive", ["objects", 2, "width"]),
+        (lambda s: s["objects"][3].pop("x"), "object 'R1', field 'x'", ["objects", 3, "x"]),
+        (lambda s: s["objects"][3].update(id="R0"), "R0", ["objects", 3, "id"]),  # the later of the two
+        (lambda s: s["objects"][2].update({"class": ""}), "field 'class'", ["objects", 2, "class"]),
+        (lambda s: s.pop("space"), "space", ["space"]),
+        (lambda s: s["space"].update(xmax=0), "xmin must be less than xmax", ["space"]),
     ],
 )
-def test_invalid_scene_gets_located_422(client, mutate, expected):
+def test_invalid_scene_gets_located_422(client, mutate, expected, loc):
     sid, h, _ = new_session(client)
     bad = scene(2)
     mutate(bad)
     r = client.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "training", "scene": bad}, headers=h)
     assert r.status_code == 422
-    detail = r.json()["detail"]
-    assert isinstance(detail, str) and expected in detail, detail
+    assert expected in error_text(r), r.text
+    assert r.json()["detail"] == [{"loc": ["body", "scene", *loc], "msg": error_text(r), "type": "invalid_scene"}]
     assert client.get(f"/api/sessions/{sid}/demonstrations", headers=h).json() == []
 
 
@@ -65,7 +66,7 @@ def test_scene_error_text_is_the_libraries_message(client):
         Scene.from_dict(bad)
     sid, h, _ = new_session(client)
     r = client.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "x", "scene": bad}, headers=h)
-    assert r.status_code == 422 and str(e.value) in r.json()["detail"]
+    assert r.status_code == 422 and str(e.value) in error_text(r)
 
 
 def test_access_rules(client):
@@ -109,7 +110,7 @@ def test_admin_disabled_without_token(tmp_path, monkeypatch):
     with TestClient(create_app(tmp_path / "x.db")) as c:
         for headers in ({}, {"Authorization": "Bearer "}, {"Authorization": "Bearer anything"}, {"Authorization": "Bearer None"}):
             r = c.get("/api/admin/export", headers=headers)
-            assert r.status_code == 403 and "disabled" in r.json()["detail"]
+            assert r.status_code == 403 and "disabled" in error_text(r)
     monkeypatch.setenv("PARCC_ADMIN_TOKEN", ADMIN)
     with TestClient(create_app(tmp_path / "x.db")) as c:
         assert c.get("/api/admin/export", headers=ADMIN_H).status_code == 200
@@ -133,7 +134,9 @@ def test_answers_validation(client):
     assert post("description", 12).status_code == 422
     assert post("description", "x" * 20_001).status_code == 422
     r = post("specification", "DR_N(R, WallS)\nEC_N(G, G) |")
-    assert r.status_code == 422 and "2:" in r.json()["detail"] and "specification" in r.json()["detail"]
+    assert r.status_code == 422 and "2:" in error_text(r) and "specification" in error_text(r)
+    (item,) = r.json()["detail"]
+    assert (item["loc"], item["type"], item["line"]) == (["body", "value"], "invalid_spec", 2)
     assert post("specification", {"text": "DR_N(R,WallS)", "mode": "text"}).status_code == 201
     assert post("likert", {"q1": 3, "q2": 3, "q3": 3}).status_code == 409  # nothing to rate yet
     answers = client.get(f"/api/sessions/{sid}/answers", headers=h).json()
@@ -203,11 +206,12 @@ def test_limits(tmp_path):
     with TestClient(app) as c:
         sid, h, _ = new_session(c)
         r = c.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "t", "scene": scene(4)}, headers=h)
-        assert r.status_code == 422 and "6 objects" in r.json()["detail"] and "limits.max_objects" in r.json()["detail"]
+        assert r.status_code == 422 and "6 objects" in error_text(r) and "limits.max_objects" in error_text(r)
+        assert r.json()["detail"][0]["type"] == "limit"
         assert c.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "t", "scene": scene(3)}, headers=h).status_code == 201
         big = {"key": "notes", "value": "x" * 5000}
         r = c.post(f"/api/sessions/{sid}/answers", json=big, headers=h)
-        assert r.status_code == 413 and "limits.max_body_bytes" in r.json()["detail"]
+        assert r.status_code == 413 and "limits.max_body_bytes" in error_text(r)
 
         # A streamed body without Content-Length is counted too.
         def chunks():

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from .conftest import ADMIN, new_session
+from .conftest import ADMIN, error_text, new_session
 
 pytest.importorskip("parcc.infer")
 pytest.importorskip("parcc.plan")
@@ -55,7 +55,7 @@ def test_infer_matches_the_library(client):
 def test_infer_needs_demonstrations_of_the_phase(client):
     sid, h, _ = new_session(client)
     r = client.post(f"/api/sessions/{sid}/infer", json={"phase": "demonstration"}, headers=h)
-    assert r.status_code == 422 and "no demonstrations" in r.json()["detail"]
+    assert r.status_code == 409 and "no demonstrations" in error_text(r)  # a state conflict: demonstrate first
     assert client.post(f"/api/sessions/{sid}/infer", json={}).status_code == 401
 
 
@@ -91,9 +91,9 @@ def test_plan_endpoint(client):
         assert parcc.holds(TRUTH, sc)
         assert sorted(o.cls for o in sc.objects) == sorted(o["class"] for o in inv["objects"])
     bad = client.post(f"/api/sessions/{sid}/plan", json={"spec": "DR_N(R, G) |", "objects": inv}, headers=h)
-    assert bad.status_code == 422 and "1:" in bad.json()["detail"]
+    assert bad.status_code == 422 and "1:" in error_text(bad)
     worse = client.post(f"/api/sessions/{sid}/plan", json={"spec": text, "objects": {"space": {}, "objects": []}}, headers=h)
-    assert worse.status_code == 422 and "objects" in worse.json()["detail"]
+    assert worse.status_code == 422 and "objects" in error_text(worse)
     infeasible = client.post(f"/api/sessions/{sid}/plan", json={"spec": "EC_S(R, G)\nDR_N(R, G)", "objects": inv}, headers=h).json()
     assert infeasible["status"] == "infeasible" and infeasible["scenes"] == []
 

@@ -18,7 +18,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from .conftest import ADMIN, new_session, scene
+from .conftest import ADMIN, error_text, new_session, scene
 
 ADMIN_H = {"Authorization": f"Bearer {ADMIN}"}
 STUDIO_SRC = Path(__file__).resolve().parents[2] / "src" / "parcc" / "studio"
@@ -40,8 +40,7 @@ def test_random_scenes_get_201_or_a_located_422(client, value):
     r = client.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "training", "scene": value}, headers=h)
     assert r.status_code in (201, 422), (r.status_code, r.text)
     if r.status_code == 422:
-        detail = r.json()["detail"]
-        assert isinstance(detail, list) or detail.startswith("scene"), detail  # pydantic's own list, or ours
+        assert error_text(r).startswith("scene"), r.text  # the library's located message, in the one error shape
 
 
 @pytest.mark.parametrize(
@@ -275,7 +274,7 @@ def test_inference_candidate_budget_is_a_studio_limit(tmp_path):
         ok = c.post(f"/api/sessions/{sid}/infer", json={"max_length": 1}, headers=h)
         assert ok.status_code == 200, ok.text
         r = c.post(f"/api/sessions/{sid}/infer", json={"template": "free", "negation": True, "max_length": 4}, headers=h)
-        assert r.status_code == 422 and "limits.max_candidates" in r.json()["detail"] and "1,000" in r.json()["detail"], r.text
+        assert r.status_code == 422 and "limits.max_candidates" in error_text(r) and "1,000" in error_text(r), r.text
 
 
 def test_admin_csv_has_no_formula_cells(client):

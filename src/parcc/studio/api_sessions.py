@@ -9,6 +9,7 @@ from fastapi import APIRouter, Body, Query
 
 from . import auth, study
 from .deps import DB, Config, CurrentSession
+from .problems import responses
 from .models import (
     Created,
     Demonstration,
@@ -24,7 +25,8 @@ __all__ = ["router"]
 router = APIRouter(prefix="/api/sessions")
 
 
-@router.post("", status_code=201, response_model=SessionCreated, tags=["sessions"], summary="Start a session")
+@router.post("", status_code=201, response_model=SessionCreated, tags=["sessions"], summary="Start a session",
+             responses=responses(400, 413, 422))
 def create_session(db: DB, cfg: Config, body: Annotated[SessionCreate, Body(default_factory=SessionCreate)]) -> dict[str, Any]:
     token = auth.new_token()
     sid = auth.new_session_id()
@@ -32,26 +34,30 @@ def create_session(db: DB, cfg: Config, body: Annotated[SessionCreate, Body(defa
     return {"id": sid, "token": token, "mode": body.mode, "group": group}
 
 
-@router.get("/{id}", response_model=SessionInfo, tags=["sessions"], summary="A session and its progress")
+@router.get("/{id}", response_model=SessionInfo, tags=["sessions"], summary="A session and its progress", responses=responses(401, 403, 404))
 def get_session(db: DB, s: CurrentSession) -> dict[str, Any]:
     return study.session_info(db, s)
 
 
-@router.post("/{id}/demonstrations", status_code=201, response_model=Created, tags=["sessions"], summary="Store a demonstration")
+@router.post("/{id}/demonstrations", status_code=201, response_model=Created, tags=["sessions"], summary="Store a demonstration",
+             responses=responses(400, 401, 403, 404, 413, 422, s422="A scene the library refuses, located as parcc.scene locates it (also: xmin < xmax, ymin < ymax, unique ids)"))
 def post_demonstration(body: DemonstrationIn, db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
     return {"id": study.add_demonstration(db, cfg, s, body.phase, body.scene)}
 
 
-@router.get("/{id}/demonstrations", response_model=list[Demonstration], tags=["sessions"], summary="This session's demonstrations")
+@router.get("/{id}/demonstrations", response_model=list[Demonstration], tags=["sessions"], summary="This session's demonstrations",
+            responses=responses(401, 403, 404))
 def get_demonstrations(db: DB, s: CurrentSession, phase: str | None = Query(default=None)) -> list[dict[str, Any]]:
     return db.demonstrations(s.id, phase)
 
 
-@router.post("/{id}/events", status_code=201, response_model=Created, tags=["study"], summary="Log an interface event")
+@router.post("/{id}/events", status_code=201, response_model=Created, tags=["study"], summary="Log an interface event",
+             responses=responses(400, 401, 403, 404, 413, 422))
 def post_event(body: EventIn, db: DB, s: CurrentSession) -> dict[str, Any]:
     return {"id": db.add_event(s.id, body.kind, body.data)}
 
 
-@router.get("/{id}/export", response_model=None, tags=["sessions"], summary="Everything stored about this session")
+@router.get("/{id}/export", response_model=None, tags=["sessions"], summary="Everything stored about this session",
+            responses=responses(401, 403, 404))
 def export_session(db: DB, s: CurrentSession) -> dict[str, Any]:
     return study.export_session(db, s)

@@ -9,22 +9,29 @@ from fastapi import APIRouter
 from . import study
 from .deps import DB, Config, CurrentSession
 from .models import AnswerIn, ComparisonOut, Created
+from .problems import responses
 
 __all__ = ["router"]
 
 router = APIRouter(prefix="/api/sessions/{id}", tags=["study"])
 
 
-@router.post("/answers", status_code=201, response_model=Created, summary="Store an answer of the study")
+@router.post("/answers", status_code=201, response_model=Created, summary="Store an answer of the study",
+             responses=responses(400, 401, 403, 404, 409, 413, 422,
+                                 s409="A rating before the comparison, or a second rating, in a study session",
+                                 s422="A value the key's rule refuses (consent true, a specification that parses, ratings 1-5)"))
 def post_answer(body: AnswerIn, db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
     return {"id": study.add_answer(db, cfg, s, body.key, body.value)}
 
 
-@router.get("/answers", response_model=None, summary="This session's answers")
+@router.get("/answers", response_model=None, summary="This session's answers", responses=responses(401, 403, 404))
 def get_answers(db: DB, s: CurrentSession) -> list[dict[str, Any]]:
     return db.answers(s.id)
 
 
-@router.post("/comparison", response_model=ComparisonOut, summary="Infer Φ_D, plan C_D and C_S, show them side by side")
+@router.post("/comparison", response_model=ComparisonOut, summary="Infer Φ_D, plan C_D and C_S, show them side by side",
+             responses=responses(401, 403, 404, 409, 413, 422,
+                                 s409="No specification answer yet, or no demonstration of the comparison's phase",
+                                 s422="The stored demonstrations cannot be used for inference (over the candidate budget)"))
 def post_comparison(db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
     return study.comparison(db, cfg, s)

@@ -11,19 +11,22 @@ The routes live in ``api_*.py`` (one router each), the study's logic in
 
 from __future__ import annotations
 
-from collections.abc import Awaitable, Callable
 from pathlib import Path
 from typing import Any
 
 from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Route
 
 from ..errors import ParccError
 from . import api_admin, api_pages, api_sessions, api_specs, api_study, auth
-from .config import StudioConfig, load_config
+from .config import Limits, StudioConfig, load_config
 from .db import Database
 from .middleware import BodyLimit, SecurityHeaders
+from .problems import parcc_error_items, problem_body, validation_items
 from .study import OutOfOrder
 
 __all__ = ["create_app"]
@@ -31,11 +34,94 @@ __all__ = ["create_app"]
 ROUTERS = (api_pages.router, api_sessions.router, api_study.router, api_specs.router, api_admin.router)
 
 
-def _answer(status: int) -> Callable[[Request, Exception], Awaitable[JSONResponse]]:
-    async def handler(request: Request, exc: Exception) -> JSONResponse:
-        return JSONResponse({"detail": str(exc)}, status_code=status)
+# ------------------------------------------------------------------------------
+# Every 4xx in one shape (parcc.studio.problems)
 
-    return handler
+
+async def _validation_error(request: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, RequestValidationError)
+    return JSONResponse({"detail": validation_items(exc.errors())}, status_code=422)
+
+
+async def _parcc_error(request: Request, exc: Exception) -> JSONResponse:
+    # Bad input from people is a 422 with the library's located message; a
+    # step asked for too early (or again) is a 409.
+    assert isinstance(exc, ParccError)
+    return JSONResponse({"detail": parcc_error_items(exc)}, status_code=409 if isinstance(exc, OutOfOrder) else 422)
+
+
+def _allowed_methods(request: Request) -> list[str]:
+    """Every method that some route of the path takes.
+
+    Starlette's own 405 names only the methods of the first route whose path
+    matched, so a path with a GET and a POST route answered ``Allow: POST``.
+    """
+    path = request.scope.get("path", "")
+    methods: set[str] = set()
+    for route in request.app.router.routes:
+        if isinstance(route, Route) and route.methods and route.path_regex.match(path):
+            methods |= route.methods
+    return sorted(methods)
+
+
+async def _http_error(request: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, StarletteHTTPException)
+    headers = dict(exc.headers or {})
+    if exc.status_code == 405:
+        allow = _allowed_methods(request)
+        headers["Allow"] = ", ".join(allow)
+        body = problem_body(405, f"{request.method} is not allowed here; this path takes {', '.join(allow)}", loc=("method",))
+    elif isinstance(exc.detail, list):  # already in the error shape (problems.problem)
+        body = {"detail": exc.detail}
+    else:
+        # FastAPI's and Starlette's own: 400 "There was an error parsing the body", 404 "Not Found".
+        body = problem_body(exc.status_code, str(exc.detail), loc=("body",) if exc.status_code == 400 else ())
+    return JSONResponse(body, status_code=exc.status_code, headers=headers)
+
+
+# ------------------------------------------------------------------------------
+# The OpenAPI document: the config's limits, the one error shape
+
+
+def _apply_limits(node: Any, limits: Limits) -> None:
+    """Replace each ``x-limit`` marker of the models by the limit in force."""
+    if isinstance(node, dict):
+        name = node.pop("x-limit", None)
+        if name is not None:
+            value = getattr(limits, name)
+            key = {"array": "maxItems", "string": "maxLength"}.get(node.get("type"), "maximum")
+            node[key] = value
+        for v in node.values():
+            _apply_limits(v, limits)
+    elif isinstance(node, list):
+        for v in node:
+            _apply_limits(v, limits)
+
+
+def _install_openapi(app: FastAPI, limits: Limits) -> None:
+    generate = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema is None:
+            schema = generate()
+            _apply_limits(schema, limits)
+            # FastAPI adds a 422 with its HTTPValidationError to every
+            # operation with parameters that does not declare one.  The routes
+            # declare a 422 (with the studio's Error) where one can happen, so
+            # the others are dropped: a GET whose path id is any string cannot
+            # fail validation.  An undocumented 422 would fail the API's
+            # Schemathesis test (tests/studio/test_openapi.py).
+            for ops in schema.get("paths", {}).values():
+                for op in ops.values():
+                    default = op.get("responses", {}).get("422", {})
+                    if "HTTPValidationError" in str(default.get("content", {})):
+                        del op["responses"]["422"]
+            for name in ("HTTPValidationError", "ValidationError"):
+                schema.get("components", {}).get("schemas", {}).pop(name, None)
+            app.openapi_schema = schema
+        return app.openapi_schema
+
+    app.openapi = openapi  # type: ignore[method-assign]
 
 
 def create_app(db_path: str | Path, admin_token: str | None = None, config: StudioConfig | dict[str, Any] | str | Path | None = None) -> FastAPI:
@@ -53,7 +139,8 @@ def create_app(db_path: str | Path, admin_token: str | None = None, config: Stud
         description=(
             "Demonstrations, study answers, inference and planning for PARCC specifications. "
             "Session endpoints need `Authorization: Bearer <token>` with the token from `POST /api/sessions` "
-            "(or the admin token); `/api/admin/*` needs the admin token (`PARCC_ADMIN_TOKEN`)."
+            "(or the admin token); `/api/admin/*` needs the admin token (`PARCC_ADMIN_TOKEN`). "
+            "Every 4xx answer has the body `Error`: `{\"detail\": [{\"loc\", \"msg\", \"type\"}]}`."
         ),
     )
     app.state.admin_token = auth.check_admin_token(admin_token or None)
@@ -62,13 +149,13 @@ def create_app(db_path: str | Path, admin_token: str | None = None, config: Stud
     app.add_middleware(BodyLimit, limit=cfg.limits.max_body_bytes, depth=cfg.limits.max_json_depth)
     # Added last, so outermost: the body limit's own 413 and 422 carry the headers too.
     app.add_middleware(SecurityHeaders)
-    # Bad input from people is a 422 with the library's located message; a
-    # step asked for too early is a 409.
-    app.add_exception_handler(ParccError, _answer(422))
-    app.add_exception_handler(OutOfOrder, _answer(409))
+    app.add_exception_handler(ParccError, _parcc_error)
+    app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(StarletteHTTPException, _http_error)
     for router in ROUTERS:
         app.include_router(router)
     app.mount("/static", StaticFiles(directory=api_pages.STATIC), name="static")
+    _install_openapi(app, cfg.limits)
     return app
 
 

@@ -14,9 +14,10 @@ import os
 import secrets
 from dataclasses import dataclass
 
-from fastapi import HTTPException, Request
+from fastapi import Request
 
 from .db import Session
+from .problems import problem
 
 __all__ = [
     "new_token", "new_session_id", "hash_token", "admin_token_from_env", "check_admin_token",
@@ -57,7 +58,8 @@ def bearer(request: Request) -> str:
     header = request.headers.get("authorization", "")
     scheme, _, token = header.partition(" ")
     if scheme.lower() != "bearer" or not token.strip():
-        raise HTTPException(401, "missing bearer token: send 'Authorization: Bearer <token>'", headers={"WWW-Authenticate": "Bearer"})
+        raise problem(401, "missing bearer token: send 'Authorization: Bearer <token>'", loc=("header", "authorization"),
+                      headers={"WWW-Authenticate": "Bearer"})
     return token.strip()
 
 
@@ -75,18 +77,18 @@ def authorise_session(token: str, session: Session | None, admin_token: str | No
     """403/404 unless the token is this session's or the admin's."""
     if is_admin(token, admin_token):
         if session is None:
-            raise HTTPException(404, "no such session")
+            raise problem(404, "no such session", loc=("path", "id"))
         return Principal(True, session.id)
     if session is None:
-        raise HTTPException(404, "no such session")
+        raise problem(404, "no such session", loc=("path", "id"))
     if not hmac.compare_digest(hash_token(token), session.token_hash):
-        raise HTTPException(403, "this token does not belong to this session")
+        raise problem(403, "this token does not belong to this session", loc=("header", "authorization"))
     return Principal(False, session.id)
 
 
 def authorise_admin(token: str, admin_token: str | None) -> Principal:
     if admin_token is None:
-        raise HTTPException(403, "admin endpoints are disabled: start the server with PARCC_ADMIN_TOKEN set")
+        raise problem(403, "admin endpoints are disabled: start the server with PARCC_ADMIN_TOKEN set", loc=("header", "authorization"))
     if not is_admin(token, admin_token):
-        raise HTTPException(403, "not the admin token")
+        raise problem(403, "not the admin token", loc=("header", "authorization"))
     return Principal(True, None)

@@ -9,13 +9,24 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import Depends, Request
+from fastapi import Depends, Path, Request, Security
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
 from . import auth
 from .config import StudioConfig
 from .db import Database, Session
 
-__all__ = ["database", "config", "current_session", "admin", "DB", "Config", "CurrentSession", "Admin"]
+__all__ = ["database", "config", "current_session", "admin", "DB", "Config", "CurrentSession", "Admin", "BEARER"]
+
+#: The security scheme in the OpenAPI document.  It only documents the header:
+#: the checks are auth.py's (auto_error off), so that every refusal has the
+#: studio's error shape.
+BEARER = HTTPBearer(
+    auto_error=False,
+    scheme_name="bearer",
+    description="A session's token (from POST /api/sessions) or the admin token (PARCC_ADMIN_TOKEN)",
+)
+Bearer = Annotated[HTTPAuthorizationCredentials | None, Security(BEARER)]
 
 
 def database(request: Request) -> Database:
@@ -28,7 +39,9 @@ def config(request: Request) -> StudioConfig:
     return request.app.state.config
 
 
-def current_session(id: str, request: Request) -> Session:
+def current_session(
+    id: Annotated[str, Path(description="the session's id, from POST /api/sessions")], request: Request, _: Bearer
+) -> Session:
     """The session ``id`` of the path, if the bearer token is its own or the admin's (401/403/404)."""
     token = auth.bearer(request)
     session = database(request).session(id)
@@ -37,7 +50,7 @@ def current_session(id: str, request: Request) -> Session:
     return session
 
 
-def admin(request: Request) -> None:
+def admin(request: Request, _: Bearer) -> None:
     """Nothing, if the bearer token is the admin's (403 otherwise)."""
     admin_token = request.app.state.admin_token
     # Disabled beats unauthenticated: with no admin token, every request gets

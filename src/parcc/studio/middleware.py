@@ -6,6 +6,7 @@ from fastapi.responses import JSONResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from ..limits import json_depth
+from .problems import problem_body
 
 __all__ = ["BodyLimit", "SecurityHeaders", "CSP"]
 
@@ -16,18 +17,28 @@ CSP = (
 )
 
 
+#: Methods whose body no route of the studio reads: passed through unread.
+_NO_BODY = frozenset({"GET", "HEAD", "OPTIONS", "DELETE"})
+
+
 class BodyLimit:
     """413 for a request body over ``limit`` bytes, declared or streamed;
-    422 for one nested deeper than ``depth`` levels."""
+    422 for one nested deeper than ``depth`` levels.
+
+    Only methods that carry a body the studio reads (POST and the like) are
+    checked: a GET's body is never read, so it cannot cost anything, and a GET
+    answers only the statuses its operation documents.
+    """
 
     def __init__(self, app: ASGIApp, limit: int, depth: int = 32) -> None:
         self.app, self.limit, self.depth = app, limit, depth
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] != "http":
+        if scope["type"] != "http" or scope.get("method") in _NO_BODY:
             return await self.app(scope, receive, send)
         too_big = JSONResponse(
-            {"detail": f"request body too large: the studio accepts at most {self.limit} bytes (limits.max_body_bytes in the studio config)"},
+            problem_body(413, f"request body too large: the studio accepts at most {self.limit} bytes (limits.max_body_bytes in the studio config)",
+                         loc=("body",), type="body_too_large"),
             status_code=413,
         )
         for name, value in scope.get("headers", ()):
@@ -36,7 +47,7 @@ class BodyLimit:
                     if int(value) > self.limit:
                         return await too_big(scope, receive, send)
                 except ValueError:
-                    return await JSONResponse({"detail": "bad Content-Length"}, status_code=400)(scope, receive, send)
+                    return await JSONResponse(problem_body(400, "bad Content-Length", loc=("header", "content-length")), status_code=400)(scope, receive, send)
         # Read the whole body first (it is at most ``limit`` bytes), so that
         # an oversized chunked upload is refused before any handler runs.
         body = bytearray()
@@ -54,7 +65,8 @@ class BodyLimit:
         deepest, _ = json_depth(bytes(body), stop=self.depth)
         if deepest > self.depth:
             return await JSONResponse(
-                {"detail": f"request body nested more than {self.depth} levels deep: the studio accepts at most {self.depth} (limits.max_json_depth in the studio config)"},
+                problem_body(422, f"request body nested more than {self.depth} levels deep: the studio accepts at most {self.depth} (limits.max_json_depth in the studio config)",
+                             loc=("body",), type="too_deep"),
                 status_code=422,
             )(scope, receive, send)
         replayed = False

@@ -1,22 +1,98 @@
-"""Request and response bodies of the studio's API (they make ``/docs``).
+"""Request and response bodies of the studio's API (they make ``/docs`` and ``/openapi.json``).
 
-Scenes are taken as plain JSON here and validated by
+A request model says what the server accepts, so that a body that fits the
+published schema is accepted unless it breaks one of the few rules that JSON
+Schema cannot state (they are listed in each field's description).  Scenes
+are described here field by field (SPEC.md §1) but validated by
 :meth:`parcc.scene.Scene.from_dict`, so that an invalid scene gets the same
-located message as on the command line.
+located message as on the command line (``SkipValidation``: the model gives
+the schema, the library the checks).
+
+Limits of the studio's config appear in the schema through ``x-limit``
+markers, which :func:`parcc.studio.app.create_app` replaces with the values in
+force (``maxItems``, ``maxLength``, ``maximum``).
 """
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, SkipValidation
 
 __all__ = [
+    "SpaceIn", "ObjectIn", "SceneIn", "InventoryObjectIn", "InventoryIn",
     "SessionCreate", "SessionCreated", "SessionInfo", "DemonstrationIn", "Created", "Demonstration",
     "AnswerIn", "EventIn", "InferIn", "PlanIn", "PlanOut", "ValidateIn", "ValidateOut", "ComparisonOut",
+    "SEED_MAX",
 ]
 
 _PHASE = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.:-]+$")
+
+#: The largest finite double: JSON numbers past it overflow, and parcc.scene refuses them.
+_FINITE = 1.7976931348623157e308
+#: Seeds are 31-bit: CP-SAT's random seed is a 32-bit signed integer.
+SEED_MAX = 2**31 - 1
+
+Number = Annotated[float, Field(ge=-_FINITE, le=_FINITE)]
+Size = Annotated[float, Field(gt=0, le=_FINITE)]
+# A class name needs a character that str.strip() keeps (parcc.scene refuses a blank one).
+ClassName = Annotated[str, Field(min_length=1, pattern=r"[^\s\x1c-\x1f]", description="the object's class, not blank")]
+
+
+class SpaceIn(BaseModel):
+    """The rectangle where objects may be placed; ``xmin < xmax`` and ``ymin < ymax``
+    (a rule JSON Schema cannot state: the server answers 422 ``invalid_scene``)."""
+
+    model_config = ConfigDict(extra="forbid", title="Space")
+    xmin: Number
+    ymin: Number
+    xmax: Number
+    ymax: Number
+
+
+class ObjectIn(BaseModel):
+    """An object of a scene: its box's centre ``x``, ``y`` and its size (SPEC.md §1)."""
+
+    model_config = ConfigDict(extra="forbid", title="Object")
+    # Optional but not nullable (parcc.scene refuses "id": null): a default of
+    # None that the schema does not show.
+    id: str = Field(default=None, min_length=1, description="unique within the scene (a rule JSON Schema cannot state); default o<index>")  # type: ignore[assignment]
+    class_: ClassName = Field(alias="class")
+    x: Number
+    y: Number
+    width: Size
+    height: Size
+    fixed: bool = Field(default=False, description="part of the environment: never moved")
+    meta: dict[str, Any] | None = None
+
+
+class InventoryObjectIn(ObjectIn):
+    """An object of an inventory: a movable one may leave out ``x`` and ``y``
+    (a fixed one needs them, a rule JSON Schema cannot state here)."""
+
+    model_config = ConfigDict(extra="forbid", title="InventoryObject")
+    x: Number | None = None  # type: ignore[assignment]
+    y: Number | None = None  # type: ignore[assignment]
+
+
+_OBJECTS = "at most limits.max_objects of them"
+
+
+class SceneIn(BaseModel):
+    """A scene as in SPEC.md §1: a space, objects with unique ids, a tolerance."""
+
+    model_config = ConfigDict(extra="forbid", title="Scene")
+    space: SpaceIn
+    tolerance: float = Field(default=1e-9, ge=0, le=_FINITE, description="slack of every comparison, in scene units")
+    objects: list[ObjectIn] = Field(description=_OBJECTS, json_schema_extra={"x-limit": "max_objects"})
+    meta: dict[str, Any] | None = None
+
+
+class InventoryIn(SceneIn):
+    """The objects to arrange: a scene whose movable objects may leave out ``x`` and ``y``."""
+
+    model_config = ConfigDict(extra="forbid", title="Inventory")
+    objects: list[InventoryObjectIn] = Field(description=_OBJECTS, json_schema_extra={"x-limit": "max_objects"})  # type: ignore[assignment]
 
 
 class SessionCreate(BaseModel):
@@ -45,7 +121,7 @@ class SessionInfo(BaseModel):
 class DemonstrationIn(BaseModel):
     model_config = ConfigDict(extra="forbid")
     phase: str = _PHASE
-    scene: Any = Field(description="a scene as in SPEC.md §1")
+    scene: SkipValidation[SceneIn] = Field(description="a scene as in SPEC.md §1, checked by parcc.scene")
 
 
 class Created(BaseModel):
@@ -77,12 +153,12 @@ class EventIn(BaseModel):
 
 class InferIn(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    phase: str = Field(default="demonstration", min_length=1, max_length=64)
-    method: str | None = None
-    template: str | None = None
+    phase: str = Field(default="demonstration", min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.:-]+$")
+    method: Literal["conditional", "paper"] | None = None
+    template: Literal["paper", "strict", "loose", "free"] | None = None
     max_length: int | None = Field(default=None, ge=1, le=4)
     negation: bool | None = None
-    seed: int | None = None
+    seed: int | None = Field(default=None, ge=0, le=SEED_MAX)
     nonspec: Literal["auto", "random", "training"] = Field(
         default="auto", description="non-specification scenes: 'auto' follows the session's group (Group B: earlier participants' training scenes)"
     )
@@ -90,12 +166,12 @@ class InferIn(BaseModel):
 
 class PlanIn(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    spec: str = Field(description="PARCC specification text (SPEC.md §5)")
-    objects: Any = Field(description="the inventory: a scene whose movable objects may omit x and y")
-    count: int = Field(default=1, ge=1)
-    seed: int = 0
+    spec: str = Field(description="PARCC specification text (SPEC.md §5); it must parse", json_schema_extra={"x-limit": "max_text_chars"})
+    objects: SkipValidation[InventoryIn] = Field(description="the inventory: a scene whose movable objects may omit x and y, checked by parcc.scene")
+    count: int = Field(default=1, ge=1, json_schema_extra={"x-limit": "max_plan_count"})
+    seed: int = Field(default=0, ge=0, le=SEED_MAX)
     soft: bool = False
-    time_limit: float | None = Field(default=None, gt=0)
+    time_limit: float | None = Field(default=None, gt=0, le=_FINITE, description="seconds; at most limits.max_time_limit are used")
 
 
 class PlanOut(BaseModel):
@@ -106,7 +182,8 @@ class PlanOut(BaseModel):
 
 class ValidateIn(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    spec: str
+    spec: str = Field(description="PARCC specification text; a parse error is a result (ok false), not an error",
+                      json_schema_extra={"x-limit": "max_text_chars"})
     classes: list[str] | None = Field(default=None, description="known class names: others are reported as warnings")
 
 

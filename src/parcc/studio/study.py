@@ -20,7 +20,7 @@ import io
 import json
 import secrets
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from .. import Scene, Spec, parse_spec, to_text
@@ -38,11 +38,29 @@ __all__ = [
 
 
 class StudyError(ParccError):
-    """A request the study refuses: a bad value, or one over a limit of the config."""
+    """A request the study refuses: a bad value, or one over a limit of the config.
+
+    ``loc`` is the place in the request body (``("body", "scene", "objects", 1,
+    "width")``), ``code`` a machine-readable kind (see
+    :data:`parcc.studio.problems.CODES`); ``line`` and ``column`` locate an
+    error in specification text.
+    """
+
+    def __init__(self, message: str, *, loc: tuple[str | int, ...] = (), code: str = "invalid_value",
+                 line: int | None = None, column: int | None = None) -> None:
+        super().__init__(message)
+        self.loc, self.code, self.line, self.column = loc, code, line, column
 
 
 class OutOfOrder(StudyError):
-    """A step asked for before the step it needs (a rating before the comparison)."""
+    """A step asked for before the step it needs, or again once it is complete (409).
+
+    A rating before the comparison, a comparison before the specification,
+    inference before any demonstration.
+    """
+
+    def __init__(self, message: str, *, loc: tuple[str | int, ...] = ()) -> None:
+        super().__init__(message, loc=loc, code="conflict")
 
 
 # ------------------------------------------------------------------------------
@@ -80,32 +98,55 @@ def export_session(db: Database, session: Session) -> dict[str, Any]:
 # Scenes and specifications from people, checked against the limits
 
 
+def _scene_loc(e: SceneError, data: Any, base: Sequence[str | int]) -> list[str | int]:
+    """The JSON path of a scene error inside the request body.
+
+    ``SceneError.obj`` is an object's id or its index; the path uses the index.
+    A duplicate id is reported at its later object.
+    """
+    loc: list[str | int] = list(base)
+    if e.obj is not None:
+        loc.append("objects")
+        index: str | int = e.obj
+        objs = data.get("objects") if isinstance(data, dict) else None
+        if isinstance(e.obj, str) and isinstance(objs, list):
+            hits = [i for i, o in enumerate(objs) if isinstance(o, dict) and o.get("id") == e.obj]
+            if hits:
+                index = hits[-1] if e.message.startswith("duplicate id") else hits[0]
+        loc.append(index)
+    if e.field is not None:
+        loc.extend(e.field.split("."))
+    return loc
+
+
 def _scene(data: Any, cfg: StudioConfig, *, require_positions: bool = True, what: str = "scene") -> Scene:
     objs = data.get("objects") if isinstance(data, dict) else None
     if isinstance(objs, list) and len(objs) > cfg.limits.max_objects:
         raise StudyError(
             f"{what}: {len(objs)} objects; the studio accepts at most {cfg.limits.max_objects} per scene "
-            f"(limits.max_objects in the studio config)"
+            f"(limits.max_objects in the studio config)", loc=("body", what, "objects"), code="limit"
         )
     try:
         return Scene.from_dict(data, require_positions=require_positions)
     except SceneError as e:
-        raise StudyError(f"{what}: {e}") from None
+        raise StudyError(f"{what}: {e}", loc=tuple(_scene_loc(e, data, ("body", what))), code="invalid_scene") from None
 
 
-def _text(text: str, cfg: StudioConfig, what: str) -> str:
+def _text(text: str, cfg: StudioConfig, what: str, loc: tuple[str | int, ...] = ()) -> str:
     if len(text) > cfg.limits.max_text_chars:
-        raise StudyError(f"{what}: {len(text)} characters; at most {cfg.limits.max_text_chars} are accepted (limits.max_text_chars)")
+        raise StudyError(f"{what}: {len(text)} characters; at most {cfg.limits.max_text_chars} are accepted (limits.max_text_chars)",
+                         loc=loc or ("body", what), code="limit")
     return text
 
 
-def _spec(text: Any, cfg: StudioConfig, what: str = "spec") -> Spec:
+def _spec(text: Any, cfg: StudioConfig, what: str = "spec", loc: tuple[str | int, ...] = ()) -> Spec:
+    loc = loc or ("body", what)
     if not isinstance(text, str):
-        raise StudyError(f"{what}: must be text, got {type(text).__name__}")
+        raise StudyError(f"{what}: must be text, got {type(text).__name__}", loc=loc)
     try:
-        return parse_spec(_text(text, cfg, what))
+        return parse_spec(_text(text, cfg, what, loc))
     except ParseError as e:
-        raise StudyError(f"{what}: {e}") from None
+        raise StudyError(f"{what}: {e}", loc=loc, code="invalid_spec", line=e.line, column=e.column) from None
 
 
 def add_demonstration(db: Database, cfg: StudioConfig, session: Session, phase: str, scene: Any) -> int:
@@ -119,7 +160,7 @@ def validate(cfg: StudioConfig, text: str, classes: list[str] | None = None) -> 
     Classes used by the specification that are not in ``classes`` (when given)
     are reported as warnings.
     """
-    _text(text, cfg, "spec")
+    _text(text, cfg, "spec", ("body", "spec"))
     try:
         spec = parse_spec(text)
     except ParseError as e:
@@ -138,12 +179,12 @@ def validate(cfg: StudioConfig, text: str, classes: list[str] | None = None) -> 
 
 def _likert(db: Database, session: Session, value: Any) -> dict[str, Any]:
     if not isinstance(value, dict):
-        raise StudyError("likert: must be an object {\"q1\": 1-5, \"q2\": 1-5, \"q3\": 1-5}")
+        raise StudyError("likert: must be an object {\"q1\": 1-5, \"q2\": 1-5, \"q3\": 1-5}", loc=("body", "value"))
     out: dict[str, Any] = {}
     for q in ("q1", "q2", "q3"):
         v = value.get(q)
         if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 5:
-            raise StudyError(f"likert: field {q!r}: must be an integer from 1 to 5, got {v!r}")
+            raise StudyError(f"likert: field {q!r}: must be an integer from 1 to 5, got {v!r}", loc=("body", "value", q))
         out[q] = v
     comp = db.results(session.id, "comparison")
     if comp:
@@ -152,7 +193,10 @@ def _likert(db: Database, session: Session, value: Any) -> dict[str, Any]:
         out["left"] = comp[0]["data"]["left"]
         out["comparison"] = comp[0]["id"]
     elif session.mode == "study":
-        raise OutOfOrder("likert: there is no comparison to rate yet (POST /api/sessions/{id}/comparison first)")
+        raise OutOfOrder("likert: there is no comparison to rate yet (POST /api/sessions/{id}/comparison first)", loc=("body", "key"))
+    if session.mode == "study" and db.latest("answers", session.id, "likert") is not None:
+        # The first rating stands, as the first comparison does.
+        raise OutOfOrder("likert: this session has already rated its comparison (the first rating stands)", loc=("body", "key"))
     return out
 
 
@@ -160,14 +204,14 @@ def _answer_value(db: Database, cfg: StudioConfig, session: Session, key: str, v
     """The value to store for an answer: checked, and for some keys completed."""
     if key == "consent":
         if value is not True:
-            raise StudyError("consent: the value must be true (consent given)")
+            raise StudyError("consent: the value must be true (consent given)", loc=("body", "value"))
     elif key == "description":
         if not isinstance(value, str):
-            raise StudyError("description: must be text")
-        _text(value, cfg, "description")
+            raise StudyError("description: must be text", loc=("body", "value"))
+        _text(value, cfg, "description", ("body", "value"))
     elif key == "specification":
         text = value.get("text") if isinstance(value, dict) else value
-        spec = _spec(text, cfg, "specification")
+        spec = _spec(text, cfg, "specification", ("body", "value", "text") if isinstance(value, dict) else ("body", "value"))
         value = {"text": text, "canonical": to_text(spec), "mode": value.get("mode") if isinstance(value, dict) else None}
     elif key == "likert":
         value = _likert(db, session, value)
@@ -216,7 +260,7 @@ def _run_inference(db: Database, cfg: StudioConfig, session: Session, phase: str
 
     rows = db.demonstrations(session.id, phase)
     if not rows:
-        raise StudyError(f"no demonstrations in phase {phase!r} in this session yet")
+        raise OutOfOrder(f"no demonstrations in phase {phase!r} in this session yet", loc=("body", "phase") if options is not None else ())
     demos = [Scene.from_dict(r["scene"]) for r in rows]
     kw = dict(cfg.inference)
     if options is not None:
@@ -230,7 +274,7 @@ def _run_inference(db: Database, cfg: StudioConfig, session: Session, phase: str
     try:
         result = infer_spec(demos, nonspec=nonspec, **kw)
     except BudgetExceeded as e:
-        raise StudyError(_over_budget(e, cfg)) from None
+        raise StudyError(_over_budget(e, cfg), loc=("body",), code="budget") from None
     out = dict(result.to_dict())
     out["english"] = describe_lines(result.spec)
     out["nonspec_source"] = source
@@ -273,7 +317,8 @@ def plan(db: Database, cfg: StudioConfig, session: Session, request: PlanIn) -> 
     spec = _spec(request.spec, cfg)
     inventory = _scene(request.objects, cfg, require_positions=False, what="objects")
     if request.count > cfg.limits.max_plan_count:
-        raise StudyError(f"count: {request.count}; at most {cfg.limits.max_plan_count} arrangements per request (limits.max_plan_count)")
+        raise StudyError(f"count: {request.count}; at most {cfg.limits.max_plan_count} arrangements per request (limits.max_plan_count)",
+                         loc=("body", "count"), code="limit")
     out = _run_plan(cfg, spec, inventory, count=request.count, seed=request.seed, soft=request.soft, time_limit=request.time_limit)
     db.add_results(session.id, [("plan", {"spec": request.spec, "status": out["status"], "scenes": out["scenes"]})])
     return out

@@ -2,9 +2,16 @@
 // specification builder.  All text from people or the server is put in the
 // page with textContent (never as markup), so it shows as typed.
 
+// Every 4xx of the API has one shape: {"detail": [{"loc", "msg", "type"}]},
+// where each msg names its own place, so the messages are shown as they are.
+function messages(detail) {
+  if (Array.isArray(detail)) return detail.map((d) => (d && d.msg !== undefined ? String(d.msg) : JSON.stringify(d))).join("; ");
+  return typeof detail === "string" ? detail : JSON.stringify(detail);
+}
+
 export class ApiError extends Error {
   constructor(status, detail) {
-    super(typeof detail === "string" ? detail : JSON.stringify(detail));
+    super(messages(detail));
     this.status = status;
     this.detail = detail;
   }
@@ -46,7 +53,6 @@ export function h(tag, attrs = {}, ...children) {
 
 export function errorText(err) {
   if (err instanceof ApiError) {
-    if (Array.isArray(err.detail)) return err.detail.map((d) => `${(d.loc || []).join(".")}: ${d.msg}`).join("; ");
     return String(err.message);
   }
   return String(err && err.message ? err.message : err);
