@@ -274,7 +274,9 @@ def test_inference_candidate_budget_is_a_studio_limit(tmp_path):
         ok = c.post(f"/api/sessions/{sid}/infer", json={"max_length": 1}, headers=h)
         assert ok.status_code == 200, ok.text
         r = c.post(f"/api/sessions/{sid}/infer", json={"template": "free", "negation": True, "max_length": 4}, headers=h)
-        assert r.status_code == 422 and "limits.max_candidates" in error_text(r) and "1,000" in error_text(r), r.text
+        # 409: the same settings pass on demonstrations with fewer classes.
+        assert r.status_code == 409 and "limits.max_candidates" in error_text(r) and "1,000" in error_text(r), r.text
+        assert r.json()["detail"][0]["type"] == "budget"
 
 
 def test_admin_csv_has_no_formula_cells(client):

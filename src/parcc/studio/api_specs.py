@@ -23,8 +23,9 @@ def validate(body: ValidateIn, cfg: Config) -> dict[str, Any]:
 
 
 @router.post("/sessions/{id}/infer", response_model=None, tags=["inference"], summary="Infer a specification from this session's demonstrations",
-             responses=responses(400, 401, 403, 404, 409, 413, 422, s409="No demonstration of the phase in this session yet",
-                                 s422="Settings over the candidate budget for these demonstrations, or refused by the library"))
+             responses=responses(400, 401, 403, 404, 409, 413, 422, s409="No demonstration of the phase in this session yet, or demonstrations that cannot be used with these "
+                                 "settings: over the candidate budget (type 'budget'), different spaces",
+                                 s422="A body that does not fit InferIn"))
 def post_infer(db: DB, cfg: Config, s: CurrentSession, body: Annotated[InferIn, Body(default_factory=InferIn)]) -> dict[str, Any]:
     return study.infer(db, cfg, s, body)
 

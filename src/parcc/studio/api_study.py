@@ -31,7 +31,8 @@ def get_answers(db: DB, s: CurrentSession) -> list[dict[str, Any]]:
 
 @router.post("/comparison", response_model=ComparisonOut, summary="Infer Φ_D, plan C_D and C_S, show them side by side",
              responses=responses(401, 403, 404, 409, 413, 422,
-                                 s409="No specification answer yet, or no demonstration of the comparison's phase",
-                                 s422="The stored demonstrations cannot be used for inference (over the candidate budget)"))
+                                 s409="No specification answer yet, no demonstration of the comparison's phase, "
+                                 "or demonstrations that cannot be used for inference (type 'budget': over the candidate budget)",
+                                 s422="A body nested deeper than limits.max_json_depth (the comparison reads no body)"))
 def post_comparison(db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
     return study.comparison(db, cfg, s)

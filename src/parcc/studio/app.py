@@ -27,7 +27,7 @@ from .config import Limits, StudioConfig, load_config
 from .db import Database
 from .middleware import BodyLimit, SecurityHeaders
 from .problems import parcc_error_items, problem_body, validation_items
-from .study import OutOfOrder
+from .study import Conflict
 
 __all__ = ["create_app"]
 
@@ -45,9 +45,10 @@ async def _validation_error(request: Request, exc: Exception) -> JSONResponse:
 
 async def _parcc_error(request: Request, exc: Exception) -> JSONResponse:
     # Bad input from people is a 422 with the library's located message; a
-    # step asked for too early (or again) is a 409.
+    # step asked for too early (or again), or one the stored data do not
+    # allow, is a 409.
     assert isinstance(exc, ParccError)
-    return JSONResponse({"detail": parcc_error_items(exc)}, status_code=409 if isinstance(exc, OutOfOrder) else 422)
+    return JSONResponse({"detail": parcc_error_items(exc)}, status_code=409 if isinstance(exc, Conflict) else 422)
 
 
 def _allowed_methods(request: Request) -> list[str]:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, SkipValidation
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, SkipValidation
 
 __all__ = [
     "SpaceIn", "ObjectIn", "SceneIn", "InventoryObjectIn", "InventoryIn",
@@ -26,12 +26,29 @@ __all__ = [
     "SEED_MAX",
 ]
 
+# Request bodies are strict: JSON's types as the schema states them (0 is not
+# false, "5" is not 5; an integer is a number), and no unknown fields.
+_REQUEST = ConfigDict(extra="forbid", strict=True)
+
 _PHASE = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.:-]+$")
 
 #: The largest finite double: JSON numbers past it overflow, and parcc.scene refuses them.
 _FINITE = 1.7976931348623157e308
 #: Seeds are 31-bit: CP-SAT's random seed is a 32-bit signed integer.
 SEED_MAX = 2**31 - 1
+
+
+
+def _whole(v: Any) -> Any:
+    # JSON Schema's integer is any number with no fractional part, 3.0 too;
+    # strict mode would refuse it, and it would still refuse 3.5, true and "3".
+    return int(v) if isinstance(v, float) and v.is_integer() else v
+
+
+#: An integer as JSON Schema means it.  (Constraints go before the validator
+#: in an Annotated: after it, pydantic leaves them out of the JSON schema as
+#: raw "ge"/"le" keys.)
+Whole = Annotated[int, BeforeValidator(_whole)]
 
 Number = Annotated[float, Field(ge=-_FINITE, le=_FINITE)]
 Size = Annotated[float, Field(gt=0, le=_FINITE)]
@@ -98,7 +115,7 @@ class InventoryIn(SceneIn):
 class SessionCreate(BaseModel):
     """``mode`` ``study`` (a participant: gets a group) or ``everyday``."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = _REQUEST
     mode: Literal["study", "everyday"] = "everyday"
     meta: dict[str, Any] = Field(default_factory=dict, description="free-form data about the session (e.g. a recruitment code)")
 
@@ -119,7 +136,7 @@ class SessionInfo(BaseModel):
 
 
 class DemonstrationIn(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = _REQUEST
     phase: str = _PHASE
     scene: SkipValidation[SceneIn] = Field(description="a scene as in SPEC.md §1, checked by parcc.scene")
 
@@ -140,36 +157,36 @@ class AnswerIn(BaseModel):
     (PARCC text; must parse), ``likert`` (``{"q1", "q2", "q3"}`` each 1-5),
     ``examples`` (the D_I step was seen), or any other key with any JSON value."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = _REQUEST
     key: str = _PHASE
     value: Any
 
 
 class EventIn(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = _REQUEST
     kind: str = _PHASE
     data: Any = None
 
 
 class InferIn(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = _REQUEST
     phase: str = Field(default="demonstration", min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.:-]+$")
     method: Literal["conditional", "paper"] | None = None
     template: Literal["paper", "strict", "loose", "free"] | None = None
-    max_length: int | None = Field(default=None, ge=1, le=4)
+    max_length: Annotated[int, Field(ge=1, le=4), BeforeValidator(_whole)] | None = None
     negation: bool | None = None
-    seed: int | None = Field(default=None, ge=0, le=SEED_MAX)
+    seed: Annotated[int, Field(ge=0, le=SEED_MAX), BeforeValidator(_whole)] | None = None
     nonspec: Literal["auto", "random", "training"] = Field(
         default="auto", description="non-specification scenes: 'auto' follows the session's group (Group B: earlier participants' training scenes)"
     )
 
 
 class PlanIn(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = _REQUEST
     spec: str = Field(description="PARCC specification text (SPEC.md §5); it must parse", json_schema_extra={"x-limit": "max_text_chars"})
     objects: SkipValidation[InventoryIn] = Field(description="the inventory: a scene whose movable objects may omit x and y, checked by parcc.scene")
-    count: int = Field(default=1, ge=1, json_schema_extra={"x-limit": "max_plan_count"})
-    seed: int = Field(default=0, ge=0, le=SEED_MAX)
+    count: Whole = Field(default=1, ge=1, json_schema_extra={"x-limit": "max_plan_count"})
+    seed: Whole = Field(default=0, ge=0, le=SEED_MAX)
     soft: bool = False
     time_limit: float | None = Field(default=None, gt=0, le=_FINITE, description="seconds; at most limits.max_time_limit are used")
 
@@ -181,7 +198,7 @@ class PlanOut(BaseModel):
 
 
 class ValidateIn(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = _REQUEST
     spec: str = Field(description="PARCC specification text; a parse error is a result (ok false), not an error",
                       json_schema_extra={"x-limit": "max_text_chars"})
     classes: list[str] | None = Field(default=None, description="known class names: others are reported as warnings")

@@ -24,14 +24,14 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from .. import Scene, Spec, parse_spec, to_text
-from ..errors import BudgetExceeded, ParccError, ParseError, SceneError
+from ..errors import BudgetExceeded, InferenceError, ParccError, ParseError, SceneError
 from ..logic.nl import describe_lines
 from .config import StudioConfig
 from .db import Database, Session
 from .models import InferIn, PlanIn
 
 __all__ = [
-    "StudyError", "OutOfOrder",
+    "StudyError", "Conflict", "OutOfOrder",
     "choose_group", "session_info", "export_session", "add_demonstration", "add_answer",
     "validate", "infer", "plan", "comparison", "export_csv", "CSV_COLUMNS",
 ]
@@ -52,15 +52,20 @@ class StudyError(ParccError):
         self.loc, self.code, self.line, self.column = loc, code, line, column
 
 
-class OutOfOrder(StudyError):
+class Conflict(StudyError):
+    """A request that the session's state does not allow (409): asking again
+    would work once the state is different."""
+
+    def __init__(self, message: str, *, loc: tuple[str | int, ...] = (), code: str = "conflict") -> None:
+        super().__init__(message, loc=loc, code=code)
+
+
+class OutOfOrder(Conflict):
     """A step asked for before the step it needs, or again once it is complete (409).
 
     A rating before the comparison, a comparison before the specification,
     inference before any demonstration.
     """
-
-    def __init__(self, message: str, *, loc: tuple[str | int, ...] = ()) -> None:
-        super().__init__(message, loc=loc, code="conflict")
 
 
 # ------------------------------------------------------------------------------
@@ -126,6 +131,14 @@ def _scene(data: Any, cfg: StudioConfig, *, require_positions: bool = True, what
             f"{what}: {len(objs)} objects; the studio accepts at most {cfg.limits.max_objects} per scene "
             f"(limits.max_objects in the studio config)", loc=("body", what, "objects"), code="limit"
         )
+    space = data.get("space") if isinstance(data, dict) else None
+    if isinstance(space, dict):
+        # parcc.scene ignores unknown fields of the space (it refuses them in a
+        # scene and in an object); the studio's schema promises to refuse them.
+        unknown = sorted(set(space) - {"xmin", "ymin", "xmax", "ymax"})
+        if unknown:
+            raise StudyError(f"{what}: field 'space.{unknown[0]}': unknown field (expected xmin, ymin, xmax, ymax)",
+                             loc=("body", what, "space", unknown[0]), code="invalid_scene")
     try:
         return Scene.from_dict(data, require_positions=require_positions)
     except SceneError as e:
@@ -271,10 +284,15 @@ def _run_inference(db: Database, cfg: StudioConfig, session: Session, phase: str
     cap = cfg.limits.max_candidates
     kw["budget"] = min(int(kw.get("budget", cap)), cap)
     started = time.perf_counter()
+    # Whether inference can run depends on the demonstrations stored so far
+    # (their classes, their spaces) as much as on the request: a conflict with
+    # the session's state, which more or other demonstrations can resolve.
     try:
         result = infer_spec(demos, nonspec=nonspec, **kw)
     except BudgetExceeded as e:
-        raise StudyError(_over_budget(e, cfg), loc=("body",), code="budget") from None
+        raise Conflict(_over_budget(e, cfg), code="budget") from None
+    except InferenceError as e:
+        raise Conflict(f"this session's demonstrations of phase {phase!r} cannot be used for inference: {e}") from None
     out = dict(result.to_dict())
     out["english"] = describe_lines(result.spec)
     out["nonspec_source"] = source
@@ -309,6 +327,22 @@ def _run_plan(cfg: StudioConfig, spec: Spec, inventory: Scene, *, count: int = 1
     return out
 
 
+def _fits(inventory: Scene) -> None:
+    """Refuse a movable object larger than the space: it can never be placed.
+
+    The planner would hand CP-SAT a size of more grid cells than an int64
+    holds (a RuntimeError, so a 500) for an object far larger than the space.
+    """
+    sp = inventory.space
+    for i, o in enumerate(inventory.objects):
+        if o.fixed:
+            continue
+        for fld, size, room in (("width", o.width, sp.width), ("height", o.height, sp.height)):
+            if size > room:
+                raise StudyError(f"objects: object {o.id!r}, field {fld!r}: {size:g} is larger than the space ({room:g}); "
+                                 "it can never be placed", loc=("body", "objects", "objects", i, fld))
+
+
 def plan(db: Database, cfg: StudioConfig, session: Session, request: PlanIn) -> dict[str, Any]:
     """Plan arrangements of ``request.objects`` that satisfy ``request.spec``, and store them.
 
@@ -316,6 +350,7 @@ def plan(db: Database, cfg: StudioConfig, session: Session, request: PlanIn) -> 
     """
     spec = _spec(request.spec, cfg)
     inventory = _scene(request.objects, cfg, require_positions=False, what="objects")
+    _fits(inventory)
     if request.count > cfg.limits.max_plan_count:
         raise StudyError(f"count: {request.count}; at most {cfg.limits.max_plan_count} arrangements per request (limits.max_plan_count)",
                          loc=("body", "count"), code="limit")
@@ -342,6 +377,7 @@ def _strip_positions(scene: dict[str, Any]) -> dict[str, Any]:
 
 def _optimised_plan(cfg: StudioConfig, spec: Spec, inventory: Scene, seed: int) -> dict[str, Any]:
     try:
+        _fits(inventory)
         p = _run_plan(cfg, spec, inventory, seed=seed)
         if not p["scenes"]:
             # The paper's C_D and C_S *optimise* satisfaction: when not every
