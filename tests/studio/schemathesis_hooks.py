@@ -20,8 +20,12 @@ from typing import Any
 import schemathesis
 
 
+_LARGEST = 1.7976931348623157e308
+
+
 def _number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    """A number the schema allows (exact comparison: an int may be past any double)."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and -_LARGEST <= v <= _LARGEST
 
 
 def _ordered(lo: Any, hi: Any) -> tuple[Any, Any]:

@@ -19,7 +19,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException as StarletteHTTPException
-from starlette.routing import Route
+from starlette.routing import Match
 
 from ..errors import ParccError
 from . import api_admin, api_pages, api_sessions, api_specs, api_study, auth
@@ -51,18 +51,23 @@ async def _parcc_error(request: Request, exc: Exception) -> JSONResponse:
     return JSONResponse({"detail": parcc_error_items(exc)}, status_code=409 if isinstance(exc, Conflict) else 422)
 
 
+_METHODS = ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS")
+
+
 def _allowed_methods(request: Request) -> list[str]:
     """Every method that some route of the path takes.
 
     Starlette's own 405 names only the methods of the first route whose path
     matched, so a path with a GET and a POST route answered ``Allow: POST``.
+    Each method is tried against the routes as the router would (included
+    routers are matched lazily, so their routes cannot simply be listed).
     """
-    path = request.scope.get("path", "")
-    methods: set[str] = set()
-    for route in request.app.router.routes:
-        if isinstance(route, Route) and route.methods and route.path_regex.match(path):
-            methods |= route.methods
-    return sorted(methods)
+    allowed = []
+    for method in _METHODS:
+        scope = {**request.scope, "method": method}
+        if any(route.matches(scope)[0] == Match.FULL for route in request.app.router.routes):
+            allowed.append(method)
+    return allowed
 
 
 async def _http_error(request: Request, exc: Exception) -> JSONResponse:

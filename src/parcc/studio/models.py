@@ -188,7 +188,9 @@ class PlanIn(BaseModel):
     count: Whole = Field(default=1, ge=1, json_schema_extra={"x-limit": "max_plan_count"})
     seed: Whole = Field(default=0, ge=0, le=SEED_MAX)
     soft: bool = False
-    time_limit: float | None = Field(default=None, gt=0, le=_FINITE, description="seconds; at most limits.max_time_limit are used")
+    # Bounded at a day (an exact double, unlike the largest one, which an
+    # integer just past it rounds to): at most limits.max_time_limit is used anyway.
+    time_limit: float | None = Field(default=None, gt=0, le=86_400, description="seconds; at most limits.max_time_limit are used")
 
 
 class PlanOut(BaseModel):

@@ -124,6 +124,37 @@ def _scene_loc(e: SceneError, data: Any, base: Sequence[str | int]) -> list[str 
     return loc
 
 
+#: The largest finite double: the schema's bound on every number of a scene.
+_LARGEST = 1.7976931348623157e308
+
+
+def _not_too_large(data: Any, what: str) -> None:
+    """Refuse an integer past the largest double, compared exactly.
+
+    parcc.scene converts numbers to floats, and an integer a little past the
+    largest double rounds down to it, so it would pass there while the
+    published schema (``maximum``) refuses it.
+    """
+    def check(v: Any, loc: tuple[str | int, ...]) -> None:
+        if isinstance(v, int) and not isinstance(v, bool) and abs(v) > _LARGEST:
+            raise StudyError(f"{what}: field {'.'.join(map(str, loc[2:]))!r}: number is too large (beyond the largest double)",
+                             loc=loc, code="invalid_scene")
+
+    if not isinstance(data, dict):
+        return
+    space = data.get("space")
+    if isinstance(space, dict):
+        for k, v in space.items():
+            check(v, ("body", what, "space", k))
+    check(data.get("tolerance"), ("body", what, "tolerance"))
+    objs = data.get("objects")
+    if isinstance(objs, list):
+        for i, o in enumerate(objs):
+            if isinstance(o, dict):
+                for k in ("x", "y", "width", "height"):
+                    check(o.get(k), ("body", what, "objects", i, k))
+
+
 def _scene(data: Any, cfg: StudioConfig, *, require_positions: bool = True, what: str = "scene") -> Scene:
     objs = data.get("objects") if isinstance(data, dict) else None
     if isinstance(objs, list) and len(objs) > cfg.limits.max_objects:
@@ -131,6 +162,7 @@ def _scene(data: Any, cfg: StudioConfig, *, require_positions: bool = True, what
             f"{what}: {len(objs)} objects; the studio accepts at most {cfg.limits.max_objects} per scene "
             f"(limits.max_objects in the studio config)", loc=("body", what, "objects"), code="limit"
         )
+    _not_too_large(data, what)
     space = data.get("space") if isinstance(data, dict) else None
     if isinstance(space, dict):
         # parcc.scene ignores unknown fields of the space (it refuses them in a
