@@ -123,6 +123,9 @@ def test_comparison_and_likert_record_the_sides(client):
     assert r.status_code == 201
     lik = client.get(f"/api/sessions/{sid}/answers", headers=h).json()[-1]["value"]
     assert lik == {"q1": 5, "q2": 2, "q3": 1, "left": c["left"], "comparison": comp[0]["id"]}
+    # The first rating stands, as the first comparison does: a second is a conflict.
+    r = client.post(f"/api/sessions/{sid}/answers", json={"key": "likert", "value": {"q1": 1, "q2": 1, "q3": 1}}, headers=h)
+    assert r.status_code == 409 and "already rated" in error_text(r)
 
 
 def test_sides_are_randomised(tmp_path):

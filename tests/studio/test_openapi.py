@@ -137,7 +137,9 @@ def test_scenes_are_described_field_by_field_with_the_configs_limits(tmp_path):
     with TestClient(create_app(tmp_path / "d.db", admin_token=ADMIN, config={"limits": {"max_objects": 7, "max_plan_count": 3}})) as c:
         doc = c.get("/openapi.json").json()
     schemas = doc["components"]["schemas"]
-    demo = schemas["DemonstrationIn"]["properties"]["scene"]
+    assert schemas["DemonstrationIn"]["properties"]["scene"]["$ref"] == "#/components/schemas/SceneIn"
+    assert schemas["PlanIn"]["properties"]["objects"]["$ref"] == "#/components/schemas/InventoryIn"
+    demo = schemas["SceneIn"]
     assert demo["required"] == ["space", "objects"] and demo["additionalProperties"] is False
     assert demo["properties"]["objects"]["maxItems"] == 7
     obj = schemas["ObjectIn"]
@@ -147,6 +149,11 @@ def test_scenes_are_described_field_by_field_with_the_configs_limits(tmp_path):
     assert set(inventory_obj["required"]) == {"class", "width", "height"}  # a movable object may leave out x and y
     assert schemas["PlanIn"]["properties"]["count"]["maximum"] == 3
     assert "x-limit" not in json.dumps(doc)
+
+
+def test_operation_ids_are_the_route_names(document):
+    ids = [op["operationId"] for _, _, op in _operations(document)]
+    assert len(ids) == len(set(ids)) and {"create_session", "post_demonstration", "post_plan", "admin_export"} <= set(ids)
 
 
 def test_csv_export_is_documented(document):

@@ -22,7 +22,7 @@ _CSV = {"text/csv": {"schema": {"type": "string"}, "example": ",".join(study.CSV
 @router.get("/export", response_model=None, summary="All data (JSON, or ?format=csv)",
             responses={200: {"description": "All data: JSON, or the long CSV (one row per stored record) with ?format=csv", "content": _CSV},
                        **responses(401, 403, 422)})
-def export(_: Admin, db: DB, format: Literal["json", "csv"] = Query(default="json")) -> dict[str, Any] | Response:
+def admin_export(_: Admin, db: DB, format: Literal["json", "csv"] = Query(default="json")) -> dict[str, Any] | Response:
     data = db.export()
     if format == "json":
         return data

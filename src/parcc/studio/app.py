@@ -104,6 +104,26 @@ def _apply_limits(node: Any, limits: Limits) -> None:
             _apply_limits(v, limits)
 
 
+def _refer_to_components(components: dict[str, Any]) -> None:
+    """Put back the ``$ref`` of a model that pydantic inlined.
+
+    A field typed ``SkipValidation[SceneIn]`` gets SceneIn's schema inlined
+    (with the field's description), so a client generator would make a second
+    Scene class per field; a ``$ref`` (with the description beside it, as
+    OpenAPI 3.1 allows) keeps one.
+    """
+    def bare(s: dict[str, Any]) -> dict[str, Any]:
+        return {k: v for k, v in s.items() if k not in ("description", "title")}
+
+    by_title = {c.get("title"): (name, bare(c)) for name, c in components.items() if isinstance(c, dict)}
+    for c in components.values():
+        for key, prop in list(c.get("properties", {}).items()):
+            hit = by_title.get(prop.get("title")) if isinstance(prop, dict) else None
+            if hit is not None and bare(prop) == hit[1]:
+                c["properties"][key] = {"$ref": f"#/components/schemas/{hit[0]}",
+                                        **({"description": prop["description"]} if "description" in prop else {})}
+
+
 def _install_openapi(app: FastAPI, limits: Limits) -> None:
     generate = app.openapi
 
@@ -122,8 +142,10 @@ def _install_openapi(app: FastAPI, limits: Limits) -> None:
                     default = op.get("responses", {}).get("422", {})
                     if "HTTPValidationError" in str(default.get("content", {})):
                         del op["responses"]["422"]
+            components = schema.get("components", {}).get("schemas", {})
             for name in ("HTTPValidationError", "ValidationError"):
-                schema.get("components", {}).get("schemas", {}).pop(name, None)
+                components.pop(name, None)
+            _refer_to_components(components)
             app.openapi_schema = schema
         return app.openapi_schema
 
@@ -141,6 +163,9 @@ def create_app(db_path: str | Path, admin_token: str | None = None, config: Stud
         admin_token = auth.admin_token_from_env()
     app = FastAPI(
         title="parcc studio",
+        # Operation ids are the route functions' names (create_session,
+        # post_plan, …), which generated clients use as method names.
+        generate_unique_id_function=lambda route: route.name,
         version=_version(),
         description=(
             "Demonstrations, study answers, inference and planning for PARCC specifications. "
