@@ -19,7 +19,6 @@ from typing import Any
 
 import schemathesis
 
-
 _LARGEST = 1.7976931348623157e308
 
 

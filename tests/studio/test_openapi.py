@@ -33,7 +33,7 @@ STUDIO_CONFIG = {
 }
 
 SEED = 2025
-MAX_EXAMPLES = 25  # per operation and phase; both runs together take about 40 s on two cores
+MAX_EXAMPLES = 20  # per operation and phase: both runs together take 35-55 s on two shared cores
 
 # Planning is the one operation whose acceptance the schema cannot state: the
 # spec must parse (the PARCC grammar, SPEC.md §5), and the planner needs a

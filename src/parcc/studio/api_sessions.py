@@ -9,7 +9,6 @@ from fastapi import APIRouter, Body, Query
 
 from . import auth, study
 from .deps import DB, Config, CurrentSession
-from .problems import responses
 from .models import (
     Created,
     Demonstration,
@@ -19,6 +18,7 @@ from .models import (
     SessionCreated,
     SessionInfo,
 )
+from .problems import responses
 
 __all__ = ["router"]
 

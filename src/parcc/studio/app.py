@@ -23,9 +23,10 @@ from starlette.routing import Match
 
 from ..errors import ParccError
 from . import api_admin, api_pages, api_sessions, api_specs, api_study, auth
-from .config import Limits, StudioConfig, load_config
+from .config import StudioConfig, load_config
 from .db import Database
 from .middleware import BodyLimit, SecurityHeaders
+from .openapi import install_openapi
 from .problems import parcc_error_items, problem_body, validation_items
 from .study import Conflict
 
@@ -85,73 +86,6 @@ async def _http_error(request: Request, exc: Exception) -> JSONResponse:
     return JSONResponse(body, status_code=exc.status_code, headers=headers)
 
 
-# ------------------------------------------------------------------------------
-# The OpenAPI document: the config's limits, the one error shape
-
-
-def _apply_limits(node: Any, limits: Limits) -> None:
-    """Replace each ``x-limit`` marker of the models by the limit in force."""
-    if isinstance(node, dict):
-        name = node.pop("x-limit", None)
-        if name is not None:
-            value = getattr(limits, name)
-            key = {"array": "maxItems", "string": "maxLength"}.get(node.get("type"), "maximum")
-            node[key] = value
-        for v in node.values():
-            _apply_limits(v, limits)
-    elif isinstance(node, list):
-        for v in node:
-            _apply_limits(v, limits)
-
-
-def _refer_to_components(components: dict[str, Any]) -> None:
-    """Put back the ``$ref`` of a model that pydantic inlined.
-
-    A field typed ``SkipValidation[SceneIn]`` gets SceneIn's schema inlined
-    (with the field's description), so a client generator would make a second
-    Scene class per field; a ``$ref`` (with the description beside it, as
-    OpenAPI 3.1 allows) keeps one.
-    """
-    def bare(s: dict[str, Any]) -> dict[str, Any]:
-        return {k: v for k, v in s.items() if k not in ("description", "title")}
-
-    by_title = {c.get("title"): (name, bare(c)) for name, c in components.items() if isinstance(c, dict)}
-    for c in components.values():
-        for key, prop in list(c.get("properties", {}).items()):
-            hit = by_title.get(prop.get("title")) if isinstance(prop, dict) else None
-            if hit is not None and bare(prop) == hit[1]:
-                c["properties"][key] = {"$ref": f"#/components/schemas/{hit[0]}",
-                                        **({"description": prop["description"]} if "description" in prop else {})}
-
-
-def _install_openapi(app: FastAPI, limits: Limits) -> None:
-    generate = app.openapi
-
-    def openapi() -> dict[str, Any]:
-        if app.openapi_schema is None:
-            schema = generate()
-            _apply_limits(schema, limits)
-            # FastAPI adds a 422 with its HTTPValidationError to every
-            # operation with parameters that does not declare one.  The routes
-            # declare a 422 (with the studio's Error) where one can happen, so
-            # the others are dropped: a GET whose path id is any string cannot
-            # fail validation.  An undocumented 422 would fail the API's
-            # Schemathesis test (tests/studio/test_openapi.py).
-            for ops in schema.get("paths", {}).values():
-                for op in ops.values():
-                    default = op.get("responses", {}).get("422", {})
-                    if "HTTPValidationError" in str(default.get("content", {})):
-                        del op["responses"]["422"]
-            components = schema.get("components", {}).get("schemas", {})
-            for name in ("HTTPValidationError", "ValidationError"):
-                components.pop(name, None)
-            _refer_to_components(components)
-            app.openapi_schema = schema
-        return app.openapi_schema
-
-    app.openapi = openapi  # type: ignore[method-assign]
-
-
 def create_app(db_path: str | Path, admin_token: str | None = None, config: StudioConfig | dict[str, Any] | str | Path | None = None) -> FastAPI:
     """The studio app over the SQLite file ``db_path``.
 
@@ -186,7 +120,7 @@ def create_app(db_path: str | Path, admin_token: str | None = None, config: Stud
     for router in ROUTERS:
         app.include_router(router)
     app.mount("/static", StaticFiles(directory=api_pages.STATIC), name="static")
-    _install_openapi(app, cfg.limits)
+    install_openapi(app, cfg.limits)
     return app
 
 

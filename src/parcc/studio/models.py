@@ -9,7 +9,7 @@ located message as on the command line (``SkipValidation``: the model gives
 the schema, the library the checks).
 
 Limits of the studio's config appear in the schema through ``x-limit``
-markers, which :func:`parcc.studio.app.create_app` replaces with the values in
+markers, which :func:`parcc.studio.openapi.install_openapi` replaces with the values in
 force (``maxItems``, ``maxLength``, ``maximum``).
 """
 
