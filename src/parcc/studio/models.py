@@ -23,7 +23,7 @@ __all__ = [
     "SpaceIn", "ObjectIn", "SceneIn", "InventoryObjectIn", "InventoryIn",
     "SessionCreate", "SessionCreated", "SessionInfo", "DemonstrationIn", "Created", "Demonstration",
     "AnswerIn", "EventIn", "InferIn", "PlanIn", "PlanOut", "ValidateIn", "ValidateOut", "ComparisonOut",
-    "SEED_MAX",
+    "SEED_MAX", "LARGEST",
 ]
 
 # Request bodies are strict: JSON's types as the schema states them (0 is not
@@ -33,7 +33,8 @@ _REQUEST = ConfigDict(extra="forbid", strict=True)
 _PHASE = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.:-]+$")
 
 #: The largest finite double: JSON numbers past it overflow, and parcc.scene refuses them.
-_FINITE = 1.7976931348623157e308
+LARGEST = 1.7976931348623157e308
+_FINITE = LARGEST
 #: Seeds are 31-bit: CP-SAT's random seed is a 32-bit signed integer.
 SEED_MAX = 2**31 - 1
 

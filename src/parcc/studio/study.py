@@ -3,9 +3,12 @@
 Plain functions, with no HTTP in them: the routers (``api_*.py``) read the
 request, call one of these and send back what it returns.  A request the
 study refuses raises :class:`StudyError` (a :class:`~parcc.errors.ParccError`,
-so 422 over HTTP) with a message that names the field or the limit, or
-:class:`OutOfOrder` (409) for a step asked for before the step it needs.
-Errors of the library (a bad scene or specification) pass through as they are.
+so 422 over HTTP) with a message that names the field or the limit and its
+place in the request body (``loc``), or :class:`Conflict` (409) for a request
+the session's state does not allow: :class:`OutOfOrder`, a step asked for
+before the step it needs (or again), and inference that the stored
+demonstrations cannot support.  Errors of the library (a bad scene or
+specification) come back located, or pass through as they are.
 
 >>> from parcc.studio.config import load_config
 >>> cfg = load_config({"study": {"assignment": "alternate"}})
@@ -28,7 +31,7 @@ from ..errors import BudgetExceeded, InferenceError, ParccError, ParseError, Sce
 from ..logic.nl import describe_lines
 from .config import StudioConfig
 from .db import Database, Session
-from .models import InferIn, PlanIn
+from .models import LARGEST, InferIn, PlanIn
 
 __all__ = [
     "StudyError", "Conflict", "OutOfOrder",
@@ -124,10 +127,6 @@ def _scene_loc(e: SceneError, data: Any, base: Sequence[str | int]) -> list[str 
     return loc
 
 
-#: The largest finite double: the schema's bound on every number of a scene.
-_LARGEST = 1.7976931348623157e308
-
-
 def _not_too_large(data: Any, what: str) -> None:
     """Refuse an integer past the largest double, compared exactly.
 
@@ -136,7 +135,7 @@ def _not_too_large(data: Any, what: str) -> None:
     published schema (``maximum``) refuses it.
     """
     def check(v: Any, loc: tuple[str | int, ...]) -> None:
-        if isinstance(v, int) and not isinstance(v, bool) and abs(v) > _LARGEST:
+        if isinstance(v, int) and not isinstance(v, bool) and abs(v) > LARGEST:
             raise StudyError(f"{what}: field {'.'.join(map(str, loc[2:]))!r}: number is too large (beyond the largest double)",
                              loc=loc, code="invalid_scene")
 
