@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 
 from ..errors import BudgetExceeded, InferenceError, UsageError
-from ..logic.ast import Spec
+from ..logic.ast import Literal, Spec
 from ..logic.printer import to_text
 from ..scene import Scene
 from .bayes import infer_bayes
@@ -56,6 +56,15 @@ def _check_inputs(demos: Sequence[Scene], nonspec: Sequence[Scene] | None, max_l
         raise InferenceError("no demonstrations: inference needs at least one scene")
     if not isinstance(max_length, int) or max_length < 1:
         raise InferenceError(f"the maximum clause length must be at least 1, got {max_length}")
+    for i, d in enumerate(demos):
+        for o in d.objects:
+            try:
+                Literal("DR", "N", o.cls, o.cls)
+            except UsageError:
+                raise InferenceError(
+                    f"demonstration {i}, object {o.id!r}: the class {o.cls!r} cannot be written in a specification "
+                    "(SPEC.md §5: a letter or '_', then letters, digits, '_' or '-'); rename it to infer rules about it"
+                ) from None
     if nonspec is not None:
         if not nonspec:
             raise InferenceError("the non-specification scenes are empty")

@@ -3,9 +3,12 @@
 Plain functions, with no HTTP in them: the routers (``api_*.py``) read the
 request, call one of these and send back what it returns.  A request the
 study refuses raises :class:`StudyError` (a :class:`~parcc.errors.ParccError`,
-so 422 over HTTP) with a message that names the field or the limit, or
-:class:`OutOfOrder` (409) for a step asked for before the step it needs.
-Errors of the library (a bad scene or specification) pass through as they are.
+so 422 over HTTP) with a message that names the field or the limit and its
+place in the request body (``loc``), or :class:`Conflict` (409) for a request
+the session's state does not allow: :class:`OutOfOrder`, a step asked for
+before the step it needs (or again), and inference that the stored
+demonstrations cannot support.  Errors of the library (a bad scene or
+specification) come back located, or pass through as they are.
 
 >>> from parcc.studio.config import load_config
 >>> cfg = load_config({"study": {"assignment": "alternate"}})
@@ -20,10 +23,10 @@ import io
 import json
 import secrets
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
-from ..errors import BudgetExceeded, ParccError, ParseError, SceneError
+from ..errors import BudgetExceeded, InferenceError, ParccError, ParseError, SceneError
 from ..infer import infer as infer_spec
 from ..logic.ast import Spec
 from ..logic.nl import describe_lines
@@ -33,21 +36,44 @@ from ..plan import plan as plan_scenes
 from ..scene import Scene
 from .config import StudioConfig
 from .db import Database, Session
-from .models import InferIn, PlanIn
+from .models import LARGEST, InferIn, PlanIn
 
 __all__ = [
-    "StudyError", "OutOfOrder",
+    "StudyError", "Conflict", "OutOfOrder",
     "choose_group", "session_info", "export_session", "add_demonstration", "add_answer",
     "validate", "infer", "plan", "comparison", "export_csv", "CSV_COLUMNS",
 ]
 
 
 class StudyError(ParccError):
-    """A request the study refuses: a bad value, or one over a limit of the config."""
+    """A request the study refuses: a bad value, or one over a limit of the config.
+
+    ``loc`` is the place in the request body (``("body", "scene", "objects", 1,
+    "width")``), ``code`` a machine-readable kind (see
+    :data:`parcc.studio.problems.CODES`); ``line`` and ``column`` locate an
+    error in specification text.
+    """
+
+    def __init__(self, message: str, *, loc: tuple[str | int, ...] = (), code: str = "invalid_value",
+                 line: int | None = None, column: int | None = None) -> None:
+        super().__init__(message)
+        self.loc, self.code, self.line, self.column = loc, code, line, column
 
 
-class OutOfOrder(StudyError):
-    """A step asked for before the step it needs (a rating before the comparison)."""
+class Conflict(StudyError):
+    """A request that the session's state does not allow (409): asking again
+    would work once the state is different."""
+
+    def __init__(self, message: str, *, loc: tuple[str | int, ...] = (), code: str = "conflict") -> None:
+        super().__init__(message, loc=loc, code=code)
+
+
+class OutOfOrder(Conflict):
+    """A step asked for before the step it needs, or again once it is complete (409).
+
+    A rating before the comparison, a comparison before the specification,
+    inference before any demonstration.
+    """
 
 
 # ------------------------------------------------------------------------------
@@ -85,32 +111,91 @@ def export_session(db: Database, session: Session) -> dict[str, Any]:
 # Scenes and specifications from people, checked against the limits
 
 
+def _scene_loc(e: SceneError, data: Any, base: Sequence[str | int]) -> list[str | int]:
+    """The JSON path of a scene error inside the request body.
+
+    ``SceneError.obj`` is an object's id or its index; the path uses the index.
+    A duplicate id is reported at its later object.
+    """
+    loc: list[str | int] = list(base)
+    if e.obj is not None:
+        loc.append("objects")
+        index: str | int = e.obj
+        objs = data.get("objects") if isinstance(data, dict) else None
+        if isinstance(e.obj, str) and isinstance(objs, list):
+            hits = [i for i, o in enumerate(objs) if isinstance(o, dict) and o.get("id") == e.obj]
+            if hits:
+                index = hits[-1] if e.message.startswith("duplicate id") else hits[0]
+        loc.append(index)
+    if e.field is not None:
+        loc.extend(e.field.split("."))
+    return loc
+
+
+def _not_too_large(data: Any, what: str) -> None:
+    """Refuse an integer past the largest double, compared exactly.
+
+    parcc.scene converts numbers to floats, and an integer a little past the
+    largest double rounds down to it, so it would pass there while the
+    published schema (``maximum``) refuses it.
+    """
+    def check(v: Any, loc: tuple[str | int, ...]) -> None:
+        if isinstance(v, int) and not isinstance(v, bool) and abs(v) > LARGEST:
+            raise StudyError(f"{what}: field {'.'.join(map(str, loc[2:]))!r}: number is too large (beyond the largest double)",
+                             loc=loc, code="invalid_scene")
+
+    if not isinstance(data, dict):
+        return
+    space = data.get("space")
+    if isinstance(space, dict):
+        for k, v in space.items():
+            check(v, ("body", what, "space", k))
+    check(data.get("tolerance"), ("body", what, "tolerance"))
+    objs = data.get("objects")
+    if isinstance(objs, list):
+        for i, o in enumerate(objs):
+            if isinstance(o, dict):
+                for k in ("x", "y", "width", "height"):
+                    check(o.get(k), ("body", what, "objects", i, k))
+
+
 def _scene(data: Any, cfg: StudioConfig, *, require_positions: bool = True, what: str = "scene") -> Scene:
     objs = data.get("objects") if isinstance(data, dict) else None
     if isinstance(objs, list) and len(objs) > cfg.limits.max_objects:
         raise StudyError(
             f"{what}: {len(objs)} objects; the studio accepts at most {cfg.limits.max_objects} per scene "
-            f"(limits.max_objects in the studio config)"
+            f"(limits.max_objects in the studio config)", loc=("body", what, "objects"), code="limit"
         )
+    _not_too_large(data, what)
+    space = data.get("space") if isinstance(data, dict) else None
+    if isinstance(space, dict):
+        # parcc.scene ignores unknown fields of the space (it refuses them in a
+        # scene and in an object); the studio's schema promises to refuse them.
+        unknown = sorted(set(space) - {"xmin", "ymin", "xmax", "ymax"})
+        if unknown:
+            raise StudyError(f"{what}: field 'space.{unknown[0]}': unknown field (expected xmin, ymin, xmax, ymax)",
+                             loc=("body", what, "space", unknown[0]), code="invalid_scene")
     try:
         return Scene.from_dict(data, require_positions=require_positions)
     except SceneError as e:
-        raise StudyError(f"{what}: {e}") from None
+        raise StudyError(f"{what}: {e}", loc=tuple(_scene_loc(e, data, ("body", what))), code="invalid_scene") from None
 
 
-def _text(text: str, cfg: StudioConfig, what: str) -> str:
+def _text(text: str, cfg: StudioConfig, what: str, loc: tuple[str | int, ...] = ()) -> str:
     if len(text) > cfg.limits.max_text_chars:
-        raise StudyError(f"{what}: {len(text)} characters; at most {cfg.limits.max_text_chars} are accepted (limits.max_text_chars)")
+        raise StudyError(f"{what}: {len(text)} characters; at most {cfg.limits.max_text_chars} are accepted (limits.max_text_chars)",
+                         loc=loc or ("body", what), code="limit")
     return text
 
 
-def _spec(text: Any, cfg: StudioConfig, what: str = "spec") -> Spec:
+def _spec(text: Any, cfg: StudioConfig, what: str = "spec", loc: tuple[str | int, ...] = ()) -> Spec:
+    loc = loc or ("body", what)
     if not isinstance(text, str):
-        raise StudyError(f"{what}: must be text, got {type(text).__name__}")
+        raise StudyError(f"{what}: must be text, got {type(text).__name__}", loc=loc)
     try:
-        return parse_spec(_text(text, cfg, what))
+        return parse_spec(_text(text, cfg, what, loc))
     except ParseError as e:
-        raise StudyError(f"{what}: {e}") from None
+        raise StudyError(f"{what}: {e}", loc=loc, code="invalid_spec", line=e.line, column=e.column) from None
 
 
 def add_demonstration(db: Database, cfg: StudioConfig, session: Session, phase: str, scene: Any) -> int:
@@ -124,7 +209,7 @@ def validate(cfg: StudioConfig, text: str, classes: list[str] | None = None) -> 
     Classes used by the specification that are not in ``classes`` (when given)
     are reported as warnings.
     """
-    _text(text, cfg, "spec")
+    _text(text, cfg, "spec", ("body", "spec"))
     try:
         spec = parse_spec(text)
     except ParseError as e:
@@ -143,12 +228,12 @@ def validate(cfg: StudioConfig, text: str, classes: list[str] | None = None) -> 
 
 def _likert(db: Database, session: Session, value: Any) -> dict[str, Any]:
     if not isinstance(value, dict):
-        raise StudyError("likert: must be an object {\"q1\": 1-5, \"q2\": 1-5, \"q3\": 1-5}")
+        raise StudyError("likert: must be an object {\"q1\": 1-5, \"q2\": 1-5, \"q3\": 1-5}", loc=("body", "value"))
     out: dict[str, Any] = {}
     for q in ("q1", "q2", "q3"):
         v = value.get(q)
         if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 5:
-            raise StudyError(f"likert: field {q!r}: must be an integer from 1 to 5, got {v!r}")
+            raise StudyError(f"likert: field {q!r}: must be an integer from 1 to 5, got {v!r}", loc=("body", "value", q))
         out[q] = v
     comp = db.results(session.id, "comparison")
     if comp:
@@ -157,7 +242,10 @@ def _likert(db: Database, session: Session, value: Any) -> dict[str, Any]:
         out["left"] = comp[0]["data"]["left"]
         out["comparison"] = comp[0]["id"]
     elif session.mode == "study":
-        raise OutOfOrder("likert: there is no comparison to rate yet (POST /api/sessions/{id}/comparison first)")
+        raise OutOfOrder("likert: there is no comparison to rate yet (POST /api/sessions/{id}/comparison first)", loc=("body", "key"))
+    if session.mode == "study" and db.latest("answers", session.id, "likert") is not None:
+        # The first rating stands, as the first comparison does.
+        raise OutOfOrder("likert: this session has already rated its comparison (the first rating stands)", loc=("body", "key"))
     return out
 
 
@@ -165,14 +253,14 @@ def _answer_value(db: Database, cfg: StudioConfig, session: Session, key: str, v
     """The value to store for an answer: checked, and for some keys completed."""
     if key == "consent":
         if value is not True:
-            raise StudyError("consent: the value must be true (consent given)")
+            raise StudyError("consent: the value must be true (consent given)", loc=("body", "value"))
     elif key == "description":
         if not isinstance(value, str):
-            raise StudyError("description: must be text")
-        _text(value, cfg, "description")
+            raise StudyError("description: must be text", loc=("body", "value"))
+        _text(value, cfg, "description", ("body", "value"))
     elif key == "specification":
         text = value.get("text") if isinstance(value, dict) else value
-        spec = _spec(text, cfg, "specification")
+        spec = _spec(text, cfg, "specification", ("body", "value", "text") if isinstance(value, dict) else ("body", "value"))
         value = {"text": text, "canonical": to_text(spec), "mode": value.get("mode") if isinstance(value, dict) else None}
     elif key == "likert":
         value = _likert(db, session, value)
@@ -219,7 +307,7 @@ def _nonspec(db: Database, cfg: StudioConfig, session: Session, want: str, rando
 def _run_inference(db: Database, cfg: StudioConfig, session: Session, phase: str, options: InferIn | None = None) -> dict[str, Any]:
     rows = db.demonstrations(session.id, phase)
     if not rows:
-        raise StudyError(f"no demonstrations in phase {phase!r} in this session yet")
+        raise OutOfOrder(f"no demonstrations in phase {phase!r} in this session yet", loc=("body", "phase") if options is not None else ())
     demos = [Scene.from_dict(r["scene"]) for r in rows]
     kw = dict(cfg.inference)
     if options is not None:
@@ -230,10 +318,15 @@ def _run_inference(db: Database, cfg: StudioConfig, session: Session, phase: str
     cap = cfg.limits.max_candidates
     kw["budget"] = min(int(kw.get("budget", cap)), cap)
     started = time.perf_counter()
+    # Whether inference can run depends on the demonstrations stored so far
+    # (their classes, their spaces) as much as on the request: a conflict with
+    # the session's state, which more or other demonstrations can resolve.
     try:
         result = infer_spec(demos, nonspec=nonspec, **kw)
     except BudgetExceeded as e:
-        raise StudyError(_over_budget(e, cfg)) from None
+        raise Conflict(_over_budget(e, cfg), code="budget") from None
+    except InferenceError as e:
+        raise Conflict(f"this session's demonstrations of phase {phase!r} cannot be used for inference: {e}") from None
     out = dict(result.to_dict())
     out["english"] = describe_lines(result.spec)
     out["nonspec_source"] = source
@@ -266,6 +359,22 @@ def _run_plan(cfg: StudioConfig, spec: Spec, inventory: Scene, *, count: int = 1
     return out
 
 
+def _fits(inventory: Scene) -> None:
+    """Refuse a movable object larger than the space: it can never be placed.
+
+    The planner would hand CP-SAT a size of more grid cells than an int64
+    holds (a RuntimeError, so a 500) for an object far larger than the space.
+    """
+    sp = inventory.space
+    for i, o in enumerate(inventory.objects):
+        if o.fixed:
+            continue
+        for fld, size, room in (("width", o.width, sp.width), ("height", o.height, sp.height)):
+            if size > room:
+                raise StudyError(f"objects: object {o.id!r}, field {fld!r}: {size:g} is larger than the space ({room:g}); "
+                                 "it can never be placed", loc=("body", "objects", "objects", i, fld))
+
+
 def plan(db: Database, cfg: StudioConfig, session: Session, request: PlanIn) -> dict[str, Any]:
     """Plan arrangements of ``request.objects`` that satisfy ``request.spec``, and store them.
 
@@ -273,8 +382,10 @@ def plan(db: Database, cfg: StudioConfig, session: Session, request: PlanIn) -> 
     """
     spec = _spec(request.spec, cfg)
     inventory = _scene(request.objects, cfg, require_positions=False, what="objects")
+    _fits(inventory)
     if request.count > cfg.limits.max_plan_count:
-        raise StudyError(f"count: {request.count}; at most {cfg.limits.max_plan_count} arrangements per request (limits.max_plan_count)")
+        raise StudyError(f"count: {request.count}; at most {cfg.limits.max_plan_count} arrangements per request (limits.max_plan_count)",
+                         loc=("body", "count"), code="limit")
     out = _run_plan(cfg, spec, inventory, count=request.count, seed=request.seed, soft=request.soft, time_limit=request.time_limit)
     db.add_results(session.id, [("plan", {"spec": request.spec, "status": out["status"], "scenes": out["scenes"]})])
     return out
@@ -298,6 +409,7 @@ def _strip_positions(scene: dict[str, Any]) -> dict[str, Any]:
 
 def _optimised_plan(cfg: StudioConfig, spec: Spec, inventory: Scene, seed: int) -> dict[str, Any]:
     try:
+        _fits(inventory)
         p = _run_plan(cfg, spec, inventory, seed=seed)
         if not p["scenes"]:
             # The paper's C_D and C_S *optimise* satisfaction: when not every
