@@ -81,16 +81,39 @@ def test_the_likelihood_is_the_size_principle_on_one_object():
     lay = Layout(scene, 1.0)
     assert lay.count(1) == 1 + 30
     h = Hypothesis((Clause((Literal("EC", "N", "A", "Floor"),)),), "clause")
-    s = BayesSettings(noise=0.0, cost=0.0)
+    s = BayesSettings(noise=0.0)
     x = score(h, [], [lay], frozenset({"Floor"}), s, {})
     assert math.isclose(x.log_ratio, math.log(31 / 7))    # the demonstrated place counts once more
-    assert math.isclose(object_log_ratio(n_c=7, n_phi=31, total=31, satisfied=True, noise=0.0), math.log(31 / 7))
-    # with noise, a breaking object costs log(η / G) against log((1 - η)/n_φ + η/G)
-    assert object_log_ratio(n_c=7, n_phi=31, total=31, satisfied=False, noise=0.02) < math.log(0.02) + 0.1
+    assert math.isclose(object_log_ratio(m_c=7 / 31, m_phi=1.0, satisfied=True, noise=0.0), math.log(31 / 7))
+    # with noise, a breaking object costs about log η
+    assert object_log_ratio(m_c=7 / 31, m_phi=1.0, satisfied=False, noise=0.02) < math.log(0.02) + 0.1
+    # with a habit of putting things against something (ρ), resting on the floor says less
+    y = score(h, [], [lay], frozenset({"Floor"}), s, {}, rho=0.5)
+    touching = lay.touching(1)
+    w = lay.weights(1, 0.5)
+    assert math.isclose(w.sum(), 1.0) and touching[1:].sum() == 6
+    assert math.isclose(y.log_ratio, -math.log(float(w[lay.own(h.clauses[0].literals[0], 1)].sum())))
+    assert y.log_ratio < x.log_ratio
 
 
 def test_a_clause_the_rest_implies_earns_nothing():
-    assert object_log_ratio(n_c=12, n_phi=12, total=40, satisfied=True, noise=0.02) == 0.0
+    assert object_log_ratio(m_c=0.3, m_phi=0.3, satisfied=True, noise=0.02) == 0.0
+
+
+def test_touch_propensity_is_the_mixture_that_fits():
+    from parcc.infer.model import touch_propensity
+
+    assert touch_propensity(10, 100, 0.1) == 0.0          # touching as often as chance: no habit
+    assert math.isclose(touch_propensity(55, 100, 0.1), 0.5)
+    assert touch_propensity(100, 100, 0.1) == 0.95        # clipped: some room for no contact stays
+
+
+def test_the_prior_expects_about_one_rule_among_alike_hypotheses():
+    from parcc.infer.model import prior_cost
+
+    s = BayesSettings()
+    assert math.isclose(prior_cost(100, s), math.log(99))
+    assert prior_cost(1000, s) > prior_cost(100, s) > prior_cost(10, s)
 
 
 @pytest.fixture(scope="module")

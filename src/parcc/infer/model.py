@@ -7,26 +7,35 @@ that satisfy φ; each object is, independently with probability η
 each object uniformly on its places (:mod:`parcc.infer.positions`), never
 overlapping another.
 
+q₀ is the person's placing habit without rules: with probability ρ an object
+is put against something (touching another object or a wall), else anywhere;
+ρ is estimated from the demonstrations themselves (:func:`touch_propensity`),
+so packed demonstrations make contact common under q₀ and scattered ones make
+it rare.  Each object's places carry that weight (:mod:`parcc.infer.positions`).
+
 The evidence that a clause c belongs to φ is read one object at a time, with
 every other object where the person put it (a pseudo-likelihood): for object
-o with ``n_φ`` places where φ holds, ``n_c`` of them where c holds as well,
-and ``G`` places in all,
+o whose places that keep φ have q₀-mass ``m_φ``, ``m_c`` of it keeping c as
+well,
 
-* o satisfies c (and φ): ``((1-η)/n_c + η/G) / ((1-η)/n_φ + η/G)``, the size
-  principle with noise: the fewer places a rule leaves, the more a
-  demonstration that keeps to it says;
-* o breaks c but keeps φ: ``(η/G) / ((1-η)/n_φ + η/G)``: under φ ∧ c it must
-  have been misplaced;
+* o satisfies c (and φ): ``((1-η)/m_c + η) / ((1-η)/m_φ + η)``, the size
+  principle with noise: the less room a rule leaves, the more a demonstration
+  that keeps to it says;
+* o breaks c but keeps φ: ``η / ((1-η)/m_φ + η)``: under φ ∧ c it must have
+  been misplaced;
 * o breaks φ: 1 (misplaced under both).
 
-A clause that φ already implies for o (``n_c = n_φ``) earns nothing there.
-The prior charges ``cost`` nats per literal, the same for every clause of one
-length, so the posterior log-odds that c belongs to φ is the summed log
-ratio minus ``cost · |c|``.
+A clause that φ already implies for o (``m_c = m_φ``) earns nothing there.
 
->>> round(object_log_ratio(n_c=1, n_phi=100, total=100, satisfied=True, noise=0.0), 3)   # log 100
+The prior expects about one rule of each kind and length per class among the
+``N`` that the template allows (:func:`prior_cost`: log-odds ``-log N``),
+uniform among the hypotheses of one size; ``rules`` scales that expectation.
+The posterior log-odds that c belongs to φ is the summed log ratio minus the
+cost.
+
+>>> round(object_log_ratio(m_c=0.01, m_phi=1.0, satisfied=True, noise=0.0), 3)   # log 100
 4.605
->>> object_log_ratio(n_c=100, n_phi=100, total=400, satisfied=True, noise=0.02)         # implied: nothing
+>>> object_log_ratio(m_c=0.25, m_phi=0.25, satisfied=True, noise=0.02)            # implied: nothing
 0.0
 """
 
@@ -35,7 +44,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["BayesSettings", "object_log_ratio", "prior_cost", "posterior"]
+__all__ = ["BayesSettings", "object_log_ratio", "prior_cost", "posterior", "touch_propensity"]
 
 
 @dataclass(frozen=True)
@@ -43,24 +52,40 @@ class BayesSettings:
     """The model's four free parameters (docs/inference.md says where each default comes from)."""
 
     noise: float = 0.02        # η: the chance that one object is misplaced
-    cost: float = 3.0          # prior nats per literal
+    rules: float = 1.0         # the prior's expected number of rules of each kind and length per class
     max_length: int = 3        # the longest clause considered
     cells: int = 48            # q₀'s grid: at most this many places per axis of the space
     threads: int = 2           # not the model's: the shortened view's solver threads
 
 
-def object_log_ratio(*, n_c: int, n_phi: int, total: int, satisfied: bool, noise: float) -> float:
-    """log P(o | φ ∧ c) / P(o | φ) for one object (module docstring)."""
+def object_log_ratio(*, m_c: float, m_phi: float, satisfied: bool, noise: float) -> float:
+    """log P(o | φ ∧ c) / P(o | φ) for one object (module docstring); masses are q₀'s."""
     eta = noise
-    base = (1.0 - eta) / n_phi + eta / total
+    base = (1.0 - eta) / m_phi + eta
     if satisfied:
-        return math.log(((1.0 - eta) / max(n_c, 1) + eta / total) / base)
-    return math.log((eta / total) / base) if eta > 0 else -math.inf
+        return math.log(((1.0 - eta) / max(m_c, 1e-300) + eta) / base)
+    return math.log(eta / base) if eta > 0 else -math.inf
 
 
-def prior_cost(length: int, settings: BayesSettings) -> float:
-    """The prior's charge for a clause of ``length`` literals, in nats."""
-    return settings.cost * length
+def prior_cost(hypotheses: int, settings: BayesSettings) -> float:
+    """The prior's charge, in nats, for one of ``hypotheses`` alike: minus its log prior odds."""
+    p = min(settings.rules / max(hypotheses, 1), 0.5)
+    return math.log((1.0 - p) / p)
+
+
+def touch_propensity(touching: int, objects: int, touch_share: float) -> float:
+    """ρ: how much more often than chance the demonstrations' objects touch something.
+
+    ``touching`` of ``objects`` objects touch something as placed; under a
+    uniform placement a share ``touch_share`` of the places would.  The
+    mixture ``(1-ρ)·uniform + ρ·contact`` fits when
+    ``ρ = (touching/objects - touch_share) / (1 - touch_share)``, clipped to
+    [0, 0.95] (some room for no contact always stays).
+    """
+    if objects == 0 or touch_share >= 1:
+        return 0.0
+    rho = (touching / objects - touch_share) / (1.0 - touch_share)
+    return min(max(rho, 0.0), 0.95)
 
 
 def posterior(log_odds: float) -> float:

@@ -22,13 +22,13 @@ have (SPEC.md §8).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..logic.ast import Clause, Literal
-from .model import BayesSettings, object_log_ratio, prior_cost
+from .model import BayesSettings, object_log_ratio
 from .positions import Layout
 
 __all__ = ["Hypothesis", "Scored", "score", "search"]
@@ -40,6 +40,7 @@ class Hypothesis:
 
     clauses: tuple[Clause, ...]
     kind: str               # "clause", "box" or "never touches"
+    cost: float = 0.0       # the prior's charge, in nats (parcc.infer.model.prior_cost)
 
     @property
     def related(self) -> str:
@@ -85,7 +86,7 @@ def _given(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> 
 
 
 def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], fixed: frozenset[str],
-          s: BayesSettings, cache: dict) -> Scored:
+          s: BayesSettings, cache: dict, rho: float = 0.0) -> Scored:
     """The posterior log-odds that ``h`` belongs to φ, given the accepted clauses among its classes."""
     given = _given(accepted, h, fixed)
     total = 0.0
@@ -95,18 +96,26 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
         if objs is None:
             continue
         for i in objs.tolist():
-            G = lay.count(i)
             phi = _feasible(lay, d, i, given, cache)
             if not phi[0]:
                 continue                     # misplaced under φ already: no evidence either way
             own = _own(lay, d, i, h, cache)
-            n_phi = int(phi.sum())
-            n_c = int((phi & own).sum())
+            w = _weights(lay, d, i, rho, cache)
+            m_phi = float(w[phi].sum())
+            m_c = float(w[phi & own].sum())
             ok = bool(own[0])
             sat += ok
             viol += not ok
-            total += object_log_ratio(n_c=n_c, n_phi=n_phi, total=G, satisfied=ok, noise=s.noise)
-    return Scored(h, total, total - prior_cost(h.length, s), sat, viol)
+            total += object_log_ratio(m_c=m_c, m_phi=m_phi, satisfied=ok, noise=s.noise)
+    return Scored(h, total, total - h.cost, sat, viol)
+
+
+def _weights(lay: Layout, d: int, i: int, rho: float, cache: dict) -> np.ndarray:
+    key = ("w", d, i)
+    hit = cache.get(key)
+    if hit is None:
+        hit = cache[key] = lay.weights(i, rho)
+    return hit
 
 
 def _own(lay: Layout, d: int, i: int, h: Hypothesis, cache: dict) -> np.ndarray:
@@ -145,9 +154,10 @@ def _holds(lay: Layout, d: int, i: int, c: Clause, req: np.ndarray, cache: dict)
     return hit
 
 
-def never_touches(related: str, target: str) -> Hypothesis:
+def never_touches(related: str, target: str, cost: float) -> Hypothesis:
     """The four ``!EC_d(related, target)`` as one hypothesis."""
-    return Hypothesis(tuple(Clause((Literal("EC", d, related, target, True),)) for d in "NSEW"), "never touches")
+    return Hypothesis(tuple(Clause((Literal("EC", d, related, target, True),)) for d in "NSEW"), "never touches",
+                      cost)
 
 
 @dataclass
@@ -159,7 +169,8 @@ class SearchTrace:
 
 
 def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: frozenset[str],
-           s: BayesSettings, max_rounds: int = 200) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace]:
+           s: BayesSettings, cost_of: Callable[[Clause], float], rho: float = 0.0,
+           max_rounds: int = 200) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace]:
     """Grow and prune φ; returns (accepted clauses, the last score of every clause, trace)."""
     cache: dict = {}
     accepted: list[Clause] = []
@@ -168,7 +179,7 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
     trace = SearchTrace()
     while pending and trace.rounds < max_rounds:
         trace.rounds += 1
-        scored = [score(h, accepted, layouts, fixed, s, cache) for h in pending]
+        scored = [score(h, accepted, layouts, fixed, s, cache, rho) for h in pending]
         for x in scored:
             for c in x.hypothesis.clauses:
                 last[c] = x
@@ -184,7 +195,7 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
             if not (c.classes & best.hypothesis.classes) or c in new and len(new) == 1:
                 continue
             rest = [o for o in accepted if o != c]
-            x = score(Hypothesis((c,), "clause"), rest, layouts, fixed, s, cache)
+            x = score(Hypothesis((c,), "clause", cost_of(c)), rest, layouts, fixed, s, cache, rho)
             last[c] = x
             # Explained away: the rest leaves the objects no place that breaks it (or it fits worse
             # than no rule).  A weak but genuine part of an accepted hypothesis stays: its prior was paid.
