@@ -29,7 +29,10 @@ def _apply_limits(node: Any, limits: Limits) -> None:
         name = node.pop("x-limit", None)
         if name is not None:
             value = getattr(limits, name)
-            key = {"array": "maxItems", "string": "maxLength"}.get(node.get("type"), "maximum")
+            kind = node.get("type")
+            key = "maximum"
+            if isinstance(kind, str):
+                key = {"array": "maxItems", "string": "maxLength"}.get(kind, "maximum")
             node[key] = value
         for v in node.values():
             _apply_limits(v, limits)
