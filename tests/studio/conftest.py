@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import json
 import urllib.request
-from pathlib import Path
-
 import warnings
+from pathlib import Path
 
 import pytest
 

@@ -22,6 +22,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import Match
 
 from ..errors import ParccError
+from ..version import __version__
 from . import api_admin, api_pages, api_sessions, api_specs, api_study, auth
 from .config import StudioConfig, load_config
 from .db import Database
@@ -29,7 +30,6 @@ from .middleware import BodyLimit, SecurityHeaders
 from .openapi import install_openapi
 from .problems import parcc_error_items, problem_body, validation_items
 from .study import Conflict
-from ..version import __version__
 
 __all__ = ["create_app"]
 
