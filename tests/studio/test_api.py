@@ -128,7 +128,10 @@ def test_short_admin_token_is_refused(tmp_path):
 
 def test_answers_validation(client):
     sid, h, _ = new_session(client, "study")
-    post = lambda key, value: client.post(f"/api/sessions/{sid}/answers", json={"key": key, "value": value}, headers=h)
+
+    def post(key, value):
+        return client.post(f"/api/sessions/{sid}/answers", json={"key": key, "value": value}, headers=h)
+
     assert post("consent", False).status_code == 422
     assert post("consent", True).status_code == 201
     assert post("description", 12).status_code == 422

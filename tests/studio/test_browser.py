@@ -106,7 +106,7 @@ def test_drag_every_object_onto_the_table_and_finish(page, live):
     drag_all(page)
     pos = page.evaluate(POSITIONS_JS)
     assert all(p["on"] for p in pos), pos
-    for p, t in zip(pos, targets):
+    for p, _ in zip(pos, targets, strict=False):
         assert p["x"] == int(p["x"]) and p["y"] == int(p["y"])  # snapped to the grid
         assert "on the table" in p["label"]
     shot(page, "02-training-all-on-table")

@@ -87,7 +87,7 @@ def test_sql_injection_through_names_is_stored_as_text(client):
     assert r.status_code == 201
     assert client.post(f"/api/sessions/{sid}/answers", json={"key": evil, "value": evil}, headers=h).status_code == 422  # key pattern
     assert client.get(f"/api/sessions/{sid}/demonstrations?phase={evil}", headers=h).json() == []
-    assert client.get(f"/api/sessions/x' OR '1'='1/demonstrations", headers=h).status_code == 404
+    assert client.get("/api/sessions/x' OR '1'='1/demonstrations", headers=h).status_code == 404
     assert client.get(f"/api/sessions/{sid}/export", headers=h).json()["events"][0]["data"] == {"v": evil}
     assert len(client.get("/api/admin/export", headers=ADMIN_H).json()["sessions"]) == 1
 
