@@ -37,7 +37,11 @@ def workbench_page() -> FileResponse:
     return _page("workbench.html")
 
 
-@router.get("/api/config", tags=["studio"], summary="The environment, the study flow and the English phrases of the relations")
+@router.get(
+    "/api/config",
+    tags=["studio"],
+    summary="The environment, the study flow and the English phrases of the relations",
+)
 def get_config(cfg: Config) -> dict[str, Any]:
     # The pages word the relations as parcc.logic.nl does: served, not copied.
     return {**cfg.public(), "phrases": relation_phrases()}

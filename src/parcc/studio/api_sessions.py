@@ -27,26 +27,49 @@ router = APIRouter(prefix="/api/sessions")
 
 @router.post("", status_code=201, response_model=SessionCreated, tags=["sessions"], summary="Start a session",
              responses=responses(400, 413, 422))
-def create_session(db: DB, cfg: Config, body: Annotated[SessionCreate, Body(default_factory=SessionCreate)]) -> dict[str, Any]:
+def create_session(
+    db: DB, cfg: Config, body: Annotated[SessionCreate, Body(default_factory=SessionCreate)]
+) -> dict[str, Any]:
     token = auth.new_token()
     sid = auth.new_session_id()
     group = db.create_session(sid, auth.hash_token(token), body.mode, partial(study.choose_group, cfg), body.meta)
     return {"id": sid, "token": token, "mode": body.mode, "group": group}
 
 
-@router.get("/{id}", response_model=SessionInfo, tags=["sessions"], summary="A session and its progress", responses=responses(401, 403, 404))
+@router.get(
+    "/{id}",
+    response_model=SessionInfo,
+    tags=["sessions"],
+    summary="A session and its progress",
+    responses=responses(401, 403, 404),
+)
 def get_session(db: DB, s: CurrentSession) -> dict[str, Any]:
     return study.session_info(db, s)
 
 
-@router.post("/{id}/demonstrations", status_code=201, response_model=Created, tags=["sessions"], summary="Store a demonstration",
-             responses=responses(400, 401, 403, 404, 413, 422, s422="A scene the library refuses, located as parcc.scene locates it (also: xmin < xmax, ymin < ymax, unique ids)"))
+@router.post(
+    "/{id}/demonstrations",
+    status_code=201,
+    response_model=Created,
+    tags=["sessions"],
+    summary="Store a demonstration",
+    responses=responses(
+        400, 401, 403, 404, 413, 422,
+        s422="A scene the library refuses, located as parcc.scene locates it "
+        "(also: xmin < xmax, ymin < ymax, unique ids)",
+    ),
+)
 def post_demonstration(body: DemonstrationIn, db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
     return {"id": study.add_demonstration(db, cfg, s, body.phase, body.scene)}
 
 
-@router.get("/{id}/demonstrations", response_model=list[Demonstration], tags=["sessions"], summary="This session's demonstrations",
-            responses=responses(401, 403, 404))
+@router.get(
+    "/{id}/demonstrations",
+    response_model=list[Demonstration],
+    tags=["sessions"],
+    summary="This session's demonstrations",
+    responses=responses(401, 403, 404),
+)
 def get_demonstrations(db: DB, s: CurrentSession, phase: str | None = Query(default=None)) -> list[dict[str, Any]]:
     return db.demonstrations(s.id, phase)
 

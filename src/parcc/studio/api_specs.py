@@ -16,22 +16,45 @@ __all__ = ["router"]
 router = APIRouter(prefix="/api")
 
 
-@router.post("/validate", response_model=ValidateOut, tags=["specifications"], summary="Parse a specification and say it in English",
-             responses=responses(400, 413, 422))
+@router.post(
+    "/validate",
+    response_model=ValidateOut,
+    tags=["specifications"],
+    summary="Parse a specification and say it in English",
+    responses=responses(400, 413, 422),
+)
 def validate(body: ValidateIn, cfg: Config) -> dict[str, Any]:
     return study.validate(cfg, body.spec, body.classes)
 
 
-@router.post("/sessions/{id}/infer", response_model=None, tags=["inference"], summary="Infer a specification from this session's demonstrations",
-             responses=responses(400, 401, 403, 404, 409, 413, 422, s409="No demonstration of the phase in this session yet, or demonstrations that cannot be used with these "
-                                 "settings: over the candidate budget (type 'budget'), different spaces",
-                                 s422="A body that does not fit InferIn"))
-def post_infer(db: DB, cfg: Config, s: CurrentSession, body: Annotated[InferIn, Body(default_factory=InferIn)]) -> dict[str, Any]:
+@router.post(
+    "/sessions/{id}/infer",
+    response_model=None,
+    tags=["inference"],
+    summary="Infer a specification from this session's demonstrations",
+    responses=responses(
+        400, 401, 403, 404, 409, 413, 422,
+        s409="No demonstration of the phase in this session yet, or demonstrations that cannot be used with these "
+        "settings: over the candidate budget (type 'budget'), different spaces",
+        s422="A body that does not fit InferIn",
+    ),
+)
+def post_infer(
+    db: DB, cfg: Config, s: CurrentSession, body: Annotated[InferIn, Body(default_factory=InferIn)]
+) -> dict[str, Any]:
     return study.infer(db, cfg, s, body)
 
 
-@router.post("/sessions/{id}/plan", response_model=PlanOut, tags=["planning"], summary="Plan arrangements that satisfy a specification",
-             responses=responses(400, 401, 403, 404, 413, 422,
-                                 s422="A specification that does not parse, an inventory the library or the planner refuses, a count over limits.max_plan_count"))
+@router.post(
+    "/sessions/{id}/plan",
+    response_model=PlanOut,
+    tags=["planning"],
+    summary="Plan arrangements that satisfy a specification",
+    responses=responses(
+        400, 401, 403, 404, 413, 422,
+        s422="A specification that does not parse, an inventory the library or the planner refuses, "
+        "a count over limits.max_plan_count",
+    ),
+)
 def post_plan(body: PlanIn, db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
     return study.plan(db, cfg, s, body)

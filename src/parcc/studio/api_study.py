@@ -16,10 +16,17 @@ __all__ = ["router"]
 router = APIRouter(prefix="/api/sessions/{id}", tags=["study"])
 
 
-@router.post("/answers", status_code=201, response_model=Created, summary="Store an answer of the study",
-             responses=responses(400, 401, 403, 404, 409, 413, 422,
-                                 s409="A rating before the comparison, or a second rating, in a study session",
-                                 s422="A value the key's rule refuses (consent true, a specification that parses, ratings 1-5)"))
+@router.post(
+    "/answers",
+    status_code=201,
+    response_model=Created,
+    summary="Store an answer of the study",
+    responses=responses(
+        400, 401, 403, 404, 409, 413, 422,
+        s409="A rating before the comparison, or a second rating, in a study session",
+        s422="A value the key's rule refuses (consent true, a specification that parses, ratings 1-5)",
+    ),
+)
 def post_answer(body: AnswerIn, db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
     return {"id": study.add_answer(db, cfg, s, body.key, body.value)}
 
@@ -29,10 +36,16 @@ def get_answers(db: DB, s: CurrentSession) -> list[dict[str, Any]]:
     return db.answers(s.id)
 
 
-@router.post("/comparison", response_model=ComparisonOut, summary="Infer Φ_D, plan C_D and C_S, show them side by side",
-             responses=responses(401, 403, 404, 409, 413, 422,
-                                 s409="No specification answer yet, no demonstration of the comparison's phase, "
-                                 "or demonstrations that cannot be used for inference (type 'budget': over the candidate budget)",
-                                 s422="A body nested deeper than limits.max_json_depth (the comparison reads no body)"))
+@router.post(
+    "/comparison",
+    response_model=ComparisonOut,
+    summary="Infer Φ_D, plan C_D and C_S, show them side by side",
+    responses=responses(
+        401, 403, 404, 409, 413, 422,
+        s409="No specification answer yet, no demonstration of the comparison's phase, "
+        "or demonstrations that cannot be used for inference (type 'budget': over the candidate budget)",
+        s422="A body nested deeper than limits.max_json_depth (the comparison reads no body)",
+    ),
+)
 def post_comparison(db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
     return study.comparison(db, cfg, s)
