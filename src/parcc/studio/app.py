@@ -78,7 +78,8 @@ async def _http_error(request: Request, exc: Exception) -> JSONResponse:
     if exc.status_code == 405:
         allow = _allowed_methods(request)
         headers["Allow"] = ", ".join(allow)
-        body = problem_body(405, f"{request.method} is not allowed here; this path takes {', '.join(allow)}", loc=("method",))
+        body = problem_body(405, f"{request.method} is not allowed here; this path takes {', '.join(allow)}",
+                            loc=("method",))
     elif isinstance(exc.detail, list):  # already in the error shape (problems.problem)
         body = {"detail": exc.detail}
     else:
@@ -87,7 +88,11 @@ async def _http_error(request: Request, exc: Exception) -> JSONResponse:
     return JSONResponse(body, status_code=exc.status_code, headers=headers)
 
 
-def create_app(db_path: str | Path, admin_token: str | None = None, config: StudioConfig | dict[str, Any] | str | Path | None = None) -> FastAPI:
+def create_app(
+    db_path: str | Path,
+    admin_token: str | None = None,
+    config: StudioConfig | dict[str, Any] | str | Path | None = None,
+) -> FastAPI:
     """The studio app over the SQLite file ``db_path``.
 
     ``admin_token`` defaults to ``$PARCC_ADMIN_TOKEN``; pass ``""`` to disable

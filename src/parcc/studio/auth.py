@@ -48,7 +48,8 @@ def admin_token_from_env() -> str | None:
 def check_admin_token(token: str | None) -> str | None:
     """The admin token, or an error for one too short to be safe."""
     if token is not None and len(token) < _MIN_ADMIN_TOKEN:
-        raise UsageError(f"PARCC_ADMIN_TOKEN is too short ({len(token)} characters; use at least {_MIN_ADMIN_TOKEN}, e.g. from 'python -c \"import secrets; print(secrets.token_urlsafe())\"')")
+        raise UsageError(f"PARCC_ADMIN_TOKEN is too short ({len(token)} characters; use at least {_MIN_ADMIN_TOKEN}, "
+                         "e.g. from 'python -c \"import secrets; print(secrets.token_urlsafe())\"')")
     return token
 
 
@@ -57,8 +58,8 @@ def bearer(request: Request) -> str:
     header = request.headers.get("authorization", "")
     scheme, _, token = header.partition(" ")
     if scheme.lower() != "bearer" or not token.strip():
-        raise problem(401, "missing bearer token: send 'Authorization: Bearer <token>'", loc=("header", "authorization"),
-                      headers={"WWW-Authenticate": "Bearer"})
+        raise problem(401, "missing bearer token: send 'Authorization: Bearer <token>'",
+                      loc=("header", "authorization"), headers={"WWW-Authenticate": "Bearer"})
     return token.strip()
 
 
@@ -87,7 +88,8 @@ def authorise_session(token: str, session: Session | None, admin_token: str | No
 
 def authorise_admin(token: str, admin_token: str | None) -> Principal:
     if admin_token is None:
-        raise problem(403, "admin endpoints are disabled: start the server with PARCC_ADMIN_TOKEN set", loc=("header", "authorization"))
+        raise problem(403, "admin endpoints are disabled: start the server with PARCC_ADMIN_TOKEN set",
+                      loc=("header", "authorization"))
     if not is_admin(token, admin_token):
         raise problem(403, "not the admin token", loc=("header", "authorization"))
     return Principal(True, None)

@@ -24,7 +24,9 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from ..errors import SceneError, UsageError
 from ..scene import Scene, scenes_from_json, scenes_to_json
 
-__all__ = ["StudioConfig", "Environment", "ClassConfig", "Step", "Study", "Limits", "load_config", "default_config_dict"]
+__all__ = [
+    "StudioConfig", "Environment", "ClassConfig", "Step", "Study", "Limits", "load_config", "default_config_dict",
+]
 
 _STATIC = Path(__file__).parent / "static"
 
@@ -43,9 +45,12 @@ DEFAULT_CONFIG: dict[str, Any] = {
             {"id": "wallE", "class": "WallE", "x": 16.5, "y": 10, "width": 1, "height": 12, "fixed": True},
         ],
         "classes": {
-            "R": {"label": "red", "width": 2, "height": 2, "min": 2, "max": 4, "colour": "#d62728", "pattern": "horizontal"},
-            "G": {"label": "green", "width": 3, "height": 2, "min": 2, "max": 4, "colour": "#2ca02c", "pattern": "vertical"},
-            "B": {"label": "blue", "width": 2, "height": 3, "min": 2, "max": 4, "colour": "#1f77b4", "pattern": "diagonal"},
+            "R": {"label": "red", "width": 2, "height": 2, "min": 2, "max": 4,
+                  "colour": "#d62728", "pattern": "horizontal"},
+            "G": {"label": "green", "width": 3, "height": 2, "min": 2, "max": 4,
+                  "colour": "#2ca02c", "pattern": "vertical"},
+            "B": {"label": "blue", "width": 2, "height": 3, "min": 2, "max": 4,
+                  "colour": "#1f77b4", "pattern": "diagonal"},
         },
         "appearance": {"table": "#a0522d", "fixed": "#5a5a5a", "background": "#f4f1ea"},
     },
@@ -72,9 +77,11 @@ DEFAULT_CONFIG: dict[str, Any] = {
         "nonspec_count": 100,
         "randomise_sides": True,
     },
-    "inference": {"method": "paper", "template": "paper", "max_length": 2, "negation": False, "random": 100, "seed": 0, "p_cutoff": 0.05, "epsilon": 0.01},
+    "inference": {"method": "paper", "template": "paper", "max_length": 2, "negation": False,
+                  "random": 100, "seed": 0, "p_cutoff": 0.05, "epsilon": 0.01},
     "planning": {"time_limit": 10.0, "seed": 0},
-    "limits": {"max_body_bytes": 1_000_000, "max_objects": 200, "max_text_chars": 20_000, "max_plan_count": 10, "max_time_limit": 30.0},
+    "limits": {"max_body_bytes": 1_000_000, "max_objects": 200, "max_text_chars": 20_000,
+               "max_plan_count": 10, "max_time_limit": 30.0},
 }
 
 
@@ -120,7 +127,10 @@ class Environment(_Strict):
 
 
 class Step(_Strict):
-    kind: Literal["consent", "training", "examples", "demonstrations", "description", "specification", "comparison", "likert", "thanks"]
+    kind: Literal[
+        "consent", "training", "examples", "demonstrations", "description",
+        "specification", "comparison", "likert", "thanks",
+    ]
     phase: str | None = None
     count: int | None = Field(default=None, ge=1, le=100)
     #: For ``examples``: a scenes file (relative to the config file or the
@@ -167,7 +177,8 @@ class StudioConfig(_Strict):
     def public(self) -> dict[str, Any]:
         """What the browser needs: everything but the limits' internals."""
         d = self.model_dump(mode="json")
-        d["limits"] = {"max_objects": self.limits.max_objects, "max_text_chars": self.limits.max_text_chars, "max_plan_count": self.limits.max_plan_count}
+        d["limits"] = {"max_objects": self.limits.max_objects, "max_text_chars": self.limits.max_text_chars,
+                       "max_plan_count": self.limits.max_plan_count}
         return d
 
 
@@ -245,5 +256,6 @@ def load_config(source: str | Path | dict[str, Any] | None) -> StudioConfig:
     if not cfg.study.groups:
         raise UsageError(f"{name}: study.groups: at least one group is needed")
     if cfg.study.assignment not in ("balanced", "alternate", "random", *cfg.study.groups):
-        raise UsageError(f"{name}: study.assignment: {cfg.study.assignment!r} is not 'balanced', 'alternate', 'random' or a group ({', '.join(cfg.study.groups)})")
+        raise UsageError(f"{name}: study.assignment: {cfg.study.assignment!r} is not 'balanced', 'alternate', 'random' "
+                         f"or a group ({', '.join(cfg.study.groups)})")
     return cfg.model_copy(update={"examples": examples})
