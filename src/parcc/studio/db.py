@@ -73,7 +73,12 @@ MIGRATIONS: tuple[str, ...] = (
 SCHEMA_VERSION = len(MIGRATIONS)
 
 _RECORD_TABLES = ("demonstrations", "answers", "events", "results")
-_RECORD_FIELD = {"demonstrations": ("phase", "scene"), "answers": ("key", "value"), "events": ("kind", "data"), "results": ("kind", "data")}
+_RECORD_FIELD = {
+    "demonstrations": ("phase", "scene"),
+    "answers": ("key", "value"),
+    "events": ("kind", "data"),
+    "results": ("kind", "data"),
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -196,14 +201,21 @@ class Database:
 
     # -- sessions --------------------------------------------------------------
     def create_session(
-        self, id: str, token_hash: str, mode: str, group_chooser: Callable[[dict[str | None, int]], str | None], meta: dict[str, Any] | None = None
+        self,
+        id: str,
+        token_hash: str,
+        mode: str,
+        group_chooser: Callable[[dict[str | None, int]], str | None],
+        meta: dict[str, Any] | None = None,
     ) -> str | None:
         """Insert a session; ``group_chooser(counts)`` picks its group inside the
         same transaction, so that balanced assignment holds under concurrency."""
         with self.write() as conn:
             grp = None
             if mode == "study":
-                counts = dict(conn.execute("SELECT grp, COUNT(*) FROM sessions WHERE mode = 'study' GROUP BY grp").fetchall())
+                counts = dict(
+                    conn.execute("SELECT grp, COUNT(*) FROM sessions WHERE mode = 'study' GROUP BY grp").fetchall()
+                )
                 grp = group_chooser(counts)
             conn.execute(
                 "INSERT INTO sessions (id, token_hash, mode, grp, created, meta) VALUES (?, ?, ?, ?, ?, ?)",
@@ -214,7 +226,9 @@ class Database:
     def session(self, id: str) -> Session | None:
         """The session ``id``, or ``None`` when there is none."""
         with self.read() as conn:
-            row = conn.execute("SELECT id, token_hash, mode, grp, created, meta FROM sessions WHERE id = ?", (id,)).fetchone()
+            row = conn.execute(
+                "SELECT id, token_hash, mode, grp, created, meta FROM sessions WHERE id = ?", (id,)
+            ).fetchone()
         if row is None:
             return None
         return Session(row["id"], row["token_hash"], row["mode"], row["grp"], row["created"], json.loads(row["meta"]))
@@ -224,7 +238,8 @@ class Database:
         a, b = _RECORD_FIELD[table]
         with self.write() as conn:
             cur = conn.execute(
-                f"INSERT INTO {table} (session_id, {a}, {b}, created) VALUES (?, ?, ?, ?)",  # table/columns are constants
+                # table/columns are constants
+                f"INSERT INTO {table} (session_id, {a}, {b}, created) VALUES (?, ?, ?, ?)",
                 (session_id, name, _dumps(payload), time.time()),
             )
             return _rowid(cur)
@@ -243,7 +258,10 @@ class Database:
         with self.write() as conn:
             now = time.time()
             return [
-                _rowid(conn.execute("INSERT INTO results (session_id, kind, data, created) VALUES (?, ?, ?, ?)", (session_id, k, _dumps(v), now)))
+                _rowid(conn.execute(
+                    "INSERT INTO results (session_id, kind, data, created) VALUES (?, ?, ?, ?)",
+                    (session_id, k, _dumps(v), now),
+                ))
                 for k, v in items
             ]
 
@@ -251,20 +269,34 @@ class Database:
         """Write the comparison step (its inference and its comparison) unless
         one was written meanwhile; returns the comparison that stands."""
         with self.write() as conn:
-            row = conn.execute("SELECT data FROM results WHERE session_id = ? AND kind = 'comparison' ORDER BY id LIMIT 1", (session_id,)).fetchone()
+            row = conn.execute(
+                "SELECT data FROM results WHERE session_id = ? AND kind = 'comparison' ORDER BY id LIMIT 1",
+                (session_id,),
+            ).fetchone()
             if row is not None:
                 return json.loads(row[0])
             now = time.time()
             for k, v in items:
-                conn.execute("INSERT INTO results (session_id, kind, data, created) VALUES (?, ?, ?, ?)", (session_id, k, _dumps(v), now))
+                conn.execute(
+                    "INSERT INTO results (session_id, kind, data, created) VALUES (?, ?, ?, ?)",
+                    (session_id, k, _dumps(v), now),
+                )
         return dict(items)["comparison"]
 
-    def _list(self, conn: sqlite3.Connection, table: str, session_id: str, name: str | None = None) -> list[dict[str, Any]]:
+    def _list(
+        self, conn: sqlite3.Connection, table: str, session_id: str, name: str | None = None
+    ) -> list[dict[str, Any]]:
         a, b = _RECORD_FIELD[table]
         if name is None:
-            rows = conn.execute(f"SELECT id, {a}, {b}, created FROM {table} WHERE session_id = ? ORDER BY id", (session_id,))
+            rows = conn.execute(
+                f"SELECT id, {a}, {b}, created FROM {table} WHERE session_id = ? ORDER BY id",
+                (session_id,),
+            )
         else:
-            rows = conn.execute(f"SELECT id, {a}, {b}, created FROM {table} WHERE session_id = ? AND {a} = ? ORDER BY id", (session_id, name))
+            rows = conn.execute(
+                f"SELECT id, {a}, {b}, created FROM {table} WHERE session_id = ? AND {a} = ? ORDER BY id",
+                (session_id, name),
+            )
         return [{"id": r["id"], a: r[a], b: json.loads(r[b]), "created": r["created"]} for r in rows]
 
     def demonstrations(self, session_id: str, phase: str | None = None) -> list[dict[str, Any]]:
@@ -291,12 +323,20 @@ class Database:
     def progress(self, session_id: str) -> dict[str, Any]:
         """Counts per phase and the answer keys and result kinds present."""
         with self.read() as conn:
-            phases = dict(conn.execute("SELECT phase, COUNT(*) FROM demonstrations WHERE session_id = ? GROUP BY phase", (session_id,)).fetchall())
-            keys = [r[0] for r in conn.execute("SELECT DISTINCT key FROM answers WHERE session_id = ? ORDER BY key", (session_id,))]
-            kinds = [r[0] for r in conn.execute("SELECT DISTINCT kind FROM results WHERE session_id = ? ORDER BY kind", (session_id,))]
+            phases = dict(conn.execute(
+                "SELECT phase, COUNT(*) FROM demonstrations WHERE session_id = ? GROUP BY phase", (session_id,)
+            ).fetchall())
+            keys = [r[0] for r in conn.execute(
+                "SELECT DISTINCT key FROM answers WHERE session_id = ? ORDER BY key", (session_id,)
+            )]
+            kinds = [r[0] for r in conn.execute(
+                "SELECT DISTINCT kind FROM results WHERE session_id = ? ORDER BY kind", (session_id,)
+            )]
         return {"demonstrations": phases, "answers": keys, "results": kinds}
 
-    def other_training_scenes(self, session_id: str, groups: Sequence[str], phase: str, limit: int) -> list[dict[str, Any]]:
+    def other_training_scenes(
+        self, session_id: str, groups: Sequence[str], phase: str, limit: int
+    ) -> list[dict[str, Any]]:
         """Training scenes of *earlier* study sessions in ``groups`` (the paper's
         Group B uses Group A's unprompted scenes as non-specification data)."""
         marks = ",".join("?" for _ in groups) or "''"
@@ -316,8 +356,10 @@ class Database:
         """Every session with all its records, read in one snapshot."""
         with self.read() as conn:
             sessions = []
-            for row in conn.execute("SELECT id, mode, grp, created, meta FROM sessions ORDER BY created, id").fetchall():
-                s = {"id": row["id"], "mode": row["mode"], "group": row["grp"], "created": row["created"], "meta": json.loads(row["meta"])}
+            rows = conn.execute("SELECT id, mode, grp, created, meta FROM sessions ORDER BY created, id").fetchall()
+            for row in rows:
+                s = {"id": row["id"], "mode": row["mode"], "group": row["grp"], "created": row["created"],
+                     "meta": json.loads(row["meta"])}
                 for table in _RECORD_TABLES:
                     s[table] = self._list(conn, table, row["id"])
                 sessions.append(s)
