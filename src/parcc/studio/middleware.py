@@ -37,7 +37,8 @@ class BodyLimit:
         if scope["type"] != "http" or scope.get("method") in _NO_BODY:
             return await self.app(scope, receive, send)
         too_big = JSONResponse(
-            problem_body(413, f"request body too large: the studio accepts at most {self.limit} bytes (limits.max_body_bytes in the studio config)",
+            problem_body(413, f"request body too large: the studio accepts at most {self.limit} bytes "
+                         "(limits.max_body_bytes in the studio config)",
                          loc=("body",), type="body_too_large"),
             status_code=413,
         )
@@ -47,7 +48,8 @@ class BodyLimit:
                     if int(value) > self.limit:
                         return await too_big(scope, receive, send)
                 except ValueError:
-                    return await JSONResponse(problem_body(400, "bad Content-Length", loc=("header", "content-length")), status_code=400)(scope, receive, send)
+                    bad_length = problem_body(400, "bad Content-Length", loc=("header", "content-length"))
+                    return await JSONResponse(bad_length, status_code=400)(scope, receive, send)
         # Read the whole body first (it is at most ``limit`` bytes), so that
         # an oversized chunked upload is refused before any handler runs.
         body = bytearray()
@@ -65,7 +67,8 @@ class BodyLimit:
         deepest, _ = json_depth(bytes(body), stop=self.depth)
         if deepest > self.depth:
             return await JSONResponse(
-                problem_body(422, f"request body nested more than {self.depth} levels deep: the studio accepts at most {self.depth} (limits.max_json_depth in the studio config)",
+                problem_body(422, f"request body nested more than {self.depth} levels deep: "
+                             f"the studio accepts at most {self.depth} (limits.max_json_depth in the studio config)",
                              loc=("body",), type="too_deep"),
                 status_code=422,
             )(scope, receive, send)

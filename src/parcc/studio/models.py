@@ -74,7 +74,11 @@ class ObjectIn(BaseModel):
     model_config = ConfigDict(extra="forbid", title="Object")
     # Optional but not nullable (parcc.scene refuses "id": null): a default of
     # None that the schema does not show.
-    id: str = Field(default=None, min_length=1, description="unique within the scene (a rule JSON Schema cannot state); default o<index>")  # type: ignore[assignment]
+    id: str = Field(  # type: ignore[assignment]
+        default=None,
+        min_length=1,
+        description="unique within the scene (a rule JSON Schema cannot state); default o<index>",
+    )
     class_: ClassName = Field(alias="class")
     x: Number
     y: Number
@@ -118,7 +122,9 @@ class SessionCreate(BaseModel):
 
     model_config = _REQUEST
     mode: Literal["study", "everyday"] = "everyday"
-    meta: dict[str, Any] = Field(default_factory=dict, description="free-form data about the session (e.g. a recruitment code)")
+    meta: dict[str, Any] = Field(
+        default_factory=dict, description="free-form data about the session (e.g. a recruitment code)"
+    )
 
 
 class SessionCreated(BaseModel):
@@ -178,20 +184,29 @@ class InferIn(BaseModel):
     negation: bool | None = None
     seed: Annotated[int, Field(ge=0, le=SEED_MAX), BeforeValidator(_whole)] | None = None
     nonspec: Literal["auto", "random", "training"] = Field(
-        default="auto", description="non-specification scenes: 'auto' follows the session's group (Group B: earlier participants' training scenes)"
+        default="auto",
+        description="non-specification scenes: 'auto' follows the session's group "
+        "(Group B: earlier participants' training scenes)",
     )
 
 
 class PlanIn(BaseModel):
     model_config = _REQUEST
-    spec: str = Field(description="PARCC specification text (SPEC.md §5); it must parse", json_schema_extra={"x-limit": "max_text_chars"})
-    objects: SkipValidation[InventoryIn] = Field(description="the inventory: a scene whose movable objects may omit x and y, checked by parcc.scene")
+    spec: str = Field(
+        description="PARCC specification text (SPEC.md §5); it must parse",
+        json_schema_extra={"x-limit": "max_text_chars"},
+    )
+    objects: SkipValidation[InventoryIn] = Field(
+        description="the inventory: a scene whose movable objects may omit x and y, checked by parcc.scene"
+    )
     count: Whole = Field(default=1, ge=1, json_schema_extra={"x-limit": "max_plan_count"})
     seed: Whole = Field(default=0, ge=0, le=SEED_MAX)
     soft: bool = False
     # Bounded at a day (an exact double, unlike the largest one, which an
     # integer just past it rounds to): at most limits.max_time_limit is used anyway.
-    time_limit: float | None = Field(default=None, gt=0, le=86_400, description="seconds; at most limits.max_time_limit are used")
+    time_limit: float | None = Field(
+        default=None, gt=0, le=86_400, description="seconds; at most limits.max_time_limit are used"
+    )
 
 
 class PlanOut(BaseModel):

@@ -43,7 +43,8 @@ CODES: dict[str, str] = {
     "forbidden": "a token that does not give access (403), or the admin endpoints disabled",
     "not_found": "no such session (404), or no such path",
     "method_not_allowed": "the path does not take this method (405); the Allow header lists those it takes",
-    "conflict": "a step asked for before the step it needs (409): inference or a comparison before enough demonstrations, a rating before the comparison",
+    "conflict": "a step asked for before the step it needs (409): "
+    "inference or a comparison before enough demonstrations, a rating before the comparison",
     "body_too_large": "the body is over limits.max_body_bytes (413)",
     "too_deep": "the body is nested deeper than limits.max_json_depth (422)",
     "limit": "a value over a limit of the studio's config (422); the message names the key",
@@ -61,7 +62,9 @@ class ErrorItem(BaseModel):
     """One located error."""
 
     model_config = ConfigDict(extra="forbid")
-    loc: list[str | int] = Field(description="where: 'body', 'path', 'query' or 'header', then the field path (may be empty)")
+    loc: list[str | int] = Field(
+        description="where: 'body', 'path', 'query' or 'header', then the field path (may be empty)"
+    )
     msg: str = Field(description="what is wrong, as a sentence that names the place")
     type: str = Field(description="a machine-readable code: " + "; ".join(f"'{k}': {v}" for k, v in CODES.items())
                       + "; FastAPI's request validation adds pydantic's codes")
@@ -76,7 +79,9 @@ class Error(BaseModel):
     detail: list[ErrorItem] = Field(min_length=1)
 
 
-def _item(loc: Iterable[str | int], msg: str, type: str, line: int | None = None, column: int | None = None) -> dict[str, Any]:
+def _item(
+    loc: Iterable[str | int], msg: str, type: str, line: int | None = None, column: int | None = None
+) -> dict[str, Any]:
     d: dict[str, Any] = {"loc": list(loc), "msg": msg, "type": type}
     if line is not None:
         d["line"], d["column"] = line, column
