@@ -95,7 +95,8 @@ def choose_group(cfg: StudioConfig, counts: Mapping[str | None, int]) -> str:
 
 def session_info(db: Database, session: Session) -> dict[str, Any]:
     """The session and its progress (demonstrations per phase, answer keys, result kinds)."""
-    return {"id": session.id, "mode": session.mode, "group": session.group, "created": session.created, "progress": db.progress(session.id)}
+    return {"id": session.id, "mode": session.mode, "group": session.group, "created": session.created,
+            "progress": db.progress(session.id)}
 
 
 def export_session(db: Database, session: Session) -> dict[str, Any]:
@@ -103,7 +104,8 @@ def export_session(db: Database, session: Session) -> dict[str, Any]:
     sid = session.id
     return {
         "id": sid, "mode": session.mode, "group": session.group, "created": session.created,
-        "demonstrations": db.demonstrations(sid), "answers": db.answers(sid), "events": db.events(sid), "results": db.results(sid),
+        "demonstrations": db.demonstrations(sid), "answers": db.answers(sid),
+        "events": db.events(sid), "results": db.results(sid),
     }
 
 
@@ -141,7 +143,8 @@ def _not_too_large(data: Any, what: str) -> None:
     """
     def check(v: Any, loc: tuple[str | int, ...]) -> None:
         if isinstance(v, int) and not isinstance(v, bool) and abs(v) > LARGEST:
-            raise StudyError(f"{what}: field {'.'.join(map(str, loc[2:]))!r}: number is too large (beyond the largest double)",
+            field = ".".join(map(str, loc[2:]))
+            raise StudyError(f"{what}: field {field!r}: number is too large (beyond the largest double)",
                              loc=loc, code="invalid_scene")
 
     if not isinstance(data, dict):
@@ -183,7 +186,8 @@ def _scene(data: Any, cfg: StudioConfig, *, require_positions: bool = True, what
 
 def _text(text: str, cfg: StudioConfig, what: str, loc: tuple[str | int, ...] = ()) -> str:
     if len(text) > cfg.limits.max_text_chars:
-        raise StudyError(f"{what}: {len(text)} characters; at most {cfg.limits.max_text_chars} are accepted (limits.max_text_chars)",
+        raise StudyError(f"{what}: {len(text)} characters; "
+                         f"at most {cfg.limits.max_text_chars} are accepted (limits.max_text_chars)",
                          loc=loc or ("body", what), code="limit")
     return text
 
@@ -213,13 +217,15 @@ def validate(cfg: StudioConfig, text: str, classes: list[str] | None = None) -> 
     try:
         spec = parse_spec(text)
     except ParseError as e:
-        return {"ok": False, "error": {"message": e.message, "line": e.line, "column": e.column, "text": str(e), "source_line": e.source_line}}
+        error = {"message": e.message, "line": e.line, "column": e.column, "text": str(e), "source_line": e.source_line}
+        return {"ok": False, "error": error}
     warnings = []
     if classes is not None:
         known = set(classes)
         used = sorted({c for cl in spec.clauses for lit in cl.literals for c in (lit.related, lit.target)})
         warnings = [f"unknown class {c!r} (the classes are {', '.join(classes)})" for c in used if c not in known]
-    return {"ok": True, "spec": to_text(spec), "english": describe_lines(spec), "clauses": len(spec.clauses), "warnings": warnings}
+    return {"ok": True, "spec": to_text(spec), "english": describe_lines(spec), "clauses": len(spec.clauses),
+            "warnings": warnings}
 
 
 # ------------------------------------------------------------------------------
@@ -233,7 +239,8 @@ def _likert(db: Database, session: Session, value: Any) -> dict[str, Any]:
     for q in ("q1", "q2", "q3"):
         v = value.get(q)
         if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 5:
-            raise StudyError(f"likert: field {q!r}: must be an integer from 1 to 5, got {v!r}", loc=("body", "value", q))
+            raise StudyError(f"likert: field {q!r}: must be an integer from 1 to 5, got {v!r}",
+                             loc=("body", "value", q))
         out[q] = v
     comp = db.results(session.id, "comparison")
     if comp:
@@ -242,10 +249,12 @@ def _likert(db: Database, session: Session, value: Any) -> dict[str, Any]:
         out["left"] = comp[0]["data"]["left"]
         out["comparison"] = comp[0]["id"]
     elif session.mode == "study":
-        raise OutOfOrder("likert: there is no comparison to rate yet (POST /api/sessions/{id}/comparison first)", loc=("body", "key"))
+        raise OutOfOrder("likert: there is no comparison to rate yet (POST /api/sessions/{id}/comparison first)",
+                         loc=("body", "key"))
     if session.mode == "study" and db.latest("answers", session.id, "likert") is not None:
         # The first rating stands, as the first comparison does.
-        raise OutOfOrder("likert: this session has already rated its comparison (the first rating stands)", loc=("body", "key"))
+        raise OutOfOrder("likert: this session has already rated its comparison (the first rating stands)",
+                         loc=("body", "key"))
     return out
 
 
@@ -260,8 +269,10 @@ def _answer_value(db: Database, cfg: StudioConfig, session: Session, key: str, v
         _text(value, cfg, "description", ("body", "value"))
     elif key == "specification":
         text = value.get("text") if isinstance(value, dict) else value
-        spec = _spec(text, cfg, "specification", ("body", "value", "text") if isinstance(value, dict) else ("body", "value"))
-        value = {"text": text, "canonical": to_text(spec), "mode": value.get("mode") if isinstance(value, dict) else None}
+        loc = ("body", "value", "text") if isinstance(value, dict) else ("body", "value")
+        spec = _spec(text, cfg, "specification", loc)
+        mode = value.get("mode") if isinstance(value, dict) else None
+        value = {"text": text, "canonical": to_text(spec), "mode": mode}
     elif key == "likert":
         value = _likert(db, session, value)
     return value
@@ -289,7 +300,9 @@ def _over_budget(e: BudgetExceeded, cfg: StudioConfig) -> str:
     )
 
 
-def _nonspec(db: Database, cfg: StudioConfig, session: Session, want: str, random_count: int) -> tuple[list[Scene] | None, dict[str, Any]]:
+def _nonspec(
+    db: Database, cfg: StudioConfig, session: Session, want: str, random_count: int
+) -> tuple[list[Scene] | None, dict[str, Any]]:
     """The non-specification scenes ℛ (``None``: random ones) and where they came from."""
     if want == "auto":
         later_group = session.group is not None and session.group != cfg.study.groups[0]
@@ -297,22 +310,28 @@ def _nonspec(db: Database, cfg: StudioConfig, session: Session, want: str, rando
     source: dict[str, Any] = {"kind": "random", "count": random_count}
     if want == "training":
         others = [g for g in cfg.study.groups if g != session.group] or cfg.study.groups
-        found = db.other_training_scenes(session.id, others, _step_phase(cfg, "training", "training"), cfg.study.nonspec_count)
+        found = db.other_training_scenes(session.id, others, _step_phase(cfg, "training", "training"),
+                                         cfg.study.nonspec_count)
         if found:
             return [Scene.from_dict(d) for d in found], {"kind": "training", "groups": others, "count": len(found)}
         source["note"] = "no earlier training scenes: random non-specification scenes were used"
     return None, source
 
 
-def _run_inference(db: Database, cfg: StudioConfig, session: Session, phase: str, options: InferIn | None = None) -> dict[str, Any]:
+def _run_inference(
+    db: Database, cfg: StudioConfig, session: Session, phase: str, options: InferIn | None = None
+) -> dict[str, Any]:
     rows = db.demonstrations(session.id, phase)
     if not rows:
-        raise OutOfOrder(f"no demonstrations in phase {phase!r} in this session yet", loc=("body", "phase") if options is not None else ())
+        raise OutOfOrder(f"no demonstrations in phase {phase!r} in this session yet",
+                         loc=("body", "phase") if options is not None else ())
     demos = [Scene.from_dict(r["scene"]) for r in rows]
     kw = dict(cfg.inference)
     if options is not None:
-        kw.update(options.model_dump(include={"method", "template", "max_length", "negation", "seed"}, exclude_none=True))
-    nonspec, source = _nonspec(db, cfg, session, options.nonspec if options is not None else "auto", int(kw.get("random", 100)))
+        kw.update(options.model_dump(include={"method", "template", "max_length", "negation", "seed"},
+                                     exclude_none=True))
+    want = options.nonspec if options is not None else "auto"
+    nonspec, source = _nonspec(db, cfg, session, want, int(kw.get("random", 100)))
     if kw.get("method", "conditional") != "paper":
         kw.pop("p_cutoff", None)  # the paper's cut-off; other methods refuse it
     cap = cfg.limits.max_candidates
@@ -351,7 +370,8 @@ def _run_plan(cfg: StudioConfig, spec: Spec, inventory: Scene, *, count: int = 1
               soft: bool = False, time_limit: float | None = None) -> dict[str, Any]:
     lim = cfg.limits
     tl = min(float(time_limit or cfg.planning.get("time_limit", 10.0)), lim.max_time_limit)
-    result = plan_scenes(spec, inventory, count=min(count, lim.max_plan_count), seed=cfg.planning.get("seed", 0) if seed is None else seed,
+    result = plan_scenes(spec, inventory, count=min(count, lim.max_plan_count),
+                         seed=cfg.planning.get("seed", 0) if seed is None else seed,
                          time_limit=tl, soft=soft)
     out = dict(result.to_dict())
     out["status"] = result.status
@@ -371,8 +391,9 @@ def _fits(inventory: Scene) -> None:
             continue
         for fld, size, room in (("width", o.width, sp.width), ("height", o.height, sp.height)):
             if size > room:
-                raise StudyError(f"objects: object {o.id!r}, field {fld!r}: {size:g} is larger than the space ({room:g}); "
-                                 "it can never be placed", loc=("body", "objects", "objects", i, fld))
+                raise StudyError(f"objects: object {o.id!r}, field {fld!r}: "
+                                 f"{size:g} is larger than the space ({room:g}); it can never be placed",
+                                 loc=("body", "objects", "objects", i, fld))
 
 
 def plan(db: Database, cfg: StudioConfig, session: Session, request: PlanIn) -> dict[str, Any]:
@@ -384,9 +405,11 @@ def plan(db: Database, cfg: StudioConfig, session: Session, request: PlanIn) -> 
     inventory = _scene(request.objects, cfg, require_positions=False, what="objects")
     _fits(inventory)
     if request.count > cfg.limits.max_plan_count:
-        raise StudyError(f"count: {request.count}; at most {cfg.limits.max_plan_count} arrangements per request (limits.max_plan_count)",
+        raise StudyError(f"count: {request.count}; "
+                         f"at most {cfg.limits.max_plan_count} arrangements per request (limits.max_plan_count)",
                          loc=("body", "count"), code="limit")
-    out = _run_plan(cfg, spec, inventory, count=request.count, seed=request.seed, soft=request.soft, time_limit=request.time_limit)
+    out = _run_plan(cfg, spec, inventory, count=request.count, seed=request.seed, soft=request.soft,
+                    time_limit=request.time_limit)
     db.add_results(session.id, [("plan", {"spec": request.spec, "status": out["status"], "scenes": out["scenes"]})])
     return out
 
@@ -461,7 +484,8 @@ def comparison(db: Database, cfg: StudioConfig, session: Session) -> dict[str, A
         "phi_s": spec_answer["value"]["canonical"],
         "specification_answer": spec_answer["id"],
         **{
-            k: {"status": p["status"], "scene": (p["scenes"] or [None])[0], "soft": p.get("soft", False), "message": p.get("message")}
+            k: {"status": p["status"], "scene": (p["scenes"] or [None])[0], "soft": p.get("soft", False),
+                "message": p.get("message")}
             for k, p in plans.items()
         },
     }
@@ -487,5 +511,6 @@ def export_csv(data: Mapping[str, Any]) -> str:
         w.writerow((*head, "session", "", "", s["created"], json.dumps(s["meta"], ensure_ascii=False)))
         for table in ("demonstrations", "answers", "events", "results"):
             for r in s[table]:
-                w.writerow((*head, table[:-1], r["id"], r[_NAME[table]], r["created"], json.dumps(r[_VALUE[table]], ensure_ascii=False)))
+                payload = json.dumps(r[_VALUE[table]], ensure_ascii=False)
+                w.writerow((*head, table[:-1], r["id"], r[_NAME[table]], r["created"], payload))
     return buf.getvalue()
