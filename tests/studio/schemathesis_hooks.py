@@ -5,8 +5,9 @@ ids must be unique (SPEC.md §1).  The published schema says so in words (the
 descriptions of ``SpaceIn`` and ``ObjectIn.id``) but cannot say it as a
 constraint, so a generated scene of four zeros fits the schema and is rightly
 refused.  These hooks make every generated scene keep those two rules, and
-change nothing else (the request is adjusted just before it is sent): a value that breaks the schema on purpose (negative
-data) still breaks it, since neither rule is part of the schema.
+change nothing else (the request is adjusted just before it is sent): a value
+that breaks the schema on purpose (negative data) still breaks it, since
+neither rule is part of the schema.
 
 Loaded by ``schemathesis run`` through ``SCHEMATHESIS_HOOKS=schemathesis_hooks``
 (see test_openapi.py).

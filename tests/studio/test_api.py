@@ -19,7 +19,8 @@ def test_session_and_demonstration_roundtrip(client, tmp_path):
     assert set(d) >= {"id", "token"} and len(d["token"]) >= 40
     r = client.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "training", "scene": scene(3)}, headers=h)
     assert r.status_code == 201 and isinstance(r.json()["id"], int)
-    r2 = client.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "demonstration", "scene": scene(2)}, headers=h)
+    r2 = client.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "demonstration", "scene": scene(2)},
+                     headers=h)
     got = client.get(f"/api/sessions/{sid}/demonstrations", headers=h).json()
     assert [g["id"] for g in got] == [r.json()["id"], r2.json()["id"]]
     assert [g["phase"] for g in got] == ["training", "demonstration"]
@@ -37,7 +38,8 @@ def test_session_and_demonstration_roundtrip(client, tmp_path):
 @pytest.mark.parametrize(
     "mutate, expected, loc",
     [
-        (lambda s: s["objects"][2].update(width=-2), "object 'R0', field 'width': must be positive", ["objects", 2, "width"]),
+        (lambda s: s["objects"][2].update(width=-2), "object 'R0', field 'width': must be positive",
+         ["objects", 2, "width"]),
         (lambda s: s["objects"][3].pop("x"), "object 'R1', field 'x'", ["objects", 3, "x"]),
         (lambda s: s["objects"][3].update(id="R0"), "R0", ["objects", 3, "id"]),  # the later of the two
         (lambda s: s["objects"][2].update({"class": ""}), "field 'class'", ["objects", 2, "class"]),
@@ -80,7 +82,8 @@ def test_access_rules(client):
     assert client.get(url, headers=hb).status_code == 403
     assert client.get(url, headers={"Authorization": "Bearer not-a-token"}).status_code == 403
     assert client.post(url, json={"phase": "training", "scene": scene()}, headers=hb).status_code == 403
-    assert client.post(f"/api/sessions/{a}/answers", json={"key": "description", "value": "x"}, headers=hb).status_code == 403
+    r = client.post(f"/api/sessions/{a}/answers", json={"key": "description", "value": "x"}, headers=hb)
+    assert r.status_code == 403
     assert len(client.get(url, headers=ha).json()) == 1
     assert len(client.get(url, headers=ADMIN_H).json()) == 1  # the admin reads everything
     assert client.get("/api/sessions/nosuchsession/demonstrations", headers=ha).status_code == 404
@@ -108,7 +111,8 @@ def test_admin_disabled_without_token(tmp_path, monkeypatch):
 
     monkeypatch.delenv("PARCC_ADMIN_TOKEN", raising=False)
     with TestClient(create_app(tmp_path / "x.db")) as c:
-        for headers in ({}, {"Authorization": "Bearer "}, {"Authorization": "Bearer anything"}, {"Authorization": "Bearer None"}):
+        for headers in ({}, {"Authorization": "Bearer "}, {"Authorization": "Bearer anything"},
+                        {"Authorization": "Bearer None"}):
             r = c.get("/api/admin/export", headers=headers)
             assert r.status_code == 403 and "disabled" in error_text(r)
     monkeypatch.setenv("PARCC_ADMIN_TOKEN", ADMIN)
@@ -147,7 +151,14 @@ def test_answers_validation(client):
     assert answers[1]["value"] == {"text": "DR_N(R,WallS)", "canonical": "DR_N(R, WallS)", "mode": "text"}
 
 
-@pytest.mark.parametrize("bad", [{"q1": 0, "q2": 3, "q3": 3}, {"q1": 6, "q2": 3, "q3": 3}, {"q1": 3, "q2": 3}, {"q1": True, "q2": 3, "q3": 3}, {"q1": 2.5, "q2": 3, "q3": 3}, [1, 2, 3]])
+@pytest.mark.parametrize("bad", [
+    {"q1": 0, "q2": 3, "q3": 3},
+    {"q1": 6, "q2": 3, "q3": 3},
+    {"q1": 3, "q2": 3},
+    {"q1": True, "q2": 3, "q3": 3},
+    {"q1": 2.5, "q2": 3, "q3": 3},
+    [1, 2, 3],
+])
 def test_likert_range(client, bad):
     sid, h, _ = new_session(client)
     r = client.post(f"/api/sessions/{sid}/answers", json={"key": "likert", "value": bad}, headers=h)
@@ -158,15 +169,18 @@ def test_events(client):
     sid, h, _ = new_session(client)
     r = client.post(f"/api/sessions/{sid}/events", json={"kind": "drag", "data": {"object": "R0"}}, headers=h)
     assert r.status_code == 201
-    assert client.post(f"/api/sessions/{sid}/events", json={"kind": "bad kind!", "data": 1}, headers=h).status_code == 422
+    r = client.post(f"/api/sessions/{sid}/events", json={"kind": "bad kind!", "data": 1}, headers=h)
+    assert r.status_code == 422
     exp = client.get(f"/api/sessions/{sid}/export", headers=h).json()
     assert [e["kind"] for e in exp["events"]] == ["drag"] and exp["events"][0]["data"] == {"object": "R0"}
 
 
 def test_validate(client):
-    ok = client.post("/api/validate", json={"spec": "EC_N(O, O) | EC_S(O, O)\nDR_W(R, WallE)", "classes": ["O", "R"]}).json()
+    ok = client.post("/api/validate", json={"spec": "EC_N(O, O) | EC_S(O, O)\nDR_W(R, WallE)",
+                                            "classes": ["O", "R"]}).json()
     assert ok["ok"] and ok["clauses"] == 2
-    assert ok["english"] == ["Every O touches another O on its north or its south side", "Every R lies west of every WallE"]
+    assert ok["english"] == ["Every O touches another O on its north or its south side",
+                             "Every R lies west of every WallE"]
     assert ok["warnings"] == ["unknown class 'WallE' (the classes are O, R)"]
     bad = client.post("/api/validate", json={"spec": "DR_N(R, G)\nDR_Q(R, G)"}).json()
     assert not bad["ok"] and bad["error"]["line"] == 2 and bad["error"]["column"] >= 1
@@ -179,7 +193,8 @@ def test_export_json_and_csv(client):
     a, ha, _ = new_session(client, "study")
     b, hb, _ = new_session(client)
     client.post(f"/api/sessions/{a}/demonstrations", json={"phase": "training", "scene": scene(2)}, headers=ha)
-    client.post(f"/api/sessions/{a}/answers", json={"key": "description", "value": 'reds "first", then\ngreens, <b>'}, headers=ha)
+    client.post(f"/api/sessions/{a}/answers", json={"key": "description", "value": 'reds "first", then\ngreens, <b>'},
+                headers=ha)
     client.post(f"/api/sessions/{b}/demonstrations", json={"phase": "demonstration", "scene": scene(1)}, headers=hb)
     data = client.get("/api/admin/export", headers=ADMIN_H).json()
     assert data["schema_version"] >= 1
@@ -205,13 +220,15 @@ def test_limits(tmp_path):
 
     from parcc.studio.app import create_app
 
-    app = create_app(tmp_path / "l.db", admin_token=ADMIN, config={"limits": {"max_body_bytes": 4096, "max_objects": 5}})
+    app = create_app(tmp_path / "l.db", admin_token=ADMIN,
+                     config={"limits": {"max_body_bytes": 4096, "max_objects": 5}})
     with TestClient(app) as c:
         sid, h, _ = new_session(c)
         r = c.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "t", "scene": scene(4)}, headers=h)
         assert r.status_code == 422 and "6 objects" in error_text(r) and "limits.max_objects" in error_text(r)
         assert r.json()["detail"][0]["type"] == "limit"
-        assert c.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "t", "scene": scene(3)}, headers=h).status_code == 201
+        r = c.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "t", "scene": scene(3)}, headers=h)
+        assert r.status_code == 201
         big = {"key": "notes", "value": "x" * 5000}
         r = c.post(f"/api/sessions/{sid}/answers", json=big, headers=h)
         assert r.status_code == 413 and "limits.max_body_bytes" in error_text(r)
@@ -269,8 +286,9 @@ def test_docs_and_headers(client):
     r = client.get("/docs")
     assert r.status_code == 200 and "swagger" in r.text.lower()
     spec = client.get("/openapi.json").json()
-    for path in ["/api/sessions", "/api/sessions/{id}/demonstrations", "/api/sessions/{id}/infer", "/api/sessions/{id}/plan",
-                 "/api/admin/export", "/api/validate", "/api/sessions/{id}/answers", "/api/sessions/{id}/events", "/api/sessions/{id}/comparison"]:
+    for path in ["/api/sessions", "/api/sessions/{id}/demonstrations", "/api/sessions/{id}/infer",
+                 "/api/sessions/{id}/plan", "/api/admin/export", "/api/validate", "/api/sessions/{id}/answers",
+                 "/api/sessions/{id}/events", "/api/sessions/{id}/comparison"]:
         assert path in spec["paths"], path
     page = client.get("/study")
     assert page.status_code == 200 and "study.js" in page.text
@@ -289,7 +307,8 @@ def test_config_endpoint_has_environment_and_examples(client):
     assert [o["class"] for o in env["fixed"]] == ["WallS", "WallN", "WallW", "WallE"]
     assert len(cfg["examples"]) == 8
     kinds = [s["kind"] for s in cfg["study"]["steps"]]
-    assert kinds == ["consent", "training", "examples", "demonstrations", "description", "specification", "comparison", "likert", "thanks"]
+    assert kinds == ["consent", "training", "examples", "demonstrations", "description", "specification", "comparison",
+                     "likert", "thanks"]
     assert cfg["study"]["steps"][1]["count"] == 5 and cfg["study"]["steps"][3]["count"] == 8
     assert "max_body_bytes" not in cfg["limits"]
 
