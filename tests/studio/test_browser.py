@@ -9,7 +9,8 @@ import pytest
 
 from .conftest import ADMIN, ARTIFACTS, CHROMIUM, Server, http
 
-pytestmark = pytest.mark.skipif(not os.path.exists(CHROMIUM), reason=f"{CHROMIUM} is not installed (apt-get install chromium)")
+pytestmark = pytest.mark.skipif(not os.path.exists(CHROMIUM),
+                                reason=f"{CHROMIUM} is not installed (apt-get install chromium)")
 
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
         "--disable-component-update", "--disable-sync"]
@@ -36,7 +37,8 @@ TARGETS_JS = """
 POSITIONS_JS = """
 () => [...document.querySelectorAll('.editor-svg g.obj')].map((o) => {
   const r = o.querySelector('rect');
-  return { id: o.dataset.id, x: +r.getAttribute('x'), y: +r.getAttribute('y'), on: o.classList.contains('on-table'), label: o.getAttribute('aria-label') };
+  return { id: o.dataset.id, x: +r.getAttribute('x'), y: +r.getAttribute('y'),
+           on: o.classList.contains('on-table'), label: o.getAttribute('aria-label') };
 })
 """
 
@@ -172,8 +174,10 @@ def test_whole_study_flow_for_one_participant(page, live):
     from parcc.logic.nl import relation_phrases
 
     phrases = relation_phrases()
-    assert page.locator("select[aria-label='rule 1 part 1: relation'] option").all_text_contents() == list(phrases["relations"].values())
-    assert page.locator("select[aria-label='rule 1 part 1: direction'] option").all_text_contents() == list(phrases["directions"].values())
+    relations = page.locator("select[aria-label='rule 1 part 1: relation'] option").all_text_contents()
+    assert relations == list(phrases["relations"].values())
+    directions = page.locator("select[aria-label='rule 1 part 1: direction'] option").all_text_contents()
+    assert directions == list(phrases["directions"].values())
     assert phrases["literals"]["DR_N(A, B)"] in page.text_content(".parcc-intro")
     page.select_option("select[aria-label='rule 1 part 1: class']", "R")
     page.select_option("select[aria-label='rule 1 part 1: relation']", "!EC")
@@ -197,7 +201,8 @@ def test_whole_study_flow_for_one_participant(page, live):
     # The comparison and the Likert questions.
     page.wait_for_selector("#likert", timeout=60_000)
     assert page.locator(".pair svg.scene").count() == 2
-    for q in ("The left image matches patterns in my demonstrations.", "The right image matches patterns in my demonstrations.",
+    for q in ("The left image matches patterns in my demonstrations.",
+              "The right image matches patterns in my demonstrations.",
               "Which computer generated demonstration do you think better matches patterns in your demonstrations?"):
         assert page.locator(f"legend:has-text('{q}')").count() == 1
     shot(page, "05-comparison")
@@ -219,10 +224,12 @@ def test_whole_study_flow_for_one_participant(page, live):
     assert answers["specification"]["canonical"] == "DR_N(R, WallS)\nEC_N(G, G) | EC_N(G, WallS)"
     assert answers["specification"]["mode"] == "text"
     steps = [e["data"]["step"] for e in data["events"] if e["kind"] == "step"]
-    assert {"training", "examples", "demonstrations", "description", "specification", "likert"} <= set(steps)  # "thanks" may still be in flight
+    # "thanks" may still be in flight
+    assert {"training", "examples", "demonstrations", "description", "specification", "likert"} <= set(steps)
     assert sum(e["kind"] == "demonstration_time" for e in data["events"]) >= 12
     comp = next(r["data"] for r in data["results"] if r["kind"] == "comparison")
-    assert answers["likert"] == {"q1": 4, "q2": 2, "q3": 1, "left": comp["left"], "comparison": answers["likert"]["comparison"]}
+    assert answers["likert"] == {"q1": 4, "q2": 2, "q3": 1, "left": comp["left"],
+                                 "comparison": answers["likert"]["comparison"]}
 
 
 def test_workbench_infer_and_plan(page, live, tmp_path):
@@ -240,7 +247,8 @@ def test_workbench_infer_and_plan(page, live, tmp_path):
     page.set_input_files("#upload", str(f))
     page.wait_for_selector("#demo-count:has-text('5 demonstrations stored')")
     bad = tmp_path / "bad.json"
-    bad.write_text(json.dumps([{"space": {"xmin": 0, "ymin": 0, "xmax": 1, "ymax": 1}, "objects": [{"class": "<b>x</b>", "x": 0, "y": 0, "width": -1, "height": 1}]}]))
+    bad.write_text(json.dumps([{"space": {"xmin": 0, "ymin": 0, "xmax": 1, "ymax": 1},
+                                "objects": [{"class": "<b>x</b>", "x": 0, "y": 0, "width": -1, "height": 1}]}]))
     page.set_input_files("#upload", str(bad))
     page.wait_for_selector("p.error:has-text('must be positive')")
     assert page.input_value("#method") == "conditional" and page.input_value("#max-length") == "3"

@@ -31,12 +31,15 @@ def test_example_config_file_loads(tmp_path):
 
 
 def test_overrides_merge_and_inline_examples(tmp_path):
-    scene = {"space": {"xmin": 0, "ymin": 0, "xmax": 10, "ymax": 10}, "objects": [{"class": "A", "x": 2, "y": 2, "width": 1, "height": 1}]}
+    scene = {"space": {"xmin": 0, "ymin": 0, "xmax": 10, "ymax": 10},
+             "objects": [{"class": "A", "x": 2, "y": 2, "width": 1, "height": 1}]}
     f = tmp_path / "c.json"
     f.write_text(json.dumps({
         "environment": {"space": {"xmin": 0, "ymin": 0, "xmax": 10, "ymax": 10}, "fixed": [],
-                        "classes": {"A": {"label": "apple", "width": 1, "height": 1, "min": 1, "max": 2, "colour": "#f00", "pattern": "dots"}}},
-        "study": {"steps": [{"kind": "consent"}, {"kind": "examples", "scenes": [scene]}, {"kind": "training", "phase": "warmup", "count": 2}, {"kind": "thanks"}]},
+                        "classes": {"A": {"label": "apple", "width": 1, "height": 1, "min": 1, "max": 2,
+                                          "colour": "#f00", "pattern": "dots"}}},
+        "study": {"steps": [{"kind": "consent"}, {"kind": "examples", "scenes": [scene]},
+                            {"kind": "training", "phase": "warmup", "count": 2}, {"kind": "thanks"}]},
     }))
     cfg = load_config(f)
     assert list(cfg.environment.classes) == ["A"] and cfg.environment.grid == 1.0  # merged with the defaults
@@ -47,7 +50,8 @@ def test_overrides_merge_and_inline_examples(tmp_path):
 @pytest.mark.parametrize("over, where", [
     ({"study": {"assignment": "coin"}}, "study.assignment"),
     ({"environment": {"classes": {"R": {"label": "red", "width": -1, "height": 1}}}}, "environment.classes.R.width"),
-    ({"environment": {"classes": {"R": {"label": "red", "width": 1, "height": 1, "min": 3, "max": 2}}}}, "max (2) is smaller than min (3)"),
+    ({"environment": {"classes": {"R": {"label": "red", "width": 1, "height": 1, "min": 3, "max": 2}}}},
+     "max (2) is smaller than min (3)"),
     ({"environment": {"fixed": [{"id": "w", "class": "W", "x": 1, "y": 1, "width": 0, "height": 1}]}}, "field 'width'"),
     ({"study": {"steps": [{"kind": "examples", "scenes": "missing.json"}]}}, "missing.json"),
     ({"limits": {"max_objects": 0}}, "limits.max_objects"),
@@ -64,7 +68,8 @@ def test_custom_environment_runs(tmp_path):
 
     from parcc.studio.app import create_app
 
-    over = {"environment": {"classes": {"A": {"label": "apple", "width": 1, "height": 1}}}, "study": {"assignment": "alternate"}}
+    over = {"environment": {"classes": {"A": {"label": "apple", "width": 1, "height": 1}}},
+            "study": {"assignment": "alternate"}}
     with TestClient(create_app(tmp_path / "c.db", admin_token=ADMIN, config=over)) as c:
         assert list(c.get("/api/config").json()["environment"]["classes"]) == ["A"]
         assert [new_session(c, "study")[2]["group"] for _ in range(4)] == ["A", "B", "A", "B"]
