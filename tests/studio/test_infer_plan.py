@@ -27,7 +27,8 @@ TRUTH = parcc.load_spec(STATIC / "default_examples.spec")
 
 def _post_all(client, sid, h, scenes, phase="demonstration"):
     for s in scenes:
-        assert client.post(f"/api/sessions/{sid}/demonstrations", json={"phase": phase, "scene": s}, headers=h).status_code == 201
+        r = client.post(f"/api/sessions/{sid}/demonstrations", json={"phase": phase, "scene": s}, headers=h)
+        assert r.status_code == 201
 
 
 def test_default_examples_satisfy_the_default_spec():
@@ -80,7 +81,8 @@ def test_group_b_uses_earlier_training_scenes(client):
 def test_plan_endpoint(client):
     sid, h, _ = new_session(client)
     inv = dict(EXAMPLES[0])
-    inv["objects"] = [o if o.get("fixed") else {k: v for k, v in o.items() if k not in ("x", "y")} for o in inv["objects"]]
+    inv["objects"] = [o if o.get("fixed") else {k: v for k, v in o.items() if k not in ("x", "y")}
+                      for o in inv["objects"]]
     text = parcc.to_text(TRUTH)
     r = client.post(f"/api/sessions/{sid}/plan", json={"spec": text, "objects": inv, "count": 2}, headers=h)
     assert r.status_code == 200, r.text
@@ -92,9 +94,11 @@ def test_plan_endpoint(client):
         assert sorted(o.cls for o in sc.objects) == sorted(o["class"] for o in inv["objects"])
     bad = client.post(f"/api/sessions/{sid}/plan", json={"spec": "DR_N(R, G) |", "objects": inv}, headers=h)
     assert bad.status_code == 422 and "1:" in error_text(bad)
-    worse = client.post(f"/api/sessions/{sid}/plan", json={"spec": text, "objects": {"space": {}, "objects": []}}, headers=h)
+    worse = client.post(f"/api/sessions/{sid}/plan", json={"spec": text, "objects": {"space": {}, "objects": []}},
+                        headers=h)
     assert worse.status_code == 422 and "objects" in error_text(worse)
-    infeasible = client.post(f"/api/sessions/{sid}/plan", json={"spec": "EC_S(R, G)\nDR_N(R, G)", "objects": inv}, headers=h).json()
+    infeasible = client.post(f"/api/sessions/{sid}/plan", json={"spec": "EC_S(R, G)\nDR_N(R, G)", "objects": inv},
+                             headers=h).json()
     assert infeasible["status"] == "infeasible" and infeasible["scenes"] == []
 
 
@@ -102,7 +106,8 @@ def test_comparison_and_likert_record_the_sides(client):
     sid, h, _ = new_session(client, "study")
     _post_all(client, sid, h, EXAMPLES)
     assert client.post(f"/api/sessions/{sid}/comparison", headers=h).status_code == 409  # no Φ_S yet
-    client.post(f"/api/sessions/{sid}/answers", json={"key": "specification", "value": {"text": "DR_N(R, WallS)", "mode": "text"}}, headers=h)
+    client.post(f"/api/sessions/{sid}/answers",
+                json={"key": "specification", "value": {"text": "DR_N(R, WallS)", "mode": "text"}}, headers=h)
     r = client.post(f"/api/sessions/{sid}/comparison", headers=h)
     assert r.status_code == 200, r.text
     pair = r.json()
@@ -119,12 +124,14 @@ def test_comparison_and_likert_record_the_sides(client):
     assert parcc.holds(phi_d, Scene.from_dict(c["C_D"]["scene"]))
     assert parcc.holds(parcc.parse("DR_N(R, WallS)"), Scene.from_dict(c["C_S"]["scene"]))
     assert c["phi_s"] == "DR_N(R, WallS)"
-    r = client.post(f"/api/sessions/{sid}/answers", json={"key": "likert", "value": {"q1": 5, "q2": 2, "q3": 1}}, headers=h)
+    r = client.post(f"/api/sessions/{sid}/answers", json={"key": "likert", "value": {"q1": 5, "q2": 2, "q3": 1}},
+                    headers=h)
     assert r.status_code == 201
     lik = client.get(f"/api/sessions/{sid}/answers", headers=h).json()[-1]["value"]
     assert lik == {"q1": 5, "q2": 2, "q3": 1, "left": c["left"], "comparison": comp[0]["id"]}
     # The first rating stands, as the first comparison does: a second is a conflict.
-    r = client.post(f"/api/sessions/{sid}/answers", json={"key": "likert", "value": {"q1": 1, "q2": 1, "q3": 1}}, headers=h)
+    r = client.post(f"/api/sessions/{sid}/answers", json={"key": "likert", "value": {"q1": 1, "q2": 1, "q3": 1}},
+                    headers=h)
     assert r.status_code == 409 and "already rated" in error_text(r)
 
 
@@ -150,10 +157,15 @@ def test_comparison_survives_a_spec_without_arrangements(client):
     _post_all(client, sid, h, EXAMPLES[:3])
     # Contradictory: no arrangement, not even softly for every clause; the
     # step still completes and says so instead of blocking the participant.
-    client.post(f"/api/sessions/{sid}/answers", json={"key": "specification", "value": "EC_S(R, G)\nDR_N(R, G)"}, headers=h)
+    client.post(f"/api/sessions/{sid}/answers", json={"key": "specification", "value": "EC_S(R, G)\nDR_N(R, G)"},
+                headers=h)
     r = client.post(f"/api/sessions/{sid}/comparison", headers=h)
     assert r.status_code == 200, r.text
-    comp = next(x for x in client.get(f"/api/sessions/{sid}/export", headers=h).json()["results"] if x["kind"] == "comparison")["data"]
+    results = client.get(f"/api/sessions/{sid}/export", headers=h).json()["results"]
+    comp = next(x for x in results if x["kind"] == "comparison")["data"]
     assert comp["C_S"]["soft"] is True
-    assert comp["C_S"]["scene"] is None or not parcc.holds(parcc.parse("EC_S(R, G)\nDR_N(R, G)"), Scene.from_dict(comp["C_S"]["scene"]))
-    assert client.post(f"/api/sessions/{sid}/answers", json={"key": "likert", "value": {"q1": 1, "q2": 1, "q3": 3}}, headers=h).status_code == 201
+    assert comp["C_S"]["scene"] is None or not parcc.holds(parcc.parse("EC_S(R, G)\nDR_N(R, G)"),
+                                                           Scene.from_dict(comp["C_S"]["scene"]))
+    r = client.post(f"/api/sessions/{sid}/answers", json={"key": "likert", "value": {"q1": 1, "q2": 1, "q3": 3}},
+                    headers=h)
+    assert r.status_code == 201

@@ -118,7 +118,8 @@ def test_every_error_status_has_the_one_error_shape(document):
     for path, method, op in _operations(document):
         for status, resp in op["responses"].items():
             if status.startswith("4"):
-                assert resp["content"]["application/json"]["schema"] == {"$ref": "#/components/schemas/Error"}, (method, path, status)
+                schema = resp["content"]["application/json"]["schema"]
+                assert schema == {"$ref": "#/components/schemas/Error"}, (method, path, status)
 
 
 def test_access_statuses_are_documented_where_a_token_is_needed(document):
@@ -134,7 +135,8 @@ def test_scenes_are_described_field_by_field_with_the_configs_limits(tmp_path):
 
     from parcc.studio.app import create_app
 
-    with TestClient(create_app(tmp_path / "d.db", admin_token=ADMIN, config={"limits": {"max_objects": 7, "max_plan_count": 3}})) as c:
+    config = {"limits": {"max_objects": 7, "max_plan_count": 3}}
+    with TestClient(create_app(tmp_path / "d.db", admin_token=ADMIN, config=config)) as c:
         doc = c.get("/openapi.json").json()
     schemas = doc["components"]["schemas"]
     assert schemas["DemonstrationIn"]["properties"]["scene"]["$ref"] == "#/components/schemas/SceneIn"
@@ -153,7 +155,8 @@ def test_scenes_are_described_field_by_field_with_the_configs_limits(tmp_path):
 
 def test_operation_ids_are_the_route_names(document):
     ids = [op["operationId"] for _, _, op in _operations(document)]
-    assert len(ids) == len(set(ids)) and {"create_session", "post_demonstration", "post_plan", "admin_export"} <= set(ids)
+    assert len(ids) == len(set(ids))
+    assert {"create_session", "post_demonstration", "post_plan", "admin_export"} <= set(ids)
 
 
 def test_csv_export_is_documented(document):
@@ -187,7 +190,10 @@ def test_access_errors_are_located(client):
     sid, h, _ = new_session(client)
     r = client.get(f"/api/sessions/{sid}")
     assert r.status_code == 401 and r.json()["detail"][0] == {
-        "loc": ["header", "authorization"], "msg": "missing bearer token: send 'Authorization: Bearer <token>'", "type": "unauthorized"}
+        "loc": ["header", "authorization"],
+        "msg": "missing bearer token: send 'Authorization: Bearer <token>'",
+        "type": "unauthorized",
+    }
     r = client.get("/api/sessions/nope", headers=h)
     assert r.status_code == 404 and r.json()["detail"][0]["loc"] == ["path", "id"]
 

@@ -19,12 +19,14 @@ def _participant(url: str, i: int, acked: list, lock: threading.Lock, stop: thre
     for k in range(PER_PARTICIPANT):
         if stop is not None and stop.is_set():
             return
-        status, d = http("POST", f"{url}/api/sessions/{sid}/demonstrations", {"phase": "training", "scene": scene(1 + k % 3, x0=4 + i % 5)}, tok)
+        status, d = http("POST", f"{url}/api/sessions/{sid}/demonstrations",
+                         {"phase": "training", "scene": scene(1 + k % 3, x0=4 + i % 5)}, tok)
         if status != 201:
             return
         with lock:
             acked.append(("demonstration", sid, (d["id"], 1 + k % 3)))
-    status, a = http("POST", f"{url}/api/sessions/{sid}/answers", {"key": "description", "value": f"participant {i}"}, tok)
+    status, a = http("POST", f"{url}/api/sessions/{sid}/answers", {"key": "description", "value": f"participant {i}"},
+                     tok)
     if status == 201:
         with lock:
             acked.append(("answer", sid, a["id"]))
@@ -98,7 +100,8 @@ def test_sigkill_and_restart_loses_nothing_acknowledged(tmp_path):
 def test_free_text_is_stored_verbatim(server):
     evil = '<script>alert("x")</script><img src=x onerror=alert(1)> & "quotes"'
     status, s = http("POST", server.url + "/api/sessions", {"mode": "study"})
-    status, _ = http("POST", f"{server.url}/api/sessions/{s['id']}/answers", {"key": "description", "value": evil}, s["token"])
+    status, _ = http("POST", f"{server.url}/api/sessions/{s['id']}/answers", {"key": "description", "value": evil},
+                     s["token"])
     assert status == 201
     status, data = http("GET", f"{server.url}/api/sessions/{s['id']}/export", token=s["token"])
     assert data["answers"][0]["value"] == evil  # stored as typed; the pages escape it on display
