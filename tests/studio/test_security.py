@@ -24,8 +24,12 @@ ADMIN_H = {"Authorization": f"Bearer {ADMIN}"}
 STUDIO_SRC = Path(__file__).resolve().parents[2] / "src" / "parcc" / "studio"
 
 json_values = st.recursive(
-    st.none() | st.booleans() | st.integers(-(10**20), 10**20) | st.floats(allow_nan=False, allow_infinity=False) | st.text(max_size=6),
-    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.sampled_from(["space", "objects", "x", "class", "width", "id", "k"]), inner, max_size=4),
+    (st.none() | st.booleans() | st.integers(-(10**20), 10**20)
+     | st.floats(allow_nan=False, allow_infinity=False) | st.text(max_size=6)),
+    lambda inner: (
+        st.lists(inner, max_size=4)
+        | st.dictionaries(st.sampled_from(["space", "objects", "x", "class", "width", "id", "k"]), inner, max_size=4)
+    ),
     max_leaves=15,
 )
 
@@ -50,8 +54,10 @@ def test_random_scenes_get_201_or_a_located_422(client, value):
         (b'{"meta": ' + b'{"a":' * 40 + b"1" + b"}" * 40 + b"}", 422, "limits.max_json_depth"),
         (b'{"phase": "t", "scene": {"space": {"xmin": ' + b"9" * 5000 + b"}}}", 400, ""),
         (b'{"phase": "\xff\xfe"}', 400, ""),
-        (b'{"phase": "t", "scene": {"space": {"xmin": NaN, "ymin": 0, "xmax": 1, "ymax": 1}, "objects": []}}', 422, "finite"),
-        (b'{"phase": "t", "scene": {"space": {"xmin": 1e999, "ymin": 0, "xmax": 1, "ymax": 1}, "objects": []}}', 422, "finite"),
+        (b'{"phase": "t", "scene": {"space": {"xmin": NaN, "ymin": 0, "xmax": 1, "ymax": 1}, '
+         b'"objects": []}}', 422, "finite"),
+        (b'{"phase": "t", "scene": {"space": {"xmin": 1e999, "ymin": 0, "xmax": 1, "ymax": 1}, '
+         b'"objects": []}}', 422, "finite"),
         (b'{"phase": "t"', 422, ""),
     ],
 )
@@ -85,7 +91,8 @@ def test_sql_injection_through_names_is_stored_as_text(client):
     evil = "x'); DROP TABLE sessions; --"
     r = client.post(f"/api/sessions/{sid}/events", json={"kind": "k", "data": {"v": evil}}, headers=h)
     assert r.status_code == 201
-    assert client.post(f"/api/sessions/{sid}/answers", json={"key": evil, "value": evil}, headers=h).status_code == 422  # key pattern
+    r = client.post(f"/api/sessions/{sid}/answers", json={"key": evil, "value": evil}, headers=h)
+    assert r.status_code == 422  # key pattern
     assert client.get(f"/api/sessions/{sid}/demonstrations?phase={evil}", headers=h).json() == []
     assert client.get("/api/sessions/x' OR '1'='1/demonstrations", headers=h).status_code == 404
     assert client.get(f"/api/sessions/{sid}/export", headers=h).json()["events"][0]["data"] == {"v": evil}
@@ -113,14 +120,16 @@ def test_security_headers_on_every_kind_of_response(client):
         assert hd.get("referrer-policy") == "no-referrer", name
         assert hd.get("cache-control") == "no-store", name
         csp = hd.get("content-security-policy", "")
-        assert "frame-ancestors 'none'" in csp and "script-src 'self'" in csp and "unsafe-inline" not in csp, (name, csp)
+        assert "frame-ancestors 'none'" in csp and "script-src 'self'" in csp and "unsafe-inline" not in csp, \
+            (name, csp)
         assert "server" not in hd or "uvicorn" not in hd["server"].lower()
     assert responses["413"].status_code == 413
 
 
 def test_cors_is_off(client):
     evil = {"Origin": "http://evil.example"}
-    pre = client.options("/api/sessions", headers={**evil, "Access-Control-Request-Method": "POST", "Access-Control-Request-Headers": "authorization"})
+    pre = client.options("/api/sessions", headers={**evil, "Access-Control-Request-Method": "POST",
+                                                   "Access-Control-Request-Headers": "authorization"})
     assert pre.status_code in (400, 405)  # no CORS middleware answers the preflight
     for r in (pre, client.get("/api/config", headers=evil), client.post("/api/sessions", json={}, headers=evil)):
         assert not any(k.lower().startswith("access-control-") for k in r.headers), dict(r.headers)
@@ -138,7 +147,8 @@ def _sql_calls():
     for path in sorted(STUDIO_SRC.glob("*.py")):
         tree = ast.parse(path.read_text(), filename=str(path))
         for node in ast.walk(tree):
-            if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr in ("execute", "executemany", "executescript"):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                    and node.func.attr in ("execute", "executemany", "executescript")):
                 yield path.name, node
 
 
@@ -154,7 +164,8 @@ def test_every_sql_statement_is_parameterised():
         elif isinstance(sql, ast.JoinedStr):
             for part in sql.values:
                 if isinstance(part, ast.FormattedValue):
-                    assert isinstance(part.value, ast.Name) and part.value.id in _SQL_FSTRING_NAMES, f"{where}: {ast.unparse(part.value)} formatted into SQL"
+                    assert isinstance(part.value, ast.Name) and part.value.id in _SQL_FSTRING_NAMES, \
+                        f"{where}: {ast.unparse(part.value)} formatted into SQL"
             text = "".join(p.value for p in sql.values if isinstance(p, ast.Constant))
         elif isinstance(sql, ast.Name) and sql.id == "stmt":
             continue  # the migrations: module constants, split on ';'
@@ -190,7 +201,8 @@ def test_tokens_use_secrets_and_constant_time_comparison():
     # No token is ever compared with == or !=.
     for node in ast.walk(tree):
         if isinstance(node, ast.Compare) and any(isinstance(op, (ast.Eq, ast.NotEq)) for op in node.ops):
-            names = {n.id for n in ast.walk(node) if isinstance(n, ast.Name)} | {n.attr for n in ast.walk(node) if isinstance(n, ast.Attribute)}
+            names = ({n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
+                     | {n.attr for n in ast.walk(node) if isinstance(n, ast.Attribute)})
             assert not names & {"token", "admin_token", "token_hash"}, ast.unparse(node)
     for other in STUDIO_SRC.glob("*.py"):
         assert "import random" not in other.read_text(), f"{other.name}: tokens and coins come from secrets"
@@ -240,7 +252,8 @@ def test_sigkill_during_a_multi_row_step_leaves_no_half_step(tmp_path):
     db.add_demonstration("s1", "training", scene())
 
     def run(mode: str) -> str:
-        p = subprocess.Popen([sys.executable, "-c", _CHILD, str(path), "s1", mode], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        p = subprocess.Popen([sys.executable, "-c", _CHILD, str(path), "s1", mode],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         line = p.stdout.readline().strip()
         if line == "mid-step":
             os.kill(p.pid, signal.SIGKILL)
@@ -270,10 +283,13 @@ def test_inference_candidate_budget_is_a_studio_limit(tmp_path):
     with TestClient(create_app(tmp_path / "b.db", admin_token=ADMIN, config={"limits": {"max_candidates": 1000}})) as c:
         sid, h, _ = new_session(c)
         for k in range(3):
-            assert c.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "demonstration", "scene": scene(2, x0=4 + k)}, headers=h).status_code == 201
+            r = c.post(f"/api/sessions/{sid}/demonstrations",
+                       json={"phase": "demonstration", "scene": scene(2, x0=4 + k)}, headers=h)
+            assert r.status_code == 201
         ok = c.post(f"/api/sessions/{sid}/infer", json={"max_length": 1}, headers=h)
         assert ok.status_code == 200, ok.text
-        r = c.post(f"/api/sessions/{sid}/infer", json={"template": "free", "negation": True, "max_length": 4}, headers=h)
+        r = c.post(f"/api/sessions/{sid}/infer", json={"template": "free", "negation": True, "max_length": 4},
+                   headers=h)
         # 409: the same settings pass on demonstrations with fewer classes.
         assert r.status_code == 409 and "limits.max_candidates" in error_text(r) and "1,000" in error_text(r), r.text
         assert r.json()["detail"][0]["type"] == "budget"
@@ -287,8 +303,10 @@ def test_admin_csv_has_no_formula_cells(client):
 
     sid, h, _ = new_session(client, "study")
     evil = '=HYPERLINK("http://evil.example","click")'
-    assert client.post(f"/api/sessions/{sid}/answers", json={"key": "description", "value": evil}, headers=h).status_code == 201
-    assert client.post(f"/api/sessions/{sid}/events", json={"kind": "k", "data": "+cmd|' /C calc'!A0"}, headers=h).status_code == 201
+    r = client.post(f"/api/sessions/{sid}/answers", json={"key": "description", "value": evil}, headers=h)
+    assert r.status_code == 201
+    r = client.post(f"/api/sessions/{sid}/events", json={"kind": "k", "data": "+cmd|' /C calc'!A0"}, headers=h)
+    assert r.status_code == 201
     assert client.post("/api/sessions", json={"meta": {"=x": "@SUM(1)"}}).status_code == 201
     text = client.get("/api/admin/export?format=csv", headers=ADMIN_H).text
     cells = [c for row in csv.reader(io.StringIO(text)) for c in row]

@@ -66,7 +66,8 @@ def test_choose_group(rule, counts, want):
 def test_demonstrations_are_checked_against_the_scene_rules_and_limits(db, cfg):
     s = _session(db, cfg)
     with pytest.raises(study.StudyError, match=r"^scene: .*positive"):
-        study.add_demonstration(db, cfg, s, "training", {**scene(1), "objects": [dict(scene(1)["objects"][2], width=-1)]})
+        study.add_demonstration(db, cfg, s, "training",
+                                {**scene(1), "objects": [dict(scene(1)["objects"][2], width=-1)]})
     small = load_config({"limits": {"max_objects": 2}})
     with pytest.raises(study.StudyError, match=r"limits\.max_objects"):
         study.add_demonstration(db, small, s, "training", scene(2))
@@ -82,9 +83,13 @@ def test_answers_with_rules(db, cfg):
     study.add_answer(db, cfg, s, "consent", True)
     with pytest.raises(study.StudyError, match=r"^specification: 1:"):
         study.add_answer(db, cfg, s, "specification", "DR_N(R,")
-    study.add_answer(db, cfg, s, "specification", {"text": "DR_N(R, WallS)\nEC_N(G, WallS) | EC_N(G, G)", "mode": "text"})
+    study.add_answer(db, cfg, s, "specification",
+                     {"text": "DR_N(R, WallS)\nEC_N(G, WallS) | EC_N(G, G)", "mode": "text"})
     assert db.latest("answers", "s1", "specification")["value"] == {
-        "text": "DR_N(R, WallS)\nEC_N(G, WallS) | EC_N(G, G)", "canonical": "DR_N(R, WallS)\nEC_N(G, G) | EC_N(G, WallS)", "mode": "text"}
+        "text": "DR_N(R, WallS)\nEC_N(G, WallS) | EC_N(G, G)",
+        "canonical": "DR_N(R, WallS)\nEC_N(G, G) | EC_N(G, WallS)",
+        "mode": "text",
+    }
     with pytest.raises(study.StudyError, match="'q2'"):
         study.add_answer(db, cfg, s, "likert", {"q1": 3, "q2": True, "q3": 3})
     # A study participant rates a comparison: none yet is a step out of order.
@@ -111,7 +116,8 @@ def test_infer_stores_its_result(db, cfg):
         study.infer(db, cfg, s, InferIn())
     _demos(db, cfg, s)
     out = study.infer(db, cfg, s, InferIn(max_length=1))
-    assert out["phase"] == "demonstration" and len(out["demonstrations"]) == 3 and out["nonspec_source"]["kind"] == "random"
+    assert out["phase"] == "demonstration" and len(out["demonstrations"]) == 3
+    assert out["nonspec_source"]["kind"] == "random"
     assert out["english"] == parcc.describe_lines(parcc.parse_spec(out["spec"]))
     assert [r["data"] for r in db.results("s1", "inference")] == [out]
 
@@ -142,7 +148,8 @@ def test_plan_checks_its_request_and_stores_the_plan(db, cfg):
     with pytest.raises(study.StudyError, match=r"^spec: "):
         study.plan(db, cfg, s, PlanIn(spec="DR_N(R", objects=inventory))
     out = study.plan(db, cfg, s, PlanIn(spec="DR_N(R, WallS)", objects=inventory))
-    assert out["status"] in ("optimal", "feasible") and parcc.holds(parcc.parse("DR_N(R, WallS)"), parcc.Scene.from_dict(out["scenes"][0]))
+    assert out["status"] in ("optimal", "feasible")
+    assert parcc.holds(parcc.parse("DR_N(R, WallS)"), parcc.Scene.from_dict(out["scenes"][0]))
     assert db.results("s1", "plan")[0]["data"]["scenes"] == out["scenes"]
 
 
