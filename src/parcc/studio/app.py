@@ -22,6 +22,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import Match
 
 from ..errors import ParccError
+from ..version import __version__
 from . import api_admin, api_pages, api_sessions, api_specs, api_study, auth
 from .config import StudioConfig, load_config
 from .db import Database
@@ -29,7 +30,6 @@ from .middleware import BodyLimit, SecurityHeaders
 from .openapi import install_openapi
 from .problems import parcc_error_items, problem_body, validation_items
 from .study import Conflict
-from ..version import __version__
 
 __all__ = ["create_app"]
 
@@ -78,7 +78,8 @@ async def _http_error(request: Request, exc: Exception) -> JSONResponse:
     if exc.status_code == 405:
         allow = _allowed_methods(request)
         headers["Allow"] = ", ".join(allow)
-        body = problem_body(405, f"{request.method} is not allowed here; this path takes {', '.join(allow)}", loc=("method",))
+        body = problem_body(405, f"{request.method} is not allowed here; this path takes {', '.join(allow)}",
+                            loc=("method",))
     elif isinstance(exc.detail, list):  # already in the error shape (problems.problem)
         body = {"detail": exc.detail}
     else:
@@ -87,7 +88,11 @@ async def _http_error(request: Request, exc: Exception) -> JSONResponse:
     return JSONResponse(body, status_code=exc.status_code, headers=headers)
 
 
-def create_app(db_path: str | Path, admin_token: str | None = None, config: StudioConfig | dict[str, Any] | str | Path | None = None) -> FastAPI:
+def create_app(
+    db_path: str | Path,
+    admin_token: str | None = None,
+    config: StudioConfig | dict[str, Any] | str | Path | None = None,
+) -> FastAPI:
     """The studio app over the SQLite file ``db_path``.
 
     ``admin_token`` defaults to ``$PARCC_ADMIN_TOKEN``; pass ``""`` to disable
