@@ -69,6 +69,7 @@ class Layout:
         self._places: dict[int, Boxes] = {}
         self._pairs: dict[tuple[str, str, str, str], np.ndarray] = {}
         self._touch: dict[int, np.ndarray] = {}
+        self._own: dict[tuple[Literal, int], np.ndarray] = {}
         self.step = step
 
     # -- places -------------------------------------------------------------------
@@ -146,6 +147,13 @@ class Layout:
 
     def own(self, lit: Literal, i: int) -> np.ndarray:
         """(G,) the per-object reading of ``lit`` for object ``i`` at each of its places."""
+        key = (lit, i)
+        hit = self._own.get(key)
+        if hit is None:
+            hit = self._own[key] = self._own_of(lit, i)
+        return hit
+
+    def _own_of(self, lit: Literal, i: int) -> np.ndarray:
         b = self.by_class.get(lit.target, np.zeros(0, np.intp))
         b = b[b != i]
         p = self.places(i)

@@ -11,7 +11,9 @@ evidence lies in their conjunction can be found:
 * "no A touches a B": the four ``!EC_d(A, B)`` at once.
 
 Each round scores every hypothesis against φ (:func:`score`), accepts the
-best while its posterior log-odds is positive, then scores each accepted
+best while its posterior log-odds is positive (with every other passing one
+that shares no movable class with a better one taken: it is judged given
+clauses among its own classes, so what was just taken cannot change it), then scores each accepted
 clause about the same classes against the rest of φ and drops it when the rest
 explains it (its log likelihood ratio given the rest is not positive: the
 rest leaves its objects no place that breaks it).  A hypothesis is judged given only the accepted
@@ -89,6 +91,10 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
           s: BayesSettings, cache: dict, rho: float = 0.0) -> Scored:
     """The posterior log-odds that ``h`` belongs to φ, given the accepted clauses among its classes."""
     given = _given(accepted, h, fixed)
+    key = ("score", h, given)
+    hit = cache.get(key)
+    if hit is not None:
+        return hit
     total = 0.0
     sat = viol = 0
     for d, lay in enumerate(layouts):
@@ -107,7 +113,8 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
             sat += ok
             viol += not ok
             total += object_log_ratio(m_c=m_c, m_phi=m_phi, satisfied=ok, noise=s.noise)
-    return Scored(h, total, total - h.cost, sat, viol)
+    out = cache[key] = Scored(h, total, total - h.cost, sat, viol)
+    return out
 
 
 def _weights(lay: Layout, d: int, i: int, rho: float, cache: dict) -> np.ndarray:
@@ -183,16 +190,31 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
         for x in scored:
             for c in x.hypothesis.clauses:
                 last[c] = x
-        best = max(scored, key=lambda x: (x.log_odds, -x.hypothesis.length))
-        if best.log_odds <= 0:
+        passing = sorted((x for x in scored if x.log_odds > 0),
+                         key=lambda x: (-x.log_odds, x.hypothesis.length, [str(c) for c in x.hypothesis.clauses]))
+        if not passing:
             break
-        new = [c for c in best.hypothesis.clauses if c not in accepted]
-        accepted.extend(new)
-        pending = [h for h in pending if h is not best.hypothesis
-                   and not set(h.clauses) <= set(accepted)]
+        # The best, and every passing hypothesis that shares no movable class with a better one
+        # taken: its score is judged given clauses among its own classes only, so it stays the same.
+        taken: list[Scored] = []
+        touched: set[str] = set()
+        for x in passing:
+            mine = x.hypothesis.classes - fixed
+            if mine & touched:
+                continue
+            taken.append(x)
+            touched |= mine
+        single: set[Clause] = set()
+        for x in taken:
+            new = [c for c in x.hypothesis.clauses if c not in accepted]
+            accepted.extend(new)
+            if len(new) == 1:
+                single.update(new)
+        done = {x.hypothesis for x in taken}
+        pending = [h for h in pending if h not in done and not set(h.clauses) <= set(accepted)]
         # Backward: what the rest now explains goes (each judged as one clause).
         for c in sorted(accepted, key=str):
-            if not (c.classes & best.hypothesis.classes) or c in new and len(new) == 1:
+            if not ((c.classes - fixed) & touched) or c in single:
                 continue
             rest = [o for o in accepted if o != c]
             x = score(Hypothesis((c,), "clause", cost_of(c)), rest, layouts, fixed, s, cache, rho)
