@@ -87,33 +87,17 @@ def test_the_likelihood_is_the_size_principle_on_one_object():
     assert math.isclose(object_log_ratio(m_c=7 / 31, m_phi=1.0, satisfied=True, noise=0.0), math.log(31 / 7))
     # with noise, a breaking object costs about log η
     assert object_log_ratio(m_c=7 / 31, m_phi=1.0, satisfied=False, noise=0.02) < math.log(0.02) + 0.1
-    # with a habit of putting things against something (ρ), resting on the floor says less
-    y = score(h, [], [lay], frozenset({"Floor"}), s, {}, rho=0.5)
-    touching = lay.touching(1)
-    w = lay.weights(1, 0.5)
-    assert math.isclose(w.sum(), 1.0) and touching[1:].sum() == 6
-    assert math.isclose(y.log_ratio, -math.log(float(w[lay.own(h.clauses[0].literals[0], 1)].sum())))
-    assert y.log_ratio < x.log_ratio
 
 
 def test_a_clause_the_rest_implies_earns_nothing():
     assert object_log_ratio(m_c=0.3, m_phi=0.3, satisfied=True, noise=0.02) == 0.0
 
 
-def test_touch_propensity_is_the_mixture_that_fits():
-    from parcc.infer.model import touch_propensity
-
-    assert touch_propensity(10, 100, 0.1) == 0.0          # touching as often as chance: no habit
-    assert math.isclose(touch_propensity(55, 100, 0.1), 0.5)
-    assert touch_propensity(100, 100, 0.1) == 0.95        # clipped: some room for no contact stays
-
-
-def test_the_prior_expects_about_one_rule_among_alike_hypotheses():
+def test_the_prior_charges_per_literal():
     from parcc.infer.model import prior_cost
 
-    s = BayesSettings()
-    assert math.isclose(prior_cost(100, s), math.log(99))
-    assert prior_cost(1000, s) > prior_cost(100, s) > prior_cost(10, s)
+    s = BayesSettings(cost=2.5)
+    assert prior_cost(3, s) == 7.5 and prior_cost(1, s) == 2.5
 
 
 @pytest.fixture(scope="module")

@@ -18,13 +18,13 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ..logic.ast import Clause, Spec
 from ..scene import Scene
 from .conditional import robust_candidates
-from .model import BayesSettings, prior_cost, touch_propensity
+from .model import BayesSettings, prior_cost
 from .positions import Layout, grid_step
 from .result import ScoredClause
 from .search import Hypothesis, Scored, never_touches, search
@@ -43,27 +43,14 @@ class BayesRun:
     rounds: int
     dropped: int
     step: float
-    rho: float              # the estimated touch propensity of q₀
     seconds: float
 
 
-def _costs(tpl: Template, related: Sequence[str], targets: Sequence[str], s: BayesSettings
-           ) -> Callable[[Clause], float]:
-    """The prior's charge for a clause: one of the N clauses of its length that the template allows its class."""
-    n: dict[tuple[str, int], int] = {}
-    for a in related:
-        for g in tpl.groups([a], targets).values():
-            for k in range(1, s.max_length + 1):
-                n[(a, k)] = n.get((a, k), 0) + math.comb(len(g), k)
-
-    def cost(c: Clause) -> float:
-        return prior_cost(n.get((c.literals[0].related, len(c)), 1), s)
-
-    return cost
-
-
 def _hypotheses(cands: Sequence[Clause], related: Sequence[str], targets: Sequence[str], fixed: frozenset[str],
-                negation: bool, cost: Callable[[Clause], float], s: BayesSettings) -> list[Hypothesis]:
+                negation: bool, s: BayesSettings) -> list[Hypothesis]:
+    def cost(c: Clause) -> float:
+        return prior_cost(len(c), s)
+
     out: list[Hypothesis] = []
     box: dict[str, list[Clause]] = {}
     for c in cands:
@@ -74,32 +61,12 @@ def _hypotheses(cands: Sequence[Clause], related: Sequence[str], targets: Sequen
         if len(units) > 1:
             out.append(Hypothesis(tuple(sorted(units, key=str)), "box", sum(cost(u) for u in units)))
     if negation:
-        # "no A touches a B": one hypothesis per target class
-        touch = prior_cost(len(targets), s)
+        # "no A touches a B": one statement, charged as one literal
+        touch = prior_cost(1, s)
         for a in related:
             for b in targets:
                 out.append(never_touches(a, b, touch))
     return out
-
-
-def _propensity(layouts: Sequence[Layout], cands: Sequence[Clause]) -> float:
-    """ρ from the demonstrations: how often their objects touch something, against chance.
-
-    Only objects of classes with no contact candidate count: where a contact
-    rule may hold, touching says nothing of the habit.
-    """
-    ruled = {c.literals[0].related for c in cands if any(lit.kind == "EC" and not lit.negated for lit in c.literals)}
-    touching = objects = 0
-    share = 0.0
-    for lay in layouts:
-        for i in lay.movable:
-            if lay.cls[i] in ruled:
-                continue
-            t = lay.touching(i)
-            touching += bool(t[0])
-            share += float(t[1:].mean()) if t.size > 1 else 0.0
-            objects += 1
-    return touch_propensity(touching, objects, share / objects if objects else 0.0)
 
 
 def infer_bayes(
@@ -120,14 +87,12 @@ def infer_bayes(
     fixed = frozenset(o.cls for d in demos for o in d.objects if o.fixed)
     step = grid_step(list(demos), s.cells)
     layouts = [Layout(d, step) for d in demos]
-    cost = _costs(tpl, related, targets, s)
-    hyps = _hypotheses(cands, related, targets, fixed, negation, cost, s)
-    rho = _propensity(layouts, cands)
-    accepted, last, trace = search(hyps, layouts, fixed, s, cost, rho)
+    hyps = _hypotheses(cands, related, targets, fixed, negation, s)
+    accepted, last, trace = search(hyps, layouts, fixed, s, lambda c: prior_cost(len(c), s))
     kept = set(accepted)
     rows = [_row(c, last.get(c), c in kept) for c in sorted(last, key=str)]
     spec = Spec(tuple(sorted(kept, key=str)))
-    return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, rho, time.perf_counter() - t0)
+    return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0)
 
 
 def _row(c: Clause, x: Scored | None, kept: bool) -> ScoredClause:

@@ -7,16 +7,10 @@ that satisfy φ; each object is, independently with probability η
 each object uniformly on its places (:mod:`parcc.infer.positions`), never
 overlapping another.
 
-q₀ is the person's placing habit without rules: with probability ρ an object
-is put against something (touching another object or a wall), else anywhere;
-ρ is estimated from the demonstrations themselves (:func:`touch_propensity`),
-so packed demonstrations make contact common under q₀ and scattered ones make
-it rare.  Each object's places carry that weight (:mod:`parcc.infer.positions`).
-
 The evidence that a clause c belongs to φ is read one object at a time, with
 every other object where the person put it (a pseudo-likelihood): for object
-o whose places that keep φ have q₀-mass ``m_φ``, ``m_c`` of it keeping c as
-well,
+o whose places that keep φ have q₀-mass ``m_φ`` (the share of its places),
+``m_c`` of it keeping c as well,
 
 * o satisfies c (and φ): ``((1-η)/m_c + η) / ((1-η)/m_φ + η)``, the size
   principle with noise: the less room a rule leaves, the more a demonstration
@@ -27,11 +21,11 @@ well,
 
 A clause that φ already implies for o (``m_c = m_φ``) earns nothing there.
 
-The prior expects about one rule of each kind and length per class among the
-``N`` that the template allows (:func:`prior_cost`: log-odds ``-log N``),
-uniform among the hypotheses of one size; ``rules`` scales that expectation.
-The posterior log-odds that c belongs to φ is the summed log ratio minus the
-cost.
+The prior charges ``cost`` nats per literal, the same for every clause of one
+length; the posterior log-odds that c belongs to φ is the summed log ratio
+minus that cost.  (A prior that expects one rule among the N clauses alike,
+log-odds ``-log N``, was measured on development seeds and lost 0.2 of intent:
+see docs/inference.md.)
 
 >>> round(object_log_ratio(m_c=0.01, m_phi=1.0, satisfied=True, noise=0.0), 3)   # log 100
 4.605
@@ -44,7 +38,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["BayesSettings", "object_log_ratio", "prior_cost", "posterior", "touch_propensity"]
+__all__ = ["BayesSettings", "object_log_ratio", "prior_cost", "posterior"]
 
 
 @dataclass(frozen=True)
@@ -52,7 +46,7 @@ class BayesSettings:
     """The model's four free parameters (docs/inference.md says where each default comes from)."""
 
     noise: float = 0.02        # η: the chance that one object is misplaced
-    rules: float = 1.0         # the prior's expected number of rules of each kind and length per class
+    cost: float = 3.0          # prior nats per literal
     max_length: int = 3        # the longest clause considered
     cells: int = 48            # q₀'s grid: at most this many places per axis of the space
     threads: int = 2           # not the model's: the shortened view's solver threads
@@ -67,25 +61,9 @@ def object_log_ratio(*, m_c: float, m_phi: float, satisfied: bool, noise: float)
     return math.log(eta / base) if eta > 0 else -math.inf
 
 
-def prior_cost(hypotheses: int, settings: BayesSettings) -> float:
-    """The prior's charge, in nats, for one of ``hypotheses`` alike: minus its log prior odds."""
-    p = min(settings.rules / max(hypotheses, 1), 0.5)
-    return math.log((1.0 - p) / p)
-
-
-def touch_propensity(touching: int, objects: int, touch_share: float) -> float:
-    """ρ: how much more often than chance the demonstrations' objects touch something.
-
-    ``touching`` of ``objects`` objects touch something as placed; under a
-    uniform placement a share ``touch_share`` of the places would.  The
-    mixture ``(1-ρ)·uniform + ρ·contact`` fits when
-    ``ρ = (touching/objects - touch_share) / (1 - touch_share)``, clipped to
-    [0, 0.95] (some room for no contact always stays).
-    """
-    if objects == 0 or touch_share >= 1:
-        return 0.0
-    rho = (touching / objects - touch_share) / (1.0 - touch_share)
-    return min(max(rho, 0.0), 0.95)
+def prior_cost(literals: int, settings: BayesSettings) -> float:
+    """The prior's charge, in nats, for a hypothesis of ``literals`` literals."""
+    return settings.cost * literals
 
 
 def posterior(log_odds: float) -> float:

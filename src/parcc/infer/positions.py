@@ -5,9 +5,8 @@ demonstration with every other object where the person put it, how many of
 the places the object could have taken satisfy a rule.  q₀'s places for an
 object are a grid over the space (step :attr:`Layout.step`: the data's own
 resolution, or twice the tolerance when that is coarser, at most ``cells``
-positions per axis), never overlapping another object; :meth:`Layout.weights`
-gives each place its q₀ probability (the person's habit of putting things
-against something, :func:`parcc.infer.model.touch_propensity`).  The object's own
+positions per axis), never overlapping another object; q₀ gives every place the same
+probability.  The object's own
 position is always one of its places, so a demonstration never has
 probability zero.
 
@@ -68,7 +67,6 @@ class Layout:
         self.movable = [i for i, o in enumerate(objs) if not o.fixed]
         self._places: dict[int, Boxes] = {}
         self._pairs: dict[tuple[str, str, str, str], np.ndarray] = {}
-        self._touch: dict[int, np.ndarray] = {}
         self._own: dict[tuple[Literal, int], np.ndarray] = {}
         self.step = step
 
@@ -98,33 +96,6 @@ class Layout:
             b = b.take(np.flatnonzero(free))
         self._places[i] = b
         return b
-
-    def touching(self, i: int) -> np.ndarray:
-        """(G,) object ``i`` touches another object (SPEC.md §2's EC, any side) at each place."""
-        key = -1 - i
-        hit = self._touch.get(key)
-        if hit is None:
-            others = np.array([j for j in range(self.n) if j != i], dtype=np.intp)
-            p = self.places(i)
-            hit = np.zeros(p.xmin.shape, dtype=bool)
-            if others.size:
-                tb = self.boxes.take(others)
-                a = Boxes(p.xmin[:, None], p.ymin[:, None], p.xmax[:, None], p.ymax[:, None])
-                b = Boxes(tb.xmin[None, :], tb.ymin[None, :], tb.xmax[None, :], tb.ymax[None, :])
-                for d in "NSEW":
-                    hit |= np.asarray(PARCC_VECTOR[("EC", d)](a, b, self.t), dtype=bool).any(axis=1)
-            self._touch[key] = hit
-        return hit
-
-    def weights(self, i: int, rho: float) -> np.ndarray:
-        """(G,) q₀'s probability of each place of object ``i``: against something with chance ρ, else anywhere."""
-        t = self.touching(i)
-        G = t.size
-        n_t = int(t.sum())
-        w = np.full(G, (1.0 - rho) / G if n_t else 1.0 / G)
-        if n_t:
-            w[t] += rho / n_t
-        return w
 
     def count(self, i: int) -> int:
         """How many places object ``i`` has under q₀."""

@@ -88,7 +88,7 @@ def _given(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> 
 
 
 def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], fixed: frozenset[str],
-          s: BayesSettings, cache: dict, rho: float = 0.0) -> Scored:
+          s: BayesSettings, cache: dict) -> Scored:
     """The posterior log-odds that ``h`` belongs to φ, given the accepted clauses among its classes."""
     given = _given(accepted, h, fixed)
     key = ("score", h, given)
@@ -106,9 +106,9 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
             if not phi[0]:
                 continue                     # misplaced under φ already: no evidence either way
             own = _own(lay, d, i, h, cache)
-            w = _weights(lay, d, i, rho, cache)
-            m_phi = float(w[phi].sum())
-            m_c = float(w[phi & own].sum())
+            G = phi.size
+            m_phi = float(phi.sum()) / G
+            m_c = float((phi & own).sum()) / G
             ok = bool(own[0])
             sat += ok
             viol += not ok
@@ -116,13 +116,6 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
     out = cache[key] = Scored(h, total, total - h.cost, sat, viol)
     return out
 
-
-def _weights(lay: Layout, d: int, i: int, rho: float, cache: dict) -> np.ndarray:
-    key = ("w", d, i)
-    hit = cache.get(key)
-    if hit is None:
-        hit = cache[key] = lay.weights(i, rho)
-    return hit
 
 
 def _own(lay: Layout, d: int, i: int, h: Hypothesis, cache: dict) -> np.ndarray:
@@ -176,7 +169,7 @@ class SearchTrace:
 
 
 def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: frozenset[str],
-           s: BayesSettings, cost_of: Callable[[Clause], float], rho: float = 0.0,
+           s: BayesSettings, cost_of: Callable[[Clause], float],
            max_rounds: int = 200) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace]:
     """Grow and prune φ; returns (accepted clauses, the last score of every clause, trace)."""
     cache: dict = {}
@@ -186,7 +179,7 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
     trace = SearchTrace()
     while pending and trace.rounds < max_rounds:
         trace.rounds += 1
-        scored = [score(h, accepted, layouts, fixed, s, cache, rho) for h in pending]
+        scored = [score(h, accepted, layouts, fixed, s, cache) for h in pending]
         for x in scored:
             for c in x.hypothesis.clauses:
                 last[c] = x
@@ -217,7 +210,7 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
             if not ((c.classes - fixed) & touched) or c in single:
                 continue
             rest = [o for o in accepted if o != c]
-            x = score(Hypothesis((c,), "clause", cost_of(c)), rest, layouts, fixed, s, cache, rho)
+            x = score(Hypothesis((c,), "clause", cost_of(c)), rest, layouts, fixed, s, cache)
             last[c] = x
             # Explained away: the rest leaves the objects no place that breaks it (or it fits worse
             # than no rule).  A weak but genuine part of an accepted hypothesis stays: its prior was paid.
