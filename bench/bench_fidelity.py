@@ -183,12 +183,14 @@ def main() -> None:
         keep = set(args.cases.split(","))
         cases = [c for c in cases if c[0] in keep]
 
-    print(f"{'case':12s} {'split':8s} {'method':16s} {'intent':>6s} {'accept':>6s} {'clauses':>7s} {'infer s':>8s}")
+    print(f"{'case':12s} {'split':8s} {'method':16s} {'intent':>6s} {'sparse':>6s} {'accept':>6s} {'clauses':>7s}"
+          f" {'infer s':>8s}")
     rows = []
     for name, split, truth, demos, sizes in cases:
         if args.corrupt:
             demos = corrupt(demos, truth, seed=hash_seed(name) + 1)
         inventories = make_inventories(demos[0], sizes, args.inventories, seed=hash_seed(name) + 99)
+        sparse = make_inventories(demos[0], sizes, args.inventories, seed=hash_seed(name) + 199, sparse=True)
         truth_plans = None
         for m in methods:
             t = time.perf_counter()
@@ -198,12 +200,13 @@ def main() -> None:
                 from parcc.fidelity import _plan_one
 
                 truth_plans = [_plan_one(truth, inv, 7919 * args.seed + i, 10.0) for i, inv in enumerate(inventories)]
-            fd = fidelity(r.spec, truth, inventories, seed=args.seed, truth_plans=truth_plans)
-            rows.append((name, split, m, fd.intent, fd.acceptance, len(r.spec.clauses), dt))
-            print(f"{name:12s} {split:8s} {m:16s} {fd.intent:6.2f} {fd.acceptance:6.2f} {len(r.spec.clauses):7d} {dt:8.2f}", flush=True)
+            fd = fidelity(r.spec, truth, inventories, seed=args.seed, truth_plans=truth_plans, sparse=sparse)
+            rows.append((name, split, m, fd.intent, fd.acceptance, len(r.spec.clauses), dt, fd.sparse_intent))
+            print(f"{name:12s} {split:8s} {m:16s} {fd.intent:6.2f} {fd.sparse_intent:6.2f} {fd.acceptance:6.2f}"
+                  f" {len(r.spec.clauses):7d} {dt:8.2f}", flush=True)
     print()
-    print(f"{'means':12s} {'split':8s} {'method':16s} {'intent':>6s} {'accept':>6s} {'min int':>7s} {'min acc':>7s}"
-          f" {'mean s':>6s} {'max s':>6s}")
+    print(f"{'means':12s} {'split':8s} {'method':16s} {'intent':>6s} {'sparse':>6s} {'accept':>6s} {'min int':>7s}"
+          f" {'min spa':>7s} {'min acc':>7s} {'mean s':>6s} {'max s':>6s}")
     for split in ("public", "dev", "heldout", "all"):
         for m in methods:
             sel = [r for r in rows if r[2] == m and (split == "all" or r[1] == split)]
@@ -212,7 +215,9 @@ def main() -> None:
             it = [r[3] for r in sel]
             ac = [r[4] for r in sel]
             ts = [r[6] for r in sel]
-            print(f"{'':12s} {split:8s} {m:16s} {statistics.mean(it):6.2f} {statistics.mean(ac):6.2f} {min(it):7.2f} {min(ac):7.2f}"
+            sp = [r[7] for r in sel]
+            print(f"{'':12s} {split:8s} {m:16s} {statistics.mean(it):6.2f} {statistics.mean(sp):6.2f}"
+                  f" {statistics.mean(ac):6.2f} {min(it):7.2f} {min(sp):7.2f} {min(ac):7.2f}"
                   f" {statistics.mean(ts):6.2f} {max(ts):6.2f}")
 
 

@@ -10,6 +10,10 @@ the fixed objects of the demonstrations):
   inventory whose inferred specification cannot be satisfied counts as a miss.
 * **acceptance**: plan one arrangement from the *true* specification for each
   inventory; the share of them that the inferred specification accepts.
+* **sparse intent**: intent on inventories where some movable classes are
+  absent (each class absent with chance 1/3, at least one present;
+  ``make_inventories(..., sparse=True)``).  A rule left out because, on the
+  demonstrations' inventories, other rules implied it shows up here.
 
 Each inventory is planned with its own seed, so the arrangements differ.
 """
@@ -32,18 +36,42 @@ class Fidelity:
     acceptance: float
     n: int
     unplannable: int  # inventories for which the inferred specification had no arrangement
+    sparse_intent: float | None = None  # intent on the sparse inventories, when they were given
+    sparse_n: int = 0
+
+
+#: The chance that a class is left out of a sparse inventory (shared/data/bench/README.md).
+SPARSE_ABSENT = 1 / 3
 
 
 def make_inventories(
-    template: Scene, sizes: Mapping[str, Sequence[float]], n: int, seed: int, counts: tuple[int, int] = (2, 4)
+    template: Scene, sizes: Mapping[str, Sequence[float]], n: int, seed: int, counts: tuple[int, int] = (2, 4),
+    *, sparse: bool = False,
 ) -> list[Scene]:
-    """``n`` inventories: the fixed objects of ``template`` and 2–4 objects per class."""
+    """``n`` inventories: the fixed objects of ``template`` and 2–4 objects per class.
+
+    With ``sparse``, each class is absent from an inventory with chance 1/3
+    (drawn again until at least one class is present); the present classes
+    get their usual counts.  The same ``seed`` gives the same inventories.
+
+    >>> from parcc import Scene, Space
+    >>> inv = make_inventories(Scene(Space(0, 0, 9, 9), ()), {"A": (1, 1), "B": (2, 1)}, 20, seed=3, sparse=True)
+    >>> all(inv_.objects for inv_ in inv), any(len(set(i.classes)) == 1 for i in inv)
+    (True, True)
+    """
     rng = _random.Random(seed)
     fixed = [o for o in template.objects if o.fixed]
     out = []
     for _ in range(n):
         objs = list(fixed)
-        for cls in sorted(sizes):
+        present = sorted(sizes)
+        if sparse and present:
+            while True:
+                keep = [c for c in present if rng.random() >= SPARSE_ABSENT]
+                if keep:
+                    break
+            present = keep
+        for cls in present:
             w, h = sizes[cls]
             for i in range(rng.randint(*counts)):
                 objs.append(Box(f"{cls}{i}", cls, float("nan"), float("nan"), float(w), float(h)))
@@ -75,11 +103,12 @@ def make_demonstrations(spec, inventories: Sequence[Scene], seed: int, time_limi
 
 
 def fidelity(inferred, truth, inventories: Sequence[Scene], seed: int = 0, time_limit: float = 10.0,
-             truth_plans: Sequence[Scene] | None = None) -> Fidelity:
+             truth_plans: Sequence[Scene] | None = None, sparse: Sequence[Scene] | None = None) -> Fidelity:
     """Intent and acceptance of ``inferred`` against ``truth`` over the inventories.
 
     ``truth_plans`` (one arrangement of the true specification per inventory)
-    may be given to share them between methods.
+    may be given to share them between methods.  ``sparse`` inventories
+    (:func:`make_inventories` with ``sparse=True``) add the sparse intent.
     """
     hits = accepted = unplannable = 0
     if truth_plans is None:
@@ -95,7 +124,20 @@ def fidelity(inferred, truth, inventories: Sequence[Scene], seed: int = 0, time_
             accepted += 1
     n = len(inventories)
     n_truth = sum(t is not None for t in truth_plans)
-    return Fidelity(hits / n if n else 1.0, accepted / n_truth if n_truth else 1.0, n, unplannable)
+    sparse_intent = None
+    if sparse is not None:
+        sparse_intent = _intent(inferred, truth, sparse, seed * 7919 + 104729, time_limit)
+    return Fidelity(hits / n if n else 1.0, accepted / n_truth if n_truth else 1.0, n, unplannable,
+                    sparse_intent, len(sparse or ()))
+
+
+def _intent(inferred, truth, inventories: Sequence[Scene], seed: int, time_limit: float) -> float:
+    """The share of arrangements planned from ``inferred`` that satisfy ``truth`` (unplannable: a miss)."""
+    hits = 0
+    for i, inv in enumerate(inventories):
+        s = _plan_one(inferred, inv, seed + i, time_limit)
+        hits += s is not None and holds(truth, s)
+    return hits / len(inventories) if inventories else 1.0
 
 
 def corrupt(demos: Sequence[Scene], truth, seed: int) -> list[Scene]:
