@@ -1,20 +1,30 @@
-"""Fidelity benchmark: intent and acceptance of inferred specifications, per case and method.
+"""Fidelity benchmark: intent, acceptance and sparse intent of inferred specifications, per case and method.
 
-Intent and acceptance are as defined in ``shared/data/bench/README.md``
-(implemented in :mod:`parcc.fidelity`, with the project's planner).  Cases:
+Intent, acceptance and sparse intent are as defined in
+``shared/data/bench/README.md`` (implemented in :mod:`parcc.fidelity`, with
+the project's planner).  Two suites:
 
-* the public cases (``shared/data/bench``: their ``gt.spec``, ``demos.json``
-  and ``sizes.json``);
-* the project's own cases in ``bench/fidelity/cases.json``, whose 8
-  demonstrations are planned from the true specification (diverse by seed) on
-  inventories of 2–4 objects per class.  Cases marked ``dev`` were used while
-  designing methods; ``heldout`` ones only measured.
-
-``--corrupt`` moves one object of one demonstration to a random free spot where
-it breaks a true rule, and prints the same table.
+* ``--suite handwritten`` (the default without ``--generated``): the public
+  cases (``shared/data/bench``) and the project's own 15 cases in
+  ``bench/fidelity/cases.json``, whose 8 demonstrations are planned from the
+  true specification (diverse by seed) on inventories of 2–4 objects per
+  class.  Cases marked ``dev`` were used while designing methods;
+  ``heldout`` ones only measured.  ``--corrupt`` moves one object of one
+  demonstration to a random free spot where it breaks a true rule.
+* ``--generated`` (issue #13): cases drawn by :func:`parcc.fidelity.generate_case`,
+  one per seed: a random truth from rule families, demonstrations in a style
+  (``--styles all`` gives seed s the style ``STYLE_NAMES[s % 5]``; a list
+  cycles through its styles the same way), every number of demonstrations in
+  ``--demos`` and every noise kind in ``--noise``.  Development seeds 0–99 are
+  for designing methods; report seeds 1000 and up are for docs/fidelity.md.
+  Tidy cases also run ``paper-N2+null``: the paper's method given the same
+  person's unprompted arrangements as its null (``nonspec``).
 
 Run: ``python bench/bench_fidelity.py [--methods paper-N2,paper-N3,...] [--cases a,b] [--corrupt]
-[--inventories 20] [--split all|dev|heldout|public]``.  Prints measured numbers only.
+[--inventories 20] [--split all|dev|heldout|public]``, or
+``python bench/bench_fidelity.py --generated --seeds 1000-1199 [--styles all] [--demos 8] [--noise none]
+[--methods ...] [--format json] [--quick]``; ``--from FILE`` prints the tables of an earlier JSON run.
+Prints measured numbers only.
 """
 
 from __future__ import annotations
@@ -26,12 +36,14 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "src"))
 
-from parcc import load_scenes, parse  # noqa: E402
-from parcc.fidelity import corrupt, fidelity, make_demonstrations, make_inventories  # noqa: E402
-from parcc.infer import infer  # noqa: E402
+from parcc import load_scenes, parse
+from parcc.fidelity import corrupt, fidelity, make_demonstrations, make_inventories
+from parcc.infer import infer
 
 METHODS = {
     "paper-N2": dict(method="paper", max_length=2),
@@ -156,6 +168,165 @@ def _box_template():
     return Scene(Space(0, 0, 24, 24), walls)
 
 
+# ------------------------------------------------------------------------------
+# The generated suite (issue #13)
+
+#: Evaluation inventories per generated case, and as many sparse ones.
+GEN_INVENTORIES = 8
+#: Seconds each evaluation arrangement may take to plan.
+GEN_PLAN_TIME = 5.0
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``1000-1199``, ``0,3,7`` or a mix: ``0-9,20``."""
+    out: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            continue
+        lo, dash, hi = part.partition("-")
+        try:
+            out += list(range(int(lo), int(hi) + 1)) if dash else [int(lo)]
+        except ValueError:
+            sys.exit(f"--seeds {text!r}: expected numbers and ranges such as 1000-1199 or 0,3,7")
+    return out
+
+
+def _confidence(s) -> float:
+    return float(s.confidence) if getattr(s, "confidence", None) is not None else float(1.0 - s.p)
+
+
+def _calibration_pairs(result, truth_plans) -> list[list]:
+    """(confidence, holds in the truth) for every clause the method scored."""
+    from parcc.logic.vector import SceneBatch
+
+    plans = [t for t in truth_plans if t is not None]
+    if not plans:
+        return []
+    batch = SceneBatch(plans)
+    return [[round(_confidence(s), 4), bool(np.all(batch.clause(s.clause)))] for s in result.scored]
+
+
+def run_case(seed: int, style: str, demos: int, noise: str, methods: list[str], inventories: int,
+             plan_time: float = GEN_PLAN_TIME) -> list[dict]:
+    """Rows (one per method) for the generated case of ``seed``."""
+    from parcc.fidelity.generate import generate_case
+    from parcc.logic.printer import to_text
+
+    t0 = time.perf_counter()
+    case = generate_case(seed, style=style, demos=demos, noise=noise)
+    made = time.perf_counter() - t0
+    invs = case.inventories(inventories, seed=seed * 31 + 1)
+    sparse = case.inventories(inventories, seed=seed * 31 + 2, sparse=True)
+    from parcc.fidelity.measure import _plan_one
+
+    truth_plans = [_plan_one(case.truth, inv, 7919 * seed + i, plan_time) for i, inv in enumerate(invs)]
+    cache: dict = {}
+    runs = [(m, METHODS[m], None) for m in methods]
+    if case.null and "paper-N2" in methods:
+        runs.append(("paper-N2+null", METHODS["paper-N2"], case.null))
+    rows = []
+    mix = [m for m in case.mixing]
+    for name, kw, null in runs:
+        t = time.perf_counter()
+        r = infer(case.demos, seed=0, nonspec=null, progress=False, **kw)
+        dt = time.perf_counter() - t
+        fd = fidelity(r.spec, case.truth, invs, seed=seed, time_limit=plan_time, truth_plans=truth_plans,
+                      sparse=sparse, cache=cache)
+        rows.append({
+            "seed": seed, "style": case.style, "base_style": case.base_style, "domain": case.domain,
+            "families": list(case.families), "demos": demos, "noise": noise, "method": name,
+            "intent": fd.intent, "acceptance": fd.acceptance, "sparse_intent": fd.sparse_intent,
+            "seconds": round(dt, 4), "clauses": len(r.spec.clauses), "unplannable": fd.unplannable,
+            "truth": to_text(case.truth), "inferred": to_text(r.spec), "redraws": case.redraws,
+            "redraw_reasons": list(case.reasons), "classes": len(case.sizes),
+            "mixing_rhat_max": max((m.rhat for m in mix), default=None),
+            "mixing_acceptance": (sum(m.acceptance for m in mix) / len(mix)) if mix else None,
+            "generate_seconds": round(made, 3), "calibration": _calibration_pairs(r, truth_plans),
+        })
+    rows[0]["case_seconds"] = round(time.perf_counter() - t0, 3)
+    return rows
+
+
+def _run_job(job) -> list[dict]:
+    return run_case(*job)
+
+
+def print_report(rows: list[dict], out=sys.stdout) -> None:
+    """The tables of the generated suite: per method × style, per family, per demonstrations, calibration."""
+    from parcc.fidelity.report import calibration, calibration_table, summarise, table
+
+    cases = {(r["seed"], r["style"], r["demos"], r["noise"]) for r in rows}
+    redraws = sum(r["redraws"] for r in rows if r["method"] == rows[0]["method"])
+    print(f"cases: {len(cases)}; truths redrawn before they could be demonstrated: {redraws}", file=out)
+    first = [r for r in rows if "case_seconds" in r]
+    if first:
+        print(f"wall seconds per case (generation, inference of every method, evaluation): "
+              f"mean {np.mean([r['case_seconds'] for r in first]):.1f}, max {max(r['case_seconds'] for r in first):.1f}, "
+              f"total {sum(r['case_seconds'] for r in first):.0f}", file=out)
+    for by in (("method",), ("method", "style"), ("method", "noise"), ("method", "demos"), ("method", "domain"),
+               ("method", "families")):
+        if by[-1] in ("noise", "demos") and len({r[by[-1]] for r in rows}) < 2:
+            continue
+        print(file=out)
+        print(table(summarise(rows, by), by), file=out)
+    print(file=out)
+    cal = calibration((r["method"], c, h) for r in rows for c, h in r["calibration"])
+    print(calibration_table(cal), file=out)
+
+
+def main_generated(args, methods: list[str]) -> None:
+    from parcc.fidelity.generate import NOISE_NAMES, STYLE_NAMES
+
+    seeds = parse_seeds(args.seeds)
+    if args.quick:
+        seeds = seeds[:20]
+    styles = list(STYLE_NAMES) if args.styles == "all" else [x for x in args.styles.split(",") if x]
+    for st in styles:
+        if st not in STYLE_NAMES:
+            sys.exit(f"unknown style {st!r}; known: {', '.join(STYLE_NAMES)}")
+    noises = list(NOISE_NAMES[1:]) if args.noise == "all" else [x for x in args.noise.split(",") if x]
+    for nz in noises:
+        if nz not in NOISE_NAMES:
+            sys.exit(f"unknown noise {nz!r}; known: {', '.join(NOISE_NAMES)}")
+    try:
+        counts = [int(x) for x in str(args.demos).split(",") if x]
+    except ValueError:
+        sys.exit(f"--demos {args.demos!r}: expected numbers such as 8 or 3,5,8,15")
+    rows: list[dict] = []
+    start = time.perf_counter()
+    text = args.format == "text"
+    jobs = [(seed, styles[seed % len(styles)], n, nz, methods, args.inventories or GEN_INVENTORIES)
+            for seed in seeds for n in counts for nz in noises]
+    if args.jobs > 1:
+        import multiprocessing
+
+        pool = multiprocessing.get_context("fork").Pool(args.jobs)
+        results = pool.imap(_run_job, jobs)
+    else:
+        pool = None
+        results = map(_run_job, jobs)
+    try:
+        for (seed, style, n, nz, _, _), got in zip(jobs, results):
+            rows += got
+            for r in got:
+                line = (f"{seed:5d} {style:10s} {n:3d} {nz:7s} {r['method']:14s} {r['intent']:6.2f} "
+                        f"{r['sparse_intent']:6.2f} {r['acceptance']:6.2f} {r['clauses']:4d} {r['seconds']:7.2f}")
+                print(line, file=sys.stdout if text else sys.stderr, flush=True)
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
+    if args.out:
+        Path(args.out).write_text(json.dumps(rows))
+    if text:
+        print(f"\nmeasured in {time.perf_counter() - start:.0f} s")
+        print_report(rows)
+    else:
+        print(json.dumps(rows))
+
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--methods", default="paper-N2,paper-N3,conditional",
@@ -168,7 +339,24 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], metavar="K=V",
                     help="override a ConditionalSettings field for every conditional method (repeatable), "
                          "e.g. --set planned=4 --set thresholds=2,6,8; each ablation keeps its own change")
+    ap.add_argument("--suite", default=None, choices=("handwritten", "generated"))
+    ap.add_argument("--generated", action="store_true", help="the generated suite (same as --suite generated)")
+    ap.add_argument("--seeds", default="0-99", help="generated: seeds, e.g. 1000-1199 (report) or 0-99 (development)")
+    ap.add_argument("--styles", default="all", help="generated: 'all' or a comma-separated list, cycled by seed")
+    ap.add_argument("--demos", default="8", help="generated: demonstrations per case, e.g. 8 or 3,5,8,15")
+    ap.add_argument("--noise", default="none", help="generated: none|move|missing|extra|two (comma-separated, or all)")
+    ap.add_argument("--format", default="text", choices=("text", "json"))
+    ap.add_argument("--jobs", type=int, default=1, help="generated: cases run in this many processes")
+    ap.add_argument("--quick", action="store_true", help="generated: the first 20 seeds only")
+    ap.add_argument("--out", default=None, help="generated: also write the JSON rows to this file")
+    ap.add_argument("--from", dest="from_", default=None, metavar="FILE", help="print the tables of a JSON run")
     args = ap.parse_args()
+    if args.from_:
+        print_report(json.loads(Path(args.from_).read_text()))
+        return
+    generated = args.generated or args.suite == "generated"
+    if generated and args.inventories == 20 and "--inventories" not in sys.argv:
+        args.inventories = GEN_INVENTORIES
     methods = [m for m in args.methods.split(",") if m]
     if "ablation" in methods:
         methods.remove("ablation")
@@ -178,6 +366,9 @@ def main() -> None:
             sys.exit(f"unknown method {m!r}; known: {', '.join(METHODS)}")
     if args.set:
         _override(args.set)
+    if generated:
+        main_generated(args, methods)
+        return
     cases = load_cases(args.split)
     if args.cases:
         keep = set(args.cases.split(","))

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from parcc import Box, Scene, Space, parse
 from parcc.fidelity import fidelity, make_inventories

@@ -21,13 +21,13 @@ Each inventory is planned with its own seed, so the arrangements differ.
 from __future__ import annotations
 
 import random as _random
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
-from .logic.semantics import holds
-from .scene import Box, Scene
+from ..logic.semantics import holds
+from ..scene import Box, Scene
 
-__all__ = ["Fidelity", "make_inventories", "make_demonstrations", "fidelity", "corrupt"]
+__all__ = ["Fidelity", "corrupt", "fidelity", "make_demonstrations", "make_inventories"]
 
 
 @dataclass(frozen=True)
@@ -45,10 +45,14 @@ SPARSE_ABSENT = 1 / 3
 
 
 def make_inventories(
-    template: Scene, sizes: Mapping[str, Sequence[float]], n: int, seed: int, counts: tuple[int, int] = (2, 4),
+    template: Scene, sizes: Mapping[str, Sequence[float]], n: int, seed: int,
+    counts: tuple[int, int] | Mapping[str, tuple[int, int]] = (2, 4),
     *, sparse: bool = False,
 ) -> list[Scene]:
     """``n`` inventories: the fixed objects of ``template`` and 2–4 objects per class.
+
+    ``counts`` is the range of the number of objects per class, one for all
+    classes or one per class (a mapping).
 
     With ``sparse``, each class is absent from an inventory with chance 1/3
     (drawn again until at least one class is present); the present classes
@@ -73,14 +77,15 @@ def make_inventories(
             present = keep
         for cls in present:
             w, h = sizes[cls]
-            for i in range(rng.randint(*counts)):
+            lo, hi = counts[cls] if isinstance(counts, Mapping) else counts
+            for i in range(rng.randint(lo, hi)):
                 objs.append(Box(f"{cls}{i}", cls, float("nan"), float("nan"), float(w), float(h)))
         out.append(template.with_objects(objs))
     return out
 
 
 def _plan_one(spec, inventory: Scene, seed: int, time_limit: float, style: str = "extreme") -> Scene | None:
-    from .plan import plan
+    from ..plan import plan
 
     r = plan(spec, inventory, count=1, seed=seed, time_limit=time_limit, style=style)
     return r.scenes[0] if r.ok and r.scenes else None
@@ -103,41 +108,48 @@ def make_demonstrations(spec, inventories: Sequence[Scene], seed: int, time_limi
 
 
 def fidelity(inferred, truth, inventories: Sequence[Scene], seed: int = 0, time_limit: float = 10.0,
-             truth_plans: Sequence[Scene] | None = None, sparse: Sequence[Scene] | None = None) -> Fidelity:
+             truth_plans: Sequence[Scene] | None = None, sparse: Sequence[Scene] | None = None,
+             cache: dict | None = None) -> Fidelity:
     """Intent and acceptance of ``inferred`` against ``truth`` over the inventories.
 
     ``truth_plans`` (one arrangement of the true specification per inventory)
     may be given to share them between methods.  ``sparse`` inventories
     (:func:`make_inventories` with ``sparse=True``) add the sparse intent.
+    ``cache`` (a dict kept by the caller for one set of inventories) shares
+    the arrangements planned from one inferred specification between methods
+    that inferred the same one: planning is deterministic, so this changes
+    no number, only the time.
     """
-    hits = accepted = unplannable = 0
     if truth_plans is None:
         truth_plans = [_plan_one(truth, inv, seed * 7919 + i, time_limit) for i, inv in enumerate(inventories)]
-    for i, inv in enumerate(inventories):
-        s = _plan_one(inferred, inv, seed * 7919 + i, time_limit)
-        if s is None:
-            unplannable += 1
-        elif holds(truth, s):
-            hits += 1
-        t = truth_plans[i]
-        if t is not None and holds(inferred, t):
-            accepted += 1
+    planned = _planned(inferred, inventories, seed * 7919, time_limit, cache, "full")
+    hits = sum(s is not None and holds(truth, s) for s in planned)
+    unplannable = sum(s is None for s in planned)
+    accepted = sum(t is not None and holds(inferred, t) for t in truth_plans)
     n = len(inventories)
     n_truth = sum(t is not None for t in truth_plans)
     sparse_intent = None
     if sparse is not None:
-        sparse_intent = _intent(inferred, truth, sparse, seed * 7919 + 104729, time_limit)
+        sp = _planned(inferred, sparse, seed * 7919 + 104729, time_limit, cache, "sparse")
+        sparse_intent = sum(s is not None and holds(truth, s) for s in sp) / len(sparse) if sparse else 1.0
     return Fidelity(hits / n if n else 1.0, accepted / n_truth if n_truth else 1.0, n, unplannable,
                     sparse_intent, len(sparse or ()))
 
 
-def _intent(inferred, truth, inventories: Sequence[Scene], seed: int, time_limit: float) -> float:
-    """The share of arrangements planned from ``inferred`` that satisfy ``truth`` (unplannable: a miss)."""
-    hits = 0
-    for i, inv in enumerate(inventories):
-        s = _plan_one(inferred, inv, seed + i, time_limit)
-        hits += s is not None and holds(truth, s)
-    return hits / len(inventories) if inventories else 1.0
+def _planned(spec, inventories: Sequence[Scene], seed: int, time_limit: float, cache: dict | None,
+             kind: str) -> list[Scene | None]:
+    """One arrangement of ``spec`` per inventory (None where none was found), through ``cache``."""
+    key = None
+    if cache is not None:
+        from ..logic.printer import to_text
+
+        key = (to_text(spec), kind, seed, time_limit)
+        if key in cache:
+            return cache[key]
+    out = [_plan_one(spec, inv, seed + i, time_limit) for i, inv in enumerate(inventories)]
+    if key is not None:
+        cache[key] = out
+    return out
 
 
 def corrupt(demos: Sequence[Scene], truth, seed: int) -> list[Scene]:
@@ -148,7 +160,7 @@ def corrupt(demos: Sequence[Scene], truth, seed: int) -> list[Scene]:
     """
     rng = _random.Random(seed)
     demos = list(demos)
-    from .geometry import O
+    from ..geometry import O
 
     for _ in range(10000):
         k = rng.randrange(len(demos))
