@@ -43,6 +43,10 @@ def _state(s: Scene) -> tuple:
     ("EC_N(A, B) | EC_E(A, B)", TINY),            # contact in one of two directions
     ("EC_N(A, Floor) | EC_N(A, A)", Scene(Space(0, 0, 3, 3), (
         Box("floor", "Floor", 1.5, 0.5, 3, 1, fixed=True), Box("a1", "A", 0, 0, 1, 1), Box("a2", "A", 0, 0, 1, 1)))),
+    # unit rules about fixed objects narrow the uniform proposals (Hastings must use the narrowed domain)
+    ("EC_N(B, Floor)\nDR_N(A, Floor)\nDR_W(A, Wall)", Scene(Space(0, 0, 4, 3), (
+        Box("floor", "Floor", 2, 0.5, 4, 1, fixed=True), Box("wall", "Wall", 3.5, 2, 1, 2, fixed=True),
+        Box("a", "A", 0, 0, 1, 1), Box("b", "B", 0, 0, 1, 1)))),
 ])
 def test_samples_are_uniform_over_a_feasible_set_counted_by_enumeration(spec, inv):
     feasible = _feasible(spec, inv)

@@ -68,17 +68,20 @@ def _movable(s: Scene) -> list[int]:
 
 
 def uniform(truth, inventories: Sequence[Scene], seed: int, *, mixing: list | None = None,
-            time_limit: float = 5.0, sweeps: int = 60) -> list[Scene]:
+            time_limit: float = 5.0, sweeps: int = 100) -> list[Scene]:
     """Near-uniform samples of the arrangements that satisfy ``truth``, one chain per inventory.
 
     Each chain starts from a planned ("scatter") arrangement and runs
-    ``sweeps`` steps per movable object before its state is taken; its
-    :class:`~parcc.plan.sample.Mixing` is appended to ``mixing`` when given.
+    ``sweeps`` steps per movable object before its state is taken; the
+    second half of the run is what its :class:`~parcc.plan.sample.Mixing`
+    (split R-hat over its two quarters, effective sample size) describes, and
+    it is appended to ``mixing`` when given.
     """
     out = []
     for i, inv in enumerate(inventories):
         m = max(1, len(_movable(inv)))
-        s = sample(truth, inv, 1, chains=1, burn_in=sweeps * m, thin=1, seed=seed * 1000 + i, time_limit=time_limit)
+        half = max(1, sweeps * m // 2)
+        s = sample(truth, inv, 1, chains=1, burn_in=half, thin=half, seed=seed * 1000 + i, time_limit=time_limit)
         if not s.ok:
             raise StyleFailed(f"uniform: no start arrangement for inventory {i} ({s.status})")
         if mixing is not None:

@@ -18,7 +18,9 @@ seed).  A step picks one movable object and proposes one of:
   of some other object with an edge of positive length (SPEC.md §2), so an
   object that a contact rule holds ("rests on the south wall") can move;
 * **a translation** of its contact group (the movable objects connected to
-  it by touching) by a random offset, so stacks and rows move as a whole.
+  it by touching) by a random offset (small or large; along x, along y or
+  both, so that an object held against a wall can slide along it), so
+  stacks and rows move as a whole.
 
 The first two form one proposal that, given the other objects, does not depend
 on the object's current position: with ``U`` its domain and ``S`` its contact
@@ -197,6 +199,53 @@ class _State:
                 e = (grid(o.xmin), grid(o.xmax), grid(o.ymin), grid(o.ymax))
                 self.fixed_edges[j] = None if None in e else e
 
+    def restrict(self, formula, t: float) -> None:
+        """Shrink each domain to the positions that the unit clauses about fixed objects allow.
+
+        ``DR_N(A, WallS)`` puts every A above the wall's top, ``EC_N(A, Board)``
+        on the board's top face: positions outside are infeasible anyway, so
+        uniform proposals are drawn only from what remains (the target, uniform
+        over the feasible set, is unchanged).
+        """
+        r = self.r
+        by_cls: dict[str, list] = {}
+        for c in conjuncts(formula):
+            if isinstance(c, Clause) and len(c.literals) == 1 and not c.literals[0].negated:
+                lit = c.literals[0]
+                targets = [o for o in self.objects if o.cls == lit.target]
+                if targets and all(o.fixed for o in targets):
+                    by_cls.setdefault(lit.related, []).append((lit, targets))
+        for k, i in enumerate(self.movable):
+            (x0, x1), (y0, y1), w, h = self.dom[k]
+            for lit, targets in by_cls.get(self.objects[i].cls, ()):
+                if lit.kind == "DR":
+                    for b in targets:
+                        if lit.direction == "N":
+                            y0 = max(y0, math.ceil((Fraction(b.ymax) - Fraction(t)) / r))
+                        elif lit.direction == "S":
+                            y1 = min(y1, math.floor((Fraction(b.ymin) + Fraction(t)) / r) - h)
+                        elif lit.direction == "E":
+                            x0 = max(x0, math.ceil((Fraction(b.xmax) - Fraction(t)) / r))
+                        else:
+                            x1 = min(x1, math.floor((Fraction(b.xmin) + Fraction(t)) / r) - w)
+                elif len(targets) == 1 and t < float(r) / 2:
+                    b = targets[0]
+                    # EC: flush with one face (exactly, on the grid) and overlapping it by more than t
+                    bx0, bx1 = Fraction(b.xmin) / r, Fraction(b.xmax) / r
+                    by0, by1 = Fraction(b.ymin) / r, Fraction(b.ymax) / r
+                    face = {"N": by1, "S": by0 - h, "E": bx1, "W": bx0 - w}[lit.direction]
+                    if face.denominator != 1:
+                        continue
+                    if lit.direction in "NS":
+                        y0, y1 = max(y0, int(face)), min(y1, int(face))
+                        x0, x1 = max(x0, math.floor(bx0 - w) + 1), min(x1, math.ceil(bx1) - 1)
+                    else:
+                        x0, x1 = max(x0, int(face)), min(x1, int(face))
+                        y0, y1 = max(y0, math.floor(by0 - h) + 1), min(y1, math.ceil(by1) - 1)
+            gx, gy = self.pos[k]
+            if x0 <= gx <= x1 and y0 <= gy <= y1:   # the start satisfies them, so this always holds
+                self.dom[k] = ((x0, x1), (y0, y1), w, h)
+
     def box_at(self, k: int, gx: int, gy: int) -> Box:
         o = self.objects[self.movable[k]]
         return o.moved(self.rf * gx + o.width / 2, self.rf * gy + o.height / 2)
@@ -220,6 +269,7 @@ class _Chain:
     def __init__(self, formula, scene: Scene, movable: list[int], r: Fraction, rng: _random.Random,
                  p_uniform: float, p_contact: float):
         self.st = _State(scene, movable, r)
+        self.st.restrict(formula, scene.tolerance)
         self.rng = rng
         self.p_u, self.p_c = p_uniform, p_contact
         self.clauses = list(conjuncts(formula))
@@ -353,6 +403,11 @@ class _Chain:
         group = self._group(k)
         span = 2 if rng.random() < 0.5 else max(d[1] - d[0] for dd in st.dom for d in dd[:2])
         dx, dy = rng.randint(-span, span), rng.randint(-span, span)
+        axis = rng.randrange(3)   # along x only, along y only (slides along a wall or a board), or both
+        if axis == 0:
+            dy = 0
+        elif axis == 1:
+            dx = 0
         if dx == dy == 0:
             self.counts["translate"][1] += 1
             return
@@ -390,8 +445,8 @@ def sample(
     seed: int = 0,
     time_limit: float = 10.0,
     resolution: float | None = None,
-    p_uniform: float = 0.4,
-    p_contact: float = 0.4,
+    p_uniform: float = 0.2,
+    p_contact: float = 0.3,
     starts: Sequence[Scene] | None = None,
 ) -> Sample:
     """``n`` arrangements of ``inventory`` satisfying ``spec``, near-uniform, from ``chains`` chains.
