@@ -240,8 +240,7 @@ def run_case(seed: int, style: str, demos: int, noise: str, methods: list[str], 
             "seconds": round(dt, 4), "clauses": len(r.spec.clauses), "unplannable": fd.unplannable,
             "truth": to_text(case.truth), "inferred": to_text(r.spec), "redraws": case.redraws,
             "redraw_reasons": list(case.reasons), "classes": len(case.sizes),
-            "mixing_rhat_max": max((m.rhat for m in mix), default=None),
-            "mixing_acceptance": (sum(m.acceptance for m in mix) / len(mix)) if mix else None,
+            "mixing": [[round(m.rhat, 3), round(m.ess, 1), round(m.acceptance, 3)] for m in mix],
             "generate_seconds": round(made, 3), "calibration": _calibration_pairs(r, truth_plans),
         })
     rows[0]["case_seconds"] = round(time.perf_counter() - t0, 3)
@@ -256,9 +255,21 @@ def print_report(rows: list[dict], out=sys.stdout) -> None:
     """The tables of the generated suite: per method × style, per family, per demonstrations, calibration."""
     from parcc.fidelity.report import calibration, calibration_table, summarise, table
 
-    cases = {(r["seed"], r["style"], r["demos"], r["noise"]) for r in rows}
-    redraws = sum(r["redraws"] for r in rows if r["method"] == rows[0]["method"])
-    print(f"cases: {len(cases)}; truths redrawn before they could be demonstrated: {redraws}", file=out)
+    per_case = {(r["seed"], r["style"], r["demos"], r["noise"]): r for r in rows}
+    redraws = sum(r["redraws"] for r in per_case.values())
+    why: dict[str, int] = {}
+    for r in per_case.values():
+        for reason in r["redraw_reasons"]:
+            kind = reason.split(":")[0]
+            why[kind] = why.get(kind, 0) + 1
+    print(f"cases: {len(per_case)}; truths redrawn before they could be demonstrated: {redraws}"
+          + (" (" + ", ".join(f"{k}: {v}" for k, v in sorted(why.items())) + ")" if why else ""), file=out)
+    chains = [m for r in per_case.values() for m in r.get("mixing", ())]
+    if chains:
+        rh = np.array([m[0] for m in chains])
+        print(f"uniform style: {len(chains)} chains; split R-hat mean {rh.mean():.2f}, below 1.1 in "
+              f"{(rh < 1.1).mean():.0%}; effective sample size (second half) mean {np.mean([m[1] for m in chains]):.1f};"
+              f" acceptance mean {np.mean([m[2] for m in chains]):.2f}", file=out)
     first = [r for r in rows if "case_seconds" in r]
     if first:
         print(f"wall seconds per case (generation, inference of every method, evaluation): "
@@ -374,8 +385,10 @@ def main() -> None:
         keep = set(args.cases.split(","))
         cases = [c for c in cases if c[0] in keep]
 
+    text = args.format == "text"
+    log = sys.stdout if text else sys.stderr
     print(f"{'case':12s} {'split':8s} {'method':16s} {'intent':>6s} {'sparse':>6s} {'accept':>6s} {'clauses':>7s}"
-          f" {'infer s':>8s}")
+          f" {'infer s':>8s}", file=log)
     rows = []
     for name, split, truth, demos, sizes in cases:
         if args.corrupt:
@@ -388,13 +401,17 @@ def main() -> None:
             r = infer(demos, seed=args.seed, **METHODS[m])
             dt = time.perf_counter() - t
             if truth_plans is None:
-                from parcc.fidelity import _plan_one
+                from parcc.fidelity.measure import _plan_one
 
                 truth_plans = [_plan_one(truth, inv, 7919 * args.seed + i, 10.0) for i, inv in enumerate(inventories)]
             fd = fidelity(r.spec, truth, inventories, seed=args.seed, truth_plans=truth_plans, sparse=sparse)
             rows.append((name, split, m, fd.intent, fd.acceptance, len(r.spec.clauses), dt, fd.sparse_intent))
             print(f"{name:12s} {split:8s} {m:16s} {fd.intent:6.2f} {fd.sparse_intent:6.2f} {fd.acceptance:6.2f}"
-                  f" {len(r.spec.clauses):7d} {dt:8.2f}", flush=True)
+                  f" {len(r.spec.clauses):7d} {dt:8.2f}", flush=True, file=log)
+    if not text:
+        keys = ("case", "split", "method", "intent", "acceptance", "clauses", "seconds", "sparse_intent")
+        print(json.dumps([dict(zip(keys, r)) for r in rows]))
+        return
     print()
     print(f"{'means':12s} {'split':8s} {'method':16s} {'intent':>6s} {'sparse':>6s} {'accept':>6s} {'min int':>7s}"
           f" {'min spa':>7s} {'min acc':>7s} {'mean s':>6s} {'max s':>6s}")

@@ -65,3 +65,13 @@ def test_settings_reach_every_conditional_method_and_keep_the_ablation():
     finally:
         bf.METHODS.clear()
         bf.METHODS.update(saved)
+
+
+def test_the_handwritten_suite_runs_and_reports_sparse_intent_in_json():
+    r = subprocess.run([sys.executable, str(BENCH / "bench_fidelity.py"), "--suite", "handwritten", "--cases",
+                        "fragile", "--methods", "paper-N2", "--inventories", "2", "--format", "json"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    (row,) = json.loads(r.stdout)
+    assert row["case"] == "fragile" and row["method"] == "paper-N2"
+    assert 0 <= row["sparse_intent"] <= 1 and 0 <= row["intent"] <= 1 and 0 <= row["acceptance"] <= 1
