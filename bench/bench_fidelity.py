@@ -320,6 +320,8 @@ def main_generated(args, methods: list[str]) -> None:
     try:
         for (seed, style, n, nz, _, _), got in zip(jobs, results):
             rows += got
+            if args.out:   # after every case, so that a run cut short keeps what it measured
+                Path(args.out).write_text(json.dumps(rows))
             for r in got:
                 line = (f"{seed:5d} {style:10s} {n:3d} {nz:7s} {r['method']:14s} {r['intent']:6.2f} "
                         f"{r['sparse_intent']:6.2f} {r['acceptance']:6.2f} {r['clauses']:4d} {r['seconds']:7.2f}")
