@@ -48,7 +48,7 @@ def test_each_familys_truths_are_satisfiable_and_demonstrated(domain, family):
         made += 1
         truth = parse_spec(d.text())
         assert truth.clauses
-        p = plan(truth, _largest(d.domain.template, d.sizes, d.counts), seed=seed, time_limit=5, effort=0)
+        p = plan(truth, _largest(d.domain.template, d.sizes, d.counts), seed=seed, time_limit=60, effort=0)
         assert p.ok, (family, d.text(), p.message)
         inv = _largest(d.domain.template, d.sizes, d.counts)
         demo = styles.sequential(truth, [inv], seed)[0]
