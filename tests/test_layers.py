@@ -55,13 +55,7 @@ LAZY_OK = frozenset(
 #: (file under src/, imported module, what is wrong).  Remove an entry when it
 #: is fixed; the test fails on entries that no longer occur, so the list only
 #: shrinks.
-KNOWN: frozenset[tuple[str, str, str]] = frozenset(
-    {
-        # fidelity.py becomes the parcc.fidelity package (issue #13), which cuts these.
-        ("parcc/fidelity.py", "parcc.plan", "lazy"),
-        ("parcc/fidelity.py", "parcc.geometry", "lazy"),
-    }
-)
+KNOWN: frozenset[tuple[str, str, str]] = frozenset()
 
 
 def layer(module: str) -> int:
