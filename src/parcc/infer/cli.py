@@ -10,9 +10,9 @@ from pathlib import Path
 
 from ..cliutil import add_command, out, write_text
 from ..errors import UsageError
+from ..io.corpus import load_corpus
 from ..logic.nl import describe
 from ..logic.printer import to_text
-from ..scene import load_scenes
 from .api import DEFAULT_BUDGET, METHODS, infer
 from .templates import TEMPLATES
 
@@ -99,8 +99,8 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError(f"--max-length must be at least 1, got {args.max_length}")
     if args.nonspec is not None and args.nonspec == args.demos == "-":
         raise UsageError("only one input can be read from standard input ('-')")
-    demos = load_scenes(args.demos)
-    nonspec = load_scenes(args.nonspec) if args.nonspec is not None else None
+    demos = load_corpus(args.demos)
+    nonspec = load_corpus(args.nonspec) if args.nonspec is not None else None
     result = infer(
         demos,
         method=args.method,

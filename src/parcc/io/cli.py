@@ -10,17 +10,19 @@ from pathlib import Path
 from ..cliutil import add_command
 from ..errors import UsageError
 from ..logic.parser import load_spec
-from ..scene import dump_scenes, load_scenes
+from ..scene import dump_scenes
 from .coco import load_coco, scenes_to_coco
 from .common import ImportOptions, parse_class_list, parse_image_size, parse_rename, parse_space
+from .corpus import load_corpus
 from .csvio import load_csv, scenes_to_csv
 from .palette import load_palette
+from .parquet import write_parquet
 from .render import render, scenes_svg
 from .voc import load_voc
 from .yolo import export_yolo, load_yolo
 
-FORMATS_IN = ("coco", "yolo", "voc", "csv")
-FORMATS_OUT = ("coco", "csv", "yolo")
+FORMATS_IN = ("coco", "yolo", "voc", "csv", "parquet")
+FORMATS_OUT = ("coco", "csv", "yolo", "parquet")
 
 
 def _positive_int(text: str) -> int:
@@ -62,7 +64,7 @@ def _add_render(p: argparse.ArgumentParser) -> None:
 def _run_render(args) -> int:
     if args.explain == "-" and args.scenes == "-":
         raise UsageError("only one input can be read from standard input ('-')")
-    scenes = load_scenes(args.scenes, require_positions=False)
+    scenes = load_corpus(args.scenes, require_positions=False)
     formula = load_spec(args.explain) if args.explain else None
     palette = load_palette(args.palette) if args.palette else None
     opts = dict(ids=args.ids, legend=args.legend, explain=formula, columns=args.columns, size=args.size,
@@ -103,8 +105,12 @@ def _run_import(args) -> int:
         raise UsageError("--space is for --from csv (image formats take the space from the image)")
     if args.image_size and args.fmt == "csv":
         raise UsageError("--image-size is for image annotations, not --from csv (use --space)")
-    if args.input == "-" and args.fmt in ("yolo", "voc"):
+    if args.input == "-" and args.fmt in ("yolo", "voc", "parquet"):
         raise UsageError(f"--from {args.fmt} reads files or a folder, not standard input")
+    if args.fmt == "parquet" and (args.image_size or args.fixed or args.rename or args.only
+                                  or args.tolerance is not None):
+        raise UsageError("--from parquet reads scenes as they are (docs/scale.md): --image-size, --fixed, "
+                         "--rename, --only and --tolerance are for annotations")
     opts = ImportOptions(
         fixed=parse_class_list(args.fixed),
         rename=parse_rename(args.rename),
@@ -118,6 +124,8 @@ def _run_import(args) -> int:
         scenes = load_yolo(args.input, opts, classes=args.classes, image_size_=size)
     elif args.fmt == "voc":
         scenes = load_voc(args.input, opts, image_size=size)
+    elif args.fmt == "parquet":
+        scenes = load_corpus(args.input)
     else:
         scenes = load_csv(args.input, opts, space=parse_space(args.space))
     _write_scenes(scenes, args.output, dump_scenes)
@@ -146,11 +154,27 @@ def _write_scenes(scenes, output: str, dump) -> None:
 def _add_export(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenes", help="scenes file, '-' for stdin")
     p.add_argument("--to", dest="fmt", required=True, choices=FORMATS_OUT, help="annotation format")
-    p.add_argument("-o", "--output", default="-", help="coco/csv: file to write (default stdout); yolo: folder to write")
+    p.add_argument("-o", "--output", default="-",
+                   help="coco/csv: file to write (default stdout); yolo: folder to write; parquet: file to write, "
+                        "or with --shard-size a folder of shards")
+    p.add_argument("--shard-size", type=_positive_int, metavar="N",
+                   help="parquet: write a folder of shards of N scenes each (part-00000.parquet, ...)")
 
 
 def _run_export(args) -> int:
-    scenes = load_scenes(args.scenes)
+    if args.shard_size is not None and args.fmt != "parquet":
+        raise UsageError("--shard-size is for --to parquet")
+    scenes = load_corpus(args.scenes)
+    if args.fmt == "parquet":
+        if args.output == "-":
+            raise UsageError("--to parquet writes a file (or with --shard-size a folder): give one with -o")
+        try:
+            files = write_parquet(scenes, args.output, shard_size=args.shard_size)
+        except OSError as e:
+            raise UsageError(f"cannot write {args.output!r}: {e.strerror}") from None
+        print(f"parcc: wrote {len(scenes)} scene{'s' if len(scenes) != 1 else ''} to {len(files)} Parquet "
+              f"file{'s' if len(files) != 1 else ''} at {args.output}", file=sys.stderr)
+        return 0
     if args.fmt == "yolo":
         if args.output == "-":
             raise UsageError("--to yolo writes a folder: give one with -o")
@@ -175,5 +199,6 @@ def _run_export(args) -> int:
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
     """``parcc render``, ``parcc import`` and ``parcc export``."""
     add_command(sub, "render", "draw scenes as SVG or PNG", _add_render, _run_render)
-    add_command(sub, "import", "scenes from COCO, YOLO, Pascal VOC or CSV annotations", _add_import, _run_import)
-    add_command(sub, "export", "scenes to COCO, CSV or YOLO annotations", _add_export, _run_export)
+    add_command(sub, "import", "scenes from COCO, YOLO, Pascal VOC or CSV annotations, or Parquet", _add_import,
+                _run_import)
+    add_command(sub, "export", "scenes to COCO, CSV or YOLO annotations, or Parquet", _add_export, _run_export)

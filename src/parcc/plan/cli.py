@@ -16,9 +16,9 @@ from pathlib import Path
 
 from ..cliutil import add_command, stdin_once
 from ..errors import SceneError, UsageError
+from ..io.corpus import load_corpus
 from ..logic.parser import load_spec
 from ..logic.printer import to_text
-from ..scene import load_scenes
 from .inventory import load_inventory
 from .place import place
 from .solve import plan
@@ -99,7 +99,7 @@ def run_place(args: argparse.Namespace) -> int:
     paths = [args.spec, args.scene] + ([args.inventory] if args.inventory else [])
     stdin_once(*paths)
     formula = load_spec(args.spec)
-    scenes = load_scenes(args.scene)
+    scenes = load_corpus(args.scene)
     if len(scenes) != 1:
         raise SceneError(f"holds {len(scenes)} scenes; place needs exactly one", filename=args.scene)
     remaining = load_inventory(args.inventory) if args.inventory else None
