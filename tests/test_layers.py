@@ -38,6 +38,7 @@ LAYERS: dict[str, int] = {
     "parcc.testing": 5,
     "parcc.studio": 6,
     "parcc.report": 6,
+    "parcc.scale": 6,
     "parcc.cli": 7,
     "parcc.cliutil": 7,
     "parcc.__main__": 7,

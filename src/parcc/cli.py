@@ -19,10 +19,13 @@ import sys
 from .check import check
 from .cliutil import Parser, add_command, out, stdin_once
 from .errors import ParccError, ParseError, UsageError
+from .io.corpus import read_corpus
 from .logic.nl import describe_lines
 from .logic.parser import load_spec
 from .logic.printer import to_text
-from .scene import load_scenes, validate_scene
+from .scale.check import check_corpus, check_output, corpus_shards, write_verdicts
+from .scale.engine import dask_client
+from .scene import validate_scene
 from .version import __version__
 
 __all__ = ["main", "build_parser", "register", "COMMANDS"]
@@ -52,16 +55,35 @@ COMMANDS: dict[str, str] = {
 
 def _add_check(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="specification file (SPEC.md §5), '-' for stdin")
-    p.add_argument("scenes", help="scenes file (SPEC.md §1), '-' for stdin")
+    p.add_argument("scenes", help="scenes: a JSON file (SPEC.md §1, '-' for stdin), a .parquet file or a folder of "
+                                  "Parquet shards")
     p.add_argument("--explain", action="store_true", help="name the failing clauses and objects")
     p.add_argument("--format", choices=("text", "json"), default="text")
+    p.add_argument("--engine", choices=("local", "dask"), default="local",
+                   help="local (default): one process, every scene in memory; dask: one task per Parquet shard, "
+                        "printing a summary (docs/scale.md)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=int, metavar="N", help="dask: a cluster of N worker processes on this machine")
+    g.add_argument("--scheduler", metavar="ADDRESS", help="dask: the address of a running scheduler")
+    p.add_argument("-o", "--output", metavar="VERDICTS.parquet", help="write one verdict row per scene (Parquet)")
 
 
 def _run_check(args: argparse.Namespace) -> int:
     stdin_once(args.spec, args.scenes)
+    if args.engine != "dask" and (args.workers is not None or args.scheduler is not None):
+        raise UsageError("--workers and --scheduler are for --engine dask")
     formula = load_spec(args.spec)
-    scenes = load_scenes(args.scenes)
-    result = check(formula, scenes, explain=args.explain or args.format == "json")
+    check_output(args.output)
+    if args.engine == "dask":
+        corpus_shards(args.scenes)
+        with dask_client(args.workers, args.scheduler) as client:
+            summary = check_corpus(formula, args.scenes, client=client, verdicts=args.output)
+        out(json.dumps(summary.to_dict(), indent=1) if args.format == "json" else summary.to_text())
+        return 0 if summary.holds else 1
+    scenes, numbers = read_corpus(args.scenes)
+    result = check(formula, scenes, explain=args.explain or args.format == "json" or args.output is not None)
+    if args.output is not None:
+        write_verdicts(result, numbers, args.output)
     if args.format == "json":
         out(json.dumps(result.to_dict(), indent=1))
     else:
@@ -93,7 +115,7 @@ def _add_validate(p: argparse.ArgumentParser) -> None:
 
 
 def _run_validate(args: argparse.Namespace) -> int:
-    scenes = load_scenes(args.scenes)
+    scenes = read_corpus(args.scenes)[0]
     reports = [validate_scene(s) for s in scenes]
     if args.format == "json":
         out(json.dumps({
