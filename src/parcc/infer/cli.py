@@ -13,7 +13,11 @@ from ..errors import UsageError
 from ..io.corpus import load_corpus
 from ..logic.nl import describe
 from ..logic.printer import to_text
+from ..scale.check import corpus_shards
+from ..scale.counts import infer_corpus
+from ..scale.engine import dask_client
 from .api import DEFAULT_BUDGET, METHODS, infer
+from .result import InferenceResult
 from .templates import TEMPLATES
 
 __all__ = ["format_table", "register"]
@@ -47,6 +51,12 @@ def _add(p: argparse.ArgumentParser) -> None:
                    help="list the clauses the shortened view leaves out, why, and the bound it is proven for")
     p.add_argument("-o", "--output", metavar="FILE",
                    help="also write the specification (every accepted clause) alone to FILE")
+    p.add_argument("--engine", choices=("local", "dask"), default="local",
+                   help="local (default): one process; dask: the paper's method (--method paper) as counts per "
+                        "Parquet shard, added up (docs/scale.md)")
+    e = p.add_mutually_exclusive_group()
+    e.add_argument("--workers", type=int, metavar="N", help="dask: a cluster of N worker processes on this machine")
+    e.add_argument("--scheduler", metavar="ADDRESS", help="dask: the address of a running scheduler")
 
 
 def format_table(result, *, minimal: bool = False) -> str:
@@ -99,9 +109,38 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError(f"--max-length must be at least 1, got {args.max_length}")
     if args.nonspec is not None and args.nonspec == args.demos == "-":
         raise UsageError("only one input can be read from standard input ('-')")
+    if args.engine != "dask" and (args.workers is not None or args.scheduler is not None):
+        raise UsageError("--workers and --scheduler are for --engine dask")
+    if args.engine == "dask":
+        result = _run_dask(args)
+    else:
+        result = _run_local(args)
+    _print(args, result)
+    return 0
+
+
+def _run_dask(args: argparse.Namespace) -> InferenceResult:
+    if args.method != "paper":
+        raise UsageError(f"--engine dask runs the paper's method (--method paper), whose inference is counts that "
+                         f"add up across shards; the '{args.method}' method re-plans and re-checks whole "
+                         f"demonstrations: use --engine local for it")
+    if args.minimal or args.show_implied:
+        raise UsageError("--minimal and --show-implied prove clauses on the demonstrations as a whole: "
+                         "use --engine local for them")
+    corpus_shards(args.demos)
+    nonspec = load_corpus(args.nonspec) if args.nonspec is not None else None
+    with dask_client(args.workers, args.scheduler) as client:
+        return infer_corpus(
+            args.demos, client=client, template=args.template, max_length=args.max_length, negation=args.negation,
+            nonspec=nonspec, random=args.random, seed=args.seed, p_cutoff=args.p_cutoff, epsilon=args.epsilon,
+            budget=args.budget,
+        )
+
+
+def _run_local(args: argparse.Namespace) -> InferenceResult:
     demos = load_corpus(args.demos)
     nonspec = load_corpus(args.nonspec) if args.nonspec is not None else None
-    result = infer(
+    return infer(
         demos,
         method=args.method,
         template=args.template,
@@ -116,6 +155,8 @@ def _run(args: argparse.Namespace) -> int:
         minimal=True if (args.minimal or args.show_implied) else None,
     )
 
+
+def _print(args: argparse.Namespace, result: InferenceResult) -> None:
     for note in result.settings.notes:
         print(f"parcc: note: {note}", file=sys.stderr)
     if args.output:
@@ -125,7 +166,7 @@ def _run(args: argparse.Namespace) -> int:
         if args.top:
             d["top"] = [s.to_dict() for s in result.ranked(args.top)]
         out(json.dumps(d, indent=1))
-        return 0
+        return
     text = format_table(result, minimal=args.minimal)
     if result.preferences:
         text += "\n\nsoft preferences (most demonstrations, not all; not part of the specification):"
@@ -143,7 +184,6 @@ def _run(args: argparse.Namespace) -> int:
             ("* " if s.kept else "  ") + line for s, line in zip(result.ranked(args.top),
                                                                _table(result.ranked(args.top), conditional=result.settings.method != "paper")[1:]))
     out(text)
-    return 0
 
 
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
