@@ -14,7 +14,7 @@ from ..io.corpus import load_corpus
 from ..logic.nl import describe
 from ..logic.printer import to_text
 from ..scale.check import corpus_shards
-from ..scale.counts import infer_corpus
+from ..scale.counts import check_settings, infer_corpus
 from ..scale.engine import dask_client
 from .api import DEFAULT_BUDGET, METHODS, infer
 from .result import InferenceResult
@@ -129,6 +129,8 @@ def _run_dask(args: argparse.Namespace) -> InferenceResult:
                          "use --engine local for them")
     corpus_shards(args.demos)
     nonspec = load_corpus(args.nonspec) if args.nonspec is not None else None
+    check_settings(template=args.template, max_length=args.max_length, negation=args.negation, nonspec=nonspec,
+                   random=args.random, seed=args.seed, p_cutoff=args.p_cutoff, epsilon=args.epsilon)
     with dask_client(args.workers, args.scheduler) as client:
         return infer_corpus(
             args.demos, client=client, template=args.template, max_length=args.max_length, negation=args.negation,

@@ -24,9 +24,10 @@ __all__ = ["ObjectTruth", "pack_bits"]
 class ObjectTruth:
     """Literal truth per object of the related class, over a list of scenes."""
 
-    def __init__(self, scenes: Sequence[Scene]):
-        self.batch = SceneBatch(scenes)
-        self.n_scenes = len(scenes)
+    def __init__(self, scenes: Sequence[Scene] | SceneBatch):
+        # A SceneBatch made already (parcc.scale lays one out from Parquet columns) is used as it is.
+        self.batch = scenes if isinstance(scenes, SceneBatch) else SceneBatch(scenes)
+        self.n_scenes = len(self.batch)
         self._flat: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._vec: dict[Literal, np.ndarray] = {}
         # Every class side by side along the object axis, so that one comparison

@@ -54,7 +54,7 @@ from ..scene import Scene, Space
 from .check import corpus_shards
 from .engine import map_shards
 
-__all__ = ["infer_corpus", "count_shard", "PatternTruth"]
+__all__ = ["infer_corpus", "check_settings", "count_shard", "draws", "PatternTruth"]
 
 
 @dataclass
@@ -67,7 +67,7 @@ class _ShardCounts:
     per_scene: dict[str, np.ndarray]                      # class -> (S,) objects of it per scene
     n_loose: np.ndarray                                   # (S,) non-fixed objects per scene
     targets: list[str]                                    # the classes present, sorted
-    patterns: dict[str, np.ndarray] = field(default_factory=dict)  # related -> (K, bytes) distinct packed patterns
+    patterns: dict[str, np.ndarray] = field(default_factory=dict)  # related -> (K, W) distinct packed patterns
     misfit: str | None = None                             # the first non-fixed object bigger than its space
 
 
@@ -98,11 +98,21 @@ def count_shard(path: str) -> _ShardCounts:
         o = shard.scene(int(pos[r])).objects[r - int(shard.start[pos[r]])]
         out.misfit = (f"object {o.id!r} ({o.width} x {o.height}) does not fit in the space "
                       f"({float(sw[r])} x {float(sh[r])}), so no random scene can hold it")
+    truth_of = ObjectTruth(batch)
     for c in sorted(loose - fixed):
-        valid = batch.block(c).valid
-        truth = np.stack([batch.literal(lit)[valid] for lit in _positives(c, present)], axis=1)
-        out.patterns[c] = np.unique(np.packbits(truth, axis=1), axis=0)
+        truth = np.stack([truth_of.vector(lit) for lit in _positives(c, present)], axis=1)
+        out.patterns[c] = _distinct(np.packbits(truth, axis=1))
     return out
+
+
+def _distinct(packed: np.ndarray) -> np.ndarray:
+    """The distinct rows of (n, B) packed bytes, as (K, W) uint64 words (one sort of integers when W is 1)."""
+    n, b = packed.shape
+    w = max(1, -(-b // 8))
+    words = np.zeros((n, w * 8), dtype=np.uint8)
+    words[:, :b] = packed
+    v = words.view(np.uint64)
+    return np.unique(v[:, 0])[:, None] if w == 1 else np.unique(v, axis=0)
 
 
 class PatternTruth(ObjectTruth):
@@ -150,7 +160,8 @@ def _merge_patterns(parts: Sequence[_ShardCounts], related: str, classes: Sequen
         if packed is None or packed.shape[0] == 0:
             continue
         local = _positives(related, p.targets)
-        bits = np.unpackbits(packed, axis=1, count=len(local)).astype(bool)
+        raw = np.ascontiguousarray(packed).view(np.uint8)
+        bits = np.unpackbits(raw, axis=1, count=len(local)).astype(bool)
         # A target class this shard lacks: DR holds over no object, EC never does (SPEC.md §3).
         full = np.tile(np.array([l.kind == "DR" for l in lits]), (bits.shape[0], 1))
         full[:, [cols[l] for l in local]] = bits
@@ -218,23 +229,10 @@ def take_scenes(path: str, positions: Sequence[int]) -> list[Scene]:
     return read_shard(path).take(positions)
 
 
-def infer_corpus(
-    corpus: str | Path,
-    *,
-    client: Any,
-    template: str | Template = "paper",
-    max_length: int | None = None,
-    negation: bool = False,
-    nonspec: Sequence[Scene] | None = None,
-    random: int | None = None,
-    seed: int = 0,
-    p_cutoff: float | None = None,
-    epsilon: float | None = None,
-    budget: int = DEFAULT_BUDGET,
-    progress: bool = True,
-) -> InferenceResult:
-    """``infer(scenes, method="paper", ...)`` on a Parquet corpus, shard by shard on Dask; the same result."""
-    t0 = time.perf_counter()
+def check_settings(*, template: str | Template, max_length: int | None, negation: bool,
+                   nonspec: Sequence[Scene] | None, random: int | None, seed: int, p_cutoff: float | None,
+                   epsilon: float | None) -> tuple[Template, int, int, float, float]:
+    """The settings of :func:`infer_corpus` with their defaults, refused as ``infer`` refuses them, before any work."""
     max_length = 2 if max_length is None else max_length
     random = 100 if random is None else random
     epsilon = 0.01 if epsilon is None else epsilon
@@ -257,6 +255,29 @@ def infer_corpus(
                          f"which needs whole scenes: use --engine local, or --template paper, strict or loose")
     if nonspec is not None and not nonspec:
         raise InferenceError("the non-specification scenes are empty")
+    return tpl, max_length, random, epsilon, p_cutoff
+
+
+def infer_corpus(
+    corpus: str | Path,
+    *,
+    client: Any,
+    template: str | Template = "paper",
+    max_length: int | None = None,
+    negation: bool = False,
+    nonspec: Sequence[Scene] | None = None,
+    random: int | None = None,
+    seed: int = 0,
+    p_cutoff: float | None = None,
+    epsilon: float | None = None,
+    budget: int = DEFAULT_BUDGET,
+    progress: bool = True,
+) -> InferenceResult:
+    """``infer(scenes, method="paper", ...)`` on a Parquet corpus, shard by shard on Dask; the same result."""
+    t0 = time.perf_counter()
+    tpl, max_length, random, epsilon, p_cutoff = check_settings(
+        template=template, max_length=max_length, negation=negation, nonspec=nonspec, random=random, seed=seed,
+        p_cutoff=p_cutoff, epsilon=epsilon)
     shards = corpus_shards(corpus)
 
     # -- the counting pass ----------------------------------------------------
