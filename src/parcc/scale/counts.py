@@ -168,7 +168,8 @@ def _merge_patterns(parts: Sequence[_ShardCounts], related: str, classes: Sequen
         blocks.append(full)
     if not blocks:
         return cols, np.zeros((0, len(lits)), dtype=bool)
-    m = np.unique(np.concatenate(blocks), axis=0)
+    words = _distinct(np.packbits(np.concatenate(blocks), axis=1))
+    m = np.unpackbits(np.ascontiguousarray(words).view(np.uint8), axis=1, count=len(lits)).astype(bool)
     # Rows are patterns, and each literal's column is read whole: column-major.
     return cols, np.asfortranarray(m)
 

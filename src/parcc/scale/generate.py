@@ -35,11 +35,12 @@ WALLS = (
     ("wallE", "WallE", 16.5, 10.0, 1.0, 12.0),
 )
 
-#: A specification that the scenes without a stray object mostly satisfy.
+#: A specification that the scenes without a stray object satisfy (18 clauses: containment in the box, and
+#: two that read per object).
 SPEC = "\n".join(
     [f"DR_N({c}, WallS)\nDR_S({c}, WallN)\nDR_E({c}, WallW)\nDR_W({c}, WallE)" for c in MOVABLE]
-    + ["EC_N(Can, WallS) | EC_N(Can, Can) | EC_N(Can, Orange) | EC_N(Can, Apple) | EC_N(Can, Pear)",
-       "!EC_E(Orange, Pear)"]
+    + ["EC_N(Orange, Orange) | EC_S(Orange, Orange) | DR_N(Orange, WallS)",
+       "!EC_W(Pear, WallW) | DR_E(Pear, WallW)"]
 ) + "\n"
 
 
