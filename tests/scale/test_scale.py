@@ -190,3 +190,14 @@ def test_a_worker_killed_mid_run(client: Any, corpus: Path, local: tuple[list[An
         assert _rows(out) == _rows(tmp_path / "local.parquet")
     assert killed
     client.wait_for_workers(2, timeout=60)
+
+
+def test_the_readme_example(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                            monkeypatch: pytest.MonkeyPatch) -> None:
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    line = next(x for x in readme.splitlines() if x.startswith("parcc check examples/corpus/"))
+    args = [a.replace("verdicts.parquet", str(tmp_path / "v.parquet")) for a in line.split()[1:]]
+    monkeypatch.chdir(Path(__file__).resolve().parents[2])
+    assert main(args) == 1
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["scenes"] == 400 and summary["holding"] == 358 and len(_rows(tmp_path / "v.parquet")) == 400
