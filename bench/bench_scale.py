@@ -11,11 +11,13 @@ Parquet shards (:func:`parcc.scale.generate.generate_corpus`), then measures
 * ``infer --method paper`` (100 random non-specification scenes) on the first
   ``--infer-scenes`` scenes: the local process, and Dask with 1 and 2 workers;
 
-each as scenes per second (wall clock, the cluster's start excluded and
-reported apart), with the peak memory of each worker process (of the local
-process, for the local engine), and checks that every engine gives the same
-result.  Targets (issue #16): Dask with 2 workers at least 1.6x one worker,
-and within 20 % of the local engine's per-core throughput.
+each as scenes per second (wall clock, the best of ``--repeat`` runs, the
+cluster's start and the workers' imports excluded and reported apart), with
+the peak memory of each worker process (of the local process, for the local
+engine), and checks that every engine gives the same result.  To tell Dask's
+overhead from the machine's, it also times the tasks in two plain processes
+against one, without Dask.  Targets (issue #16): Dask with 2 workers at least
+1.6x one worker, and within 20 % of the local engine's per-core throughput.
 
 Run: ``python bench/bench_scale.py [--scenes 1000000] [--shard-size 10000] [--infer-scenes 100000]``
 """
@@ -55,6 +57,50 @@ def _child(cmd: list[str]) -> tuple[float, int, str]:
     return dt, peak * 1024 if peak > before else -1, proc.stdout
 
 
+def _loop(job: str, shards: list[str]) -> float:
+    """Seconds for one plain process to run the job's task over these shards, one after another."""
+    from parcc.logic.parser import parse
+    from parcc.scale.check import check_shard
+    from parcc.scale.counts import count_shard
+    from parcc.scale.generate import SPEC
+
+    f = parse(SPEC)
+    t0 = time.perf_counter()
+    for s in shards:
+        check_shard(s, f) if job == "check" else count_shard(s)
+    return time.perf_counter() - t0
+
+
+def _ceiling(job: str, shards: list[str]) -> float:
+    """How much faster two plain processes run the job's tasks than one, on this machine just now.
+
+    No Dask: one process runs ``shards``, then two processes run ``shards``
+    each at once.  The ratio is what the machine itself allows a second worker
+    to add (other jobs on it take their share of the two cores).
+    """
+    from concurrent.futures import ProcessPoolExecutor
+
+    one = _loop(job, shards)
+    with ProcessPoolExecutor(2) as pool:
+        pool.submit(_loop, job, shards[:1]).result()  # start both processes and import before timing
+        pool.submit(_loop, job, shards[:1]).result()
+        t0 = time.perf_counter()
+        list(pool.map(_loop, [job, job], [shards, shards]))
+        two = time.perf_counter() - t0
+    return (2 * len(shards) / two) / (len(shards) / one)
+
+
+def _warm(client: Any) -> None:
+    """Import the task's modules on every worker (a fixed cost of the cluster's start, not of the work)."""
+    def imports() -> None:
+        import parcc.scale.check  # noqa: F401
+        import parcc.scale.counts  # noqa: F401
+        from parcc.io.parquet import pyarrow_module
+        pyarrow_module()
+
+    client.run(imports)
+
+
 def _mb(n: int) -> str:
     return "n/a (below an earlier child's peak)" if n < 0 else f"{n / 2**20:,.0f} MiB"
 
@@ -67,6 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--local-scenes", type=int, default=40_000, help="scenes the local engine checks (in memory)")
     ap.add_argument("--infer-scenes", type=int, default=100_000)
     ap.add_argument("--dir", help="where to write the corpus (default: a temporary folder, removed)")
+    ap.add_argument("--repeat", type=int, default=2, help="Dask runs of each job; the best is reported")
     args = ap.parse_args(argv)
 
     from dask import distributed
@@ -120,35 +167,49 @@ def main(argv: list[str] | None = None) -> int:
             cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                                dashboard_address=None, silence_logs=50)
             client = distributed.Client(cluster)
+            _warm(client)
             started = time.perf_counter() - t0
+            name = f"dask, {workers} worker{'s' if workers > 1 else ''}"
             try:
-                t0 = time.perf_counter()
-                got = check_corpus(spec, corpus, client=client, verdicts=str(tmp / f"dask{workers}.parquet"))
-                dt = time.perf_counter() - t0
+                times, peak = [], 0
+                for _ in range(args.repeat):
+                    t0 = time.perf_counter()
+                    got = check_corpus(spec, corpus, client=client, verdicts=str(tmp / f"dask{workers}.parquet"))
+                    times.append(time.perf_counter() - t0)
+                    peak = max(peak, max(got.peak_rss))
                 summaries.append(got.to_dict())
+                dt = min(times)
                 rates[("check", workers)] = args.scenes / dt
-                mem = _mb(max(got.peak_rss))
-                rows.append(("check", f"dask, {workers} worker{'s' if workers > 1 else ''}", args.scenes, dt, mem))
-                print(f"check, dask {workers} worker(s) (cluster up in {started:.1f} s): {args.scenes:,} scenes in "
-                      f"{dt:.1f} s = {args.scenes / dt:,.0f} scenes/s, peak per worker {mem}", flush=True)
+                rows.append(("check", name, args.scenes, dt, _mb(peak)))
+                print(f"check, {name} (cluster up in {started:.1f} s): {args.scenes:,} scenes in "
+                      f"{', '.join(f'{t:.1f}' for t in times)} s, best {args.scenes / dt:,.0f} scenes/s, "
+                      f"peak per worker {_mb(peak)}", flush=True)
 
-                t0 = time.perf_counter()
-                res = infer_corpus(infer_dir, client=client, progress=False)
-                dt = time.perf_counter() - t0
-                d = res.to_dict()
-                d.pop("seconds"), local_infer.pop("seconds", None)
-                same = d == local_infer
+                times, same = [], True
+                for _ in range(args.repeat):
+                    t0 = time.perf_counter()
+                    res = infer_corpus(infer_dir, client=client, progress=False)
+                    times.append(time.perf_counter() - t0)
+                    d = res.to_dict()
+                    d.pop("seconds"), local_infer.pop("seconds", None)
+                    same = same and d == local_infer
+                dt = min(times)
                 rates[("infer", workers)] = infer_scenes / dt
                 # Peak memory of the workers so far (they ran check first, so this is the larger of the two).
                 peaks = client.run(lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
                 mem = _mb(max(peaks.values()))
-                rows.append(("infer", f"dask, {workers} worker{'s' if workers > 1 else ''}", infer_scenes, dt, mem))
-                print(f"infer, dask {workers} worker(s): {infer_scenes:,} scenes in {dt:.1f} s = "
+                rows.append(("infer", name, infer_scenes, dt, mem))
+                print(f"infer, {name}: {infer_scenes:,} scenes in {', '.join(f'{t:.1f}' for t in times)} s, best "
                       f"{infer_scenes / dt:,.0f} scenes/s, peak per worker {mem} (check and infer), "
                       f"result {'equals' if same else 'DIFFERS FROM'} the local engine's", flush=True)
             finally:
                 client.close()
                 cluster.close()
+
+        shards = [str(f) for f in sorted(corpus.iterdir())]
+        ceiling = {"check": _ceiling("check", shards[:6]), "infer": _ceiling("infer", shards[:2])}
+        print(f"two plain processes / one, no Dask, on this machine just now: check {ceiling['check']:.2f}x, "
+              f"infer {ceiling['infer']:.2f}x", flush=True)
 
         same_check = summaries[0] == summaries[1]
         print()
@@ -162,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
             one, two = rates[(job, 1)], rates[(job, 2)]
             speedup = two / one
             per_core = two / 2 / local
-            print(f"{job}: 2 workers / 1 worker = {speedup:.2f}x "
+            print(f"{job}: 2 workers / 1 worker = {speedup:.2f}x (two plain processes: {ceiling[job]:.2f}x) "
                   f"(target >= 1.6: {'met' if speedup >= 1.6 else 'NOT met'}); "
                   f"2-worker per-core throughput / local = {per_core:.2f} "
                   f"(target >= 0.8: {'met' if per_core >= 0.8 else 'NOT met'})")

@@ -169,3 +169,11 @@ def test_local_check_writes_verdicts(tmp_path: Path) -> None:
     assert [r["holds"] for r in rows] == [s.holds for s in result.scenes]
     assert [r["violations"] for r in rows] == [[v.to_dict() for v in s.violations] for s in result.scenes]
     assert [r["scene"] for r in rows] == list(range(len(rows)))
+
+
+def test_the_generator_docstring() -> None:
+    import doctest
+
+    import parcc.scale.generate
+
+    assert doctest.testmod(parcc.scale.generate).failed == 0
