@@ -165,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
         for workers in (1, 2):
             t0 = time.perf_counter()
             cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                               dashboard_address=None, silence_logs=50)
+                                               dashboard_address=":0", silence_logs=50)
             client = distributed.Client(cluster)
             _warm(client)
             started = time.perf_counter() - t0

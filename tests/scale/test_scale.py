@@ -1,7 +1,7 @@
 """``--engine dask`` (issue #16, items 2-5): on a real LocalCluster, the same results as the local engine.
 
 One cluster of two worker processes serves the module; the worker-killing
-test runs last and waits for the cluster to heal.
+test runs last.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ FRUIT = Path(__file__).resolve().parents[2] / "examples" / "fruit"
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[Any]:
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
                                        silence_logs=50)
     c = distributed.Client(cluster)
     try:
@@ -164,6 +164,17 @@ def test_missing_extras_are_a_missing_dependency(monkeypatch: pytest.MonkeyPatch
             assert "pip install 'parcc[scale]'" in err and err.count("\n") == 1, err
 
 
+def test_the_readme_example(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                            monkeypatch: pytest.MonkeyPatch) -> None:
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    line = next(x for x in readme.splitlines() if x.startswith("parcc check examples/corpus/"))
+    args = [a.replace("verdicts.parquet", str(tmp_path / "v.parquet")) for a in line.split()[1:]]
+    monkeypatch.chdir(Path(__file__).resolve().parents[2])
+    assert main(args) == 1
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["scenes"] == 400 and summary["holding"] == 358 and len(_rows(tmp_path / "v.parquet")) == 400
+
+
 def test_a_worker_killed_mid_run(client: Any, corpus: Path, local: tuple[list[Any], list[int]],
                                  tmp_path: Path) -> None:
     spec = parse(SPEC)
@@ -188,16 +199,5 @@ def test_a_worker_killed_mid_run(client: Any, corpus: Path, local: tuple[list[An
         assert got.to_dict() == summarise(spec, result, numbers).to_dict()
         write_verdicts(result, numbers, str(tmp_path / "local.parquet"))
         assert _rows(out) == _rows(tmp_path / "local.parquet")
+    # The cluster is not used after this test: no need to wait for the nanny to restart the worker.
     assert killed
-    client.wait_for_workers(2, timeout=60)
-
-
-def test_the_readme_example(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                            monkeypatch: pytest.MonkeyPatch) -> None:
-    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
-    line = next(x for x in readme.splitlines() if x.startswith("parcc check examples/corpus/"))
-    args = [a.replace("verdicts.parquet", str(tmp_path / "v.parquet")) for a in line.split()[1:]]
-    monkeypatch.chdir(Path(__file__).resolve().parents[2])
-    assert main(args) == 1
-    summary = json.loads(capsys.readouterr().out)
-    assert summary["scenes"] == 400 and summary["holding"] == 358 and len(_rows(tmp_path / "v.parquet")) == 400

@@ -310,11 +310,9 @@ def read_shard(path: str | Path, *, require_positions: bool = True) -> Shard:
     cls_codes, classes = codes("class")
     id_null = id_codes < 0
     cls_null = cls_codes < 0
-    fixed_null = nulls("fixed")
     fixed = np.zeros(n, dtype=bool)
     if "fixed" in names and not pa.types.is_null(table.schema.field("fixed").type):
         fixed = np.asarray(pc.fill_null(table["fixed"], False).to_numpy(zero_copy_only=False), dtype=bool)
-    del fixed_null
     vals = {c: numbers(c) for c in ("x", "y", "width", "height", *SPACE_COLUMNS)}
     null = {c: nulls(c) for c in ("x", "y", "width", "height", *SPACE_COLUMNS)}
     tol_null = nulls("tolerance")
@@ -364,7 +362,7 @@ def read_shard(path: str | Path, *, require_positions: bool = True) -> Shard:
         if dup_rows.size:
             # The later row of a pair is the duplicate, as in JSON.
             seen_key: dict[int, int] = {}
-            for r in np.flatnonzero(obj & (cnt[inv] > 1)):
+            for r in dup_rows:
                 k = int(key[r])
                 if k in seen_key:
                     dup[r] = True

@@ -59,8 +59,9 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
         finally:
             client.close()
         return
+    # A random port: the HTTP server starts even without a dashboard, and 8787 may be taken.
     cluster = d.LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                             dashboard_address=None, silence_logs=logging.CRITICAL)
+                             dashboard_address=":0", silence_logs=logging.CRITICAL)
     try:
         client = d.Client(cluster)
         try:
