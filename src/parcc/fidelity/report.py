@@ -52,7 +52,8 @@ def summarise(rows: Iterable[Mapping], by: Sequence[str]) -> list[Summary]:
         for kk in keys:
             groups.setdefault(kk, []).append(r)
     out = []
-    for key in sorted(groups, key=lambda k: tuple(str(x) for x in k)):
+    for key in sorted(groups, key=lambda k: tuple((0, x, "") if isinstance(x, (int, float)) else (1, 0, str(x))
+                                                  for x in k)):
         g = groups[key]
         stats = {}
         for m in METRICS:
