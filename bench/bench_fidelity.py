@@ -41,9 +41,10 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "src"))
 
-from parcc import load_scenes, parse
-from parcc.fidelity import corrupt, fidelity, make_demonstrations, make_inventories
-from parcc.infer import infer
+# After the sys.path line above, so that a checkout's own src is imported, not an installed parcc.
+from parcc import load_scenes, parse  # noqa: E402
+from parcc.fidelity import corrupt, fidelity, make_demonstrations, make_inventories  # noqa: E402
+from parcc.infer import infer  # noqa: E402
 
 METHODS = {
     "paper-N2": dict(method="paper", max_length=2),
@@ -269,13 +270,15 @@ def print_report(rows: list[dict], out=sys.stdout) -> None:
     if chains:
         rh = np.array([m[0] for m in chains])
         print(f"uniform style: {len(chains)} chains; split R-hat mean {rh.mean():.2f}, below 1.1 in "
-              f"{(rh < 1.1).mean():.0%}; effective sample size (second half) mean {np.mean([m[1] for m in chains]):.1f};"
-              f" acceptance mean {np.mean([m[2] for m in chains]):.2f}", file=out)
+              f"{(rh < 1.1).mean():.0%}; effective sample size (second half) mean "
+              f"{np.mean([m[1] for m in chains]):.1f}; acceptance mean {np.mean([m[2] for m in chains]):.2f}",
+              file=out)
     first = [r for r in rows if "case_seconds" in r]
     if first:
         print(f"wall seconds per case (generation, inference of every method, evaluation): "
-              f"mean {np.mean([r['case_seconds'] for r in first]):.1f}, max {max(r['case_seconds'] for r in first):.1f}, "
-              f"total {sum(r['case_seconds'] for r in first):.0f}", file=out)
+              f"mean {np.mean([r['case_seconds'] for r in first]):.1f}, "
+              f"max {max(r['case_seconds'] for r in first):.1f}, total {sum(r['case_seconds'] for r in first):.0f}",
+              file=out)
     for by in (("method",), ("method", "style"), ("method", "noise"), ("method", "demos"), ("method", "domain"),
                ("method", "families")):
         if by[-1] in ("noise", "demos") and len({r[by[-1]] for r in rows}) < 2:
@@ -319,7 +322,7 @@ def main_generated(args, methods: list[str]) -> None:
         pool = None
         results = map(_run_job, jobs)
     try:
-        for (seed, style, n, nz, _, _), got in zip(jobs, results):
+        for (seed, style, n, nz, _, _), got in zip(jobs, results, strict=True):   # a result per job
             rows += got
             if args.out:   # after every case, so that a run cut short keeps what it measured
                 Path(args.out).write_text(json.dumps(rows))
@@ -413,7 +416,7 @@ def main() -> None:
                   f" {len(r.spec.clauses):7d} {dt:8.2f}", flush=True, file=log)
     if not text:
         keys = ("case", "split", "method", "intent", "acceptance", "clauses", "seconds", "sparse_intent")
-        print(json.dumps([dict(zip(keys, r)) for r in rows]))
+        print(json.dumps([dict(zip(keys, r, strict=True)) for r in rows]))
         return
     print()
     print(f"{'means':12s} {'split':8s} {'method':16s} {'intent':>6s} {'sparse':>6s} {'accept':>6s} {'min int':>7s}"

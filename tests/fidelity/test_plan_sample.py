@@ -22,7 +22,7 @@ def _feasible(spec, inv: Scene) -> list[tuple]:
     out = []
     for pos in itertools.product(cells, repeat=len(movable)):
         objs = list(inv.objects)
-        for i, (x, y) in zip(movable, pos):
+        for i, (x, y) in zip(movable, pos, strict=True):
             objs[i] = objs[i].moved(x + 0.5, y + 0.5)
         s = inv.with_objects(objs)
         if len(set(pos)) == len(pos) and not any(

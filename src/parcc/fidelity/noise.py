@@ -69,7 +69,7 @@ def extra(demos: Sequence[Scene], truth, seed: int) -> list[Scene]:
 def two(demos: Sequence[Scene], truth, seed: int) -> list[Scene]:
     """Two demonstrations each with one object moved where it breaks a true rule."""
     first = corrupt(demos, truth, seed)
-    k = next(i for i, (a, b) in enumerate(zip(demos, first)) if a is not b)
+    k = next(i for i, (a, b) in enumerate(zip(demos, first, strict=True)) if a is not b)
     rest = [d for i, d in enumerate(first) if i != k]
     others = corrupt(rest, truth, seed + 1)
     others.insert(k, first[k])

@@ -70,13 +70,15 @@ def table(summaries: Sequence[Summary], by: Sequence[str]) -> str:
     cols = " ".join(f"{m[:6] + ' ' + s:>11s}" for m in ("intent", "accept", "sparse") for s in ("mean", "p10", "min"))
     lines = [f"{head} {'n':>4s} {cols} {'s mean':>7s} {'s max':>7s}"]
     for sm in summaries:
-        key = " ".join(f"{v!s:>12s}" if k in ("demos",) else f"{v!s:<14s}" for k, v in zip(by, sm.key))
+        key = " ".join(f"{v!s:>12s}" if k in ("demos",) else f"{v!s:<14s}" for k, v in zip(by, sm.key, strict=False))
         nums = " ".join(f"{x:11.2f}" for m in METRICS for x in sm.stats[m])
         lines.append(f"{key} {sm.n:4d} {nums} {sm.seconds[0]:7.2f} {sm.seconds[1]:7.2f}")
     return "\n".join(lines)
 
 
-def calibration(pairs: Iterable[tuple[str, float, bool]], bins: int = 10) -> dict[str, list[tuple[float, float, int, float]]]:
+def calibration(
+    pairs: Iterable[tuple[str, float, bool]], bins: int = 10
+) -> dict[str, list[tuple[float, float, int, float]]]:
     """Per method, per confidence bin: (low edge, high edge, clauses, share that hold in the truth).
 
     ``pairs`` are (method, confidence, holds in the truth).  A bin with no

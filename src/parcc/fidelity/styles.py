@@ -160,7 +160,7 @@ def _tidy_one(truth, inv: Scene, anchor: tuple[float, float], order: list[str], 
             d = m.new_int_var(0, big, f"anchor{axis}[{it.box.id}]")
             m.add_abs_equality(d, 2 * it.var[axis] + ext - a)   # twice the centre's distance, in cells
             terms.append(d)
-    for rank, cls in enumerate(order):
+    for cls in order:
         items = [it for it in enc.movable if it.box.cls == cls]
         if len(items) < 2:
             continue
