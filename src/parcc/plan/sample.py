@@ -121,8 +121,8 @@ def split_rhat(chains: Sequence[Sequence[float]]) -> float:
     5.8
     """
     halves = []
-    for c in chains:
-        c = np.asarray(c, dtype=float)
+    for chain in chains:
+        c = np.asarray(chain, dtype=float)
         h = len(c) // 2
         if h < 2:
             return 1.0
@@ -141,8 +141,8 @@ def split_rhat(chains: Sequence[Sequence[float]]) -> float:
 def effective_sample_size(chains: Sequence[Sequence[float]]) -> float:
     """Effective sample size over all traces (Geyer's initial positive sequence, per trace, summed)."""
     total = 0.0
-    for c in chains:
-        c = np.asarray(c, dtype=float)
+    for chain in chains:
+        c = np.asarray(chain, dtype=float)
         n = len(c)
         if n < 4:
             total += n
@@ -193,11 +193,14 @@ class _State:
             g = Fraction(v).limit_denominator(10**6) / r
             return int(g) if g.denominator == 1 else None
 
-        self.fixed_edges = {}
+        self.fixed_edges: dict[int, tuple[int, int, int, int] | None] = {}
         for j, o in enumerate(self.objects):
             if j not in self.index:
-                e = (grid(o.xmin), grid(o.xmax), grid(o.ymin), grid(o.ymax))
-                self.fixed_edges[j] = None if None in e else e
+                x0, x1, y0, y1 = grid(o.xmin), grid(o.xmax), grid(o.ymin), grid(o.ymax)
+                if x0 is None or x1 is None or y0 is None or y1 is None:
+                    self.fixed_edges[j] = None      # some edge off the grid
+                else:
+                    self.fixed_edges[j] = (x0, x1, y0, y1)
 
     def restrict(self, formula, t: float) -> None:
         """Shrink each domain to the positions that the unit clauses about fixed objects allow.
@@ -506,9 +509,9 @@ def sample(
                     out.append((c + chains * (per_chain[c] - want), ch.st.scene()))
                     want -= 1
         traces.append(trace)
-        for kname, (p, a) in ch.counts.items():
-            counts[kname][0] += p
-            counts[kname][1] += a
+        for kname, (prop, acc) in ch.counts.items():
+            counts[kname][0] += prop
+            counts[kname][1] += acc
     out.sort(key=lambda x: x[0])
     proposed = sum(p for p, _ in counts.values())
     accepted = sum(a for _, a in counts.values())
