@@ -46,7 +46,7 @@ def summarise(rows: Iterable[Mapping], by: Sequence[str]) -> list[Summary]:
     """Rows grouped by the keys ``by``, each group summarised; groups in sorted order."""
     groups: dict[tuple, list[Mapping]] = {}
     for r in rows:
-        keys = [()]
+        keys: list[tuple] = [()]
         for k in by:
             keys = [kk + (v,) for kk in keys for v in dict.fromkeys(_values(r, k))]
         for kk in keys:
@@ -91,13 +91,13 @@ def calibration(
     edges = np.linspace(0, 1, bins + 1)
     for m, items in sorted(per.items()):
         rows = []
-        c = np.array([x for x, _ in items], dtype=float)
-        h = np.array([y for _, y in items], dtype=bool)
-        idx = np.clip(np.searchsorted(edges, c, side="right") - 1, 0, bins - 1)
+        conf = np.array([x for x, _ in items], dtype=float)
+        held = np.array([y for _, y in items], dtype=bool)
+        idx = np.clip(np.searchsorted(edges, conf, side="right") - 1, 0, bins - 1)
         for b in range(bins):
             sel = idx == b
             if sel.any():
-                rows.append((float(edges[b]), float(edges[b + 1]), int(sel.sum()), float(h[sel].mean())))
+                rows.append((float(edges[b]), float(edges[b + 1]), int(sel.sum()), float(held[sel].mean())))
         out[m] = rows
     return out
 
