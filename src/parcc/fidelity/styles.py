@@ -26,6 +26,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from fractions import Fraction
 
+import numpy as np
 from ortools.sat.python import cp_model
 
 from ..logic.ast import Clause
@@ -149,16 +150,15 @@ def _tidy_one(truth, inv: Scene, anchor: tuple[float, float], order: list[str], 
         enc.enforce(truth)
     m = enc.model
     # -- objective: packed towards the anchor, grouped by class -----------------------
-    ax, ay = (2 * Fraction(anchor[0]) / r), (2 * Fraction(anchor[1]) / r)
-    ax, ay = int(round(ax)), int(round(ay))
-    terms = []
+    ax, ay = round(2 * Fraction(anchor[0]) / r), round(2 * Fraction(anchor[1]) / r)   # exact, then to whole cells
+    terms: list[cp_model.LinearExpr] = []
     for it in enc.movable:
         w, h = it.size
         for axis, (a, ext) in enumerate(((ax, w), (ay, h))):
             lo, hi = it.dom[axis]
             big = 2 * (hi - lo) + ext + abs(a) + 2 * abs(lo) + 2 * abs(hi)
             d = m.new_int_var(0, big, f"anchor{axis}[{it.box.id}]")
-            m.add_abs_equality(d, 2 * it.var[axis] + ext - a)   # twice the centre's distance, in cells
+            m.add_abs_equality(d, 2 * it.corner()[axis] + ext - a)   # twice the centre's distance, in cells
             terms.append(d)
     for cls in order:
         items = [it for it in enc.movable if it.box.cls == cls]
@@ -169,8 +169,8 @@ def _tidy_one(truth, inv: Scene, anchor: tuple[float, float], order: list[str], 
             hi = max(it.dom[axis][1] for it in items)
             top = m.new_int_var(lo, hi, f"top{axis}[{cls}]")
             bot = m.new_int_var(lo, hi, f"bot{axis}[{cls}]")
-            m.add_max_equality(top, [it.var[axis] for it in items])
-            m.add_min_equality(bot, [it.var[axis] for it in items])
+            m.add_max_equality(top, [it.corner()[axis] for it in items])
+            m.add_min_equality(bot, [it.corner()[axis] for it in items])
             terms.append(2 * (top - bot))                    # a class kept together
     m.minimize(sum(terms))
     # -- solve -----------------------------------------------------------------------
@@ -187,8 +187,9 @@ def _tidy_one(truth, inv: Scene, anchor: tuple[float, float], order: list[str], 
     objs = list(inv.objects)
     for it in enc.movable:
         o = it.box
-        objs[it.index] = o.moved(float(r * solver.value(it.var[0]) + Fraction(o.width) / 2),
-                                 float(r * solver.value(it.var[1]) + Fraction(o.height) / 2))
+        cx, cy = it.corner()
+        objs[it.index] = o.moved(float(r * solver.value(cx) + Fraction(o.width) / 2),
+                                 float(r * solver.value(cy) + Fraction(o.height) / 2))
     s = inv.with_objects(objs)
     if truth is not None and not holds(truth, s):
         raise AssertionError("a tidy arrangement violates the truth: the encoding and the evaluator disagree")
@@ -198,8 +199,6 @@ def _tidy_one(truth, inv: Scene, anchor: tuple[float, float], order: list[str], 
 def _pack(inv: Scene, anchor: tuple[float, float], order: list[str]) -> Scene | None:
     """With no rules, a greedy packer: class by class, each object at the free spot nearest the anchor
     (and its class's objects so far).  CP-SAT finds this slowly when nothing constrains it."""
-    import numpy as np
-
     movable = _movable(inv)
     r = derive_resolution(inv, movable)
     sp = inv.space
@@ -208,9 +207,9 @@ def _pack(inv: Scene, anchor: tuple[float, float], order: list[str]) -> Scene | 
     occ = np.zeros((nx, ny), dtype=np.int32)
     for o in inv.objects:
         if o.fixed:
-            a = max(0, math.floor(Fraction(o.xmin) / r) - gx0), min(nx, math.ceil(Fraction(o.xmax) / r) - gx0)
-            b = max(0, math.floor(Fraction(o.ymin) / r) - gy0), min(ny, math.ceil(Fraction(o.ymax) / r) - gy0)
-            occ[a[0]:a[1], b[0]:b[1]] = 1
+            xs0, xs1 = max(0, math.floor(Fraction(o.xmin) / r) - gx0), min(nx, math.ceil(Fraction(o.xmax) / r) - gx0)
+            ys0, ys1 = max(0, math.floor(Fraction(o.ymin) / r) - gy0), min(ny, math.ceil(Fraction(o.ymax) / r) - gy0)
+            occ[xs0:xs1, ys0:ys1] = 1
     objs = list(inv.objects)
     ax, ay = anchor
     for cls in order:
@@ -300,13 +299,14 @@ def _contact_spots(o: Box, placed: Sequence[Box], sp, r: float) -> list[tuple[fl
 
 def _order(truth, classes: list[str], rng: _random.Random) -> list[str]:
     """Classes in an order a person would use: what others rest on or touch first (ties at random)."""
-    needs = {c: set() for c in classes}
+    needs: dict[str, set[str]] = {c: set() for c in classes}
     for c in conjuncts(truth):
         if isinstance(c, Clause):
             for l in c.literals:
                 if l.kind == "EC" and not l.negated and l.target in needs and l.target != l.related:
                     needs[l.related].add(l.target)
-    out, left = [], list(classes)
+    out: list[str] = []
+    left = list(classes)
     rng.shuffle(left)
     while left:
         ready = [c for c in left if needs[c] <= set(out)] or left   # a cycle: break it anywhere
