@@ -25,7 +25,10 @@ import random as _random
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+from ..geometry import O
+from ..logic.printer import to_text
 from ..logic.semantics import holds
+from ..plan import plan
 from ..scene import Box, Scene
 
 __all__ = ["Fidelity", "corrupt", "fidelity", "make_demonstrations", "make_inventories"]
@@ -86,8 +89,6 @@ def make_inventories(
 
 
 def _plan_one(spec, inventory: Scene, seed: int, time_limit: float, style: str = "extreme") -> Scene | None:
-    from ..plan import plan
-
     r = plan(spec, inventory, count=1, seed=seed, time_limit=time_limit, style=style)
     return r.scenes[0] if r.ok and r.scenes else None
 
@@ -109,7 +110,7 @@ def make_demonstrations(spec, inventories: Sequence[Scene], seed: int, time_limi
 
 
 def fidelity(inferred, truth, inventories: Sequence[Scene], seed: int = 0, time_limit: float = 10.0,
-             truth_plans: Sequence[Scene] | None = None, sparse: Sequence[Scene] | None = None,
+             truth_plans: Sequence[Scene | None] | None = None, sparse: Sequence[Scene] | None = None,
              cache: dict | None = None) -> Fidelity:
     """Intent and acceptance of ``inferred`` against ``truth`` over the inventories.
 
@@ -144,16 +145,13 @@ def fidelity(inferred, truth, inventories: Sequence[Scene], seed: int = 0, time_
 def _planned(spec, inventories: Sequence[Scene], seed: int, time_limit: float, cache: dict | None,
              kind: str) -> list[Scene | None]:
     """One arrangement of ``spec`` per inventory (None where none was found), through ``cache``."""
-    key = None
-    if cache is not None:
-        from ..logic.printer import to_text
-
-        key = (to_text(spec), kind, seed, time_limit)
-        if key in cache:
-            return cache[key]
+    if cache is None:
+        return [_plan_one(spec, inv, seed + i, time_limit) for i, inv in enumerate(inventories)]
+    key = (to_text(spec), kind, seed, time_limit)
+    if key in cache:
+        return cache[key]
     out = [_plan_one(spec, inv, seed + i, time_limit) for i, inv in enumerate(inventories)]
-    if key is not None:
-        cache[key] = out
+    cache[key] = out
     return out
 
 
@@ -165,8 +163,6 @@ def corrupt(demos: Sequence[Scene], truth, seed: int) -> list[Scene]:
     """
     rng = _random.Random(seed)
     demos = list(demos)
-    from ..geometry import O
-
     for _ in range(10000):
         k = rng.randrange(len(demos))
         d = demos[k]
