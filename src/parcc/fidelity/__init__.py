@@ -13,6 +13,7 @@ both; neither imports it).  Modules:
 * :mod:`~parcc.fidelity.report`: aggregation and the calibration table.
 """
 
+from .generate import Case, generate_case
 from .measure import (
     SPARSE_ABSENT,
     Fidelity,
@@ -32,11 +33,3 @@ __all__ = [
     "make_demonstrations",
     "make_inventories",
 ]
-
-
-def __getattr__(name):  # the generator pulls in the planner's sampler: load it on first use
-    if name in ("generate_case", "Case"):
-        from . import generate
-
-        return getattr(generate, name)
-    raise AttributeError(name)
