@@ -46,7 +46,7 @@ def summarise(rows: Iterable[Mapping], by: Sequence[str]) -> list[Summary]:
     """Rows grouped by the keys ``by``, each group summarised; groups in sorted order."""
     groups: dict[tuple, list[Mapping]] = {}
     for r in rows:
-        keys = [()]
+        keys: list[tuple] = [()]
         for k in by:
             keys = [kk + (v,) for kk in keys for v in dict.fromkeys(_values(r, k))]
         for kk in keys:
@@ -71,13 +71,15 @@ def table(summaries: Sequence[Summary], by: Sequence[str]) -> str:
     cols = " ".join(f"{m[:6] + ' ' + s:>11s}" for m in ("intent", "accept", "sparse") for s in ("mean", "p10", "min"))
     lines = [f"{head} {'n':>4s} {cols} {'s mean':>7s} {'s max':>7s}"]
     for sm in summaries:
-        key = " ".join(f"{v!s:>12s}" if k in ("demos",) else f"{v!s:<14s}" for k, v in zip(by, sm.key))
+        key = " ".join(f"{v!s:>12s}" if k in ("demos",) else f"{v!s:<14s}" for k, v in zip(by, sm.key, strict=False))
         nums = " ".join(f"{x:11.2f}" for m in METRICS for x in sm.stats[m])
         lines.append(f"{key} {sm.n:4d} {nums} {sm.seconds[0]:7.2f} {sm.seconds[1]:7.2f}")
     return "\n".join(lines)
 
 
-def calibration(pairs: Iterable[tuple[str, float, bool]], bins: int = 10) -> dict[str, list[tuple[float, float, int, float]]]:
+def calibration(
+    pairs: Iterable[tuple[str, float, bool]], bins: int = 10
+) -> dict[str, list[tuple[float, float, int, float]]]:
     """Per method, per confidence bin: (low edge, high edge, clauses, share that hold in the truth).
 
     ``pairs`` are (method, confidence, holds in the truth).  A bin with no
@@ -90,13 +92,13 @@ def calibration(pairs: Iterable[tuple[str, float, bool]], bins: int = 10) -> dic
     edges = np.linspace(0, 1, bins + 1)
     for m, items in sorted(per.items()):
         rows = []
-        c = np.array([x for x, _ in items], dtype=float)
-        h = np.array([y for _, y in items], dtype=bool)
-        idx = np.clip(np.searchsorted(edges, c, side="right") - 1, 0, bins - 1)
+        conf = np.array([x for x, _ in items], dtype=float)
+        held = np.array([y for _, y in items], dtype=bool)
+        idx = np.clip(np.searchsorted(edges, conf, side="right") - 1, 0, bins - 1)
         for b in range(bins):
             sel = idx == b
             if sel.any():
-                rows.append((float(edges[b]), float(edges[b + 1]), int(sel.sum()), float(h[sel].mean())))
+                rows.append((float(edges[b]), float(edges[b + 1]), int(sel.sum()), float(held[sel].mean())))
         out[m] = rows
     return out
 
