@@ -17,7 +17,7 @@ import os
 import sys
 
 from .check import check
-from .cliutil import Parser, add_command, out, stdin_once
+from .cliutil import Parser, add_command, add_engine_arguments, out, stdin_once
 from .errors import ParccError, ParseError, UsageError
 from .io.corpus import read_corpus
 from .logic.nl import describe_lines
@@ -59,12 +59,7 @@ def _add_check(p: argparse.ArgumentParser) -> None:
                                   "Parquet shards")
     p.add_argument("--explain", action="store_true", help="name the failing clauses and objects")
     p.add_argument("--format", choices=("text", "json"), default="text")
-    p.add_argument("--engine", choices=("local", "dask"), default="local",
-                   help="local (default): one process, every scene in memory; dask: one task per Parquet shard, "
-                        "printing a summary (docs/scale.md)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--workers", type=int, metavar="N", help="dask: a cluster of N worker processes on this machine")
-    g.add_argument("--scheduler", metavar="ADDRESS", help="dask: the address of a running scheduler")
+    add_engine_arguments(p, "one process, every scene in memory", "one task per Parquet shard, printing a summary")
     p.add_argument("-o", "--output", metavar="VERDICTS.parquet", help="write one verdict row per scene (Parquet)")
 
 

@@ -14,7 +14,7 @@ from typing import Any, NoReturn
 
 from .errors import UsageError
 
-__all__ = ["Parser", "Run", "add_command", "out", "stdin_once", "write_text"]
+__all__ = ["Parser", "Run", "add_command", "add_engine_arguments", "out", "stdin_once", "write_text"]
 
 #: A command's body: parsed arguments in, exit code out.
 Run = Callable[[argparse.Namespace], int]
@@ -34,6 +34,15 @@ def add_command(sub: "argparse._SubParsersAction[Any]", name: str, help: str,
     arguments(p)
     p.set_defaults(_run=run)
     return p
+
+
+def add_engine_arguments(p: argparse.ArgumentParser, local: str, dask: str) -> None:
+    """``--engine local|dask`` and where the Dask cluster is (``--workers N`` or ``--scheduler ADDRESS``)."""
+    p.add_argument("--engine", choices=("local", "dask"), default="local",
+                   help=f"local (default): {local}; dask: {dask} (docs/scale.md)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=int, metavar="N", help="dask: a cluster of N worker processes on this machine")
+    g.add_argument("--scheduler", metavar="ADDRESS", help="dask: the address of a running scheduler")
 
 
 def out(text: str) -> None:

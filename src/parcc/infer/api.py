@@ -34,7 +34,7 @@ from .result import InferenceResult, InferenceSettings
 from .templates import Template
 from .truth import ObjectTruth
 
-__all__ = ["infer", "count_candidates", "classes_of", "DEFAULT_BUDGET", "METHODS"]
+__all__ = ["infer", "count_candidates", "classes_of", "paper_settings", "check_settings", "DEFAULT_BUDGET", "METHODS"]
 
 #: Candidate clauses a search may consider before it refuses (``--budget``).
 DEFAULT_BUDGET = 20_000_000
@@ -51,11 +51,9 @@ def classes_of(demos: Sequence[Scene]) -> tuple[list[str], list[str]]:
     return sorted(loose - fixed), sorted(fixed | loose)
 
 
-def _check_inputs(demos: Sequence[Scene], nonspec: Sequence[Scene] | None, max_length: int) -> None:
+def _check_inputs(demos: Sequence[Scene], nonspec: Sequence[Scene] | None) -> None:
     if not demos:
         raise InferenceError("no demonstrations: inference needs at least one scene")
-    if not isinstance(max_length, int) or max_length < 1:
-        raise InferenceError(f"the maximum clause length must be at least 1, got {max_length}")
     for i, d in enumerate(demos):
         for o in d.objects:
             try:
@@ -80,6 +78,31 @@ def _check_inputs(demos: Sequence[Scene], nonspec: Sequence[Scene] | None, max_l
             raise InferenceError(
                 f"the non-specification scenes lack classes {sorted(want - got)} that the demonstrations have"
             )
+
+
+def paper_settings(max_length: int | None, random: int | None, epsilon: float | None,
+                   p_cutoff: float | None) -> tuple[int, int, float, float]:
+    """The paper's method's settings with their defaults (SPEC.md §6), the cut-off checked."""
+    p_cutoff = 0.05 if p_cutoff is None else p_cutoff
+    if not (0 < p_cutoff <= 1):
+        raise UsageError(f"the p cut-off must be in (0, 1], got {p_cutoff}")
+    return (2 if max_length is None else max_length, 100 if random is None else random,
+            0.01 if epsilon is None else epsilon, p_cutoff)
+
+
+def check_settings(*, max_length: int, seed: int, random: int, epsilon: float, nonspec: Sequence[Scene] | None,
+                   template: str | Template, negation: bool) -> Template:
+    """The settings every method shares, refused where out of range; the template they name."""
+    if not isinstance(max_length, int) or max_length < 1:
+        raise InferenceError(f"the maximum clause length must be at least 1, got {max_length}")
+    if not isinstance(seed, int) or seed < 0:
+        raise UsageError(f"the seed must be a whole number ≥ 0, got {seed}")
+    if nonspec is None and random < 1:
+        raise UsageError(f"the number of random scenes must be at least 1, got {random}")
+    if not (0 < epsilon <= 1):
+        raise UsageError(f"epsilon must be in (0, 1], got {epsilon}")
+    tpl = template if isinstance(template, Template) else Template.named(template, negation=negation)
+    return tpl.with_negation() if negation and not tpl.negation else tpl
 
 
 def count_candidates(demos: Sequence[Scene], template: Template, max_length: int) -> int:
@@ -149,22 +172,10 @@ def infer(
                        epsilon=cond.epsilon if epsilon is None else epsilon)
         max_length, random, epsilon = cond.max_length, cond.random, cond.epsilon
     else:
-        max_length = 2 if max_length is None else max_length
-        random = 100 if random is None else random
-        epsilon = 0.01 if epsilon is None else epsilon
-        p_cutoff = 0.05 if p_cutoff is None else p_cutoff
-        if not (0 < p_cutoff <= 1):
-            raise UsageError(f"the p cut-off must be in (0, 1], got {p_cutoff}")
-    _check_inputs(demos, nonspec, max_length)
-    if not isinstance(seed, int) or seed < 0:
-        raise UsageError(f"the seed must be a whole number ≥ 0, got {seed}")
-    if nonspec is None and random < 1:
-        raise UsageError(f"the number of random scenes must be at least 1, got {random}")
-    if not (0 < epsilon <= 1):
-        raise UsageError(f"epsilon must be in (0, 1], got {epsilon}")
-    tpl = template if isinstance(template, Template) else Template.named(template, negation=negation)
-    if negation and not tpl.negation:
-        tpl = tpl.with_negation()
+        max_length, random, epsilon, p_cutoff = paper_settings(max_length, random, epsilon, p_cutoff)
+    _check_inputs(demos, nonspec)
+    tpl = check_settings(max_length=max_length, seed=seed, random=random, epsilon=epsilon, nonspec=nonspec,
+                         template=template, negation=negation)
     if method != "paper" and tpl.mixes_related and max_length > 1:
         raise UsageError(
             f"the {method} method needs a template whose clauses keep to one related class; "
@@ -185,7 +196,7 @@ def infer(
     else:
         result = _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon, progress)
     if minimal if minimal is not None else method != "paper":
-        result = with_minimal(result, demos, threads=cond.threads)
+        result = with_minimal(result, demos, threads=bset.threads if method == "bayes" else cond.threads)
     return replace(result, seconds=time.perf_counter() - t0)
 
 

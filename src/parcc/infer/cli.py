@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..cliutil import add_command, out, write_text
+from ..cliutil import add_command, add_engine_arguments, out, write_text
 from ..errors import UsageError
 from ..io.corpus import load_corpus
 from ..logic.nl import describe
@@ -50,12 +50,7 @@ def _add(p: argparse.ArgumentParser) -> None:
                    help="list the clauses the shortened view leaves out, why, and the bound it is proven for")
     p.add_argument("-o", "--output", metavar="FILE",
                    help="also write the specification (every accepted clause) alone to FILE")
-    p.add_argument("--engine", choices=("local", "dask"), default="local",
-                   help="local (default): one process; dask: the paper's method (--method paper) as counts per "
-                        "Parquet shard, added up (docs/scale.md)")
-    e = p.add_mutually_exclusive_group()
-    e.add_argument("--workers", type=int, metavar="N", help="dask: a cluster of N worker processes on this machine")
-    e.add_argument("--scheduler", metavar="ADDRESS", help="dask: the address of a running scheduler")
+    add_engine_arguments(p, "one process", "the paper's method (--method paper) as counts per Parquet shard, added up")
 
 
 def format_table(result, *, minimal: bool = False) -> str:

@@ -40,7 +40,8 @@ import numpy as np
 
 from ..errors import BudgetExceeded, InferenceError, SceneError, UsageError
 from ..geometry import DIRECTIONS, KINDS
-from ..infer.api import DEFAULT_BUDGET
+from ..infer.api import DEFAULT_BUDGET, paper_settings
+from ..infer.api import check_settings as check_common
 from ..infer.candidates import search_candidates
 from ..infer.paper import sample_rand_demos, score_clauses
 from ..infer.progress import Progress
@@ -234,23 +235,9 @@ def check_settings(*, template: str | Template, max_length: int | None, negation
                    nonspec: Sequence[Scene] | None, random: int | None, seed: int, p_cutoff: float | None,
                    epsilon: float | None) -> tuple[Template, int, int, float, float]:
     """The settings of :func:`infer_corpus` with their defaults, refused as ``infer`` refuses them, before any work."""
-    max_length = 2 if max_length is None else max_length
-    random = 100 if random is None else random
-    epsilon = 0.01 if epsilon is None else epsilon
-    p_cutoff = 0.05 if p_cutoff is None else p_cutoff
-    if not (0 < p_cutoff <= 1):
-        raise UsageError(f"the p cut-off must be in (0, 1], got {p_cutoff}")
-    if not isinstance(max_length, int) or max_length < 1:
-        raise InferenceError(f"the maximum clause length must be at least 1, got {max_length}")
-    if not isinstance(seed, int) or seed < 0:
-        raise UsageError(f"the seed must be a whole number ≥ 0, got {seed}")
-    if nonspec is None and random < 1:
-        raise UsageError(f"the number of random scenes must be at least 1, got {random}")
-    if not (0 < epsilon <= 1):
-        raise UsageError(f"epsilon must be in (0, 1], got {epsilon}")
-    tpl = template if isinstance(template, Template) else Template.named(template, negation=negation)
-    if negation and not tpl.negation:
-        tpl = tpl.with_negation()
+    max_length, random, epsilon, p_cutoff = paper_settings(max_length, random, epsilon, p_cutoff)
+    tpl = check_common(max_length=max_length, seed=seed, random=random, epsilon=epsilon, nonspec=nonspec,
+                       template=template, negation=negation)
     if tpl.mixes_related and max_length > 1:
         raise UsageError(f"--engine dask counts per related class; the template '{tpl.name}' mixes related classes, "
                          f"which needs whole scenes: use --engine local, or --template paper, strict or loose")
