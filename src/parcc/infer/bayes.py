@@ -59,7 +59,8 @@ def _hypotheses(cands: Sequence[Clause], related: Sequence[str], targets: Sequen
             box.setdefault(c.literals[0].related, []).append(c)
     for _, units in sorted(box.items()):
         if len(units) > 1:
-            out.append(Hypothesis(tuple(sorted(units, key=str)), "box", sum(cost(u) for u in units)))
+            # "the class keeps to the region these fixed objects bound": one statement, charged as one literal
+            out.append(Hypothesis(tuple(sorted(units, key=str)), "box", prior_cost(1, s)))
     if negation:
         # "no A touches a B": one statement, charged as one literal
         touch = prior_cost(1, s)
