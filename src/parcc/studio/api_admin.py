@@ -8,7 +8,7 @@ from fastapi import APIRouter, Query
 from fastapi.responses import Response
 
 from . import study
-from .deps import DB, Admin
+from .deps import DB, Admin, Config
 from .problems import responses
 
 __all__ = ["router"]
@@ -31,9 +31,14 @@ _CSV = {"text/csv": {"schema": {"type": "string"}, "example": ",".join(study.CSV
         **responses(401, 403, 422),
     },
 )
-def admin_export(_: Admin, db: DB, format: Literal["json", "csv"] = Query(default="json")) -> dict[str, Any] | Response:
+def admin_export(
+    _: Admin, db: DB, cfg: Config, format: Literal["json", "csv"] = Query(default="json")
+) -> dict[str, Any] | Response:
     data = db.export()
     if format == "json":
-        return data
+        # The whole study in one file, which `parcc report --db FILE` reads as
+        # it reads the database: the records, and the study's config.
+        return {**data, "config": {"environment": cfg.environment.model_dump(mode="json"),
+                                   "study": cfg.study.model_dump(mode="json")}}
     return Response(study.export_csv(data), media_type="text/csv; charset=utf-8",
                     headers={"Content-Disposition": 'attachment; filename="parcc-studio.csv"'})

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from functools import partial
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Query
@@ -26,14 +25,17 @@ router = APIRouter(prefix="/api/sessions")
 
 
 @router.post("", status_code=201, response_model=SessionCreated, tags=["sessions"], summary="Start a session",
-             responses=responses(400, 413, 422))
+             responses=responses(400, 409, 413, 422,
+                                 s409="A second session for the same participant id (type 'duplicate_participant')",
+                                 s422="A body that does not fit SessionCreate; a participant id for an everyday "
+                                 "session, or none when study.recruitment.required"))
 def create_session(
     db: DB, cfg: Config, body: Annotated[SessionCreate, Body(default_factory=SessionCreate)]
 ) -> dict[str, Any]:
     token = auth.new_token()
-    sid = auth.new_session_id()
-    group = db.create_session(sid, auth.hash_token(token), body.mode, partial(study.choose_group, cfg), body.meta)
-    return {"id": sid, "token": token, "mode": body.mode, "group": group}
+    out = study.create_session(db, cfg, auth.hash_token(token), auth.new_session_id(), body.mode, body.meta,
+                               body.participant)
+    return {**out, "token": token}
 
 
 @router.get(
@@ -43,8 +45,8 @@ def create_session(
     summary="A session and its progress",
     responses=responses(401, 403, 404),
 )
-def get_session(db: DB, s: CurrentSession) -> dict[str, Any]:
-    return study.session_info(db, s)
+def get_session(db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
+    return study.session_info(db, s, cfg)
 
 
 @router.post(
@@ -60,7 +62,9 @@ def get_session(db: DB, s: CurrentSession) -> dict[str, Any]:
     ),
 )
 def post_demonstration(body: DemonstrationIn, db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
-    return {"id": study.add_demonstration(db, cfg, s, body.phase, body.scene)}
+    out = {"id": study.add_demonstration(db, cfg, s, body.phase, body.scene)}
+    study.advance(db, cfg, s)
+    return out
 
 
 @router.get(

@@ -8,7 +8,7 @@ from fastapi import APIRouter
 
 from . import study
 from .deps import DB, Config, CurrentSession
-from .models import AnswerIn, ComparisonOut, Created
+from .models import AnswerIn, ComparisonOut, Completion, Created
 from .problems import responses
 
 __all__ = ["router"]
@@ -28,7 +28,9 @@ router = APIRouter(prefix="/api/sessions/{id}", tags=["study"])
     ),
 )
 def post_answer(body: AnswerIn, db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
-    return {"id": study.add_answer(db, cfg, s, body.key, body.value)}
+    out = {"id": study.add_answer(db, cfg, s, body.key, body.value)}
+    study.advance(db, cfg, s)
+    return out
 
 
 @router.get("/answers", response_model=None, summary="This session's answers", responses=responses(401, 403, 404))
@@ -48,4 +50,20 @@ def get_answers(db: DB, s: CurrentSession) -> list[dict[str, Any]]:
     ),
 )
 def post_comparison(db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
-    return study.comparison(db, cfg, s)
+    out = study.comparison(db, cfg, s)
+    study.advance(db, cfg, s)
+    return out
+
+
+@router.post(
+    "/complete",
+    response_model=Completion,
+    summary="End a completed study session: the completion code or link",
+    responses=responses(
+        401, 403, 404, 409, 413, 422,
+        s409="A step of the study still to do, or an everyday session",
+        s422="A body nested deeper than limits.max_json_depth (the completion reads no body)",
+    ),
+)
+def post_complete(db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
+    return study.complete(db, cfg, s)

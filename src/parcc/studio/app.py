@@ -23,17 +23,18 @@ from starlette.routing import Match
 
 from ..errors import ParccError
 from ..version import __version__
-from . import api_admin, api_pages, api_sessions, api_specs, api_study, auth
+from . import api_admin, api_pages, api_sessions, api_specs, api_study, api_withdraw, auth
 from .config import StudioConfig, load_config
 from .db import Database
 from .middleware import BodyLimit, SecurityHeaders
 from .openapi import install_openapi
 from .problems import parcc_error_items, problem_body, validation_items
-from .study import Conflict
+from .study import Conflict, NotFound
 
 __all__ = ["create_app"]
 
-ROUTERS = (api_pages.router, api_sessions.router, api_study.router, api_specs.router, api_admin.router)
+ROUTERS = (api_pages.router, api_sessions.router, api_study.router, api_specs.router, api_admin.router,
+           api_withdraw.router)
 
 
 # ------------------------------------------------------------------------------
@@ -50,7 +51,8 @@ async def _parcc_error(request: Request, exc: Exception) -> JSONResponse:
     # step asked for too early (or again), or one the stored data do not
     # allow, is a 409.
     assert isinstance(exc, ParccError)
-    return JSONResponse({"detail": parcc_error_items(exc)}, status_code=409 if isinstance(exc, Conflict) else 422)
+    status = 409 if isinstance(exc, Conflict) else 404 if isinstance(exc, NotFound) else 422
+    return JSONResponse({"detail": parcc_error_items(exc)}, status_code=status)
 
 
 _METHODS = ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS")

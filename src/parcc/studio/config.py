@@ -23,9 +23,11 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from ..errors import SceneError, UsageError
 from ..scene import Scene, scenes_from_json, scenes_to_json
+from .markdown import markdown_tree
 
 __all__ = [
-    "StudioConfig", "Environment", "ClassConfig", "Step", "Study", "Limits", "load_config", "default_config_dict",
+    "StudioConfig", "Environment", "ClassConfig", "Step", "Study", "Recruitment", "Limits", "load_config",
+    "default_config_dict", "STEP_MINUTES",
 ]
 
 _STATIC = Path(__file__).parent / "static"
@@ -53,6 +55,12 @@ DEFAULT_CONFIG: dict[str, Any] = {
                   "colour": "#1f77b4", "pattern": "diagonal"},
         },
         "appearance": {"table": "#a0522d", "fixed": "#5a5a5a", "background": "#f4f1ea"},
+        # The words of an object's accessible label ("red 1, on the table, in
+        # the box, touching the south wall"): the fixed classes' names, and
+        # the name of the area the fixed objects enclose (null: none).
+        "fixed_labels": {"WallS": "the south wall", "WallN": "the north wall",
+                         "WallW": "the west wall", "WallE": "the east wall"},
+        "enclosure": "the box",
     },
     "study": {
         "steps": [
@@ -68,9 +76,13 @@ DEFAULT_CONFIG: dict[str, Any] = {
         ],
         "consent_text": (
             "This study asks you to arrange objects on a table, describe the patterns you "
-            "followed and rate arrangements made by a computer. It takes about 30 minutes. "
-            "Your answers are stored without your name. You may stop at any time."
+            "followed and rate arrangements made by a computer. It takes about 30 minutes.\n\n"
+            "Your answers are stored without your name. You may stop at any time, and you may "
+            "withdraw: with the participant code that you will be shown, all your answers are deleted."
         ),
+        "decline_text": "You have declined to take part. Nothing about you was stored. You may close this page now.",
+        "recruitment": {"id_parameter": "participant", "required": False,
+                        "completion_code": None, "completion_url": None},
         "groups": ["A", "B"],
         "assignment": "balanced",
         "group_b_nonspec": "training",
@@ -115,6 +127,10 @@ class Environment(_Strict):
     fixed: list[dict[str, Any]] = []
     classes: dict[str, ClassConfig]
     appearance: dict[str, str] = {}
+    #: Names of the fixed objects' classes in the objects' accessible labels.
+    fixed_labels: dict[str, str] = {}
+    #: The area the fixed objects enclose, in the labels ("in the box"); null for none.
+    enclosure: str | None = None
 
     @model_validator(mode="after")
     def _scene(self) -> Environment:
@@ -137,11 +153,43 @@ class Step(_Strict):
     #: package's static folder) or an inline list of scenes.
     scenes: str | list[dict[str, Any]] | None = None
     text: str | None = None
+    #: The expected time of the step, for "about N minutes left"; by default
+    #: from :data:`STEP_MINUTES` (per demonstration for the demonstration steps).
+    minutes: float | None = Field(default=None, ge=0, le=600)
+
+    def expected_minutes(self) -> float:
+        if self.minutes is not None:
+            return self.minutes
+        return STEP_MINUTES[self.kind] * (self.count or 1 if self.kind in ("training", "demonstrations") else 1)
+
+
+#: Default minutes per step (per demonstration for training and demonstrations).
+STEP_MINUTES: dict[str, float] = {
+    "consent": 1, "training": 0.75, "examples": 2, "demonstrations": 0.75, "description": 4,
+    "specification": 10, "comparison": 1, "likert": 2, "thanks": 0,
+}
+
+
+class Recruitment(_Strict):
+    """Participants from a recruitment platform: their id in the study link's
+    query (``?participant=…``), one session per id, and what ends the study."""
+
+    #: The name of the URL parameter that holds the participant id (e.g. PROLIFIC_PID).
+    id_parameter: str = Field(default="participant", min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")
+    #: Refuse to start without a participant id.
+    required: bool = False
+    #: Shown on the last page once every step is done (never before: not in /api/config).
+    completion_code: str | None = Field(default=None, min_length=1, max_length=200)
+    #: Where the last page sends the participant (e.g. the platform's completion link).
+    completion_url: str | None = Field(default=None, pattern=r"^https?://[^\s]+$", max_length=2000)
 
 
 class Study(_Strict):
     steps: list[Step]
+    #: Markdown (paragraphs, emphasis, lists, links; raw HTML is shown as text).
     consent_text: str = ""
+    decline_text: str = ""
+    recruitment: Recruitment = Recruitment()
     groups: list[str] = ["A", "B"]
     #: ``balanced``, ``alternate``, ``random``, or the name of one group.
     assignment: str = "balanced"
@@ -175,10 +223,19 @@ class StudioConfig(_Strict):
     examples: list[dict[str, Any]] = []
 
     def public(self) -> dict[str, Any]:
-        """What the browser needs: everything but the limits' internals."""
+        """What the browser needs: everything but the limits' internals and the
+        completion code and link (given only to a completed session)."""
         d = self.model_dump(mode="json")
         d["limits"] = {"max_objects": self.limits.max_objects, "max_text_chars": self.limits.max_text_chars,
                        "max_plan_count": self.limits.max_plan_count}
+        rec = d["study"]["recruitment"]
+        rec.pop("completion_code")
+        rec.pop("completion_url")
+        for st, step in zip(d["study"]["steps"], self.study.steps, strict=True):
+            st["minutes"] = step.expected_minutes()
+        # The operator's texts as safe Markdown trees (parcc.studio.markdown).
+        d["study"]["consent"] = markdown_tree(self.study.consent_text)
+        d["study"]["decline"] = markdown_tree(self.study.decline_text)
         return d
 
 

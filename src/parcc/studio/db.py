@@ -15,13 +15,14 @@ import json
 import sqlite3
 import threading
 import time
+from datetime import datetime, timezone
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Database", "Session", "SCHEMA_VERSION", "MIGRATIONS"]
+__all__ = ["Database", "Session", "GroupCounts", "DuplicateParticipant", "SCHEMA_VERSION", "MIGRATIONS", "EXPORT_FORMAT", "iso"]
 
 #: Migration n (1-based) takes the schema from version n-1 to n.  Never edit
 #: a released migration: append a new one.
@@ -69,8 +70,33 @@ MIGRATIONS: tuple[str, ...] = (
     );
     CREATE INDEX results_session ON results(session_id, kind);
     """,
+    # 2: the study operator's columns: a recruitment id (one session each), a
+    # withdrawal code's hash, the step reached and when the study was
+    # completed; the log of withdrawals (what was deleted, not who).
+    """
+    ALTER TABLE sessions ADD COLUMN participant TEXT;
+    CREATE UNIQUE INDEX sessions_participant ON sessions(participant) WHERE participant IS NOT NULL;
+    ALTER TABLE sessions ADD COLUMN withdraw_hash TEXT;
+    CREATE UNIQUE INDEX sessions_withdraw ON sessions(withdraw_hash) WHERE withdraw_hash IS NOT NULL;
+    ALTER TABLE sessions ADD COLUMN step INTEGER;
+    ALTER TABLE sessions ADD COLUMN step_kind TEXT;
+    ALTER TABLE sessions ADD COLUMN completed REAL;
+    CREATE TABLE withdrawals (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        session_id TEXT NOT NULL,
+        mode TEXT NOT NULL,
+        grp TEXT,
+        session_created REAL NOT NULL,
+        step INTEGER,
+        step_kind TEXT,
+        deleted TEXT NOT NULL,
+        created REAL NOT NULL
+    );
+    """,
 )
 SCHEMA_VERSION = len(MIGRATIONS)
+#: The ``format`` of :meth:`Database.export`'s document (the admin's JSON export).
+EXPORT_FORMAT = "parcc-studio-export/1"
 
 _RECORD_TABLES = ("demonstrations", "answers", "events", "results")
 _RECORD_FIELD = {
@@ -79,6 +105,30 @@ _RECORD_FIELD = {
     "events": ("kind", "data"),
     "results": ("kind", "data"),
 }
+
+
+def iso(ts: float | None) -> str | None:
+    """A stored time (seconds since the epoch) in ISO 8601, UTC, to the millisecond."""
+    if ts is None:
+        return None
+    return datetime.fromtimestamp(ts, timezone.utc).isoformat(timespec="milliseconds")
+
+
+@dataclass(frozen=True, slots=True)
+class GroupCounts:
+    """Study sessions per group when a new one starts: ``completed`` ones, and
+    all ``started`` ones (completed, in progress or abandoned)."""
+
+    completed: dict[str | None, int]
+    started: dict[str | None, int]
+
+
+class DuplicateParticipant(Exception):
+    """A study session for this recruitment id exists already."""
+
+    def __init__(self, participant: str, created: float) -> None:
+        super().__init__(participant)
+        self.participant, self.created = participant, created
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,6 +145,8 @@ class Session:
     group: str | None
     created: float
     meta: dict[str, Any] = field(default_factory=dict)
+    participant: str | None = None
+    completed: float | None = None
 
 
 def _rowid(cur: sqlite3.Cursor) -> int:
@@ -205,21 +257,36 @@ class Database:
         id: str,
         token_hash: str,
         mode: str,
-        group_chooser: Callable[[dict[str | None, int]], str | None],
+        group_chooser: Callable[[GroupCounts], str | None],
         meta: dict[str, Any] | None = None,
+        *,
+        participant: str | None = None,
+        withdraw_hash: str | None = None,
     ) -> str | None:
         """Insert a session; ``group_chooser(counts)`` picks its group inside the
-        same transaction, so that balanced assignment holds under concurrency."""
+        same transaction, so that balanced assignment holds under concurrency.
+
+        A second session for the same ``participant`` (a recruitment id)
+        raises :class:`DuplicateParticipant`.
+        """
         with self.write() as conn:
+            if participant is not None:
+                row = conn.execute("SELECT created FROM sessions WHERE participant = ?", (participant,)).fetchone()
+                if row is not None:
+                    raise DuplicateParticipant(participant, row[0])
             grp = None
             if mode == "study":
-                counts = dict(
+                started = dict(
                     conn.execute("SELECT grp, COUNT(*) FROM sessions WHERE mode = 'study' GROUP BY grp").fetchall()
                 )
-                grp = group_chooser(counts)
+                completed = dict(conn.execute(
+                    "SELECT grp, COUNT(*) FROM sessions WHERE mode = 'study' AND completed IS NOT NULL GROUP BY grp"
+                ).fetchall())
+                grp = group_chooser(GroupCounts(completed, started))
             conn.execute(
-                "INSERT INTO sessions (id, token_hash, mode, grp, created, meta) VALUES (?, ?, ?, ?, ?, ?)",
-                (id, token_hash, mode, grp, time.time(), _dumps(meta or {})),
+                "INSERT INTO sessions (id, token_hash, mode, grp, created, meta, participant, withdraw_hash) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                (id, token_hash, mode, grp, time.time(), _dumps(meta or {}), participant, withdraw_hash),
             )
         return grp
 
@@ -227,11 +294,47 @@ class Database:
         """The session ``id``, or ``None`` when there is none."""
         with self.read() as conn:
             row = conn.execute(
-                "SELECT id, token_hash, mode, grp, created, meta FROM sessions WHERE id = ?", (id,)
+                "SELECT id, token_hash, mode, grp, created, meta, participant, completed FROM sessions WHERE id = ?",
+                (id,),
             ).fetchone()
         if row is None:
             return None
-        return Session(row["id"], row["token_hash"], row["mode"], row["grp"], row["created"], json.loads(row["meta"]))
+        return Session(row["id"], row["token_hash"], row["mode"], row["grp"], row["created"], json.loads(row["meta"]),
+                       row["participant"], row["completed"])
+
+    def set_step(self, session_id: str, step: int, kind: str, complete: bool) -> float | None:
+        """Record the step a session is at (0-based) and, the first time it is
+        ``complete``, when; returns the completion time (``None``: not complete)."""
+        with self.write() as conn:
+            conn.execute(
+                "UPDATE sessions SET step = ?, step_kind = ?, "
+                "completed = CASE WHEN ? AND completed IS NULL THEN ? ELSE completed END WHERE id = ?",
+                (step, kind, complete, time.time(), session_id),
+            )
+            row = conn.execute("SELECT completed FROM sessions WHERE id = ?", (session_id,)).fetchone()
+        return row[0] if row else None
+
+    def withdraw(self, withdraw_hash: str) -> dict[str, Any] | None:
+        """Delete the session with this withdrawal code's hash and all its
+        records, and log the withdrawal; ``None`` when no session has it."""
+        with self.write() as conn:
+            row = conn.execute(
+                "SELECT id, mode, grp, created, step, step_kind FROM sessions WHERE withdraw_hash = ?",
+                (withdraw_hash,),
+            ).fetchone()
+            if row is None:
+                return None
+            sid = row["id"]
+            deleted = {t: int(conn.execute(f"SELECT COUNT(*) FROM {t} WHERE session_id = ?", (sid,)).fetchone()[0])
+                       for t in _RECORD_TABLES}
+            conn.execute("DELETE FROM sessions WHERE id = ?", (sid,))  # the records go by ON DELETE CASCADE
+            now = time.time()
+            conn.execute(
+                "INSERT INTO withdrawals (session_id, mode, grp, session_created, step, step_kind, deleted, created) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                (sid, row["mode"], row["grp"], row["created"], row["step"], row["step_kind"], _dumps(deleted), now),
+            )
+        return {"session": sid, "deleted": deleted, "withdrawn": iso(now)}
 
     # -- records ---------------------------------------------------------------
     def _add(self, table: str, session_id: str, name: str, payload: Any) -> int:
@@ -353,15 +456,30 @@ class Database:
 
     # -- export ----------------------------------------------------------------
     def export(self) -> dict[str, Any]:
-        """Every session with all its records, read in one snapshot."""
+        """Every session with all its records, and the withdrawals, read in one
+        snapshot; times in ISO 8601 (UTC).  ``parcc report`` reads this
+        document from the database or from a file (``format``)."""
         with self.read() as conn:
             sessions = []
-            rows = conn.execute("SELECT id, mode, grp, created, meta FROM sessions ORDER BY created, id").fetchall()
+            rows = conn.execute(
+                "SELECT id, mode, grp, created, meta, participant, step, step_kind, completed FROM sessions "
+                "ORDER BY created, id"
+            ).fetchall()
             for row in rows:
-                s = {"id": row["id"], "mode": row["mode"], "group": row["grp"], "created": row["created"],
+                s = {"id": row["id"], "mode": row["mode"], "group": row["grp"], "created": iso(row["created"]),
+                     "participant": row["participant"], "completed": iso(row["completed"]),
+                     "step": None if row["step"] is None else {"index": row["step"], "kind": row["step_kind"]},
                      "meta": json.loads(row["meta"])}
                 for table in _RECORD_TABLES:
-                    s[table] = self._list(conn, table, row["id"])
+                    s[table] = [{**r, "created": iso(r["created"])} for r in self._list(conn, table, row["id"])]
                 sessions.append(s)
+            withdrawals = [
+                {"id": r["id"], "session": r["session_id"], "mode": r["mode"], "group": r["grp"],
+                 "session_created": iso(r["session_created"]),
+                 "step": None if r["step"] is None else {"index": r["step"], "kind": r["step_kind"]},
+                 "deleted": json.loads(r["deleted"]), "created": iso(r["created"])}
+                for r in conn.execute("SELECT * FROM withdrawals ORDER BY id")
+            ]
             version = int(conn.execute("SELECT version FROM schema_version").fetchone()[0])
-        return {"schema_version": version, "exported": time.time(), "sessions": sessions}
+        return {"format": EXPORT_FORMAT, "schema_version": version, "exported": iso(time.time()),
+                "sessions": sessions, "withdrawals": withdrawals}

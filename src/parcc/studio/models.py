@@ -21,7 +21,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, SkipValidati
 
 __all__ = [
     "SpaceIn", "ObjectIn", "SceneIn", "InventoryObjectIn", "InventoryIn",
-    "SessionCreate", "SessionCreated", "SessionInfo", "DemonstrationIn", "Created", "Demonstration",
+    "SessionCreate", "SessionCreated", "SessionInfo", "StepInfo", "Completion", "WithdrawIn", "Withdrawn", "DemonstrationIn", "Created", "Demonstration",
     "AnswerIn", "EventIn", "InferIn", "PlanIn", "PlanOut", "ValidateIn", "ValidateOut", "ComparisonOut",
     "SEED_MAX", "LARGEST",
 ]
@@ -125,6 +125,12 @@ class SessionCreate(BaseModel):
     meta: dict[str, Any] = Field(
         default_factory=dict, description="free-form data about the session (e.g. a recruitment code)"
     )
+    participant: str | None = Field(
+        default=None, min_length=1, max_length=128, pattern=r"^[\x21-\x7e]+$",
+        description="a study session's recruitment id (from the study link's URL parameter "
+        "study.recruitment.id_parameter): one session per id, a second one is 409; "
+        "required when study.recruitment.required",
+    )
 
 
 class SessionCreated(BaseModel):
@@ -132,6 +138,19 @@ class SessionCreated(BaseModel):
     token: str = Field(description="bearer token for every request about this session; shown once")
     mode: str
     group: str | None = None
+    code: str | None = Field(
+        default=None,
+        description="a study session's participant code, shown once: POST /api/withdraw with it deletes the "
+        "session and all its data",
+    )
+
+
+class StepInfo(BaseModel):
+    index: int = Field(description="0-based index among the counted steps (all but 'thanks'); N when all are done")
+    number: int = Field(description="the step's number, 1 to N, for 'step k of N'")
+    of: int = Field(description="N, the number of counted steps")
+    kind: str
+    minutes_left: int = Field(description="the expected minutes of this step and the ones after it")
 
 
 class SessionInfo(BaseModel):
@@ -140,6 +159,24 @@ class SessionInfo(BaseModel):
     group: str | None
     created: float
     progress: dict[str, Any]
+    step: StepInfo | None = Field(default=None, description="a study session's step")
+    completed: str | None = Field(default=None, description="when a study session completed its last step (ISO 8601)")
+
+
+class Completion(BaseModel):
+    completed: str = Field(description="when the session completed its last step (ISO 8601)")
+    completion_code: str | None = Field(description="study.recruitment.completion_code")
+    completion_url: str | None = Field(description="study.recruitment.completion_url")
+
+
+class WithdrawIn(BaseModel):
+    model_config = _REQUEST
+    code: str = Field(min_length=1, max_length=64, description="the participant code shown when the session started")
+
+
+class Withdrawn(BaseModel):
+    withdrawn: str = Field(description="when (ISO 8601)")
+    deleted: dict[str, int] = Field(description="the records deleted, per table")
 
 
 class DemonstrationIn(BaseModel):

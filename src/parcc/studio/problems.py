@@ -41,10 +41,11 @@ CODES: dict[str, str] = {
     "bad_request": "the request could not be read (400): a body that is not UTF-8 JSON, a bad Content-Length",
     "unauthorized": "no bearer token (401)",
     "forbidden": "a token that does not give access (403), or the admin endpoints disabled",
-    "not_found": "no such session (404), or no such path",
+    "not_found": "no such session (404), no such path, or no session with this participant code",
     "method_not_allowed": "the path does not take this method (405); the Allow header lists those it takes",
     "conflict": "a step asked for before the step it needs (409): "
     "inference or a comparison before enough demonstrations, a rating before the comparison",
+    "duplicate_participant": "a second study session for the same participant id (409)",
     "body_too_large": "the body is over limits.max_body_bytes (413)",
     "too_deep": "the body is nested deeper than limits.max_json_depth (422)",
     "limit": "a value over a limit of the studio's config (422); the message names the key",

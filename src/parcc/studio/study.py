@@ -14,16 +14,21 @@ specification) come back located, or pass through as they are.
 >>> cfg = load_config({"study": {"assignment": "alternate"}})
 >>> choose_group(cfg, {"A": 1})
 'B'
+>>> balanced = load_config(None)
+>>> choose_group(balanced, GroupCounts(completed={"A": 1}, started={"A": 1, "B": 4}))
+'B'
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
 import secrets
 import time
 from collections.abc import Mapping, Sequence
+from functools import partial
 from typing import Any
 
 from ..errors import BudgetExceeded, InferenceError, ParccError, ParseError, SceneError
@@ -34,13 +39,14 @@ from ..logic.parser import parse_spec
 from ..logic.printer import to_text
 from ..plan import plan as plan_scenes
 from ..scene import Scene
-from .config import StudioConfig
-from .db import Database, Session
+from .config import Step, StudioConfig
+from .db import Database, DuplicateParticipant, GroupCounts, Session, iso
 from .models import LARGEST, InferIn, PlanIn
 
 __all__ = [
-    "StudyError", "Conflict", "OutOfOrder",
-    "choose_group", "session_info", "export_session", "add_demonstration", "add_answer",
+    "StudyError", "Conflict", "OutOfOrder", "NotFound",
+    "choose_group", "create_session", "session_info", "export_session", "add_demonstration", "add_answer",
+    "current_step", "advance", "complete", "withdraw", "normalise_code",
     "validate", "infer", "plan", "comparison", "export_csv", "CSV_COLUMNS",
 ]
 
@@ -68,6 +74,13 @@ class Conflict(StudyError):
         super().__init__(message, loc=loc, code=code)
 
 
+class NotFound(StudyError):
+    """Nothing is stored under the key of the request (404): a participant code of no session."""
+
+    def __init__(self, message: str, *, loc: tuple[str | int, ...] = ()) -> None:
+        super().__init__(message, loc=loc, code="not_found")
+
+
 class OutOfOrder(Conflict):
     """A step asked for before the step it needs, or again once it is complete (409).
 
@@ -80,8 +93,16 @@ class OutOfOrder(Conflict):
 # Sessions
 
 
-def choose_group(cfg: StudioConfig, counts: Mapping[str | None, int]) -> str:
-    """The group of a new study session, given the study sessions per group so far."""
+def choose_group(cfg: StudioConfig, counts: GroupCounts | Mapping[str | None, int]) -> str:
+    """The group of a new study session, given the study sessions per group so far.
+
+    ``balanced`` counts *completed* sessions only (an abandoned session does
+    not fill its group); among groups with as many completed sessions, the
+    one with fewer started sessions comes first, so that participants who
+    start at the same time are spread too.  ``alternate`` goes by the
+    sessions started.  A plain mapping counts as both.
+    """
+    done, started = (counts.completed, counts.started) if isinstance(counts, GroupCounts) else (counts, counts)
     groups = cfg.study.groups
     rule = cfg.study.assignment
     if rule in groups:
@@ -89,23 +110,154 @@ def choose_group(cfg: StudioConfig, counts: Mapping[str | None, int]) -> str:
     if rule == "random":
         return groups[secrets.randbelow(len(groups))]
     if rule == "alternate":
-        return groups[sum(counts.values()) % len(groups)]
-    return min(groups, key=lambda g: (counts.get(g, 0), groups.index(g)))  # balanced
+        return groups[sum(started.values()) % len(groups)]
+    return min(groups, key=lambda g: (done.get(g, 0), started.get(g, 0), groups.index(g)))  # balanced
 
 
-def session_info(db: Database, session: Session) -> dict[str, Any]:
-    """The session and its progress (demonstrations per phase, answer keys, result kinds)."""
-    return {"id": session.id, "mode": session.mode, "group": session.group, "created": session.created,
-            "progress": db.progress(session.id)}
+#: The letters of a participant (withdrawal) code: no 0/O, 1/I/L.
+_CODE_ALPHABET = "ABCDEFGHJKMNPQRSTUVWXYZ23456789"
+
+
+def _new_code() -> str:
+    raw = "".join(secrets.choice(_CODE_ALPHABET) for _ in range(12))
+    return "-".join(raw[i:i + 4] for i in range(0, 12, 4))
+
+
+def normalise_code(code: str) -> str:
+    """A participant code as typed (any case, spaces or dashes) in its stored form."""
+    return "".join(ch for ch in code.upper() if ch.isalnum())
+
+
+def _code_hash(code: str) -> str:
+    return hashlib.sha256(normalise_code(code).encode()).hexdigest()
+
+
+def create_session(
+    db: Database, cfg: StudioConfig, token_hash: str, session_id: str, mode: str, meta: dict[str, Any],
+    participant: str | None,
+) -> dict[str, Any]:
+    """Start a session: its group, and for a study session a participant code
+    (shown once: it withdraws the session) and its recruitment id.
+
+    A study that requires a recruitment id refuses a session without one
+    (422); a second session for the same id is a :class:`Conflict`.
+    """
+    rec = cfg.study.recruitment
+    if mode != "study":
+        if participant is not None:
+            raise StudyError("participant: only study sessions have a participant id", loc=("body", "participant"))
+    elif participant is None and rec.required:
+        raise StudyError(f"participant: this study needs a participant id: open it from the link you were given "
+                         f"(?{rec.id_parameter}=…)", loc=("body", "participant"), code="missing")
+    code = _new_code() if mode == "study" else None
+    try:
+        group = db.create_session(session_id, token_hash, mode, partial(choose_group, cfg), meta,
+                                  participant=participant, withdraw_hash=_code_hash(code) if code else None)
+    except DuplicateParticipant as e:
+        raise Conflict(f"participant: the participant id {e.participant!r} has a session already "
+                       f"(started {iso(e.created)}); one session per participant", loc=("body", "participant"),
+                       code="duplicate_participant") from None
+    return {"id": session_id, "mode": mode, "group": group, "code": code}
+
+
+# ------------------------------------------------------------------------------
+# Progress through the study's steps
+
+
+def step_done(step: Step, progress: Mapping[str, Any]) -> bool:
+    """Whether the session's stored records complete ``step`` (as the page decides it)."""
+    k = step.kind
+    if k in ("training", "demonstrations"):
+        return int(progress["demonstrations"].get(step.phase, 0)) >= (step.count or 1)
+    if k in ("consent", "examples", "description", "specification", "likert"):
+        return k in progress["answers"]
+    if k == "comparison":
+        return "comparison" in progress["results"]
+    return False  # thanks
+
+
+def _counted(cfg: StudioConfig) -> list[Step]:
+    """The steps that "step k of N" counts: all but the closing page."""
+    return [st for st in cfg.study.steps if st.kind != "thanks"]
+
+
+def current_step(cfg: StudioConfig, progress: Mapping[str, Any]) -> int:
+    """The 0-based index (among :func:`_counted` steps) of the first step not done; N when all are."""
+    steps = _counted(cfg)
+    return next((i for i, st in enumerate(steps) if not step_done(st, progress)), len(steps))
+
+
+def _step_info(cfg: StudioConfig, index: int) -> dict[str, Any]:
+    steps = _counted(cfg)
+    left = sum(st.expected_minutes() for st in steps[index:])
+    return {"index": index, "number": min(index + 1, len(steps)), "of": len(steps),
+            "kind": steps[index].kind if index < len(steps) else "thanks", "minutes_left": round(left)}
+
+
+def advance(db: Database, cfg: StudioConfig, session: Session) -> None:
+    """Record the step a study session is at, and when it completes the last one.
+
+    Called after every write of a study step, so that group balancing can
+    count completed sessions and the report can say where others stopped.
+    """
+    if session.mode != "study":
+        return
+    index = current_step(cfg, db.progress(session.id))
+    info = _step_info(cfg, index)
+    db.set_step(session.id, index, info["kind"], index >= len(_counted(cfg)))
+
+
+def complete(db: Database, cfg: StudioConfig, session: Session) -> dict[str, Any]:
+    """The end of a completed study session: when, and the configured completion code or link.
+
+    A session with a step still to do is a :class:`OutOfOrder` (409): the
+    code is given only for a finished study.
+    """
+    if session.mode != "study":
+        raise OutOfOrder("complete: only a study session is completed")
+    index = current_step(cfg, db.progress(session.id))
+    steps = _counted(cfg)
+    if index < len(steps):
+        raise OutOfOrder(f"complete: the study is not finished: step {index + 1} of {len(steps)} "
+                         f"({steps[index].kind}) is still to do")
+    done = db.set_step(session.id, index, "thanks", True)
+    rec = cfg.study.recruitment
+    return {"completed": iso(done), "completion_code": rec.completion_code, "completion_url": rec.completion_url}
+
+
+def withdraw(db: Database, code: str) -> dict[str, Any]:
+    """Delete the session of a participant code with all its data; the withdrawal is logged."""
+    done = db.withdraw(_code_hash(code)) if normalise_code(code) else None
+    if done is None:
+        raise NotFound("code: no session has this participant code (check it, or it was withdrawn already)",
+                       loc=("body", "code"))
+    return {"withdrawn": done["withdrawn"], "deleted": done["deleted"]}
+
+
+def session_info(db: Database, session: Session, cfg: StudioConfig | None = None) -> dict[str, Any]:
+    """The session and its progress (demonstrations per phase, answer keys, result kinds); with
+    ``cfg``, for a study session, the step it is at (``{"number", "of", "kind", "minutes_left"}``)."""
+    progress = db.progress(session.id)
+    out = {"id": session.id, "mode": session.mode, "group": session.group, "created": session.created,
+           "progress": progress}
+    if cfg is not None and session.mode == "study":
+        out["step"] = _step_info(cfg, current_step(cfg, progress))
+        out["completed"] = iso(session.completed)
+    return out
 
 
 def export_session(db: Database, session: Session) -> dict[str, Any]:
-    """Everything stored about the session."""
+    """Everything stored about the session; times in ISO 8601 (UTC)."""
     sid = session.id
+
+    def dated(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        return [{**r, "created": iso(r["created"])} for r in rows]
+
     return {
-        "id": sid, "mode": session.mode, "group": session.group, "created": session.created,
-        "demonstrations": db.demonstrations(sid), "answers": db.answers(sid),
-        "events": db.events(sid), "results": db.results(sid),
+        "id": sid, "mode": session.mode, "group": session.group, "created": iso(session.created),
+        "participant": session.participant, "completed": iso(session.completed),
+        "demonstrations": dated(db.demonstrations(sid)), "answers": dated(db.answers(sid)),
+        "events": dated(db.events(sid)), "results": dated(db.results(sid)),
     }
 
 
