@@ -154,3 +154,71 @@ def test_report_does_not_write_to_the_database(study_db, tmp_path):
     before = path.read_bytes()
     main(["report", "--db", str(path), "-o", str(tmp_path / "o")])
     assert path.read_bytes() == before
+
+
+def _export_file(db_path, tmp_path):
+    """The admin's JSON export of a database, as the admin endpoint writes it."""
+    f = tmp_path / "study-export.json"
+    f.write_text(json.dumps({**Database(db_path).export(), "config": {}}), encoding="utf-8")
+    return f
+
+
+def test_the_json_export_reports_as_the_database_does(study_db, tmp_path):
+    path, _ = study_db
+    export = _export_file(path, tmp_path)
+    from_db = analyse(load_participants(path))
+    from_json = analyse(load_participants(export))
+    assert from_json == from_db and from_json["complete"] == 16
+    assert main(["report", "--db", str(export), "-o", str(tmp_path / "j")]) == 0
+    assert main(["report", "--db", str(path), "-o", str(tmp_path / "d")]) == 0
+    for name in ("summary.md", "participants.csv"):
+        assert (tmp_path / "j" / name).read_text() == (tmp_path / "d" / name).read_text(), name
+    # Times are ISO 8601 in both.
+    import csv
+    from datetime import datetime
+
+    with open(tmp_path / "j" / "participants.csv", newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 17 and all(datetime.fromisoformat(r["created"]).tzinfo is not None for r in rows)
+
+
+def test_a_bad_json_export_is_a_located_error(tmp_path, capsys):
+    f = tmp_path / "x.json"
+    f.write_text(json.dumps({"format": "parcc-studio-export/1", "sessions": [{"id": "s", "mode": "study",
+                                                                               "demonstrations": [], "answers": 3}]}))
+    assert main(["report", "--db", str(f), "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "x.json: sessions[0] (s): field 'answers' must be a list" in err and "Traceback" not in err
+    f.write_text(json.dumps({"sessions": []}))
+    assert main(["report", "--db", str(f), "-o", str(tmp_path / "o")]) == 2
+    assert "field 'format'" in capsys.readouterr().err
+    f.write_text("{ not json")
+    assert main(["report", "--db", str(f), "-o", str(tmp_path / "o")]) == 2
+    assert "not readable JSON" in capsys.readouterr().err
+
+
+def test_abandoned_sessions_and_withdrawals_are_reported_by_step(tmp_path):
+    from parcc.studio import study
+    from parcc.studio.config import load_config
+
+    cfg = load_config(None)
+    db = Database(tmp_path / "a.db")
+    codes = []
+    for i, answers in enumerate([["consent"], ["consent"], ["consent", "examples"], []]):
+        out = study.create_session(db, cfg, "h", f"s{i}", "study", {}, None)
+        codes.append(out["code"])
+        s = db.session(f"s{i}")
+        for key in answers:
+            db.add_answer(s.id, key, True)
+        study.advance(db, cfg, s)
+    # s2 has consent and examples but no training: it stands at step 2 (training).
+    _participant(db, 9, "A", 4, 2, 1, "C_D", "DR_N(R, WallS)", "DR_N(R, WallS)")  # complete (rated)
+    study.withdraw(db, codes[3])
+    res = analyse(load_participants(tmp_path / "a.db"), withdrawn=1)
+    assert res["abandoned"] == {"count": 3, "by_step": [{"step": 2, "kind": "training", "sessions": 3}]}
+    out = tmp_path / "out"
+    assert main(["report", "--db", str(tmp_path / "a.db"), "-o", str(out)]) == 0
+    md = (out / "summary.md").read_text()
+    assert "3 sessions were abandoned (not completed; any still in progress count too): 3 at step 2 (training)." in md
+    assert "1 participant withdrew" in md
+    assert json.loads((out / "results.json").read_text())["withdrawn"] == 1

@@ -21,6 +21,7 @@ through several clauses together, which is not counted.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -31,9 +32,10 @@ from ..geometry import OPPOSITE
 from ..logic.ast import Clause, Literal, Spec
 from ..logic.parser import parse_spec
 from ..logic.printer import to_text
-from ..studio.db import Database
+from ..studio.db import EXPORT_FORMAT, Database
 
-__all__ = ["Participant", "load_participants", "analyse", "includes", "clause_implies"]
+__all__ = ["Participant", "load_export", "load_participants", "participants_from_export", "analyse", "includes",
+           "clause_implies", "abandoned"]
 
 MIN_N = 5  # below this, a signed-rank test cannot reach p < 0.05 (two-sided, n = 5 gives 0.0625)
 
@@ -42,7 +44,7 @@ MIN_N = 5  # below this, a signed-rank test cannot reach p < 0.05 (two-sided, n 
 class Participant:
     id: str
     group: str | None
-    created: float
+    created: str | None  # ISO 8601
     left: str | None = None
     q_cd: int | None = None
     q_cs: int | None = None
@@ -51,26 +53,79 @@ class Participant:
     phi_s: str | None = None
     description: str | None = None
     demonstrations: dict[str, int] = field(default_factory=dict)
+    completed: str | None = None  # ISO 8601: when the last step was done
+    step: int | None = None  # the 0-based step the session is at (None: not recorded)
+    step_kind: str | None = None
 
     @property
     def complete(self) -> bool:
         return self.q_cd is not None and self.q_cs is not None
 
 
-def load_participants(db_path: str | Path) -> list[Participant]:
-    """The study sessions of a studio database, opened read-only."""
-    path = Path(db_path)
+_SQLITE = b"SQLite format 3\x00"
+_LISTS = ("demonstrations", "answers", "results")
+
+
+def _check_export(data: Any, name: str) -> dict[str, Any]:
+    """The admin's JSON export, checked enough that the analysis cannot trip on it."""
+    if not isinstance(data, dict):
+        raise UsageError(f"{name}: not a parcc studio export (the top level must be a JSON object)")
+    if data.get("format") != EXPORT_FORMAT:
+        raise UsageError(f"{name}: not a parcc studio export (field 'format' is {data.get('format')!r}, "
+                         f"expected {EXPORT_FORMAT!r}: GET /api/admin/export)")
+    sessions = data.get("sessions")
+    if not isinstance(sessions, list):
+        raise UsageError(f"{name}: field 'sessions' must be a list")
+    for i, s in enumerate(sessions):
+        if not isinstance(s, dict):
+            raise UsageError(f"{name}: sessions[{i}]: must be an object")
+        for key in ("id", "mode"):
+            if not isinstance(s.get(key), str):
+                raise UsageError(f"{name}: sessions[{i}]: field {key!r} must be text")
+        for key in _LISTS:
+            rows = s.get(key)
+            if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
+                raise UsageError(f"{name}: sessions[{i}] ({s['id']}): field {key!r} must be a list of objects")
+    if not isinstance(data.get("withdrawals", []), list):
+        raise UsageError(f"{name}: field 'withdrawals' must be a list")
+    return data
+
+
+def load_export(path: str | Path) -> dict[str, Any]:
+    """The study's export document (:meth:`parcc.studio.db.Database.export`), from the
+    studio's SQLite file (opened read-only) or from the admin's JSON export of it."""
+    path = Path(path)
     if not path.is_file():
-        raise UsageError(f"{db_path}: no such database file")
+        raise UsageError(f"{path}: no such database file")
+    with open(path, "rb") as f:
+        head = f.read(len(_SQLITE))
+    if head != _SQLITE and head.lstrip()[:1] == b"{":
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (UnicodeDecodeError, ValueError) as e:
+            raise UsageError(f"{path}: not readable JSON ({e})") from None
+        return _check_export(data, str(path))
     try:
-        data = Database(path, readonly=True).export()
+        return Database(path, readonly=True).export()
     except Exception as e:  # sqlite3.DatabaseError, schema mismatch
-        raise UsageError(f"{db_path}: not a parcc studio database ({e})") from None
+        raise UsageError(f"{path}: not a parcc studio database or JSON export ({e})") from None
+
+
+def load_participants(db_path: str | Path) -> list[Participant]:
+    """The study sessions of a studio database or JSON export."""
+    return participants_from_export(load_export(db_path))
+
+
+def participants_from_export(data: dict[str, Any]) -> list[Participant]:
+    """The study sessions of an export document."""
     out = []
     for s in data["sessions"]:
         if s["mode"] != "study":
             continue
-        p = Participant(s["id"], s["group"], s["created"])
+        p = Participant(s["id"], s.get("group"), s.get("created"), completed=s.get("completed"))
+        step = s.get("step")
+        if isinstance(step, dict):
+            p.step, p.step_kind = step.get("index"), step.get("kind")
         for d in s["demonstrations"]:
             p.demonstrations[d["phase"]] = p.demonstrations.get(d["phase"], 0) + 1
         answers: dict[str, Any] = {}
@@ -198,8 +253,27 @@ def _median(x: Sequence[float]) -> float | None:
     return float(s[n // 2]) if n % 2 else (s[n // 2 - 1] + s[n // 2]) / 2
 
 
+def abandoned(participants: list[Participant]) -> dict[str, Any]:
+    """The study sessions that did not complete the study, and the step where each stopped.
+
+    A session counts as completed when the server recorded its last step as
+    done, or (for a database written before that was recorded) when it has
+    both ratings.  Sessions still in progress count here too: the report
+    cannot tell a participant who left from one who is still at work.
+    """
+    left = [p for p in participants if p.completed is None and not p.complete]
+    by_step: dict[tuple[int, str], int] = {}
+    for p in left:
+        key = (-1, "unknown") if p.step is None else (p.step, p.step_kind or "unknown")
+        by_step[key] = by_step.get(key, 0) + 1
+    return {"count": len(left),
+            "by_step": [{"step": i + 1 if i >= 0 else None, "kind": k, "sessions": n}
+                        for (i, k), n in sorted(by_step.items())]}
+
+
 def analyse(
-    participants: list[Participant], truth: Spec | None = None, groups: tuple[str, str] = ("A", "B")
+    participants: list[Participant], truth: Spec | None = None, groups: tuple[str, str] = ("A", "B"),
+    withdrawn: int = 0,
 ) -> dict[str, Any]:
     """Every statistic of the report, as plain JSON-able data."""
     done = [p for p in participants if p.complete]
@@ -217,6 +291,8 @@ def analyse(
         "h3": mann_whitney([p.q_cd for p in done if p.group == groups[0] and p.q_cd is not None],
                            [p.q_cd for p in done if p.group == groups[1] and p.q_cd is not None], groups),
         "left_is_cd": sum(p.left == "C_D" for p in done),
+        "abandoned": abandoned(participants),
+        "withdrawn": withdrawn,
         "notes": [],
     }
     if not done:

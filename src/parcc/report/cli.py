@@ -10,7 +10,8 @@ from .study import write_report
 
 
 def _add(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--db", required=True, help="the studio's SQLite file")
+    p.add_argument("--db", required=True,
+                   help="the studio's SQLite file, or its JSON export (GET /api/admin/export)")
     p.add_argument("--truth", default=None,
                    help="the specification that D_I was made from (for the Table 1 inclusion analysis)")
     p.add_argument("-o", "--output", required=True,
@@ -19,7 +20,8 @@ def _add(p: argparse.ArgumentParser) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     res = write_report(args.db, args.output, args.truth)
-    print(f"{res['participants']} participants ({res['complete']} complete); wrote {Path(args.output) / 'summary.md'}")
+    print(f"{res['participants']} participants ({res['complete']} complete, {res['abandoned']['count']} abandoned); "
+          f"wrote {Path(args.output) / 'summary.md'}")
     return 0
 
 

@@ -10,7 +10,7 @@ from typing import Any, Sequence
 from ..errors import UsageError
 from ..logic.ast import Spec
 from ..logic.parser import load_spec
-from .analysis import analyse, load_participants, participants_table
+from .analysis import analyse, load_export, participants_from_export, participants_table
 from .figures import likert_boxplots
 
 __all__ = ["write_report"]
@@ -29,11 +29,27 @@ def _row(*cells: Any) -> str:
     return "| " + " | ".join(str(c) for c in cells) + " |"
 
 
+def _abandoned_line(ab: dict[str, Any]) -> str:
+    if not ab["count"]:
+        return "No session was abandoned."
+    where = ", ".join(
+        f"{b['sessions']} at " + ("an unrecorded step" if b["step"] is None else f"step {b['step']} ({b['kind']})")
+        for b in ab["by_step"]
+    )
+    verb = "session was" if ab["count"] == 1 else "sessions were"
+    return f"{ab['count']} {verb} abandoned (not completed; any still in progress count too): {where}."
+
+
 def _markdown(res: dict[str, Any], truth_name: str | None, figures: list[Path]) -> str:
     L = ["# Study report", ""]
     L.append(f"{res['participants']} study participants, {res['complete']} with Likert answers "
              f"({', '.join(f'group {g}: {n}' for g, n in res['by_group'].items()) or 'none'}). "
              f"C_D was shown on the left to {res['left_is_cd']} of them.")
+    L += ["", _abandoned_line(res["abandoned"])]
+    if res["withdrawn"]:
+        n = res["withdrawn"]
+        L.append(f"{n} {'participant' if n == 1 else 'participants'} withdrew: "
+                 "their data were deleted and are not in this report.")
     L += ["", "Q1 is the rating of C_D (planned from the inferred Φ_D) and Q2 that of C_S (planned from the "
           "participant's Φ_S), whichever side they were shown on; 1 = strongly disagree, 5 = strongly agree.", ""]
     L += [_row("hypothesis", "test", "n", "median", "statistic", "p (one-sided)", "p (two-sided)", "note"),
@@ -75,8 +91,9 @@ def write_report(db: str | Path, out_dir: str | Path, truth: str | Path | None =
         if not isinstance(formula, Spec):
             raise UsageError(f"{truth}: the truth must be a specification in CNF (one clause per line)")
         truth_spec = formula
-    people = load_participants(db)
-    res = analyse(people, truth_spec)
+    data = load_export(db)
+    people = participants_from_export(data)
+    res = analyse(people, truth_spec, withdrawn=len(data.get("withdrawals", [])))
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -94,8 +111,8 @@ def write_report(db: str | Path, out_dir: str | Path, truth: str | Path | None =
     (out / "results.json").write_text(json.dumps(res, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
     rows = participants_table(people)
     with open(out / "participants.csv", "w", newline="", encoding="utf-8") as f:
-        cols = ["id", "group", "created", "left", "q_cd", "q_cs", "q3_cs", "phi_d", "phi_s", "description",
-                "demonstrations"]
+        cols = ["id", "group", "created", "completed", "step", "step_kind", "left", "q_cd", "q_cs", "q3_cs",
+                "phi_d", "phi_s", "description", "demonstrations"]
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
         # A cell that starts like a formula would run in a spreadsheet: quote it.
