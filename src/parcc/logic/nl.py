@@ -16,8 +16,11 @@ any part of the other.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from functools import singledispatch
 
+from ..geometry import parcc_relation
+from ..scene import Scene
 from .ast import And, Clause, Formula, FormulaLike, Literal, Not, Or, Spec, _coerce
 
 __all__ = ["describe", "describe_lines", "relation_phrases", "DIRECTION_WORDS", "RELATION_PHRASES"]
@@ -172,3 +175,54 @@ def relation_phrases() -> dict[str, dict[str, str]]:
         for d in DIRECTION_WORDS
     }
     return {"directions": dict(DIRECTION_WORDS), "relations": relations, "literals": literals}
+
+
+# ------------------------------------------------------------------------------
+# Where an object is: the words of an accessible label
+
+#: The words of an object's place (``{enclosure}``: the area the fixed objects
+#: enclose, such as "the box"; ``{things}``: what it touches).  The studio
+#: serves this table, and its editor words each object's label with it exactly
+#: as :func:`describe_place` does.
+PLACE_WORDS = {"inside": "in {enclosure}", "outside": "outside {enclosure}", "touching": "touching {things}",
+               "and": "and"}
+
+__all__ += ["describe_place", "PLACE_WORDS"]
+
+
+def _and(words: list[str]) -> str:
+    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + f" {PLACE_WORDS['and']} " + words[-1]
+
+
+def describe_place(scene: Scene, index: int, names: Mapping[str, str], enclosure: str | None = None) -> str:
+    """Where object ``index`` of ``scene`` is, in words: inside or outside the
+    area the fixed objects enclose (their bounding box; only with an
+    ``enclosure`` name), and every object it touches (``EC`` in any
+    direction, within the scene's tolerance), in the scene's order.
+
+    ``names`` maps object ids to their words; an object without one is named by its class.
+
+    >>> from parcc.scene import Scene
+    >>> s = Scene.from_dict({"space": {"xmin": 0, "ymin": 0, "xmax": 10, "ymax": 10}, "objects": [
+    ...     {"id": "floor", "class": "WallS", "x": 5, "y": 0.5, "width": 10, "height": 1, "fixed": True},
+    ...     {"id": "roof", "class": "WallN", "x": 5, "y": 9.5, "width": 10, "height": 1, "fixed": True},
+    ...     {"id": "r", "class": "R", "x": 2, "y": 2, "width": 2, "height": 2},
+    ...     {"id": "g", "class": "G", "x": 4, "y": 2, "width": 2, "height": 2}]})
+    >>> describe_place(s, 2, {"floor": "the floor", "r": "red 1", "g": "green 1"}, "the room")
+    'in the room, touching the floor and green 1'
+    >>> describe_place(s, 3, {}, None)
+    'touching WallS and R'
+    """
+    o = scene.objects[index]
+    t = scene.tolerance
+    parts = []
+    fixed = [f for f in scene.objects if f.fixed]
+    if enclosure is not None and fixed and not o.fixed:
+        inside = (o.xmin >= min(f.xmin for f in fixed) - t and o.xmax <= max(f.xmax for f in fixed) + t
+                  and o.ymin >= min(f.ymin for f in fixed) - t and o.ymax <= max(f.ymax for f in fixed) + t)
+        parts.append(PLACE_WORDS["inside" if inside else "outside"].format(enclosure=enclosure))
+    touching = [names.get(b.id, b.cls) for j, b in enumerate(scene.objects)
+                if j != index and any(parcc_relation("EC", d, o, b, t) for d in DIRECTION_WORDS)]
+    if touching:
+        parts.append(PLACE_WORDS["touching"].format(things=_and(touching)))
+    return ", ".join(parts)

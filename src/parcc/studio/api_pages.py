@@ -8,7 +8,7 @@ from typing import Any
 from fastapi import APIRouter
 from fastapi.responses import FileResponse
 
-from ..logic.nl import relation_phrases
+from ..logic.nl import PLACE_WORDS, relation_phrases
 from .deps import Config
 
 __all__ = ["router", "STATIC"]
@@ -32,6 +32,12 @@ def study_page() -> FileResponse:
     return _page("study.html")
 
 
+@router.get("/study/withdraw", include_in_schema=False)
+def withdraw_page() -> FileResponse:
+    # The study page, which shows its withdrawal form at this address.
+    return _page("study.html")
+
+
 @router.get("/workbench", include_in_schema=False)
 def workbench_page() -> FileResponse:
     return _page("workbench.html")
@@ -40,8 +46,9 @@ def workbench_page() -> FileResponse:
 @router.get(
     "/api/config",
     tags=["studio"],
-    summary="The environment, the study flow and the English phrases of the relations",
+    summary="The environment, the study flow, the English phrases of the relations and of an object's place",
 )
 def get_config(cfg: Config) -> dict[str, Any]:
-    # The pages word the relations as parcc.logic.nl does: served, not copied.
-    return {**cfg.public(), "phrases": relation_phrases()}
+    # The pages word the relations, and where an object is, as parcc.logic.nl
+    # does: served, not copied.
+    return {**cfg.public(), "phrases": relation_phrases(), "place": PLACE_WORDS}

@@ -82,10 +82,36 @@ export function randomCounts(env) {
   return counts;
 }
 
+// An object's place in words, as parcc.logic.nl.describe_place says it (with
+// the served PLACE_WORDS): in or outside the area the fixed objects enclose,
+// and what it touches (EC in any direction, within the tolerance).
+function placeWords(o, all, env, words, names) {
+  const t = env.tolerance || 0;
+  const parts = [];
+  const fixed = all.filter((b) => b.fixed);
+  if (env.enclosure && fixed.length && !o.fixed) {
+    const x0 = Math.min(...fixed.map((f) => f.x)), x1 = Math.max(...fixed.map((f) => f.x + f.w));
+    const y0 = Math.min(...fixed.map((f) => f.y)), y1 = Math.max(...fixed.map((f) => f.y + f.h));
+    const inside = o.x >= x0 - t && o.x + o.w <= x1 + t && o.y >= y0 - t && o.y + o.h <= y1 + t;
+    parts.push(words[inside ? "inside" : "outside"].replace("{enclosure}", env.enclosure));
+  }
+  const ox = (a, b) => Math.min(a.x + a.w, b.x + b.w) - Math.max(a.x, b.x);
+  const oy = (a, b) => Math.min(a.y + a.h, b.y + b.h) - Math.max(a.y, b.y);
+  const touching = all.filter((b) => b !== o && (
+    ((Math.abs(o.y - (b.y + b.h)) <= t || Math.abs(o.y + o.h - b.y) <= t) && ox(o, b) > t) ||
+    ((Math.abs(o.x - (b.x + b.w)) <= t || Math.abs(o.x + o.w - b.x) <= t) && oy(o, b) > t))).map(names);
+  if (touching.length) {
+    const list = touching.length === 1 ? touching[0] : `${touching.slice(0, -1).join(", ")} ${words.and} ${touching[touching.length - 1]}`;
+    parts.push(words.touching.replace("{things}", list));
+  }
+  return parts.join(", ");
+}
+
 export class Editor {
-  constructor(container, env, { counts = null, onChange = () => {} } = {}) {
+  constructor(container, env, { counts = null, onChange = () => {}, words = null } = {}) {
     this.env = env;
     this.onChange = onChange;
+    this.words = words; // PLACE_WORDS from /api/config (none: no place in the labels)
     this.container = container;
     this.grid = env.grid || 1;
     this.root = document.createElement("div");
@@ -96,6 +122,10 @@ export class Editor {
     this.live.setAttribute("aria-live", "polite");
     this.status = document.createElement("p");
     this.status.className = "editor-status";
+    // Shown, not only spoken: why a drop or a move was refused.
+    this.message = document.createElement("p");
+    this.message.className = "editor-message";
+    this.message.setAttribute("role", "status");
     this.setInventory(counts || randomCounts(env));
   }
 
@@ -115,7 +145,7 @@ export class Editor {
       }
       if (n) trayX += c.width + 1;
     }
-    this.fixed = env.fixed.map((o) => ({ id: o.id, cls: o.class, w: o.width, h: o.height, x: o.x - o.width / 2, y: o.y - o.height / 2 }));
+    this.fixed = env.fixed.map((o) => ({ id: o.id, cls: o.class, w: o.width, h: o.height, x: o.x - o.width / 2, y: o.y - o.height / 2, fixed: true }));
     this.view = { x0: sp.xmin - 0.5, x1: Math.max(trayX, sp.xmax + 1) + 0.5, y0: sp.ymax - tallest - 0.5, y1: sp.ymax + 0.5 };
     this.render();
   }
@@ -180,23 +210,47 @@ export class Editor {
     return null;
   }
 
+  // "red 1" (movable, by class label and number) or "the south wall" (fixed, environment.fixed_labels).
+  nameOf(o) {
+    if (o.fixed) return (this.env.fixed_labels || {})[o.cls] || o.cls;
+    return `${this.env.classes[o.cls].label} ${Number(o.id.slice(o.cls.length)) + 1}`;
+  }
+
+  // The words of the object's place alone ("in the box, touching the south wall"), or "".
+  whereIs(o) {
+    if (!this.words || !o.onTable) return "";
+    const all = this.fixed.concat(this.objects.filter((b) => b.onTable));
+    return placeWords(o, all, this.env, this.words, (b) => this.nameOf(b));
+  }
+
   describe(o) {
-    const name = `${this.env.classes[o.cls].label} object ${Number(o.id.slice(o.cls.length)) + 1}`;
+    const name = this.nameOf(o);
     if (!o.onTable) return `${name}, beside the table. Press Enter to put it on the table.`;
-    return `${name}, on the table at x ${o.x + o.w / 2}, y ${o.y + o.h / 2}. Arrow keys move it; Escape puts it back beside the table.`;
+    const where = this.whereIs(o);
+    return `${name}, on the table${where ? `, ${where}` : ""}. Arrow keys move it; Escape puts it back beside the table.`;
+  }
+
+  say(text, { shown = false } = {}) {
+    this.live.textContent = text;
+    this.message.textContent = shown ? text : "";
   }
 
   place(o, x, y) {
     o.x = x; o.y = y;
     o.onTable = this.inside(o);
-    this.update(o);
+    this.relabel();
     this.changed();
   }
 
   toHome(o) {
     o.x = o.home.x; o.y = o.home.y; o.onTable = false;
-    this.update(o);
+    this.relabel();
     this.changed();
+  }
+
+  // A move changes what the others touch too: every label is said again.
+  relabel() {
+    for (const b of this.objects) this.update(b);
   }
 
   changed() {
@@ -228,7 +282,7 @@ export class Editor {
       this.update(o);
       this.bind(o);
     }
-    this.root.append(svg, this.status, this.live);
+    this.root.append(svg, this.status, this.message, this.live);
     this.changed();
   }
 
@@ -251,11 +305,13 @@ export class Editor {
     node.addEventListener("pointerdown", (evt) => {
       evt.preventDefault();
       // On top while dragging; moved in the DOM *before* capturing the
-      // pointer, because moving a node releases its capture.
+      // pointer, because moving a node releases its capture.  Its place is
+      // given back on the drop, so that the tab order never changes.
+      const after = node.nextSibling;
       this.g.appendChild(node);
       node.setPointerCapture(evt.pointerId);
       const p = this.worldPoint(evt);
-      drag = { dx: p.x - o.x, dy: p.y - o.y, from: [o.x, o.y, o.onTable] };
+      drag = { dx: p.x - o.x, dy: p.y - o.y, from: [o.x, o.y, o.onTable], after };
       node.classList.add("dragging");
       node.focus({ preventScroll: true });
     });
@@ -269,19 +325,26 @@ export class Editor {
     const end = (evt) => {
       if (!drag) return;
       const from = drag.from;
+      if (drag.after && drag.after.parentNode === this.g) this.g.insertBefore(node, drag.after);
       drag = null;
       node.classList.remove("dragging");
+      node.focus({ preventScroll: true });
       const sp = this.env.space;
       const cx = o.x + o.w / 2, cy = o.y + o.h / 2;
-      if (cx < sp.xmin || cx > sp.xmax || cy < sp.ymin || cy > sp.ymax) { this.toHome(o); return; }
+      if (cx < sp.xmin || cx > sp.xmax || cy < sp.ymin || cy > sp.ymax) {
+        this.toHome(o);
+        this.say(`${this.nameOf(o)} is back beside the table.`);
+        return;
+      }
       let [x, y] = this.clampToTable(o, this.snap(o.x, sp.xmin), this.snap(o.y, sp.ymin));
       if (this.collides(o, x, y)) {
         // Objects are solid: a drop onto another object is undone.
         if (from[2]) this.place(o, from[0], from[1]); else this.toHome(o);
-        this.live.textContent = "That place is taken.";
+        this.say(`That place is taken: objects cannot overlap. ${this.nameOf(o)} went back ${from[2] ? "to where it was" : "beside the table"}.`, { shown: true });
         return;
       }
       this.place(o, x, y);
+      this.say(this.describe(o));
     };
     node.addEventListener("pointerup", end);
     node.addEventListener("pointercancel", end);
@@ -290,13 +353,13 @@ export class Editor {
 
   key(o, evt) {
     const steps = { ArrowUp: [0, 1], ArrowDown: [0, -1], ArrowLeft: [-1, 0], ArrowRight: [1, 0] };
-    if (evt.key === "Escape" && o.onTable) { evt.preventDefault(); this.toHome(o); this.live.textContent = this.describe(o); return; }
+    if (evt.key === "Escape" && o.onTable) { evt.preventDefault(); this.toHome(o); this.say(this.describe(o)); return; }
     if (!o.onTable && (evt.key === "Enter" || evt.key === " " || steps[evt.key])) {
       evt.preventDefault();
       const spot = this.freeSpot(o);
-      if (!spot) { this.live.textContent = "There is no free place on the table."; return; }
+      if (!spot) { this.say("There is no free place on the table.", { shown: true }); return; }
       this.place(o, spot[0], spot[1]);
-      this.live.textContent = this.describe(o);
+      this.say(this.describe(o));
       return;
     }
     if (!steps[evt.key]) return;
@@ -304,8 +367,8 @@ export class Editor {
     const [dx, dy] = steps[evt.key];
     const n = evt.shiftKey ? 4 : 1;
     let [x, y] = this.clampToTable(o, o.x + dx * n * this.grid, o.y + dy * n * this.grid);
-    if (this.collides(o, x, y)) { this.live.textContent = "Blocked by another object."; return; }
+    if (this.collides(o, x, y)) { this.say("Blocked by another object: objects cannot overlap.", { shown: true }); return; }
     this.place(o, x, y);
-    this.live.textContent = this.describe(o);
+    this.say(this.describe(o));
   }
 }

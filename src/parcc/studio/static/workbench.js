@@ -66,7 +66,7 @@ async function start() {
   const demoMsg = h("div", { "aria-live": "polite" });
   const list = h("div", { class: "scene-grid", id: "demo-list" });
   const count = h("p", { id: "demo-count" });
-  editor = new Editor(holder, env, { counts, onChange: (e) => { saveBtn.hidden = !e.complete; } });
+  editor = new Editor(holder, env, { counts, words: cfg.place, onChange: (e) => { saveBtn.hidden = !e.complete; } });
   newBtn.addEventListener("click", () => {
     const c = {};
     for (const [cls, inp] of countInputs) c[cls] = Math.max(0, Math.min(20, Number(inp.value) || 0));
