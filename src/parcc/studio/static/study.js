@@ -8,6 +8,10 @@ const KEY = "parcc-study-session";
 const main = document.getElementById("app");
 let api = new Api();
 let cfg = null;
+// The participant code of this session (withdraws it), and the step shown:
+// {number, of, minutes} for "Step k of N".
+let code = null;
+let current = null;
 
 const LIKERT = [
   { q: "q1", text: "The left image matches patterns in my demonstrations.", low: "Strongly disagree", high: "Strongly agree" },
@@ -15,9 +19,40 @@ const LIKERT = [
   { q: "q3", text: "Which computer generated demonstration do you think better matches patterns in your demonstrations?", low: "Strongly left", high: "Strongly right" },
 ];
 
+function progressLine() {
+  if (!current) return null;
+  const m = Math.max(1, Math.round(current.minutes));
+  const time = current.number === 1 && !api.session ? `about ${m} minutes in all` : `about ${m} ${m === 1 ? "minute" : "minutes"} left`;
+  return h("p", { class: "progress", id: "progress" }, `Step ${current.number} of ${current.of}`, h("span", { class: "time", text: ` · ${time}` }));
+}
+
+// On every page of a session: the participant code, and the way out.
+function withdrawFooter() {
+  if (!api.session || !code) return null;
+  return h("footer", { class: "withdraw-footer" },
+    h("span", { text: "Your participant code is " }), h("strong", { class: "participant-code", text: code }),
+    h("span", { text: ". With it you can withdraw at any time, now or later, and all your answers are deleted. " }),
+    h("button", { type: "button", id: "withdraw", class: "small", onclick: (e) => withdrawConfirm(e.target) }, "Withdraw from the study"));
+}
+
 function page(title, ...children) {
-  main.replaceChildren(h("h1", { text: title, tabindex: -1 }), ...children);
+  main.replaceChildren(...[progressLine(), h("h1", { text: title, tabindex: -1 }), ...children, withdrawFooter()].filter(Boolean));
   main.querySelector("h1").focus();
+}
+
+// The operator's Markdown texts come as a tree of allowed elements (from
+// parcc.studio.markdown) and are built node by node: text stays text.
+const TAGS = new Set(["p", "br", "em", "strong", "code", "pre", "ul", "ol", "li", "blockquote", "hr", "h2", "h3", "h4", "a"]);
+function tree(nodes) {
+  return nodes.map((n) => {
+    if (typeof n === "string") return document.createTextNode(n);
+    const [tag, attrs, ...kids] = n;
+    if (!TAGS.has(tag)) return document.createTextNode("");
+    const a = {};
+    if (tag === "a" && /^(https?:|mailto:)/i.test(attrs.href || "")) Object.assign(a, { href: attrs.href, target: "_blank", rel: "noopener noreferrer" });
+    if (tag === "ol" && attrs.start) a.start = attrs.start;
+    return h(tag, a, ...tree(kids));
+  });
 }
 
 function fail(err, where) {
@@ -39,12 +74,17 @@ function done(step, progress) {
   }
 }
 
+function forget() {
+  localStorage.removeItem(KEY);
+  api = new Api();
+  code = null;
+}
+
 async function next() {
   if (!api.session) return showStep(cfg.study.steps[0], null);
   let info;
   try { info = await api.call("GET", api.s("")); } catch (e) {
-    localStorage.removeItem(KEY);
-    api = new Api();
+    forget();
     return showStep(cfg.study.steps[0], null);
   }
   const step = cfg.study.steps.find((s) => !done(s, info.progress)) || { kind: "thanks" };
@@ -58,27 +98,89 @@ function logEvent(kind, data) {
 
 function showStep(step, info) {
   document.body.dataset.step = step.kind;
+  const counted = cfg.study.steps.filter((st) => st.kind !== "thanks");
+  const k = counted.indexOf(step);
+  current = k < 0 ? null : { number: k + 1, of: counted.length, minutes: counted.slice(k).reduce((t, st) => t + st.minutes, 0) };
   logEvent("step", { step: step.kind, phase: step.phase || null });
   const steps = { consent, training: demos, demonstrations: demos, examples, description, specification, comparison, likert, thanks };
   return steps[step.kind](step, info);
 }
 
+// The recruitment id from the study link (?participant=… or the configured name).
+function participantId() {
+  const v = new URLSearchParams(location.search).get(cfg.study.recruitment.id_parameter);
+  return v && v.trim() ? v.trim() : null;
+}
+
 function consent() {
+  const pid = participantId();
+  if (!pid && cfg.study.recruitment.required) {
+    current = null;
+    page("Please use your study link", h("p", { text: "This study is opened from the link you were given by the recruitment site. Please go back and follow that link." }));
+    return;
+  }
   const box = h("input", { type: "checkbox", id: "consent-box" });
   const start = h("button", { type: "button", id: "consent-start", disabled: true }, "Start");
+  const decline = h("button", { type: "button", id: "consent-decline" }, "I do not want to take part");
   box.addEventListener("change", () => { start.disabled = !box.checked; });
+  decline.addEventListener("click", () => {
+    current = null;
+    document.body.dataset.step = "declined";
+    page("You have declined", h("div", { class: "consent-text" }, ...tree(cfg.study.decline)));
+  });
   start.addEventListener("click", async () => {
     start.disabled = true;
     try {
-      const s = await api.call("POST", "/api/sessions", { mode: "study" });
+      const s = await api.call("POST", "/api/sessions", { mode: "study", ...(pid ? { participant: pid } : {}) });
       api = new Api({ id: s.id, token: s.token });
-      localStorage.setItem(KEY, JSON.stringify({ id: s.id, token: s.token }));
+      code = s.code;
+      localStorage.setItem(KEY, JSON.stringify({ id: s.id, token: s.token, code: s.code }));
       await api.call("POST", api.s("/answers"), { key: "consent", value: true });
       next();
     } catch (e) { fail(e); start.disabled = false; }
   });
-  page("Welcome", h("p", { class: "consent-text", text: cfg.study.consent_text }),
-    h("p", {}, box, h("label", { for: "consent-box" }, " I have read this and I agree to take part.")), start);
+  page("Welcome", h("div", { class: "consent-text" }, ...tree(cfg.study.consent)),
+    h("p", {}, box, h("label", { for: "consent-box" }, " I have read this and I agree to take part.")),
+    h("p", { class: "consent-buttons" }, start, " ", decline));
+}
+
+// Asked in the footer itself, so that "No" leaves the page (and anything
+// half done on it) as it was.
+function withdrawConfirm(button) {
+  const footer = button.closest("footer");
+  if (footer.querySelector("#withdraw-yes")) return;
+  const yes = h("button", { type: "button", id: "withdraw-yes" }, "Yes, delete my answers");
+  const no = h("button", { type: "button", id: "withdraw-no" }, "No, continue the study");
+  const box = h("div", { class: "withdraw-confirm", role: "alertdialog", "aria-label": "withdraw from the study" },
+    h("p", { text: "Withdraw from the study? Everything you have done in it so far will be deleted. This cannot be undone." }), yes, " ", no);
+  yes.addEventListener("click", () => withdraw(code, yes));
+  no.addEventListener("click", () => { box.remove(); button.focus(); });
+  footer.append(box);
+  no.focus();
+}
+
+async function withdraw(value, button) {
+  button.disabled = true;
+  try {
+    const r = await new Api().call("POST", "/api/withdraw", { code: value });
+    const n = Object.values(r.deleted).reduce((a, b) => a + b, 0);
+    forget();
+    current = null;
+    document.body.dataset.step = "withdrawn";
+    page("You have withdrawn", h("p", { id: "withdrawn", text: `Your session and its ${n} records were deleted. Thank you for your time. You may close this page now.` }));
+  } catch (e) { fail(e); button.disabled = false; }
+}
+
+// /study/withdraw: withdraw later, with the participant code.
+function withdrawLater() {
+  current = null;
+  document.body.dataset.step = "withdraw";
+  const input = h("input", { type: "text", id: "withdraw-code", autocomplete: "off", spellcheck: "false" });
+  const go = h("button", { type: "button", id: "withdraw-submit" }, "Delete my answers");
+  go.addEventListener("click", () => { if (input.value.trim()) withdraw(input.value, go); else fail(new Error("Please type your participant code.")); });
+  page("Withdraw from the study",
+    h("p", { text: "Type the participant code you were shown during the study. Everything stored with it is deleted." }),
+    h("p", {}, h("label", { for: "withdraw-code" }, "Participant code "), input, " ", go));
 }
 
 function legend() {
@@ -94,7 +196,7 @@ function demos(step, info) {
     : "Make an arrangement that follows all the patterns you saw in the examples. When every object is on the table, press Done.");
   const holder = h("div", { class: "editor-holder" });
   const doneBtn = h("button", { type: "button", id: "done", class: "done", hidden: true }, "Done");
-  const ed = new Editor(holder, cfg.environment, { counts: randomCounts(cfg.environment), onChange: (e) => { doneBtn.hidden = !e.complete; } });
+  const ed = new Editor(holder, cfg.environment, { counts: randomCounts(cfg.environment), words: cfg.place, onChange: (e) => { doneBtn.hidden = !e.complete; } });
   const shown = performance.now();
   doneBtn.addEventListener("click", async () => {
     if (!ed.complete) return;
@@ -190,12 +292,24 @@ async function comparison(step, info) {
 }
 
 async function likert() {
-  let pair;
+  let pair, mine = [];
   try { pair = await api.call("POST", api.s("/comparison")); } catch (e) { page("Comparison"); fail(e); return; }
+  const phase = (cfg.study.steps.find((st) => st.kind === "comparison") || {}).phase || "demonstration";
+  try { mine = await api.call("GET", `${api.s("/demonstrations")}?phase=${encodeURIComponent(phase)}`); } catch { mine = []; }
+  // Q1 and Q2 ask about "my demonstrations": they are shown with the two arrangements.
+  const own = h("section", { class: "own-demos", id: "own-demos" }, h("h2", { text: "Your arrangements" }));
+  const grid = h("div", { class: "scene-grid" });
+  mine.forEach((d, i) => {
+    const fig = h("figure", {});
+    drawScene(fig, d.scene, cfg.environment, { label: `your arrangement ${i + 1}`, width: 150 });
+    fig.append(h("figcaption", { text: `${i + 1}` }));
+    grid.append(fig);
+  });
+  own.append(grid);
   const sides = h("div", { class: "pair" });
   for (const [name, side] of [["Left", pair.left], ["Right", pair.right]]) {
     const fig = h("figure", { class: `side side-${name.toLowerCase()}` });
-    if (side.scene) drawScene(fig, side.scene, cfg.environment, { label: `${name} image`, width: 320 });
+    if (side.scene) drawScene(fig, side.scene, cfg.environment, { label: `${name} image`, width: 480 });
     else fig.append(h("p", { class: "error", text: "The computer could not make an arrangement." }));
     fig.append(h("figcaption", { text: `${name} image` }));
     sides.append(fig);
@@ -203,12 +317,14 @@ async function likert() {
   const form = h("form", { id: "likert" });
   for (const q of LIKERT) {
     const fs = h("fieldset", { class: "likert" }, h("legend", { text: q.text }));
-    const row = h("div", { class: "scale" }, h("span", { class: "anchor", text: q.low }));
+    const row = h("div", { class: "scale" });
     for (let v = 1; v <= 5; v++) {
       const id = `${q.q}-${v}`;
-      row.append(h("span", { class: "point" }, h("input", { type: "radio", name: q.q, value: v, id, required: true }), h("label", { for: id, text: String(v) })));
+      // The anchors are the end points' own labels: "1 Strongly disagree" … "5 Strongly agree".
+      const anchor = v === 1 ? q.low : v === 5 ? q.high : null;
+      const label = h("label", { for: id }, h("span", { class: "num", text: String(v) }), anchor ? h("span", { class: "anchor", text: ` ${anchor}` }) : null);
+      row.append(h("span", { class: "point" }, h("input", { type: "radio", name: q.q, value: v, id, required: true }), label));
     }
-    row.append(h("span", { class: "anchor", text: q.high }));
     fs.append(row);
     form.append(fs);
   }
@@ -225,18 +341,35 @@ async function likert() {
     go.disabled = true;
     try { await api.call("POST", api.s("/answers"), { key: "likert", value }); next(); } catch (e) { fail(e); go.disabled = false; }
   });
-  page("Two computer-made arrangements", h("p", { text: "The computer made these two arrangements from your answers." }), sides, form);
+  page("Two computer-made arrangements", h("p", { text: "The computer made the two arrangements below from your answers. Compare them with your own arrangements." }),
+    own, h("h2", { text: "The computer's arrangements" }), sides, form);
 }
 
-function thanks(step) {
+async function thanks(step) {
+  let done = null;
+  try { done = await api.call("POST", api.s("/complete")); } catch (e) { page("Thank you"); fail(e); return; }
+  const keep = code;
   localStorage.removeItem(KEY);
-  page("Thank you", h("p", { text: step.text || "Thank you for taking part. You may close this page now." }));
+  const parts = [h("p", { text: step.text || "Thank you for taking part. You may close this page now." })];
+  if (done.completion_code) parts.push(h("p", { class: "completion" }, "Your completion code: ", h("strong", { id: "completion-code", text: done.completion_code })));
+  if (keep) parts.push(h("p", { class: "withdraw-later" }, "Your participant code is ", h("strong", { class: "participant-code", text: keep }),
+    ". If you change your mind, you can withdraw later at ", h("a", { href: "/study/withdraw", text: `${location.origin}/study/withdraw` }), " with this code."));
+  if (done.completion_url) {
+    parts.push(h("p", {}, h("a", { href: done.completion_url, id: "completion-link", text: "Finish and return to the recruitment site" }), " (this happens by itself in a few seconds)."));
+    setTimeout(() => location.assign(done.completion_url), 4000);
+  }
+  api = new Api();
+  code = null;
+  page("Thank you", ...parts);
 }
 
 async function start() {
   try { cfg = await api.config(); } catch (e) { page("The study is not available"); fail(e); return; }
+  if (location.pathname.replace(/\/+$/, "").endsWith("/study/withdraw")) { withdrawLater(); return; }
   const saved = localStorage.getItem(KEY);
-  if (saved) { try { api = new Api(JSON.parse(saved)); } catch { localStorage.removeItem(KEY); } }
+  if (saved) {
+    try { const d = JSON.parse(saved); api = new Api({ id: d.id, token: d.token }); code = d.code || null; } catch { localStorage.removeItem(KEY); }
+  }
   next();
 }
 
