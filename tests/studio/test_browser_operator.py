@@ -73,7 +73,8 @@ def test_consent_page_markdown_and_decline(pg, ops):
     assert pg.locator(".consent-text > p").count() == 2
     assert pg.text_content(".consent-text strong") == "arranging objects"
     link = pg.locator(".consent-text a")
-    assert link.get_attribute("href") == "https://example.org/sheet" and link.get_attribute("rel") == "noopener noreferrer"
+    assert link.get_attribute("href") == "https://example.org/sheet"
+    assert link.get_attribute("rel") == "noopener noreferrer"
     assert pg.locator(".consent-text li").count() == 2
     assert "<script>window.__pwned = 1</script>" in pg.text_content(".consent-text")  # shown, not run
     assert pg.evaluate("window.__pwned") is None

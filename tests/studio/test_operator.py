@@ -84,12 +84,13 @@ def test_one_session_per_participant_id(short):
     assert r.status_code == 409 and r.json()["detail"][0]["type"] == "duplicate_participant"
     assert r.json()["detail"][0]["loc"] == ["body", "participant"] and "'5f1a2b'" in error_text(r)
     _start(short, participant="other")  # another id is fine
-    r = short.post("/api/sessions", json={"mode": "everyday", "participant": "x"})
-    assert r.status_code == 422 and "only study sessions" in error_text(r)
+    # Any session may carry a recruitment id; it is still one session per id.
+    assert short.post("/api/sessions", json={"mode": "everyday", "participant": "x"}).status_code == 201
+    assert short.post("/api/sessions", json={"mode": "study", "participant": "x"}).status_code == 409
     r = short.post("/api/sessions", json={"mode": "study", "participant": "has space"})
     assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "participant"]
     exp = short.get("/api/admin/export", headers=ADMIN_H).json()
-    assert {s["participant"] for s in exp["sessions"]} == {"5f1a2b", "other"}
+    assert {s["participant"] for s in exp["sessions"]} == {"5f1a2b", "other", "x"}
 
 
 def test_a_required_participant_id(tmp_path):

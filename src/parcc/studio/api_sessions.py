@@ -27,8 +27,8 @@ router = APIRouter(prefix="/api/sessions")
 @router.post("", status_code=201, response_model=SessionCreated, tags=["sessions"], summary="Start a session",
              responses=responses(400, 409, 413, 422,
                                  s409="A second session for the same participant id (type 'duplicate_participant')",
-                                 s422="A body that does not fit SessionCreate; a participant id for an everyday "
-                                 "session, or none when study.recruitment.required"))
+                                 s422="A body that does not fit SessionCreate, or a study session without a "
+                                 "participant id when study.recruitment.required"))
 def create_session(
     db: DB, cfg: Config, body: Annotated[SessionCreate, Body(default_factory=SessionCreate)]
 ) -> dict[str, Any]:

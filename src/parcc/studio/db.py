@@ -15,14 +15,15 @@ import json
 import sqlite3
 import threading
 import time
-from datetime import datetime, timezone
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Database", "Session", "GroupCounts", "DuplicateParticipant", "SCHEMA_VERSION", "MIGRATIONS", "EXPORT_FORMAT", "iso"]
+__all__ = ["Database", "Session", "GroupCounts", "DuplicateParticipant", "SCHEMA_VERSION", "MIGRATIONS",
+           "EXPORT_FORMAT", "iso"]
 
 #: Migration n (1-based) takes the schema from version n-1 to n.  Never edit
 #: a released migration: append a new one.

@@ -11,8 +11,9 @@ An image is its alternative text.
 
 A node is text (a string) or ``[tag, attributes, child, ...]``:
 
->>> markdown_tree("Read *this*.\\n\\nSee [the sheet](https://example.org/info).")
-[['p', {}, 'Read ', ['em', {}, 'this'], '.'], ['p', {}, 'See ', ['a', {'href': 'https://example.org/info'}, 'the sheet'], '.']]
+>>> markdown_tree("Read *this*.\\n\\nSee [the sheet](https://example.org/s).")  # doctest: +NORMALIZE_WHITESPACE
+[['p', {}, 'Read ', ['em', {}, 'this'], '.'],
+ ['p', {}, 'See ', ['a', {'href': 'https://example.org/s'}, 'the sheet'], '.']]
 >>> markdown_tree("<b>bold?</b>")
 [['p', {}, '<b>bold?</b>']]
 """

@@ -21,7 +21,8 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, SkipValidati
 
 __all__ = [
     "SpaceIn", "ObjectIn", "SceneIn", "InventoryObjectIn", "InventoryIn",
-    "SessionCreate", "SessionCreated", "SessionInfo", "StepInfo", "Completion", "WithdrawIn", "Withdrawn", "DemonstrationIn", "Created", "Demonstration",
+    "SessionCreate", "SessionCreated", "SessionInfo",
+    "StepInfo", "Completion", "WithdrawIn", "Withdrawn", "DemonstrationIn", "Created", "Demonstration",
     "AnswerIn", "EventIn", "InferIn", "PlanIn", "PlanOut", "ValidateIn", "ValidateOut", "ComparisonOut",
     "SEED_MAX", "LARGEST",
 ]
@@ -127,7 +128,7 @@ class SessionCreate(BaseModel):
     )
     participant: str | None = Field(
         default=None, min_length=1, max_length=128, pattern=r"^[\x21-\x7e]+$",
-        description="a study session's recruitment id (from the study link's URL parameter "
+        description="a recruitment id (from the study link's URL parameter "
         "study.recruitment.id_parameter): one session per id, a second one is 409; "
         "required when study.recruitment.required",
     )

@@ -139,14 +139,12 @@ def create_session(
     """Start a session: its group, and for a study session a participant code
     (shown once: it withdraws the session) and its recruitment id.
 
-    A study that requires a recruitment id refuses a session without one
-    (422); a second session for the same id is a :class:`Conflict`.
+    A study that requires a recruitment id refuses a study session without
+    one (422); a second session (of either mode) for the same id is a
+    :class:`Conflict`.
     """
     rec = cfg.study.recruitment
-    if mode != "study":
-        if participant is not None:
-            raise StudyError("participant: only study sessions have a participant id", loc=("body", "participant"))
-    elif participant is None and rec.required:
+    if mode == "study" and participant is None and rec.required:
         raise StudyError(f"participant: this study needs a participant id: open it from the link you were given "
                          f"(?{rec.id_parameter}=…)", loc=("body", "participant"), code="missing")
     code = _new_code() if mode == "study" else None

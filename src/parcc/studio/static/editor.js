@@ -84,7 +84,7 @@ export function randomCounts(env) {
 
 // An object's place in words, as parcc.logic.nl.describe_place says it (with
 // the served PLACE_WORDS): in or outside the area the fixed objects enclose,
-// and what it touches (EC in any direction, within the tolerance).
+// and the objects in contact with it (EC in any direction, within the tolerance).
 function placeWords(o, all, env, words, names) {
   const t = env.tolerance || 0;
   const parts = [];
