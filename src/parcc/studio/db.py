@@ -326,8 +326,9 @@ class Database:
             if row is None:
                 return None
             sid = row["id"]
-            deleted = {t: int(conn.execute(f"SELECT COUNT(*) FROM {t} WHERE session_id = ?", (sid,)).fetchone()[0])
-                       for t in _RECORD_TABLES}
+            deleted = {table: int(conn.execute(f"SELECT COUNT(*) FROM {table} WHERE session_id = ?",
+                                               (sid,)).fetchone()[0])
+                       for table in _RECORD_TABLES}  # table: a constant of _RECORD_TABLES
             conn.execute("DELETE FROM sessions WHERE id = ?", (sid,))  # the records go by ON DELETE CASCADE
             now = time.time()
             conn.execute(
