@@ -178,6 +178,28 @@ def can_break(rest: Spec, c: Clause, bound: Bound, layout: Scene, time_limit: fl
     return None
 
 
+def _component(c: Clause, rest: list[Clause], movable: set[str]) -> list[Clause]:
+    """The clauses of ``rest`` linked to ``c`` through movable classes (in order).
+
+    Sound, since these are part of the rest; and exact: objects are optional
+    and may overlap, so a scene that keeps these and breaks ``c`` extends to
+    one that keeps every other clause by leaving out the objects of the other
+    classes (a clause about a movable class's objects is vacuous without
+    them; one about a fixed class is always linked).
+    """
+    mine = set(c.classes) & movable
+    todo = list(rest)
+    grew = True
+    while grew:
+        grew = False
+        for o in list(todo):
+            if set(o.classes) & mine or o.literals[0].related not in movable:
+                mine |= set(o.classes) & movable
+                todo.remove(o)
+                grew = True
+    return [o for o in rest if o not in todo]
+
+
 def shorten(
     spec: Spec,
     demos: Sequence[Scene],
@@ -210,7 +232,7 @@ def shorten(
     if bound.step is not None:
         with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
             for c in sorted(list(clauses), key=lambda c: (-len(c), str(c))):
-                rest = [o for o in clauses if o != c]
+                rest = _component(c, [o for o in clauses if o != c], set(bound.counts))
                 if not rest or solves + len(bound.layouts) > max_solves:
                     continue
                 rest_spec = Spec(tuple(rest))
