@@ -218,7 +218,7 @@ def test_fmt_is_canonical_and_stable(capsys, tmp_path):
 def test_describe(capsys):
     code, out, _ = cli(capsys, "describe", SPEC)
     assert code == 0
-    assert out.splitlines()[:2] == ["Every O touches another O on its north or its south side",
+    assert out.splitlines()[:2] == ["Every O is directly north or south of another O, touching it",
                                     "Every C lies east of every O"]
 
 

@@ -16,14 +16,20 @@ from parcc.testing import formulas, specs
 @pytest.mark.parametrize(
     "text, sentence",
     [
-        ("EC_N(O, O) | EC_S(O, O)", "Every O touches another O on its north or its south side"),
+        ("EC_N(O, O) | EC_S(O, O)", "Every O is directly north or south of another O, touching it"),
         ("DR_E(C, O)", "Every C lies east of every O"),
         ("!DR_E(C, O)", "No C lies east of every O"),
-        ("!EC_W(Can, WallE)", "No Can touches a WallE on its west side"),
-        ("EC_N(Nut, Bolt)", "Every Nut touches a Bolt on its north side"),
-        ("EC_N(Apple, Orange)", "Every Apple touches an Orange on its north side"),
+        ("!EC_W(Can, WallE)", "No Can is directly west of a WallE, touching it"),
+        ("EC_N(Nut, Bolt)", "Every Nut is directly north of a Bolt, touching it"),
+        # EC_S(R, WallN) puts R below the wall: the phrase says where R is, not a side of R (issue 17).
+        ("EC_S(R, WallN)", "Every R is directly south of a WallN, touching it"),
+        ("DR_N(R, G) | !EC_S(R, WallN)",
+         "Every R lies north of every G, or is not directly south of any WallN, touching it"),
+        ("EC_W(Apple, Apple) | EC_W(Apple, WallE)",
+         "Every Apple is directly west of another Apple, touching it, or is directly west of a WallE, touching it"),
+        ("EC_N(Apple, Orange)", "Every Apple is directly north of an Orange, touching it"),
         ("DR_N(O, O)", "Every O lies north of every other O"),
-        ("DR_E(C, O) | EC_N(O, C)", "Either every C lies east of every O, or every O touches a C on its north side"),
+        ("DR_E(C, O) | EC_N(O, C)", "Either every C lies east of every O, or every O is directly north of a C, touching it"),
     ],
 )
 def test_sentences(text, sentence):

@@ -9,7 +9,7 @@ that satisfy them.
 >>> import parcc
 >>> spec = parcc.parse("EC_N(O, O) | EC_S(O, O)")
 >>> parcc.describe(spec)
-'Every O touches another O on its north or its south side'
+'Every O is directly north or south of another O, touching it'
 """
 
 from .check import CheckResult, check

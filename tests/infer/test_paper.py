@@ -228,7 +228,7 @@ def test_text_table(bench_dir, run_cli):
     header = next(l for l in lines if l.startswith("clause"))
     for col in ("meaning", "p", "f", "support"):
         assert col in header
-    assert "Every Orange touches another Orange on its north or its south side" in out
+    assert "Every Orange is directly north or south of another Orange, touching it" in out
     assert lines[-1].startswith("17 of 17 candidate clauses kept")
 
 

@@ -18,7 +18,7 @@ def test_eof_error_points_after_the_last_word_not_at_a_trailing_blank_line():
 def test_nested_english_is_not_capitalised_mid_sentence():
     # Was "It is not the case that (Every A ...)".
     s = describe(parse("!(DR_N(A, B) | EC_S(A, C))"))
-    assert s == "It is not the case that (every A lies north of every B or touches a C on its south side)"
+    assert s == "It is not the case that (every A lies north of every B, or is directly south of a C, touching it)"
 
 
 def test_byte_order_mark_is_accepted(tmp_path):

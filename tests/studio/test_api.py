@@ -179,7 +179,7 @@ def test_validate(client):
     ok = client.post("/api/validate", json={"spec": "EC_N(O, O) | EC_S(O, O)\nDR_W(R, WallE)",
                                             "classes": ["O", "R"]}).json()
     assert ok["ok"] and ok["clauses"] == 2
-    assert ok["english"] == ["Every O touches another O on its north or its south side",
+    assert ok["english"] == ["Every O is directly north or south of another O, touching it",
                              "Every R lies west of every WallE"]
     assert ok["warnings"] == ["unknown class 'WallE' (the classes are O, R)"]
     bad = client.post("/api/validate", json={"spec": "DR_N(R, G)\nDR_Q(R, G)"}).json()
@@ -335,8 +335,9 @@ def test_relation_phrases_are_served_from_nl_not_copied(client):
     phrases = relation_phrases()
     assert client.get("/api/config").json()["phrases"] == phrases
     static = Path(parcc.studio.__file__).parent / "static"
-    verbs = {p.split()[0] for r, p in phrases["relations"].items() if not r.startswith("!")}  # "lies", "touches"
-    assert verbs == {"lies", "touches"}
+    # The words that say a relation: "lies north of", "is directly north of …, touching it".
+    verbs = {"lies", "directly", "touching"}
+    assert all(any(v in p for p in phrases["relations"].values()) for v in verbs)
     for path in [*static.glob("*.js"), *static.glob("*.html")]:
         text = path.read_text()
         for words in [*phrases["relations"].values(), *phrases["literals"].values()]:

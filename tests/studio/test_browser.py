@@ -182,7 +182,7 @@ def test_whole_study_flow_for_one_participant(page, live):
     page.select_option("select[aria-label='rule 1 part 1: class']", "R")
     page.select_option("select[aria-label='rule 1 part 1: relation']", "!EC")
     page.select_option("select[aria-label='rule 1 part 1: other class']", "WallS")
-    page.wait_for_selector(".spec-feedback .english:has-text('No R touches a WallS on its north side')")
+    page.wait_for_selector(".spec-feedback .english:has-text('No R is directly north of a WallS, touching it')")
     page.select_option("select[aria-label='rule 1 part 1: relation']", "DR")
     page.select_option("select[aria-label='rule 1 part 1: direction']", "N")
     page.select_option("select[aria-label='rule 1 part 1: other class']", "WallS")

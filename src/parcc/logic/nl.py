@@ -2,16 +2,17 @@
 
 >>> from parcc.logic.parser import parse
 >>> describe(parse("EC_N(O, O) | EC_S(O, O)"))
-'Every O touches another O on its north or its south side'
+'Every O is directly north or south of another O, touching it'
 >>> describe(parse("DR_E(C, O)"))
 'Every C lies east of every O'
 >>> describe(parse("!EC_W(Can, WallE)"))
-'No Can touches a WallE on its west side'
+'No Can is directly west of a WallE, touching it'
 
-For ``EC_d(A, B)`` "its" is the target's side: ``EC_N(Nut, Bolt)``, "Every Nut
-touches a Bolt on its north side", says that the nut sits on the bolt's north
-face.  ``DR`` allows touching: "lies east of" means no part of it is west of
-any part of the other.
+``EC_d(A, B)`` says where A is: ``EC_S(R, WallN)``, "Every R is directly
+south of a WallN, touching it", puts R below the wall, sharing an edge with
+it.  ``DR`` allows touching: "lies east of" means no part of
+it is west of any part of the other.  The studio's pages word the relations
+only through :func:`relation_phrases`, so this module is the one place.
 """
 
 from __future__ import annotations
@@ -28,8 +29,8 @@ DIRECTION_WORDS = {"N": "north", "S": "south", "E": "east", "W": "west"}
 RELATION_PHRASES = {
     ("DR", False): "lies {dirs} of every {target}",
     ("DR", True): "does not lie {dirs} of every {target}",
-    ("EC", False): "touches {a} {target} on {sides} side",
-    ("EC", True): "touches no {target} on {sides} side",
+    ("EC", False): "is directly {dirs} of {a} {target}, touching it",
+    ("EC", True): "is not directly {dirs} of any {target}, touching it",
 }
 
 
@@ -60,15 +61,14 @@ def _phrase(lits: list[Literal]) -> str:
         dirs=_join(dirs),
         target=noun,
         a=art,
-        sides=_join([f"its {d}" for d in dirs]),
     )
 
 
 def _group_phrases(lits: tuple[Literal, ...]) -> list[str]:
     buckets: dict[tuple[object, ...], list[Literal]] = {}
     for l in lits:
-        # Negated literals are never merged: "touches no B on its north or south
-        # side" would read as a conjunction.
+        # Negated literals are never merged: "is not directly north or south of
+        # any B" would read as a conjunction.
         key = (l.kind, l.target, l.negated) + ((l.direction,) if l.negated else ())
         buckets.setdefault(key, []).append(l)
     return [_phrase(b) for b in buckets.values()]
@@ -82,7 +82,9 @@ def _clause_sentence(c: Clause) -> str:
             pos = lits[0].positive
             parts.append(f"no {cls} {_phrase([pos])}")
         else:
-            parts.append(f"every {cls} " + " or ".join(_group_phrases(lits)))
+            phrases = _group_phrases(lits)
+            # "…, touching it or is …" would read as one phrase: a comma closes it.
+            parts.append(f"every {cls} " + (", or " if any("," in p for p in phrases) else " or ").join(phrases))
     if len(parts) == 1:
         s = parts[0]
     else:
@@ -157,13 +159,13 @@ def relation_phrases() -> dict[str, dict[str, str]]:
 
     >>> table = relation_phrases()
     >>> table["relations"]["DR"], table["relations"]["!EC"]
-    ('lies … of every …', 'touches no … on its … side')
-    >>> table["literals"]["EC_N(A, B)"]
-    'Every A touches a B on its north side'
+    ('lies … of every …', 'is not directly … of any …, touching it')
+    >>> table["literals"]["EC_S(A, B)"]
+    'Every A is directly south of a B, touching it'
     """
     gap = "…"
     relations = {
-        ("!" if negated else "") + kind: template.format(dirs=gap, target=gap, a="a", sides=f"its {gap}")
+        ("!" if negated else "") + kind: template.format(dirs=gap, target=gap, a="a")
         for (kind, negated), template in RELATION_PHRASES.items()
     }
     literals = {

@@ -152,7 +152,7 @@ function relationHelp(p) {
   const dirs = others.map((d) => `${d} (${p.directions[d]}, ${ON_SCREEN[d]})`);
   return [
     `DR_${n}(A, B): ${p.literals[`DR_${n}(A, B)`]}, ${p.directions[n]} being ${ON_SCREEN[n]}. Likewise ${dirs.slice(0, -1).join(", ")} and ${dirs[dirs.length - 1]}.`,
-    `EC_${n}(A, B): ${p.literals[`EC_${n}(A, B)`]}, sharing an edge with it.`,
+    `EC_${n}(A, B): ${p.literals[`EC_${n}(A, B)`]} (sharing an edge with it).`,
   ];
 }
 
