@@ -154,3 +154,25 @@ def test_report_does_not_write_to_the_database(study_db, tmp_path):
     before = path.read_bytes()
     main(["report", "--db", str(path), "-o", str(tmp_path / "o")])
     assert path.read_bytes() == before
+
+
+def test_an_empty_specification_and_unknown_classes_are_flagged(tmp_path):
+    """Issue 17, bug 3 and 4: such a Φ_S is counted, and the report says so."""
+    import csv
+
+    db = Database(tmp_path / "flags.db")
+    _participant(db, 0, "A", 4, 2, 1, "C_D", "DR_N(R, WallS)", "DR_N(R, WallS)")
+    _participant(db, 1, "B", 4, 2, 1, "C_D", "DR_N(R, WallS)", "")
+    sid = _participant(db, 2, "A", 4, 2, 1, "C_D", "DR_N(R, WallS)", "DR_N(Apple, WallS)")
+    db.add_answer(sid, "specification", {"text": "DR_N(Apple, WallS)", "canonical": "DR_N(Apple, WallS)",
+                                         "mode": "text", "clauses": 1, "unknown_classes": ["Apple"],
+                                         "confirmed": True})
+    out = tmp_path / "out"
+    assert main(["report", "--db", str(tmp_path / "flags.db"), "-o", str(out)]) == 0
+    res = json.loads((out / "results.json").read_text())
+    assert res["flagged"] == {"empty specification": ["p001"], "unknown classes": ["p002"]}
+    assert res["complete"] == 3  # counted, not dropped
+    md = (out / "summary.md").read_text()
+    assert "1 participant gave an empty specification" in md and "p001" in md
+    rows = {r["id"]: r["flags"] for r in csv.DictReader(open(out / "participants.csv", encoding="utf-8"))}
+    assert rows == {"p000": "", "p001": "empty specification", "p002": "unknown classes: Apple (confirmed)"}

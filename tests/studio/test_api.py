@@ -148,7 +148,8 @@ def test_answers_validation(client):
     assert post("likert", {"q1": 3, "q2": 3, "q3": 3}).status_code == 409  # nothing to rate yet
     answers = client.get(f"/api/sessions/{sid}/answers", headers=h).json()
     assert [a["key"] for a in answers] == ["consent", "specification"]
-    assert answers[1]["value"] == {"text": "DR_N(R,WallS)", "canonical": "DR_N(R, WallS)", "mode": "text"}
+    assert answers[1]["value"] == {"text": "DR_N(R,WallS)", "canonical": "DR_N(R, WallS)", "mode": "text",
+                                   "clauses": 1, "unknown_classes": [], "confirmed": False}
 
 
 @pytest.mark.parametrize("bad", [
@@ -283,8 +284,11 @@ def test_foreign_keys_are_enforced(tmp_path):
 
 
 def test_docs_and_headers(client):
-    r = client.get("/docs")
-    assert r.status_code == 200 and "swagger" in r.text.lower()
+    # No /docs page: FastAPI's loads Swagger UI from a CDN, blank offline (issue 17, bug 8).
+    for path in ("/docs", "/redoc", "/docs/oauth2-redirect"):
+        r = client.get(path)
+        assert r.status_code == 404 and r.json()["detail"][0]["type"] == "not_found", path
+    assert "/docs" not in client.get("/").text and "/openapi.json" in client.get("/").text
     spec = client.get("/openapi.json").json()
     for path in ["/api/sessions", "/api/sessions/{id}/demonstrations", "/api/sessions/{id}/infer",
                  "/api/sessions/{id}/plan", "/api/admin/export", "/api/validate", "/api/sessions/{id}/answers",

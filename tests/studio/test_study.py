@@ -88,7 +88,7 @@ def test_answers_with_rules(db, cfg):
     assert db.latest("answers", "s1", "specification")["value"] == {
         "text": "DR_N(R, WallS)\nEC_N(G, WallS) | EC_N(G, G)",
         "canonical": "DR_N(R, WallS)\nEC_N(G, G) | EC_N(G, WallS)",
-        "mode": "text",
+        "mode": "text", "clauses": 2, "unknown_classes": [], "confirmed": False,
     }
     with pytest.raises(study.StudyError, match="'q2'"):
         study.add_answer(db, cfg, s, "likert", {"q1": 3, "q2": True, "q3": 3})

@@ -51,6 +51,8 @@ class Participant:
     phi_s: str | None = None
     description: str | None = None
     demonstrations: dict[str, int] = field(default_factory=dict)
+    #: What the analyst should look at: "empty specification", "unknown classes: Apple" (issue 17).
+    flags: list[str] = field(default_factory=list)
 
     @property
     def complete(self) -> bool:
@@ -81,6 +83,7 @@ def load_participants(db_path: str | Path) -> list[Participant]:
             p.phi_d, p.phi_s, p.left = comp.get("phi_d"), comp.get("phi_s"), comp.get("left")
         elif isinstance(answers.get("specification"), dict):
             p.phi_s = answers["specification"].get("canonical")
+        p.flags = _flags(answers.get("specification"), p.phi_s)
         if isinstance(answers.get("description"), str):
             p.description = answers["description"]
         lik = answers.get("likert")
@@ -92,6 +95,21 @@ def load_participants(db_path: str | Path) -> list[Participant]:
                 p.q_cd, p.q_cs, p.q3_cs = lik["q2"], lik["q1"], 6 - lik["q3"]
             p.left = left
         out.append(p)
+    return out
+
+
+def _flags(answer: Any, phi_s: str | None) -> list[str]:
+    """The flags of a participant's specification answer (older answers lack the studio's own counts)."""
+    if not isinstance(answer, dict):
+        return []
+    confirmed = " (confirmed)" if answer.get("confirmed") else ""
+    out = []
+    canonical = answer.get("canonical", phi_s)
+    if answer.get("clauses") == 0 or (isinstance(canonical, str) and not canonical.strip()):
+        out.append("empty specification" + confirmed)
+    unknown = answer.get("unknown_classes") or []
+    if unknown:
+        out.append("unknown classes: " + ", ".join(map(str, unknown)) + confirmed)
     return out
 
 
@@ -221,6 +239,13 @@ def analyse(
     }
     if not done:
         out["notes"].append("no participant has answered the Likert questions yet")
+    for flag, what in (("empty specification", "gave an empty specification Φ_S (no rule)"),
+                       ("unknown classes", "used classes the environment does not have in Φ_S")):
+        ids = [p.id for p in participants if any(f.startswith(flag) for f in p.flags)]
+        out.setdefault("flagged", {})[flag] = ids
+        if ids:
+            out["notes"].append(f"{len(ids)} participant{'' if len(ids) == 1 else 's'} {what}, counted in every "
+                                f"statistic and flagged in participants.csv: {', '.join(ids)}")
     if truth is not None:
         pairs = [(p.phi_d, p.phi_s) for p in participants if p.phi_d is not None and p.phi_s is not None]
         clauses = list(truth.clauses)
@@ -239,5 +264,5 @@ def analyse(
 
 
 def participants_table(participants: list[Participant]) -> list[dict[str, Any]]:
-    return [{k: v for k, v in asdict(p).items() if k != "demonstrations"}
-            | {"demonstrations": sum(p.demonstrations.values())} for p in participants]
+    return [{k: v for k, v in asdict(p).items() if k not in ("demonstrations", "flags")}
+            | {"demonstrations": sum(p.demonstrations.values()), "flags": "; ".join(p.flags)} for p in participants]

@@ -95,7 +95,7 @@ def write_report(db: str | Path, out_dir: str | Path, truth: str | Path | None =
     rows = participants_table(people)
     with open(out / "participants.csv", "w", newline="", encoding="utf-8") as f:
         cols = ["id", "group", "created", "left", "q_cd", "q_cs", "q3_cs", "phi_d", "phi_s", "description",
-                "demonstrations"]
+                "demonstrations", "flags"]
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
         # A cell that starts like a formula would run in a spreadsheet: quote it.

@@ -54,13 +54,15 @@ def get_session(db: DB, s: CurrentSession) -> dict[str, Any]:
     tags=["sessions"],
     summary="Store a demonstration",
     responses=responses(
-        400, 401, 403, 404, 413, 422,
+        400, 401, 403, 404, 409, 413, 422,
+        s409="In a study session, a demonstration beyond its step's count; "
+        "or a submission id already used for another demonstration",
         s422="A scene the library refuses, located as parcc.scene locates it "
         "(also: xmin < xmax, ymin < ymax, unique ids)",
     ),
 )
 def post_demonstration(body: DemonstrationIn, db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
-    return {"id": study.add_demonstration(db, cfg, s, body.phase, body.scene)}
+    return {"id": study.add_demonstration(db, cfg, s, body.phase, body.scene, body.submission)}
 
 
 @router.get(

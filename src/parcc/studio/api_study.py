@@ -23,12 +23,13 @@ router = APIRouter(prefix="/api/sessions/{id}", tags=["study"])
     summary="Store an answer of the study",
     responses=responses(
         400, 401, 403, 404, 409, 413, 422,
-        s409="A rating before the comparison, or a second rating, in a study session",
+        s409="A rating before the comparison, or a second rating, in a study session; "
+        "a submission id already used for another key",
         s422="A value the key's rule refuses (consent true, a specification that parses, ratings 1-5)",
     ),
 )
 def post_answer(body: AnswerIn, db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
-    return {"id": study.add_answer(db, cfg, s, body.key, body.value)}
+    return {"id": study.add_answer(db, cfg, s, body.key, body.value, body.submission)}
 
 
 @router.get("/answers", response_model=None, summary="This session's answers", responses=responses(401, 403, 404))

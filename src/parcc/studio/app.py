@@ -3,7 +3,9 @@
 ``create_app(db_path)`` builds the app; ``parcc serve`` runs it on uvicorn.
 The endpoints under ``/api/sessions/{id}`` need the session's bearer token
 (or the admin token); ``/api/admin/*`` needs the admin token and is disabled
-when none is configured.  The OpenAPI description is at ``/docs``.
+when none is configured.  The OpenAPI description is ``/openapi.json``; there
+is no ``/docs`` page (FastAPI's loads Swagger UI from a CDN, blank offline,
+and no pip package ships its assets: docs/studio.md).
 
 The routes live in ``api_*.py`` (one router each), the study's logic in
 :mod:`parcc.studio.study`; this module only wires them together.
@@ -103,6 +105,9 @@ def create_app(
         admin_token = auth.admin_token_from_env()
     app = FastAPI(
         title="parcc studio",
+        # No /docs or /redoc: their pages load their scripts from a CDN.
+        docs_url=None,
+        redoc_url=None,
         # Operation ids are the route functions' names (create_session,
         # post_plan, …), which generated clients use as method names.
         generate_unique_id_function=lambda route: route.name,

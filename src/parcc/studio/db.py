@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Database", "Session", "SCHEMA_VERSION", "MIGRATIONS"]
+__all__ = ["Database", "Session", "Added", "SCHEMA_VERSION", "MIGRATIONS"]
 
 #: Migration n (1-based) takes the schema from version n-1 to n.  Never edit
 #: a released migration: append a new one.
@@ -69,6 +69,14 @@ MIGRATIONS: tuple[str, ...] = (
     );
     CREATE INDEX results_session ON results(session_id, kind);
     """,
+    # 2: a client-generated submission id per demonstration and answer, so that
+    # a retry, a double click or a second tab stores nothing twice (issue 17)
+    """
+    ALTER TABLE demonstrations ADD COLUMN submission TEXT;
+    CREATE UNIQUE INDEX demonstrations_submission ON demonstrations(session_id, submission);
+    ALTER TABLE answers ADD COLUMN submission TEXT;
+    CREATE UNIQUE INDEX answers_submission ON answers(session_id, submission);
+    """,
 )
 SCHEMA_VERSION = len(MIGRATIONS)
 
@@ -95,6 +103,22 @@ class Session:
     group: str | None
     created: float
     meta: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, slots=True)
+class Added:
+    """What :meth:`Database.add_submission` did.
+
+    ``outcome`` is ``"new"`` (stored as ``id``), ``"repeat"`` (the submission
+    id was stored before, as ``id``, with the same name and payload),
+    ``"different"`` (stored before as ``id``, with another name or payload:
+    nothing written) or ``"full"`` (``count`` rows of the name already, the
+    limit: nothing written, ``id`` is ``None``).
+    """
+
+    id: int | None
+    outcome: str
+    count: int = 0
 
 
 def _rowid(cur: sqlite3.Cursor) -> int:
@@ -243,6 +267,52 @@ class Database:
                 (session_id, name, _dumps(payload), time.time()),
             )
             return _rowid(cur)
+
+    def add_submission(
+        self, table: str, session_id: str, name: str, payload: Any, *,
+        submission: str | None = None, limit: int | None = None, same_payload: bool = True,
+    ) -> Added:
+        """Store a demonstration or an answer at most once per ``submission`` id,
+        and at most ``limit`` rows of ``name`` per session, in one transaction
+        (so that two tabs or two retries cannot both pass the checks).
+
+        A repeat is a stored row with the same name, and with the same payload
+        unless ``same_payload`` is false."""
+        if table not in ("demonstrations", "answers"):
+            raise ValueError(f"no submission ids in table {table!r}")
+        a, b = _RECORD_FIELD[table]
+        data = _dumps(payload)
+        with self.write() as conn:
+            if submission is not None:
+                row = conn.execute(
+                    f"SELECT id, {a}, {b} FROM {table} WHERE session_id = ? AND submission = ?",
+                    (session_id, submission),
+                ).fetchone()
+                if row is not None:
+                    same = row[a] == name and (row[b] == data or not same_payload)
+                    return Added(row["id"], "repeat" if same else "different")
+            if limit is not None:
+                n = conn.execute(
+                    f"SELECT COUNT(*) FROM {table} WHERE session_id = ? AND {a} = ?", (session_id, name)
+                ).fetchone()[0]
+                if n >= limit:
+                    return Added(None, "full", n)
+            cur = conn.execute(
+                f"INSERT INTO {table} (session_id, {a}, {b}, created, submission) VALUES (?, ?, ?, ?, ?)",
+                (session_id, name, data, time.time(), submission),
+            )
+            return Added(_rowid(cur), "new")
+
+    def submitted(self, table: str, session_id: str, submission: str) -> dict[str, Any] | None:
+        """The row stored under a submission id (``id``, name, payload), or ``None``."""
+        if table not in ("demonstrations", "answers"):
+            raise ValueError(f"no submission ids in table {table!r}")
+        a, b = _RECORD_FIELD[table]
+        with self.read() as conn:
+            row = conn.execute(
+                f"SELECT id, {a}, {b} FROM {table} WHERE session_id = ? AND submission = ?", (session_id, submission)
+            ).fetchone()
+        return None if row is None else {"id": row["id"], a: row[a], b: json.loads(row[b])}
 
     def add_demonstration(self, session_id: str, phase: str, scene: dict[str, Any]) -> int:
         return self._add("demonstrations", session_id, phase, scene)

@@ -85,8 +85,7 @@ class BodyLimit:
 
 
 class SecurityHeaders:
-    """Every response gets nosniff, DENY, no-referrer and no-store, and all but
-    the API docs (whose page loads Swagger UI from a CDN) the CSP."""
+    """Every response gets nosniff, DENY, no-referrer, no-store and the CSP."""
 
     def __init__(self, app: ASGIApp) -> None:
         self.app = app
@@ -94,8 +93,6 @@ class SecurityHeaders:
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
-        docs = scope.get("path", "").startswith(("/docs", "/redoc"))
-
         async def with_headers(message: Message) -> None:
             if message["type"] == "http.response.start":
                 headers = list(message.get("headers", []))
@@ -104,9 +101,8 @@ class SecurityHeaders:
                     (b"x-frame-options", b"DENY"),
                     (b"referrer-policy", b"no-referrer"),
                     (b"cache-control", b"no-store"),
+                    (b"content-security-policy", CSP.encode()),
                 ]
-                if not docs:  # Swagger UI loads its scripts from a CDN
-                    headers.append((b"content-security-policy", CSP.encode()))
                 message["headers"] = headers
             await send(message)
 

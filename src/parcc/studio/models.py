@@ -1,4 +1,4 @@
-"""Request and response bodies of the studio's API (they make ``/docs`` and ``/openapi.json``).
+"""Request and response bodies of the studio's API (they make ``/openapi.json``).
 
 A request model says what the server accepts, so that a body that fits the
 published schema is accepted unless it breaks one of the few rules that JSON
@@ -31,6 +31,15 @@ __all__ = [
 _REQUEST = ConfigDict(extra="forbid", strict=True)
 
 _PHASE = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.:-]+$")
+
+#: A client-generated id of one submission (a UUID, say): sent again, it gets
+#: the first response and stores nothing.
+_SUBMISSION = Field(
+    default=None, min_length=8, max_length=64, pattern=r"^[A-Za-z0-9_-]+$",
+    description="a client-generated id of this submission (8-64 letters, digits, '-' or '_'): a repeat with the "
+    "same id (a retry, a double click) gets the first response and stores nothing; the same id with another "
+    "body is a 409",
+)
 
 #: The largest finite double: JSON numbers past it overflow, and parcc.scene refuses them.
 LARGEST = 1.7976931348623157e308
@@ -146,6 +155,7 @@ class DemonstrationIn(BaseModel):
     model_config = _REQUEST
     phase: str = _PHASE
     scene: SkipValidation[SceneIn] = Field(description="a scene as in SPEC.md §1, checked by parcc.scene")
+    submission: str | None = _SUBMISSION
 
 
 class Created(BaseModel):
@@ -167,6 +177,7 @@ class AnswerIn(BaseModel):
     model_config = _REQUEST
     key: str = _PHASE
     value: Any
+    submission: str | None = _SUBMISSION
 
 
 class EventIn(BaseModel):
@@ -213,6 +224,8 @@ class PlanOut(BaseModel):
     model_config = ConfigDict(extra="allow")
     scenes: list[dict[str, Any]]
     status: str
+    core: list[str] | None = Field(default=None, description="infeasible: the clauses that cannot hold together")
+    core_english: list[str] | None = Field(default=None, description="infeasible: the core's clauses in English")
 
 
 class ValidateIn(BaseModel):
@@ -228,6 +241,7 @@ class ValidateOut(BaseModel):
     english: list[str] = []
     clauses: int = 0
     warnings: list[str] = []
+    unknown_classes: list[str] = Field(default=[], description="classes the spec uses that are not in 'classes'")
     error: dict[str, Any] | None = None
 
 

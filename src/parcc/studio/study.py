@@ -24,24 +24,26 @@ import json
 import secrets
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 from ..errors import BudgetExceeded, InferenceError, ParccError, ParseError, SceneError
 from ..infer import infer as infer_spec
+from ..infer.conditional import ConditionalSettings
 from ..logic.ast import Spec
-from ..logic.nl import describe_lines
+from ..logic.nl import describe, describe_lines
 from ..logic.parser import parse_spec
 from ..logic.printer import to_text
 from ..plan import plan as plan_scenes
 from ..scene import Scene
 from .config import StudioConfig
-from .db import Database, Session
+from .db import Added, Database, Session
 from .models import LARGEST, InferIn, PlanIn
 
 __all__ = [
     "StudyError", "Conflict", "OutOfOrder",
-    "choose_group", "session_info", "export_session", "add_demonstration", "add_answer",
-    "validate", "infer", "plan", "comparison", "export_csv", "CSV_COLUMNS",
+    "choose_group", "session_info", "export_session", "step_count", "add_demonstration", "add_answer",
+    "validate", "environment_classes", "infer", "plan", "comparison", "export_csv", "CSV_COLUMNS",
 ]
 
 
@@ -202,9 +204,41 @@ def _spec(text: Any, cfg: StudioConfig, what: str = "spec", loc: tuple[str | int
         raise StudyError(f"{what}: {e}", loc=loc, code="invalid_spec", line=e.line, column=e.column) from None
 
 
-def add_demonstration(db: Database, cfg: StudioConfig, session: Session, phase: str, scene: Any) -> int:
-    """Store a demonstration (a scene as in SPEC.md §1, validated); returns its id."""
-    return db.add_demonstration(session.id, phase, _scene(scene, cfg).to_dict())
+def step_count(cfg: StudioConfig, session: Session, phase: str) -> int | None:
+    """How many demonstrations of ``phase`` a study session makes (its steps' counts), or ``None``: no limit."""
+    if session.mode != "study":
+        return None
+    counts = [st.count for st in cfg.study.steps
+              if st.kind in ("training", "demonstrations") and st.phase == phase and st.count]
+    return sum(counts) if counts else None
+
+
+def _stored(added: Added, what: str, submission: str | None) -> int:
+    """The id of a submission that was stored (now or before), or the 409 of one that was not."""
+    if added.outcome == "different":
+        raise Conflict(f"submission: {submission!r} was already used for a different {what} in this session "
+                       f"(a submission id names one submission; make a new one for new data)",
+                       loc=("body", "submission"))
+    assert added.id is not None
+    return added.id
+
+
+def add_demonstration(db: Database, cfg: StudioConfig, session: Session, phase: str, scene: Any,
+                      submission: str | None = None) -> int:
+    """Store a demonstration (a scene as in SPEC.md §1, validated); returns its id.
+
+    A ``submission`` id stored before returns the id stored then and writes
+    nothing (a retry, a double click).  In a study session, a demonstration
+    beyond its step's count (a second tab, an old page) is a :class:`Conflict`.
+    """
+    limit = step_count(cfg, session, phase)
+    added = db.add_submission("demonstrations", session.id, phase, _scene(scene, cfg).to_dict(),
+                              submission=submission, limit=limit)
+    if added.outcome == "full":
+        raise Conflict(f"phase {phase!r}: this session already has its {limit} demonstration"
+                       f"{'' if limit == 1 else 's'} (the study's step count); nothing was stored",
+                       loc=("body", "phase"))
+    return _stored(added, "demonstration", submission)
 
 
 def validate(cfg: StudioConfig, text: str, classes: list[str] | None = None) -> dict[str, Any]:
@@ -219,13 +253,26 @@ def validate(cfg: StudioConfig, text: str, classes: list[str] | None = None) -> 
     except ParseError as e:
         error = {"message": e.message, "line": e.line, "column": e.column, "text": str(e), "source_line": e.source_line}
         return {"ok": False, "error": error}
-    warnings = []
-    if classes is not None:
-        known = set(classes)
-        used = sorted({c for cl in spec.clauses for lit in cl.literals for c in (lit.related, lit.target)})
-        warnings = [f"unknown class {c!r} (the classes are {', '.join(classes)})" for c in used if c not in known]
+    unknown = _unknown_classes(spec, classes) if classes is not None else []
+    warnings = [f"unknown class {c!r} (the classes are {', '.join(classes or [])})" for c in unknown]
     return {"ok": True, "spec": to_text(spec), "english": describe_lines(spec), "clauses": len(spec.clauses),
-            "warnings": warnings}
+            "warnings": warnings, "unknown_classes": unknown}
+
+
+def _unknown_classes(spec: Spec, classes: Sequence[str]) -> list[str]:
+    known = set(classes)
+    used = sorted({c for cl in spec.clauses for lit in cl.literals for c in (lit.related, lit.target)})
+    return [c for c in used if c not in known]
+
+
+def environment_classes(cfg: StudioConfig) -> list[str]:
+    """The classes of the study's environment: the movable ones, then the fixed objects' (the walls)."""
+    out = list(cfg.environment.classes)
+    for o in cfg.environment.fixed:
+        c = o.get("class") if isinstance(o, dict) else None
+        if isinstance(c, str) and c not in out:
+            out.append(c)
+    return out
 
 
 # ------------------------------------------------------------------------------
@@ -272,15 +319,38 @@ def _answer_value(db: Database, cfg: StudioConfig, session: Session, key: str, v
         loc = ("body", "value", "text") if isinstance(value, dict) else ("body", "value")
         spec = _spec(text, cfg, "specification", loc)
         mode = value.get("mode") if isinstance(value, dict) else None
-        value = {"text": text, "canonical": to_text(spec), "mode": mode}
+        confirmed = value.get("confirmed") if isinstance(value, dict) else None
+        if confirmed is not None and not isinstance(confirmed, bool):
+            raise StudyError("specification: field 'confirmed' must be true or false", loc=("body", "value", "confirmed"))
+        # What the report flags: no rule at all, or classes the environment does
+        # not have (the page asks the participant to confirm both).
+        value = {"text": text, "canonical": to_text(spec), "mode": mode, "clauses": len(spec.clauses),
+                 "unknown_classes": _unknown_classes(spec, environment_classes(cfg)), "confirmed": bool(confirmed)}
     elif key == "likert":
         value = _likert(db, session, value)
     return value
 
 
-def add_answer(db: Database, cfg: StudioConfig, session: Session, key: str, value: Any) -> int:
-    """Store an answer of the study (see docs/studio.md for the keys with rules); returns its id."""
-    return db.add_answer(session.id, key, _answer_value(db, cfg, session, key, value))
+def add_answer(db: Database, cfg: StudioConfig, session: Session, key: str, value: Any,
+               submission: str | None = None) -> int:
+    """Store an answer of the study (see docs/studio.md for the keys with rules); returns its id.
+
+    A ``submission`` id stored before for the same key returns the id stored
+    then and writes nothing, before the key's rules are checked again (the
+    repeat of a rating is not a second rating).
+    """
+    if submission is not None:
+        before = db.submitted("answers", session.id, submission)
+        if before is not None:
+            if before["key"] != key:
+                raise Conflict(f"submission: {submission!r} was already used for the answer {before['key']!r} "
+                               f"in this session (make a new submission id for new data)",
+                               loc=("body", "submission"))
+            return int(before["id"])
+    # Checked again inside the write, for two requests with one id at once: the first stands.
+    added = db.add_submission("answers", session.id, key, _answer_value(db, cfg, session, key, value),
+                              submission=submission, same_payload=False)
+    return _stored(added, "answer", submission)
 
 
 # ------------------------------------------------------------------------------
@@ -334,6 +404,10 @@ def _run_inference(
     nonspec, source = _nonspec(db, cfg, session, want, int(kw.get("random", 100)))
     if kw.get("method", "conditional") != "paper":
         kw.pop("p_cutoff", None)  # the paper's cut-off; other methods refuse it
+    if kw.get("method", "conditional") == "conditional" and "negation" in kw:
+        # The conditional method's own switch for its "never touches" rules
+        # (on by default): infer's negation= alone only ever turns them on.
+        kw["conditional"] = replace(kw.get("conditional") or ConditionalSettings(), negation=bool(kw["negation"]))
     cap = cfg.limits.max_candidates
     kw["budget"] = min(int(kw.get("budget", cap)), cap)
     started = time.perf_counter()
@@ -376,6 +450,9 @@ def _run_plan(cfg: StudioConfig, spec: Spec, inventory: Scene, *, count: int = 1
     out = dict(result.to_dict())
     out["status"] = result.status
     out["scenes"] = [sc.to_dict() for sc in result.scenes]
+    if result.status == "infeasible":
+        # The conflicting clauses in the words of parcc.logic.nl, so that no page words them itself.
+        out["core_english"] = [describe(c) for c in result.core]
     return out
 
 

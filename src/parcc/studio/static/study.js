@@ -1,7 +1,7 @@
 // The study flow (the paper's protocol by default; see /api/config).
 // The step a participant is at is worked out from what the server has stored,
 // so a reload resumes where they were.
-import { Api, h, errorText, SpecInput } from "./common.js";
+import { Api, ApiError, h, errorText, SpecInput, submissionId } from "./common.js";
 import { Editor, drawScene, randomCounts, classLabel, swatch } from "./editor.js";
 
 const KEY = "parcc-study-session";
@@ -16,14 +16,29 @@ const LIKERT = [
 ];
 
 function page(title, ...children) {
-  main.replaceChildren(h("h1", { text: title, tabindex: -1 }), ...children);
+  // One place for the page's message: a second message replaces the first.
+  main.replaceChildren(h("h1", { text: title, tabindex: -1 }), ...children, h("div", { id: "message" }));
   main.querySelector("h1").focus();
 }
 
-function fail(err, where) {
-  const msg = h("p", { class: "error", role: "alert", text: `Something went wrong: ${errorText(err)}` });
-  (where || main).append(msg);
+function say(text, kind) {
+  const slot = document.getElementById("message");
+  const msg = h("p", { class: kind, role: kind === "error" ? "alert" : "status", text });
+  if (slot) slot.replaceChildren(msg); else main.append(msg);
 }
+
+// What the participant should do next: not an error.
+function hint(text) { say(text, "hint"); }
+
+function fail(err) { say(`Something went wrong: ${errorText(err)}`, "error"); }
+
+// An answer, once: a retry or a double click sends the same submission id.
+function answer(key, value, submission) {
+  return api.call("POST", api.s("/answers"), { key, value, submission });
+}
+
+// 409: the server's state moved on (another tab finished this step): follow it.
+function movedOn(e) { return e instanceof ApiError && e.status === 409; }
 
 function done(step, progress) {
   const p = progress;
@@ -73,7 +88,7 @@ function consent() {
       const s = await api.call("POST", "/api/sessions", { mode: "study" });
       api = new Api({ id: s.id, token: s.token });
       localStorage.setItem(KEY, JSON.stringify({ id: s.id, token: s.token }));
-      await api.call("POST", api.s("/answers"), { key: "consent", value: true });
+      await answer("consent", true, submissionId());
       next();
     } catch (e) { fail(e); start.disabled = false; }
   });
@@ -96,14 +111,18 @@ function demos(step, info) {
   const doneBtn = h("button", { type: "button", id: "done", class: "done", hidden: true }, "Done");
   const ed = new Editor(holder, cfg.environment, { counts: randomCounts(cfg.environment), onChange: (e) => { doneBtn.hidden = !e.complete; } });
   const shown = performance.now();
+  const submission = submissionId(); // one demonstration, however often it is sent
   doneBtn.addEventListener("click", async () => {
     if (!ed.complete) return;
     doneBtn.disabled = true;
     try {
-      const d = await api.call("POST", api.s("/demonstrations"), { phase: step.phase, scene: ed.toScene() });
+      const d = await api.call("POST", api.s("/demonstrations"), { phase: step.phase, scene: ed.toScene(), submission });
       logEvent("demonstration_time", { demonstration: d.id, seconds: Math.round((performance.now() - shown) / 100) / 10 });
       next();
-    } catch (e) { fail(e); doneBtn.disabled = false; }
+    } catch (e) {
+      if (movedOn(e)) { next(); return; }
+      fail(e); doneBtn.disabled = false;
+    }
   });
   const extra = [];
   if (!training && cfg.examples.length) {
@@ -125,9 +144,10 @@ function examples(step) {
     grid.append(fig);
   });
   const go = h("button", { type: "button", id: "examples-next" }, "Continue");
+  const submission = submissionId();
   go.addEventListener("click", async () => {
     go.disabled = true;
-    try { await api.call("POST", api.s("/answers"), { key: "examples", value: { seen: true, count: cfg.examples.length } }); next(); } catch (e) { fail(e); go.disabled = false; }
+    try { await answer("examples", { seen: true, count: cfg.examples.length }, submission); next(); } catch (e) { fail(e); go.disabled = false; }
   });
   page("Examples", h("p", { text: step.text || "Here are some arrangements that someone made by following a few rules. Look at them carefully: next you will make arrangements that follow the same patterns." }), legend(), grid, go);
 }
@@ -135,10 +155,11 @@ function examples(step) {
 function description(step) {
   const ta = h("textarea", { id: "description", rows: 8, cols: 70, "aria-label": "your description", maxlength: cfg.limits.max_text_chars });
   const go = h("button", { type: "button", id: "description-next" }, "Continue");
+  const submission = submissionId();
   go.addEventListener("click", async () => {
-    if (!ta.value.trim()) { fail(new Error("Please write a description first.")); return; }
+    if (!ta.value.trim()) { hint("Please write a description first."); ta.focus(); return; }
     go.disabled = true;
-    try { await api.call("POST", api.s("/answers"), { key: "description", value: ta.value }); next(); } catch (e) { fail(e); go.disabled = false; }
+    try { await answer("description", ta.value, submission); next(); } catch (e) { fail(e); go.disabled = false; }
   });
   page("Describe the patterns", h("p", { text: step.text || "In your own words, describe the patterns you followed in your arrangements." }), ta, go);
 }
@@ -161,11 +182,39 @@ function specification(step) {
   const classes = Object.keys(env.classes).concat(env.fixed.map((o) => o.class).filter((c, i, a) => a.indexOf(c) === i));
   const go = h("button", { type: "button", id: "spec-next" }, "Continue");
   const holder = h("div", { class: "spec-holder" });
-  const input = new SpecInput(holder, api, classes, cfg.phrases, { onChange: (s) => { go.disabled = !s.valid; } });
+  const submission = submissionId();
+  // A specification with no rule, or with a class the environment does not
+  // have, is submitted only once the participant confirms it.
+  const ask = h("div", { id: "spec-confirm", role: "alertdialog", "aria-live": "assertive" });
+  let asked = null; // the text the participant was asked about
+  const input = new SpecInput(holder, api, classes, cfg.phrases, { onChange: (s) => {
+    go.disabled = !s.valid;
+    if (asked !== null && s.value() !== asked) { asked = null; ask.replaceChildren(); }
+  } });
+  const submit = async (confirmed) => {
+    go.disabled = true;
+    try {
+      await answer("specification", { text: input.value(), mode: input.mode, confirmed }, submission);
+      next();
+    } catch (e) { fail(e); go.disabled = false; }
+  };
   go.addEventListener("click", async () => {
     if (!input.valid) return;
-    go.disabled = true;
-    try { await api.call("POST", api.s("/answers"), { key: "specification", value: { text: input.value(), mode: input.mode } }); next(); } catch (e) { fail(e); go.disabled = false; }
+    let res;
+    try { res = await api.validate(input.value(), classes); } catch (e) { fail(e); return; }
+    if (!res.ok) return;
+    const doubts = [];
+    if (res.clauses === 0) doubts.push("Your specification has no rules: it says that any arrangement would do.");
+    if (res.unknown_classes.length) {
+      doubts.push(`There is no class ${res.unknown_classes.join(", ")} here. The classes are ${classes.join(", ")}.`);
+    }
+    if (!doubts.length) { submit(false); return; }
+    asked = input.value();
+    const yes = h("button", { type: "button", id: "spec-confirm-yes" }, "Yes, submit it as it is");
+    yes.addEventListener("click", () => { ask.replaceChildren(); submit(true); });
+    ask.replaceChildren(...doubts.map((t) => h("p", { class: "hint", text: t })),
+      h("p", { text: "Change your rules above, or submit them as they are:" }), yes);
+    yes.focus();
   });
   const intro = h("div", { class: "parcc-intro" },
     h("p", { text: step.text || "Now write down the rules of your arrangements in PARCC. Each rule is about every object of one class:" }),
@@ -173,7 +222,7 @@ function specification(step) {
       ...relationHelp(cfg.phrases).map((text) => h("li", { text })),
       h("li", { text: "A rule can offer choices joined by 'or'; all rules must hold together. The walls are WallN, WallS, WallE and WallW." })));
   const mine = h("blockquote", { class: "own-description", id: "own-description" });
-  page("Your rules in PARCC", intro, legend(), h("p", { text: "Your description of the patterns:" }), mine, holder, go);
+  page("Your rules in PARCC", intro, legend(), h("p", { text: "Your description of the patterns:" }), mine, holder, go, ask);
   // The participant's own words, shown back as plain text.
   api.call("GET", api.s("/answers")).then((answers) => {
     const d = answers.filter((a) => a.key === "description").pop();
@@ -213,17 +262,18 @@ async function likert() {
     form.append(fs);
   }
   const go = h("button", { type: "submit", id: "likert-next" }, "Submit");
+  const submission = submissionId();
   form.append(go);
   form.addEventListener("submit", async (evt) => {
     evt.preventDefault();
     const value = {};
     for (const q of LIKERT) {
       const c = form.querySelector(`input[name=${q.q}]:checked`);
-      if (!c) { fail(new Error("Please answer every question.")); return; }
+      if (!c) { hint("Please answer every question."); return; }
       value[q.q] = Number(c.value);
     }
     go.disabled = true;
-    try { await api.call("POST", api.s("/answers"), { key: "likert", value }); next(); } catch (e) { fail(e); go.disabled = false; }
+    try { await answer("likert", value, submission); next(); } catch (e) { fail(e); go.disabled = false; }
   });
   page("Two computer-made arrangements", h("p", { text: "The computer made these two arrangements from your answers." }), sides, form);
 }

@@ -106,10 +106,13 @@ async function start() {
     h("option", { value: "conditional", selected: true }, "conditional (default)"),
     h("option", { value: "paper" }, "paper"));
   const lengthFor = (m) => (m === "conditional" ? 3 : (cfg.inference.max_length || 2));
+  // Each method's own default for negated rules: the conditional method's
+  // "never touches" rules are on unless unticked, the paper's are off.
+  const negationFor = (m) => (m === "conditional" ? true : Boolean(cfg.inference.negation));
   const maxLen = h("select", { id: "max-length", "aria-label": "maximum clause length" }, ...[1, 2, 3].map((n) => h("option", { value: n, selected: n === lengthFor("conditional") }, String(n))));
-  method.addEventListener("change", () => { maxLen.value = String(lengthFor(method.value)); });
+  method.addEventListener("change", () => { maxLen.value = String(lengthFor(method.value)); negation.checked = negationFor(method.value); });
   const template = h("select", { id: "template", "aria-label": "template" }, ...["paper", "strict", "loose", "free"].map((t) => h("option", { value: t, selected: t === (cfg.inference.template || "paper") }, t)));
-  const negation = h("input", { type: "checkbox", id: "negation" });
+  const negation = h("input", { type: "checkbox", id: "negation", checked: negationFor("conditional") });
   const inferBtn = h("button", { type: "button", id: "infer" }, "Infer the specification");
   const inferOut = h("div", { id: "infer-out", "aria-live": "polite" });
   const specText = h("textarea", { id: "plan-spec", rows: 6, cols: 60, spellcheck: "false", "aria-label": "specification to plan from" });
@@ -139,7 +142,18 @@ async function start() {
       const r = await api.call("POST", api.s("/plan"), { spec: specText.value, objects: inventoryScene(), count: Number(planCount.value) || 1 });
       const grid = h("div", { class: "scene-grid" });
       r.scenes.forEach((s, i) => drawScene(grid, s, env, { label: `planned arrangement ${i + 1}`, width: 200 }));
-      planOut.replaceChildren(h("p", { text: `status: ${r.status}; ${r.scenes.length} arrangement${r.scenes.length === 1 ? "" : "s"} (objects as in the editor)` }), grid);
+      const why = [];
+      if (r.status === "infeasible") {
+        // The conflicting clauses (the planner's core), in the server's English.
+        why.push(r.core.length
+          ? h("p", { text: `These ${r.core.length === 1 ? "rule cannot hold" : `${r.core.length} rules cannot all hold together`} with these objects:` })
+          : h("p", { text: "The objects do not fit on the table, whatever the rules." }));
+        if (r.core.length) {
+          why.push(h("ul", { id: "plan-core" }, ...r.core.map((c, i) => h("li", {}, h("code", { text: c }), ` ${r.core_english[i]}.`))));
+        }
+        if (r.core_minimal === false) why.push(h("p", { text: "(Some of these may not be needed for the conflict: the planner ran out of time making the list shorter.)" }));
+      }
+      planOut.replaceChildren(h("p", { text: `status: ${r.status}; ${r.scenes.length} arrangement${r.scenes.length === 1 ? "" : "s"} (objects as in the editor)` }), ...why, grid);
     } catch (e) { msg(planOut, errorText(e), "error"); }
   });
 
@@ -159,7 +173,7 @@ async function start() {
       holder, saveBtn, h("p", {}, h("label", { for: "upload", text: "Or upload a scenes file: " }), file), demoMsg, count, list),
     h("section", { class: "panel" }, h("h2", { text: "Inference" }),
       h("p", {}, h("label", { for: "method", text: "method " }), method, h("label", { for: "max-length", text: " max clause length " }), maxLen, h("label", { for: "template", text: " template " }), template,
-        " ", negation, h("label", { for: "negation", text: " negation " }), inferBtn), inferOut),
+        " ", negation, h("label", { for: "negation", text: " negated rules (\"never …\") " }), inferBtn), inferOut),
     h("section", { class: "panel" }, h("h2", { text: "Planning" }), h("p", { text: "The specification to follow (edit it freely):" }), specText,
       h("p", {}, h("label", { for: "plan-count", text: "arrangements " }), planCount, " ", planBtn), planOut),
     h("section", { class: "panel" }, h("h2", { text: "Download" }), dlAll, " ", dlScenes));

@@ -1,0 +1,46 @@
+"""What the specification answer records for the report (issue 17, bugs 3 and 4),
+the validation's unknown classes, and the planner's core in English (bug 7)."""
+
+from __future__ import annotations
+
+from .conftest import new_session
+
+
+def test_the_specification_answer_records_empty_rules_and_unknown_classes(client):
+    sid, h, _ = new_session(client, "study")
+    url = f"/api/sessions/{sid}/answers"
+
+    def stored(value):
+        r = client.post(url, json={"key": "specification", "value": value}, headers=h)
+        assert r.status_code == 201, r.text
+        return client.get(url, headers=h).json()[-1]["value"]
+
+    empty = stored({"text": "", "mode": "builder", "confirmed": True})
+    assert (empty["clauses"], empty["unknown_classes"], empty["confirmed"]) == (0, [], True)
+    apple = stored({"text": "DR_N(Apple, WallS)\nEC_S(R, WallN)", "mode": "text"})
+    assert (apple["clauses"], apple["unknown_classes"], apple["confirmed"]) == (2, ["Apple"], False)
+    r = client.post(url, json={"key": "specification", "value": {"text": "", "confirmed": "yes"}}, headers=h)
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "value", "confirmed"]
+
+
+def test_validate_names_the_unknown_classes_and_the_known_ones(client):
+    r = client.post("/api/validate", json={"spec": "DR_N(Apple, WallS)", "classes": ["R", "G", "WallS"]}).json()
+    assert r["ok"] and r["unknown_classes"] == ["Apple"]
+    assert r["warnings"] == ["unknown class 'Apple' (the classes are R, G, WallS)"]
+
+
+def test_an_infeasible_plan_gives_its_core_in_english(client):
+    from parcc.logic.nl import describe
+    from parcc.logic.parser import parse_spec
+
+    from .conftest import scene
+
+    sid, h, _ = new_session(client)
+    spec = "EC_N(R, WallS)\nEC_S(R, WallN)"
+    r = client.post(f"/api/sessions/{sid}/plan", json={"spec": spec, "objects": scene(1), "time_limit": 5},
+                    headers=h)
+    assert r.status_code == 200, r.text
+    out = r.json()
+    assert out["status"] == "infeasible" and out["core"]
+    assert out["core_english"] == [describe(parse_spec(c).clauses[0]) for c in out["core"]]
+    assert any("directly north of a WallS, touching it" in e for e in out["core_english"])
