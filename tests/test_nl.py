@@ -29,7 +29,8 @@ from parcc.testing import formulas, specs
          "Every Apple is directly west of another Apple, touching it, or is directly west of a WallE, touching it"),
         ("EC_N(Apple, Orange)", "Every Apple is directly north of an Orange, touching it"),
         ("DR_N(O, O)", "Every O lies north of every other O"),
-        ("DR_E(C, O) | EC_N(O, C)", "Either every C lies east of every O, or every O is directly north of a C, touching it"),
+        ("DR_E(C, O) | EC_N(O, C)",
+         "Either every C lies east of every O, or every O is directly north of a C, touching it"),
     ],
 )
 def test_sentences(text, sentence):

@@ -68,7 +68,7 @@ def test_two_tabs_at_the_last_demonstration_store_it_once(client, tmp_path):
     """Both tabs at "8 of 8" press Done at once: one demonstration is stored, the other tab gets 409."""
     sid, h, _ = new_session(client, "study")
     url = f"/api/sessions/{sid}/demonstrations"
-    for i in range(7):
+    for _ in range(7):
         assert client.post(url, json={"phase": "demonstration", "scene": scene()}, headers=h).status_code == 201
     codes: list[int] = []
     barrier = threading.Barrier(2)
@@ -126,7 +126,8 @@ def test_a_database_of_schema_1_gains_submission_ids(tmp_path):
         conn.execute("CREATE TABLE schema_version (version INTEGER NOT NULL)")
         conn.execute("INSERT INTO schema_version VALUES (1)")
         conn.execute("INSERT INTO sessions VALUES ('s1', 'h', 'study', 'A', 0, '{}')")
-        conn.execute("INSERT INTO demonstrations (session_id, phase, scene, created) VALUES ('s1', 'training', '{}', 0)")
+        conn.execute("INSERT INTO demonstrations (session_id, phase, scene, created) "
+                     "VALUES ('s1', 'training', '{}', 0)")
     db = Database(path)
     assert db.version() == SCHEMA_VERSION > 1
     assert [d["phase"] for d in db.demonstrations("s1")] == ["training"]

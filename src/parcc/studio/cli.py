@@ -31,7 +31,8 @@ def _run(args: argparse.Namespace) -> int:
     if not 0 < args.port < 65536:
         raise UsageError(f"--port: {args.port} is not a port number (1-65535)")
     app = create_app(args.db, config=args.config)
-    print(f"parcc studio on http://{args.host}:{args.port}/ (database {args.db}; the API's description at /openapi.json)", flush=True)
+    print(f"parcc studio on http://{args.host}:{args.port}/ "
+          f"(database {args.db}; the API's description at /openapi.json)", flush=True)
     uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level, server_header=False)
     return 0
 

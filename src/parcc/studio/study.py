@@ -321,7 +321,8 @@ def _answer_value(db: Database, cfg: StudioConfig, session: Session, key: str, v
         mode = value.get("mode") if isinstance(value, dict) else None
         confirmed = value.get("confirmed") if isinstance(value, dict) else None
         if confirmed is not None and not isinstance(confirmed, bool):
-            raise StudyError("specification: field 'confirmed' must be true or false", loc=("body", "value", "confirmed"))
+            raise StudyError("specification: field 'confirmed' must be true or false",
+                             loc=("body", "value", "confirmed"))
         # What the report flags: no rule at all, or classes the environment does
         # not have (the page asks the participant to confirm both).
         value = {"text": text, "canonical": to_text(spec), "mode": mode, "clauses": len(spec.clauses),
