@@ -14,6 +14,7 @@ The modules: :mod:`.api` (``infer()`` and its input checks), :mod:`.result`
 
 from .api import DEFAULT_BUDGET, METHODS, count_candidates, infer, with_minimal
 from .paper import sample_rand_demos
+from .progress import Cancelled, Watch, watching
 from .result import InferenceResult, InferenceSettings, Preference, ScoredClause
 from .templates import TEMPLATES, Template
 
@@ -30,4 +31,7 @@ __all__ = [
     "count_candidates",
     "sample_rand_demos",
     "DEFAULT_BUDGET",
+    "Watch",
+    "watching",
+    "Cancelled",
 ]

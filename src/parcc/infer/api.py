@@ -29,7 +29,7 @@ from .conditional import ConditionalSettings, infer_conditional
 from .minimal import shorten
 from .model import BayesSettings
 from .paper import sample_rand_demos, score_clauses
-from .progress import Progress
+from .progress import Progress, checkpoint
 from .result import InferenceResult, InferenceSettings
 from .templates import Template
 from .truth import ObjectTruth
@@ -182,6 +182,7 @@ def infer(
             f"'{tpl.name}' mixes them: use --method paper, or --template paper, strict or loose"
         )
 
+    checkpoint("starting")
     movable, classes = classes_of(demos)
     # The conditional method searches without negated literals ("never touches" is one hypothesis).
     counted = tpl.with_negation(False) if method != "paper" else tpl
@@ -196,6 +197,7 @@ def infer(
     else:
         result = _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon, progress)
     if minimal if minimal is not None else method != "paper":
+        checkpoint("the shortened view")
         result = with_minimal(result, demos, threads=bset.threads if method == "bayes" else cond.threads)
     return replace(result, seconds=time.perf_counter() - t0)
 

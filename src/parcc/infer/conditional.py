@@ -62,6 +62,7 @@ from ..plan import plan
 from ..scene import Scene
 from .candidates import search_candidates
 from .paper import sample_rand_demos
+from .progress import checkpoint, current
 from .result import Preference, ScoredClause
 from .templates import Template
 from .truth import ObjectTruth
@@ -196,9 +197,12 @@ def _planned_null(demos: Sequence[Scene], spec: Spec, per_demo: int, seed: int, 
     fixed, so it does not depend on the threads.
     """
     jobs = [(i, j) for i in range(len(demos)) for j in range(per_demo)]
+    watch = current()  # the pool's threads do not see the caller's context
 
     def one(job):
         i, j = job
+        if watch is not None:
+            watch.check()
         r = plan(spec, demos[i], count=1, seed=seed * 100_003 + i * 101 + j, time_limit=time_limit,
                  style="scatter", effort=effort)
         return r.scenes if r.ok else []
@@ -228,7 +232,9 @@ def infer_conditional(
     # literals they add thousands of candidates and mostly coincidences.
     tpl = (template or Template.named("paper")).with_negation(False)
     k = _violation_budget(s, len(demos))
+    checkpoint("candidate clauses")
     cands = robust_candidates(demos, tpl, related, targets, s.max_length, k)
+    checkpoint("rules about the walls")
     t_cand = time.perf_counter()
     if any(len(c.related_classes) > 1 for c in cands):
         raise InferenceError("the conditional method needs a template whose clauses keep to one related class")
@@ -339,6 +345,7 @@ def infer_conditional(
     null_kind = "planned" if s.conditional else "uniform"
     while pending and rounds < s.rounds:
         rounds += 1
+        checkpoint(f"round {rounds} of at most {s.rounds}: rules among objects", rounds, s.rounds)
         if s.conditional:
             planned = _planned_null(work, Spec(tuple(accepted)), s.planned, seed + rounds, s.plan_time,
                                     s.null_effort, s.threads)
@@ -407,6 +414,7 @@ def infer_conditional(
     # random targets, end up in stacks): judge it again against a null without it.
     if s.conditional and s.recheck:
         for i, (r_, key) in enumerate(history):
+            checkpoint("checking accepted rules again", i, len(history))
             parts = _parts(key)
             cls_ = parts[0].literals[0].related
             # Only a positive rule accepted later, about the same objects and one of the

@@ -51,6 +51,7 @@ from ..logic.ast import Clause, Literal, Spec
 from ..plan.encode import Encoding
 from ..plan.grid import Grid, as_fraction, gcd_of
 from ..scene import Box, Scene
+from .progress import checkpoint
 
 __all__ = ["Bound", "Shortened", "bound_of", "can_break", "shorten"]
 
@@ -213,6 +214,7 @@ def shorten(
                 rest = [o for o in clauses if o != c]
                 if not rest or solves + len(bound.layouts) > max_solves:
                     continue
+                checkpoint("the shortened view", solves, max_solves)
                 rest_spec = Spec(tuple(rest))
                 jobs = [pool.submit(can_break, rest_spec, c, bound, lay, time_limit) for lay in bound.layouts]
                 answers = [j.result() for j in jobs]

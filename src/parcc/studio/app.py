@@ -31,7 +31,7 @@ from .db import Database
 from .middleware import BodyLimit, SecurityHeaders
 from .openapi import install_openapi
 from .problems import parcc_error_items, problem_body, validation_items
-from .study import Conflict
+from .study import Conflict, Runs
 
 __all__ = ["create_app"]
 
@@ -122,6 +122,7 @@ def create_app(
     app.state.admin_token = auth.check_admin_token(admin_token or None)
     app.state.config = cfg
     app.state.db = Database(db_path)
+    app.state.runs = Runs()
     app.add_middleware(BodyLimit, limit=cfg.limits.max_body_bytes, depth=cfg.limits.max_json_depth)
     # Added last, so outermost: the body limit's own 413 and 422 carry the headers too.
     app.add_middleware(SecurityHeaders)

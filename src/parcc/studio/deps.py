@@ -15,8 +15,10 @@ from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from . import auth
 from .config import StudioConfig
 from .db import Database, Session
+from .study import Runs
 
-__all__ = ["database", "config", "current_session", "admin", "DB", "Config", "CurrentSession", "Admin", "BEARER"]
+__all__ = ["database", "config", "runs", "current_session", "admin", "DB", "Config", "InferenceRuns", "CurrentSession",
+           "Admin", "BEARER"]
 
 #: The security scheme in the OpenAPI document.  It only documents the header:
 #: the checks are auth.py's (auto_error off), so that every refusal has the
@@ -37,6 +39,11 @@ def database(request: Request) -> Database:
 def config(request: Request) -> StudioConfig:
     """The app's config."""
     return request.app.state.config
+
+
+def runs(request: Request) -> Runs:
+    """The app's inference runs in progress."""
+    return request.app.state.runs
 
 
 def current_session(
@@ -60,5 +67,6 @@ def admin(request: Request, _: Bearer) -> None:
 
 DB = Annotated[Database, Depends(database)]
 Config = Annotated[StudioConfig, Depends(config)]
+InferenceRuns = Annotated[Runs, Depends(runs)]
 CurrentSession = Annotated[Session, Depends(current_session)]
 Admin = Annotated[None, Depends(admin)]

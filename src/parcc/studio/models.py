@@ -22,7 +22,8 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, SkipValidati
 __all__ = [
     "SpaceIn", "ObjectIn", "SceneIn", "InventoryObjectIn", "InventoryIn",
     "SessionCreate", "SessionCreated", "SessionInfo", "DemonstrationIn", "Created", "Demonstration",
-    "AnswerIn", "EventIn", "InferIn", "PlanIn", "PlanOut", "ValidateIn", "ValidateOut", "ComparisonOut",
+    "AnswerIn", "EventIn", "InferIn", "InferProgress", "PlanIn", "PlanOut", "ValidateIn", "ValidateOut",
+    "ComparisonOut",
     "SEED_MAX", "LARGEST",
 ]
 
@@ -199,6 +200,17 @@ class InferIn(BaseModel):
         description="non-specification scenes: 'auto' follows the session's group "
         "(Group B: earlier participants' training scenes)",
     )
+
+
+class InferProgress(BaseModel):
+    """A running inference: its stage, its steps (when known) and its seconds so far."""
+
+    running: bool = Field(default=True, description="false: no inference of this session is running")
+    stage: str | None = None
+    done: int | None = None
+    total: int | None = None
+    seconds: float | None = None
+    cancelled: bool | None = None
 
 
 class PlanIn(BaseModel):

@@ -50,6 +50,8 @@ CODES: dict[str, str] = {
     "limit": "a value over a limit of the studio's config (422); the message names the key",
     "invalid_scene": "a scene the library refuses (422), located as parcc.scene locates it",
     "invalid_spec": "specification text that does not parse (422), with line and column",
+    "running": "an inference of this session is already running (409): one at a time per session",
+    "cancelled": "the inference was cancelled by POST .../infer/cancel (409); nothing was stored",
     "budget": "inference settings that allow more candidate clauses than the studio's budget (422)",
     "invalid_value": "a value the study or the library refuses (422)",
 }

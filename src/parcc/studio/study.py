@@ -22,12 +22,15 @@ import csv
 import io
 import json
 import secrets
+import threading
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import replace
 from typing import Any
 
 from ..errors import BudgetExceeded, InferenceError, ParccError, ParseError, SceneError
+from ..infer import Cancelled, Watch, watching
 from ..infer import infer as infer_spec
 from ..infer.conditional import ConditionalSettings
 from ..logic.ast import Spec
@@ -41,7 +44,7 @@ from .db import Added, Database, Session
 from .models import LARGEST, InferIn, PlanIn
 
 __all__ = [
-    "StudyError", "Conflict", "OutOfOrder",
+    "StudyError", "Conflict", "OutOfOrder", "Runs",
     "choose_group", "session_info", "export_session", "step_count", "add_demonstration", "add_answer",
     "validate", "environment_classes", "infer", "plan", "comparison", "export_csv", "CSV_COLUMNS",
 ]
@@ -417,6 +420,8 @@ def _run_inference(
     # the session's state, which more or other demonstrations can resolve.
     try:
         result = infer_spec(demos, nonspec=nonspec, **kw)
+    except Cancelled:
+        raise
     except BudgetExceeded as e:
         raise Conflict(_over_budget(e, cfg), code="budget") from None
     except InferenceError as e:
@@ -430,15 +435,70 @@ def _run_inference(
     return out
 
 
-def infer(db: Database, cfg: StudioConfig, session: Session, options: InferIn) -> dict[str, Any]:
+class Runs:
+    """The inference runs in progress in this process: at most one per session.
+
+    A second request while one runs is a :class:`Conflict` (a double click
+    must not start two runs of many seconds); :meth:`progress` reads how far
+    a run is, and :meth:`cancel` stops it at its next checkpoint
+    (:mod:`parcc.infer.progress`).
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._runs: dict[str, Watch] = {}
+
+    @contextmanager
+    def run(self, session_id: str) -> Iterator[Watch]:
+        with self._lock:
+            if session_id in self._runs:
+                raise Conflict("an inference of this session is already running: wait for it, or cancel it "
+                               "(POST /api/sessions/{id}/infer/cancel)", code="running")
+            w = self._runs[session_id] = Watch()
+        try:
+            with watching(w):
+                yield w
+        finally:
+            with self._lock:
+                self._runs.pop(session_id, None)
+
+    def progress(self, session_id: str) -> dict[str, Any]:
+        """``{"running": false}``, or the running inference's stage, steps and seconds so far."""
+        with self._lock:
+            w = self._runs.get(session_id)
+        return {"running": False} if w is None else {"running": True, **w.snapshot()}
+
+    def cancel(self, session_id: str) -> dict[str, Any]:
+        """Stop the session's running inference; a :class:`Conflict` when none runs."""
+        with self._lock:
+            w = self._runs.get(session_id)
+        if w is None:
+            raise Conflict("no inference of this session is running (it may have just finished)")
+        w.cancel()
+        return {"cancelled": True, **w.snapshot()}
+
+
+def infer(db: Database, cfg: StudioConfig, session: Session, options: InferIn,
+          runs: Runs | None = None) -> dict[str, Any]:
     """Infer a specification from the session's demonstrations of ``options.phase``, and store it.
 
     The config's ``inference`` settings, overridden by the options that are
-    set; the candidate budget is at most ``limits.max_candidates``.
+    set; the candidate budget is at most ``limits.max_candidates``.  With
+    ``runs``, one run per session at a time, which can be cancelled (409
+    ``cancelled``).
     """
-    out = _run_inference(db, cfg, session, options.phase, options)
+    with runs.run(session.id) if runs is not None else _no_watch():
+        try:
+            out = _run_inference(db, cfg, session, options.phase, options)
+        except Cancelled as e:
+            raise Conflict(f"{e}: nothing was stored", code="cancelled") from None
     db.add_results(session.id, [("inference", out)])
     return out
+
+
+@contextmanager
+def _no_watch() -> Iterator[None]:
+    yield None
 
 
 def _run_plan(cfg: StudioConfig, spec: Spec, inventory: Scene, *, count: int = 1, seed: int | None = None,

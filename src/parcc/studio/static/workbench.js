@@ -1,6 +1,6 @@
 // Everyday mode: make or upload demonstrations, infer a specification, read it
 // as text and in English, plan arrangements, download everything.
-import { Api, h, errorText, download } from "./common.js";
+import { Api, ApiError, h, errorText, download } from "./common.js";
 import { Editor, drawScene, randomCounts, classLabel } from "./editor.js";
 
 const KEY = "parcc-workbench-session";
@@ -116,7 +116,31 @@ async function start() {
   const inferBtn = h("button", { type: "button", id: "infer" }, "Infer the specification");
   const inferOut = h("div", { id: "infer-out", "aria-live": "polite" });
   const specText = h("textarea", { id: "plan-spec", rows: 6, cols: 60, spellcheck: "false", "aria-label": "specification to plan from" });
+  const cancelBtn = h("button", { type: "button", id: "infer-cancel", hidden: true }, "Cancel");
+  const inferProgress = h("p", { id: "infer-progress", role: "status" });
+  // One run at a time (the server refuses a second one too): the button is
+  // off while it runs, the progress is polled, and Cancel stops the run.
+  let poll = null;
+  const running = (on) => {
+    inferBtn.disabled = on;
+    cancelBtn.hidden = !on;
+    cancelBtn.disabled = false;
+    clearInterval(poll);
+    if (!on) { inferProgress.textContent = ""; return; }
+    poll = setInterval(async () => {
+      try {
+        const p = await api.call("GET", api.s("/infer/progress"));
+        if (p.running) inferProgress.textContent = `Inferring: ${p.stage}${p.total ? ` (${p.done} of ${p.total})` : ""}, ${p.seconds} s so far…`;
+      } catch { /* the answer of the run itself says what went wrong */ }
+    }, 500);
+  };
+  cancelBtn.addEventListener("click", async () => {
+    cancelBtn.disabled = true;
+    try { await api.call("POST", api.s("/infer/cancel")); } catch { /* it had just finished */ }
+  });
   inferBtn.addEventListener("click", async () => {
+    if (inferBtn.disabled) return;
+    running(true);
     msg(inferOut, "Inferring…");
     try {
       const r = await api.call("POST", api.s("/infer"), { method: method.value, max_length: Number(maxLen.value), template: template.value, negation: negation.checked });
@@ -129,7 +153,10 @@ async function start() {
         h("ol", { id: "english-out" }, ...r.english.map((t) => h("li", { text: t }))),
         table);
       specText.value = r.spec;
-    } catch (e) { msg(inferOut, errorText(e), "error"); }
+    } catch (e) {
+      const cancelled = e instanceof ApiError && e.detail && e.detail[0] && e.detail[0].type === "cancelled";
+      msg(inferOut, cancelled ? "Inference cancelled: nothing was stored." : errorText(e), cancelled ? "" : "error");
+    } finally { running(false); }
   });
 
   // -- planning ------------------------------------------------------------------------
@@ -173,7 +200,7 @@ async function start() {
       holder, saveBtn, h("p", {}, h("label", { for: "upload", text: "Or upload a scenes file: " }), file), demoMsg, count, list),
     h("section", { class: "panel" }, h("h2", { text: "Inference" }),
       h("p", {}, h("label", { for: "method", text: "method " }), method, h("label", { for: "max-length", text: " max clause length " }), maxLen, h("label", { for: "template", text: " template " }), template,
-        " ", negation, h("label", { for: "negation", text: " negated rules (\"never …\") " }), inferBtn), inferOut),
+        " ", negation, h("label", { for: "negation", text: " negated rules (\"never …\") " }), inferBtn, " ", cancelBtn), inferProgress, inferOut),
     h("section", { class: "panel" }, h("h2", { text: "Planning" }), h("p", { text: "The specification to follow (edit it freely):" }), specText,
       h("p", {}, h("label", { for: "plan-count", text: "arrangements " }), planCount, " ", planBtn), planOut),
     h("section", { class: "panel" }, h("h2", { text: "Download" }), dlAll, " ", dlScenes));

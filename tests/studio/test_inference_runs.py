@@ -1,0 +1,95 @@
+"""Inference in the studio (issue 17, bugs 6 and 9): one run at a time per
+session, its progress, a cancel that stops it, and the negation switch."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+from .conftest import error_text, new_session
+from .test_infer_plan import EXAMPLES  # skips without infer/plan
+
+SLOW = {"method": "conditional", "max_length": 3}  # several seconds for the 8 examples
+
+
+def _with_examples(client):
+    sid, h, _ = new_session(client)
+    for s in EXAMPLES:
+        assert client.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "demonstration", "scene": s},
+                           headers=h).status_code == 201
+    return sid, h
+
+
+def _start(client, sid, h, body):
+    """POST /infer on a thread; returns (thread, box for the response)."""
+    box: dict = {}
+
+    def go():
+        box["r"] = client.post(f"/api/sessions/{sid}/infer", json=body, headers=h)
+        box["at"] = time.monotonic()
+
+    t = threading.Thread(target=go)
+    t.start()
+    return t, box
+
+
+def _wait_running(client, sid, h, timeout=20.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        p = client.get(f"/api/sessions/{sid}/infer/progress", headers=h).json()
+        if p["running"]:
+            return p
+        time.sleep(0.05)
+    raise AssertionError("the inference never showed as running")
+
+
+def test_one_inference_at_a_time_per_session_with_progress_and_cancel(client):
+    sid, h = _with_examples(client)
+    assert client.get(f"/api/sessions/{sid}/infer/progress", headers=h).json() == {"running": False}
+    t, box = _start(client, sid, h, SLOW)
+    try:
+        _cancel_and_check(client, sid, h, box, t)
+    finally:  # never leave the run going when an assertion fails
+        client.post(f"/api/sessions/{sid}/infer/cancel", headers=h)
+        t.join(60)
+    # And the session can infer again.
+    again = client.post(f"/api/sessions/{sid}/infer", json={"method": "paper"}, headers=h)
+    assert again.status_code == 200, again.text
+
+
+def _cancel_and_check(client, sid, h, box, t):
+    p = _wait_running(client, sid, h)
+    assert p["stage"] and p["seconds"] >= 0 and p["cancelled"] is False
+    # A double click: the second request is refused while the first runs.
+    second = client.post(f"/api/sessions/{sid}/infer", json=SLOW, headers=h)
+    assert second.status_code == 409 and second.json()["detail"][0]["type"] == "running"
+    assert "already running" in error_text(second)
+    # Another session is not held up by this one's run.
+    other, h2, _ = new_session(client)
+    assert client.get(f"/api/sessions/{other}/infer/progress", headers=h2).json() == {"running": False}
+    # Progress moves on while it runs.
+    time.sleep(1.0)
+    later = client.get(f"/api/sessions/{sid}/infer/progress", headers=h).json()
+    assert later["running"] and later["seconds"] >= p["seconds"]
+    cancelled_at = time.monotonic()
+    c = client.post(f"/api/sessions/{sid}/infer/cancel", headers=h)
+    assert c.status_code == 200 and c.json()["cancelled"] is True
+    t.join(30)
+    r = box["r"]
+    assert r.status_code == 409 and r.json()["detail"][0]["type"] == "cancelled", r.text
+    # Stopped for real: soon after the cancel, not when the run would have ended.
+    assert box["at"] - cancelled_at < 4.0
+    assert client.get(f"/api/sessions/{sid}/infer/progress", headers=h).json() == {"running": False}
+    assert client.get(f"/api/sessions/{sid}/export", headers=h).json()["results"] == []  # nothing stored
+    nothing = client.post(f"/api/sessions/{sid}/infer/cancel", headers=h)
+    assert nothing.status_code == 409 and "no inference" in error_text(nothing)
+
+
+def test_the_negation_switch_acts_on_the_conditional_method(client):
+    sid, h = _with_examples(client)
+    url = f"/api/sessions/{sid}/infer"
+    on = client.post(url, json={**SLOW, "negation": True}, headers=h).json()
+    off = client.post(url, json={**SLOW, "negation": False}, headers=h).json()
+    assert any(c["clause"].startswith("!") for c in on["clauses"]), on["spec"]
+    assert not any("!" in c["clause"] for c in off["clauses"]), off["spec"]
+    assert on["settings"]["negation"] is True and off["settings"]["negation"] is False
