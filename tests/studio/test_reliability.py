@@ -7,7 +7,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 from .conftest import ADMIN, Server, http, scene
 
-PER_PARTICIPANT = 6
+#: The training step's count: a study session stores no more (issue 17).
+PER_PARTICIPANT = 5
 
 
 def _participant(url: str, i: int, acked: list, lock: threading.Lock, stop: threading.Event | None = None) -> None:
