@@ -148,7 +148,8 @@ def test_answers_validation(client):
     assert post("likert", {"q1": 3, "q2": 3, "q3": 3}).status_code == 409  # nothing to rate yet
     answers = client.get(f"/api/sessions/{sid}/answers", headers=h).json()
     assert [a["key"] for a in answers] == ["consent", "specification"]
-    assert answers[1]["value"] == {"text": "DR_N(R,WallS)", "canonical": "DR_N(R, WallS)", "mode": "text"}
+    assert answers[1]["value"] == {"text": "DR_N(R,WallS)", "canonical": "DR_N(R, WallS)", "mode": "text",
+                                   "clauses": 1, "unknown_classes": [], "confirmed": False}
 
 
 @pytest.mark.parametrize("bad", [
@@ -179,7 +180,7 @@ def test_validate(client):
     ok = client.post("/api/validate", json={"spec": "EC_N(O, O) | EC_S(O, O)\nDR_W(R, WallE)",
                                             "classes": ["O", "R"]}).json()
     assert ok["ok"] and ok["clauses"] == 2
-    assert ok["english"] == ["Every O touches another O on its north or its south side",
+    assert ok["english"] == ["Every O is directly north or south of another O, touching it",
                              "Every R lies west of every WallE"]
     assert ok["warnings"] == ["unknown class 'WallE' (the classes are O, R)"]
     bad = client.post("/api/validate", json={"spec": "DR_N(R, G)\nDR_Q(R, G)"}).json()
@@ -283,8 +284,11 @@ def test_foreign_keys_are_enforced(tmp_path):
 
 
 def test_docs_and_headers(client):
-    r = client.get("/docs")
-    assert r.status_code == 200 and "swagger" in r.text.lower()
+    # No /docs page: FastAPI's loads Swagger UI from a CDN, blank offline (issue 17, bug 8).
+    for path in ("/docs", "/redoc", "/docs/oauth2-redirect"):
+        r = client.get(path)
+        assert r.status_code == 404 and r.json()["detail"][0]["type"] == "not_found", path
+    assert "/docs" not in client.get("/").text and "/openapi.json" in client.get("/").text
     spec = client.get("/openapi.json").json()
     for path in ["/api/sessions", "/api/sessions/{id}/demonstrations", "/api/sessions/{id}/infer",
                  "/api/sessions/{id}/plan", "/api/admin/export", "/api/validate", "/api/sessions/{id}/answers",
@@ -335,8 +339,9 @@ def test_relation_phrases_are_served_from_nl_not_copied(client):
     phrases = relation_phrases()
     assert client.get("/api/config").json()["phrases"] == phrases
     static = Path(parcc.studio.__file__).parent / "static"
-    verbs = {p.split()[0] for r, p in phrases["relations"].items() if not r.startswith("!")}  # "lies", "touches"
-    assert verbs == {"lies", "touches"}
+    # The words that say a relation: "lies north of", "is directly north of …, touching it".
+    verbs = {"lies", "directly", "touching"}
+    assert all(any(v in p for p in phrases["relations"].values()) for v in verbs)
     for path in [*static.glob("*.js"), *static.glob("*.html")]:
         text = path.read_text()
         for words in [*phrases["relations"].values(), *phrases["literals"].values()]:

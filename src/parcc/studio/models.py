@@ -1,4 +1,4 @@
-"""Request and response bodies of the studio's API (they make ``/docs`` and ``/openapi.json``).
+"""Request and response bodies of the studio's API (they make ``/openapi.json``).
 
 A request model says what the server accepts, so that a body that fits the
 published schema is accepted unless it breaks one of the few rules that JSON
@@ -23,7 +23,8 @@ __all__ = [
     "SpaceIn", "ObjectIn", "SceneIn", "InventoryObjectIn", "InventoryIn",
     "SessionCreate", "SessionCreated", "SessionInfo",
     "StepInfo", "Completion", "WithdrawIn", "Withdrawn", "DemonstrationIn", "Created", "Demonstration",
-    "AnswerIn", "EventIn", "InferIn", "PlanIn", "PlanOut", "ValidateIn", "ValidateOut", "ComparisonOut",
+    "AnswerIn", "EventIn", "InferIn", "InferProgress", "PlanIn", "PlanOut", "ValidateIn", "ValidateOut",
+    "ComparisonOut",
     "SEED_MAX", "LARGEST",
 ]
 
@@ -32,6 +33,15 @@ __all__ = [
 _REQUEST = ConfigDict(extra="forbid", strict=True)
 
 _PHASE = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.:-]+$")
+
+#: A client-generated id of one submission (a UUID, say): sent again, it gets
+#: the first response and stores nothing.
+_SUBMISSION = Field(
+    default=None, min_length=8, max_length=64, pattern=r"^[A-Za-z0-9_-]+$",
+    description="a client-generated id of this submission (8-64 letters, digits, '-' or '_'): a repeat with the "
+    "same id (a retry, a double click) gets the first response and stores nothing; the same id with another "
+    "body is a 409",
+)
 
 #: The largest finite double: JSON numbers past it overflow, and parcc.scene refuses them.
 LARGEST = 1.7976931348623157e308
@@ -184,6 +194,7 @@ class DemonstrationIn(BaseModel):
     model_config = _REQUEST
     phase: str = _PHASE
     scene: SkipValidation[SceneIn] = Field(description="a scene as in SPEC.md §1, checked by parcc.scene")
+    submission: str | None = _SUBMISSION
 
 
 class Created(BaseModel):
@@ -205,6 +216,7 @@ class AnswerIn(BaseModel):
     model_config = _REQUEST
     key: str = _PHASE
     value: Any
+    submission: str | None = _SUBMISSION
 
 
 class EventIn(BaseModel):
@@ -226,6 +238,17 @@ class InferIn(BaseModel):
         description="non-specification scenes: 'auto' follows the session's group "
         "(Group B: earlier participants' training scenes)",
     )
+
+
+class InferProgress(BaseModel):
+    """A running inference: its stage, its steps (when known) and its seconds so far."""
+
+    running: bool = Field(default=True, description="false: no inference of this session is running")
+    stage: str | None = None
+    done: int | None = None
+    total: int | None = None
+    seconds: float | None = None
+    cancelled: bool | None = None
 
 
 class PlanIn(BaseModel):
@@ -251,6 +274,8 @@ class PlanOut(BaseModel):
     model_config = ConfigDict(extra="allow")
     scenes: list[dict[str, Any]]
     status: str
+    core: list[str] | None = Field(default=None, description="infeasible: the clauses that cannot hold together")
+    core_english: list[str] | None = Field(default=None, description="infeasible: the core's clauses in English")
 
 
 class ValidateIn(BaseModel):
@@ -266,6 +291,7 @@ class ValidateOut(BaseModel):
     english: list[str] = []
     clauses: int = 0
     warnings: list[str] = []
+    unknown_classes: list[str] = Field(default=[], description="classes the spec uses that are not in 'classes'")
     error: dict[str, Any] | None = None
 
 

@@ -26,28 +26,33 @@ import hashlib
 import io
 import json
 import secrets
+import threading
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import replace
 from functools import partial
 from typing import Any
 
 from ..errors import BudgetExceeded, InferenceError, ParccError, ParseError, SceneError
+from ..infer import Cancelled, Watch, watching
 from ..infer import infer as infer_spec
+from ..infer.conditional import ConditionalSettings
 from ..logic.ast import Spec
-from ..logic.nl import describe_lines
+from ..logic.nl import describe, describe_lines
 from ..logic.parser import parse_spec
 from ..logic.printer import to_text
 from ..plan import plan as plan_scenes
 from ..scene import Scene
 from .config import Step, StudioConfig
-from .db import Database, DuplicateParticipant, GroupCounts, Session, iso
+from .db import Added, Database, DuplicateParticipant, GroupCounts, Session, iso
 from .models import LARGEST, InferIn, PlanIn
 
 __all__ = [
-    "StudyError", "Conflict", "OutOfOrder", "NotFound",
-    "choose_group", "create_session", "session_info", "export_session", "add_demonstration", "add_answer",
-    "current_step", "advance", "complete", "withdraw", "normalise_code",
-    "validate", "infer", "plan", "comparison", "export_csv", "CSV_COLUMNS",
+    "StudyError", "Conflict", "OutOfOrder", "NotFound", "Runs",
+    "choose_group", "create_session", "session_info", "export_session", "step_count", "add_demonstration",
+    "add_answer", "current_step", "advance", "complete", "withdraw", "normalise_code",
+    "validate", "environment_classes", "infer", "plan", "comparison", "export_csv", "CSV_COLUMNS",
 ]
 
 
@@ -352,9 +357,41 @@ def _spec(text: Any, cfg: StudioConfig, what: str = "spec", loc: tuple[str | int
         raise StudyError(f"{what}: {e}", loc=loc, code="invalid_spec", line=e.line, column=e.column) from None
 
 
-def add_demonstration(db: Database, cfg: StudioConfig, session: Session, phase: str, scene: Any) -> int:
-    """Store a demonstration (a scene as in SPEC.md §1, validated); returns its id."""
-    return db.add_demonstration(session.id, phase, _scene(scene, cfg).to_dict())
+def step_count(cfg: StudioConfig, session: Session, phase: str) -> int | None:
+    """How many demonstrations of ``phase`` a study session makes (its steps' counts), or ``None``: no limit."""
+    if session.mode != "study":
+        return None
+    counts = [st.count for st in cfg.study.steps
+              if st.kind in ("training", "demonstrations") and st.phase == phase and st.count]
+    return sum(counts) if counts else None
+
+
+def _stored(added: Added, what: str, submission: str | None) -> int:
+    """The id of a submission that was stored (now or before), or the 409 of one that was not."""
+    if added.outcome == "different":
+        raise Conflict(f"submission: {submission!r} was already used for a different {what} in this session "
+                       f"(a submission id names one submission; make a new one for new data)",
+                       loc=("body", "submission"))
+    assert added.id is not None
+    return added.id
+
+
+def add_demonstration(db: Database, cfg: StudioConfig, session: Session, phase: str, scene: Any,
+                      submission: str | None = None) -> int:
+    """Store a demonstration (a scene as in SPEC.md §1, validated); returns its id.
+
+    A ``submission`` id stored before returns the id stored then and writes
+    nothing (a retry, a double click).  In a study session, a demonstration
+    beyond its step's count (a second tab, an old page) is a :class:`Conflict`.
+    """
+    limit = step_count(cfg, session, phase)
+    added = db.add_submission("demonstrations", session.id, phase, _scene(scene, cfg).to_dict(),
+                              submission=submission, limit=limit)
+    if added.outcome == "full":
+        raise Conflict(f"phase {phase!r}: this session already has its {limit} demonstration"
+                       f"{'' if limit == 1 else 's'} (the study's step count); nothing was stored",
+                       loc=("body", "phase"))
+    return _stored(added, "demonstration", submission)
 
 
 def validate(cfg: StudioConfig, text: str, classes: list[str] | None = None) -> dict[str, Any]:
@@ -369,13 +406,26 @@ def validate(cfg: StudioConfig, text: str, classes: list[str] | None = None) -> 
     except ParseError as e:
         error = {"message": e.message, "line": e.line, "column": e.column, "text": str(e), "source_line": e.source_line}
         return {"ok": False, "error": error}
-    warnings = []
-    if classes is not None:
-        known = set(classes)
-        used = sorted({c for cl in spec.clauses for lit in cl.literals for c in (lit.related, lit.target)})
-        warnings = [f"unknown class {c!r} (the classes are {', '.join(classes)})" for c in used if c not in known]
+    unknown = _unknown_classes(spec, classes) if classes is not None else []
+    warnings = [f"unknown class {c!r} (the classes are {', '.join(classes or [])})" for c in unknown]
     return {"ok": True, "spec": to_text(spec), "english": describe_lines(spec), "clauses": len(spec.clauses),
-            "warnings": warnings}
+            "warnings": warnings, "unknown_classes": unknown}
+
+
+def _unknown_classes(spec: Spec, classes: Sequence[str]) -> list[str]:
+    known = set(classes)
+    used = sorted({c for cl in spec.clauses for lit in cl.literals for c in (lit.related, lit.target)})
+    return [c for c in used if c not in known]
+
+
+def environment_classes(cfg: StudioConfig) -> list[str]:
+    """The classes of the study's environment: the movable ones, then the fixed objects' (the walls)."""
+    out = list(cfg.environment.classes)
+    for o in cfg.environment.fixed:
+        c = o.get("class") if isinstance(o, dict) else None
+        if isinstance(c, str) and c not in out:
+            out.append(c)
+    return out
 
 
 # ------------------------------------------------------------------------------
@@ -422,15 +472,39 @@ def _answer_value(db: Database, cfg: StudioConfig, session: Session, key: str, v
         loc = ("body", "value", "text") if isinstance(value, dict) else ("body", "value")
         spec = _spec(text, cfg, "specification", loc)
         mode = value.get("mode") if isinstance(value, dict) else None
-        value = {"text": text, "canonical": to_text(spec), "mode": mode}
+        confirmed = value.get("confirmed") if isinstance(value, dict) else None
+        if confirmed is not None and not isinstance(confirmed, bool):
+            raise StudyError("specification: field 'confirmed' must be true or false",
+                             loc=("body", "value", "confirmed"))
+        # What the report flags: no rule at all, or classes the environment does
+        # not have (the page asks the participant to confirm both).
+        value = {"text": text, "canonical": to_text(spec), "mode": mode, "clauses": len(spec.clauses),
+                 "unknown_classes": _unknown_classes(spec, environment_classes(cfg)), "confirmed": bool(confirmed)}
     elif key == "likert":
         value = _likert(db, session, value)
     return value
 
 
-def add_answer(db: Database, cfg: StudioConfig, session: Session, key: str, value: Any) -> int:
-    """Store an answer of the study (see docs/studio.md for the keys with rules); returns its id."""
-    return db.add_answer(session.id, key, _answer_value(db, cfg, session, key, value))
+def add_answer(db: Database, cfg: StudioConfig, session: Session, key: str, value: Any,
+               submission: str | None = None) -> int:
+    """Store an answer of the study (see docs/studio.md for the keys with rules); returns its id.
+
+    A ``submission`` id stored before for the same key returns the id stored
+    then and writes nothing, before the key's rules are checked again (the
+    repeat of a rating is not a second rating).
+    """
+    if submission is not None:
+        before = db.submitted("answers", session.id, submission)
+        if before is not None:
+            if before["key"] != key:
+                raise Conflict(f"submission: {submission!r} was already used for the answer {before['key']!r} "
+                               f"in this session (make a new submission id for new data)",
+                               loc=("body", "submission"))
+            return int(before["id"])
+    # Checked again inside the write, for two requests with one id at once: the first stands.
+    added = db.add_submission("answers", session.id, key, _answer_value(db, cfg, session, key, value),
+                              submission=submission, same_payload=False)
+    return _stored(added, "answer", submission)
 
 
 # ------------------------------------------------------------------------------
@@ -484,6 +558,10 @@ def _run_inference(
     nonspec, source = _nonspec(db, cfg, session, want, int(kw.get("random", 100)))
     if kw.get("method", "conditional") != "paper":
         kw.pop("p_cutoff", None)  # the paper's cut-off; other methods refuse it
+    if kw.get("method", "conditional") == "conditional" and "negation" in kw:
+        # The conditional method's own switch for its "never touches" rules
+        # (on by default): infer's negation= alone only ever turns them on.
+        kw["conditional"] = replace(kw.get("conditional") or ConditionalSettings(), negation=bool(kw["negation"]))
     cap = cfg.limits.max_candidates
     kw["budget"] = min(int(kw.get("budget", cap)), cap)
     started = time.perf_counter()
@@ -492,6 +570,8 @@ def _run_inference(
     # the session's state, which more or other demonstrations can resolve.
     try:
         result = infer_spec(demos, nonspec=nonspec, **kw)
+    except Cancelled:
+        raise
     except BudgetExceeded as e:
         raise Conflict(_over_budget(e, cfg), code="budget") from None
     except InferenceError as e:
@@ -505,15 +585,70 @@ def _run_inference(
     return out
 
 
-def infer(db: Database, cfg: StudioConfig, session: Session, options: InferIn) -> dict[str, Any]:
+class Runs:
+    """The inference runs in progress in this process: at most one per session.
+
+    A second request while one runs is a :class:`Conflict` (a double click
+    must not start two runs of many seconds); :meth:`progress` reads how far
+    a run is, and :meth:`cancel` stops it at its next checkpoint
+    (:mod:`parcc.infer.progress`).
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._runs: dict[str, Watch] = {}
+
+    @contextmanager
+    def run(self, session_id: str) -> Iterator[Watch]:
+        with self._lock:
+            if session_id in self._runs:
+                raise Conflict("an inference of this session is already running: wait for it, or cancel it "
+                               "(POST /api/sessions/{id}/infer/cancel)", code="running")
+            w = self._runs[session_id] = Watch()
+        try:
+            with watching(w):
+                yield w
+        finally:
+            with self._lock:
+                self._runs.pop(session_id, None)
+
+    def progress(self, session_id: str) -> dict[str, Any]:
+        """``{"running": false}``, or the running inference's stage, steps and seconds so far."""
+        with self._lock:
+            w = self._runs.get(session_id)
+        return {"running": False} if w is None else {"running": True, **w.snapshot()}
+
+    def cancel(self, session_id: str) -> dict[str, Any]:
+        """Stop the session's running inference; a :class:`Conflict` when none runs."""
+        with self._lock:
+            w = self._runs.get(session_id)
+        if w is None:
+            raise Conflict("no inference of this session is running (it may have just finished)")
+        w.cancel()
+        return {"cancelled": True, **w.snapshot()}
+
+
+def infer(db: Database, cfg: StudioConfig, session: Session, options: InferIn,
+          runs: Runs | None = None) -> dict[str, Any]:
     """Infer a specification from the session's demonstrations of ``options.phase``, and store it.
 
     The config's ``inference`` settings, overridden by the options that are
-    set; the candidate budget is at most ``limits.max_candidates``.
+    set; the candidate budget is at most ``limits.max_candidates``.  With
+    ``runs``, one run per session at a time, which can be cancelled (409
+    ``cancelled``).
     """
-    out = _run_inference(db, cfg, session, options.phase, options)
+    with runs.run(session.id) if runs is not None else _no_watch():
+        try:
+            out = _run_inference(db, cfg, session, options.phase, options)
+        except Cancelled as e:
+            raise Conflict(f"{e}: nothing was stored", code="cancelled") from None
     db.add_results(session.id, [("inference", out)])
     return out
+
+
+@contextmanager
+def _no_watch() -> Iterator[None]:
+    yield None
 
 
 def _run_plan(cfg: StudioConfig, spec: Spec, inventory: Scene, *, count: int = 1, seed: int | None = None,
@@ -526,6 +661,9 @@ def _run_plan(cfg: StudioConfig, spec: Spec, inventory: Scene, *, count: int = 1
     out = dict(result.to_dict())
     out["status"] = result.status
     out["scenes"] = [sc.to_dict() for sc in result.scenes]
+    if result.status == "infeasible":
+        # The conflicting clauses in the words of parcc.logic.nl, so that no page words them itself.
+        out["core_english"] = [describe(c) for c in result.core]
     return out
 
 

@@ -97,12 +97,12 @@ function placeWords(o, all, env, words, names) {
   }
   const ox = (a, b) => Math.min(a.x + a.w, b.x + b.w) - Math.max(a.x, b.x);
   const oy = (a, b) => Math.min(a.y + a.h, b.y + b.h) - Math.max(a.y, b.y);
-  const touching = all.filter((b) => b !== o && (
+  const contacts = all.filter((b) => b !== o && (
     ((Math.abs(o.y - (b.y + b.h)) <= t || Math.abs(o.y + o.h - b.y) <= t) && ox(o, b) > t) ||
     ((Math.abs(o.x - (b.x + b.w)) <= t || Math.abs(o.x + o.w - b.x) <= t) && oy(o, b) > t))).map(names);
-  if (touching.length) {
-    const list = touching.length === 1 ? touching[0] : `${touching.slice(0, -1).join(", ")} ${words.and} ${touching[touching.length - 1]}`;
-    parts.push(words.touching.replace("{things}", list));
+  if (contacts.length) {
+    const list = contacts.length === 1 ? contacts[0] : `${contacts.slice(0, -1).join(", ")} ${words.and} ${contacts[contacts.length - 1]}`;
+    parts.push(words.contacts.replace("{things}", list));
   }
   return parts.join(", ");
 }
@@ -216,7 +216,7 @@ export class Editor {
     return `${this.env.classes[o.cls].label} ${Number(o.id.slice(o.cls.length)) + 1}`;
   }
 
-  // The words of the object's place alone ("in the box, touching the south wall"), or "".
+  // The words of the object's place alone (parcc.logic.nl.PLACE_WORDS), or "".
   whereIs(o) {
     if (!this.words || !o.onTable) return "";
     const all = this.fixed.concat(this.objects.filter((b) => b.onTable));
