@@ -11,9 +11,10 @@ from hypothesis import strategies as st
 
 from parcc import Box, Scene, Space, holds, load_scenes, parse
 from parcc.errors import UsageError
+from parcc.geometry import PARCC_SCALAR
 from parcc.infer import infer
 from parcc.infer.model import BayesSettings, object_log_ratio
-from parcc.infer.positions import Layout
+from parcc.infer.positions import Layout, estimate_habit
 from parcc.infer.search import Hypothesis, score
 from parcc.infer.truth import ObjectTruth
 from parcc.logic.ast import Clause, Literal
@@ -136,3 +137,44 @@ def test_options_the_method_does_not_use_are_refused(fruit):
     for kw in ({"random": 50}, {"epsilon": 0.1}, {"p_cutoff": 0.01}, {"nonspec": fruit}):
         with pytest.raises(UsageError, match="not used by the bayes method"):
             infer(fruit, method="bayes", **kw)
+
+
+@settings(max_examples=40)
+@given(scene=small_scenes(), data=st.data())
+def test_contact_places_agree_with_the_evaluator(scene, data):
+    """A place is a contact place exactly when the moved object touches another one (EC, any side)."""
+    lay = Layout(scene, 0.5)
+    i = data.draw(st.sampled_from(lay.movable))
+    places, contact = lay.places(i), lay.contact(i)
+    for g in data.draw(st.lists(st.integers(0, lay.count(i) - 1), min_size=1, max_size=6)):
+        o = scene.objects[i]
+        moved = o.moved((places.xmin[g] + places.xmax[g]) / 2, (places.ymin[g] + places.ymax[g]) / 2)
+        others = [b for k, b in enumerate(scene.objects) if k != i]
+        touching = any(PARCC_SCALAR[("EC", d)](moved, b, scene.tolerance) for b in others for d in "NSEW")
+        assert contact[g] == touching
+
+
+def test_q0_weights_put_the_habit_on_contact_places():
+    scene = Scene(SPACE, (Box("floor", "Floor", 3.0, 0.5, 6.0, 1.0, fixed=True), Box("a", "A", 2.5, 1.5, 1.0, 1.0)))
+    lay = Layout(scene, 1.0)
+    lay.habit = 0.75
+    w, c = lay.weights(1), lay.contact(1)
+    G, n = lay.count(1), int(c.sum())
+    assert math.isclose(w.sum(), 1.0)
+    assert np.allclose(w[c], 0.25 / G + 0.75 / n) and np.allclose(w[~c], 0.25 / G)
+
+
+def test_the_habit_is_estimated_by_maximum_likelihood():
+    # Every object rests on the floor: the likeliest q₀ puts (almost) all its mass on contact places.
+    floor = Box("floor", "Floor", 3.0, 0.5, 6.0, 1.0, fixed=True)
+    resting = [Scene(SPACE, (floor, Box("a", "A", x, 1.5, 1.0, 1.0))) for x in (0.5, 2.5, 4.5)]
+    assert estimate_habit([Layout(s, 1.0) for s in resting]) == pytest.approx(0.99)
+    # No object touches anything: no habit.
+    apart = [Scene(SPACE, (floor, Box("a", "A", x, 3.5, 1.0, 1.0))) for x in (1.5, 2.5, 4.5)]
+    assert estimate_habit([Layout(s, 1.0) for s in apart]) == 0.0
+    # One of two objects touches: the closed form (1-ρ)n/G + ρ = 1/2 at the optimum, per object alike.
+    mixed = [Scene(SPACE, (floor, Box("a", "A", 2.5, y, 1.0, 1.0))) for y in (1.5, 3.5)]
+    lays = [Layout(s, 1.0) for s in mixed]
+    G, n = lays[0].count(1), int(lays[0].contact(1).sum())
+    expected = (0.5 - n / G) / (1 - n / G)
+    assert estimate_habit(lays) == pytest.approx(expected, abs=0.01)

@@ -25,7 +25,7 @@ from ..logic.ast import Clause, Spec
 from ..scene import Scene
 from .conditional import robust_candidates
 from .model import BayesSettings, prior_cost
-from .positions import Layout, grid_step
+from .positions import Layout, estimate_habit, grid_step
 from .result import ScoredClause
 from .search import Hypothesis, Scored, never_touches, search
 from .templates import Template
@@ -88,6 +88,9 @@ def infer_bayes(
     fixed = frozenset(o.cls for d in demos for o in d.objects if o.fixed)
     step = grid_step(list(demos), s.cells)
     layouts = [Layout(d, step) for d in demos]
+    habit = estimate_habit(layouts)
+    for lay in layouts:
+        lay.habit = habit
     hyps = _hypotheses(cands, related, targets, fixed, negation, s)
     accepted, last, trace = search(hyps, layouts, fixed, s, lambda c: prior_cost(len(c), s))
     kept = set(accepted)

@@ -29,7 +29,7 @@ from ..logic.ast import Clause, Literal
 from ..plan.grid import as_fraction, gcd_of
 from ..scene import Scene
 
-__all__ = ["Layout", "grid_step"]
+__all__ = ["Layout", "estimate_habit", "grid_step"]
 
 
 def grid_step(scenes: list[Scene], cells: int) -> float:
@@ -68,7 +68,10 @@ class Layout:
         self._places: dict[int, Boxes] = {}
         self._pairs: dict[tuple[str, str, str, str], np.ndarray] = {}
         self._own: dict[tuple[Literal, int], np.ndarray] = {}
+        self._contact: dict[int, np.ndarray] = {}
+        self._weights: dict[int, np.ndarray] = {}
         self.step = step
+        self.habit = 0.0      # ρ: q₀'s share of mass on places touching something (set by the caller)
 
     # -- places -------------------------------------------------------------------
 
@@ -100,6 +103,39 @@ class Layout:
     def count(self, i: int) -> int:
         """How many places object ``i`` has under q₀."""
         return int(self.places(i).xmin.shape[0])
+
+    def contact(self, i: int) -> np.ndarray:
+        """(G,) whether object ``i`` at each of its places touches another object (EC, any side)."""
+        hit = self._contact.get(i)
+        if hit is not None:
+            return hit
+        p = self.places(i)
+        others = np.array([j for j in range(self.n) if j != i], dtype=np.intp)
+        v = np.zeros(p.xmin.shape, dtype=bool)
+        if others.size:
+            ob = self.boxes.take(others)
+            a = Boxes(p.xmin[:, None], p.ymin[:, None], p.xmax[:, None], p.ymax[:, None])
+            b = Boxes(ob.xmin[None, :], ob.ymin[None, :], ob.xmax[None, :], ob.ymax[None, :])
+            for d in "NSEW":
+                v |= np.asarray(PARCC_VECTOR[("EC", d)](a, b, self.t), dtype=bool).any(axis=1)
+        self._contact[i] = v
+        return v
+
+    def weights(self, i: int) -> np.ndarray:
+        """(G,) q₀'s probability of each place of object ``i``: uniform, with ``habit`` of it on contact places."""
+        hit = self._weights.get(i)
+        if hit is not None:
+            return hit
+        G = self.count(i)
+        w = np.full(G, 1.0 / G)
+        if self.habit > 0:
+            c = self.contact(i)
+            n = int(c.sum())
+            if n:
+                w = (1.0 - self.habit) * w + self.habit * c / n
+        self._weights[i] = w
+        return w
+
 
     # -- literals --------------------------------------------------------------------
 
@@ -218,3 +254,28 @@ def _axis(lo: float, hi: float, extent: float, step: float) -> np.ndarray:
         return np.array([(lo + hi) / 2])
     k = int(math.floor((last - first) / step + 1e-9))
     return first + step * np.arange(k + 1)
+
+
+def estimate_habit(layouts: list[Layout]) -> float:
+    """ρ, q₀'s share of mass on contact places, by maximum likelihood over every movable object as placed.
+
+    Under q₀ alone an object lands on a contact place with chance
+    ``(1-ρ)·n/G + ρ`` and on a given place with ``(1-ρ)/G + ρ/n`` (contact) or
+    ``(1-ρ)/G`` (not); ρ is the grid value in [0, 0.99] that makes the placed
+    objects likeliest.
+    """
+    rows: list[tuple[int, int, bool]] = []
+    for lay in layouts:
+        for i in lay.movable:
+            c = lay.contact(i)
+            rows.append((lay.count(i), int(c.sum()), bool(c[0])))
+    if not rows:
+        return 0.0
+    G = np.array([r[0] for r in rows], dtype=float)
+    n = np.array([r[1] for r in rows], dtype=float)
+    hit = np.array([r[2] for r in rows], dtype=bool)
+    rho = np.linspace(0.0, 0.99, 100)[:, None]
+    with np.errstate(divide="ignore"):
+        per = np.where(hit & (n > 0), np.log((1 - rho) / G + rho / np.maximum(n, 1)),
+                       np.where(n > 0, np.log((1 - rho) / G), np.log(1 / G)))
+    return float(rho[int(np.argmax(per.sum(axis=1))), 0])

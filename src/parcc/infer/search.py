@@ -106,9 +106,9 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
             if not phi[0]:
                 continue                     # misplaced under φ already: no evidence either way
             own = _own(lay, d, i, h, cache)
-            G = phi.size
-            m_phi = float(phi.sum()) / G
-            m_c = float((phi & own).sum()) / G
+            w = lay.weights(i)
+            m_phi = float(w[phi].sum())
+            m_c = float(w[phi & own].sum())
             ok = bool(own[0])
             sat += ok
             viol += not ok
