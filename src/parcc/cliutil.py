@@ -14,7 +14,8 @@ from typing import Any, NoReturn
 
 from .errors import UsageError
 
-__all__ = ["Parser", "Run", "add_command", "add_engine_arguments", "out", "stdin_once", "write_text"]
+__all__ = ["Parser", "Run", "add_command", "add_engine_arguments", "add_tolerance_arguments", "tolerance_value", "out",
+           "stdin_once", "write_text"]
 
 #: A command's body: parsed arguments in, exit code out.
 Run = Callable[[argparse.Namespace], int]
@@ -43,6 +44,29 @@ def add_engine_arguments(p: argparse.ArgumentParser, local: str, dask: str) -> N
     g = p.add_mutually_exclusive_group()
     g.add_argument("--workers", type=int, metavar="N", help="dask: a cluster of N worker processes on this machine")
     g.add_argument("--scheduler", metavar="ADDRESS", help="dask: the address of a running scheduler")
+
+
+def tolerance_value(text: str) -> float | str:
+    """``--tolerance``: a finite number >= 0, or ``auto`` (estimated from the scenes' facing gaps)."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number or 'auto', got {text!r}") from None
+    if not (v >= 0 and v != float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0 or 'auto', got {text!r}")
+    return v
+
+
+def add_tolerance_arguments(p: argparse.ArgumentParser, units: str) -> None:
+    """``--tolerance T|auto`` and ``--normalize``, the same for every command that reads scenes to learn from."""
+    p.add_argument("--tolerance", type=tolerance_value, metavar="T|auto",
+                   help=f"the scenes' tolerance, in {units}; 'auto' estimates the contact gap from the gaps between "
+                        "facing edges and prints it and why (docs/importers.md)")
+    p.add_argument("--normalize", action="store_true",
+                   help="map every scene onto the unit square (positions relative to its space; the tolerance "
+                        "scales with it)")
 
 
 def out(text: str) -> None:

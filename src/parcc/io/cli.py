@@ -7,12 +7,13 @@ import json
 import sys
 from pathlib import Path
 
-from ..cliutil import add_command
+from ..cliutil import add_command, add_tolerance_arguments
 from ..errors import UsageError
 from ..logic.parser import load_spec
 from ..scene import dump_scenes
 from .coco import load_coco, scenes_to_coco
 from .common import ImportOptions, parse_class_list, parse_image_size, parse_rename, parse_space
+from .contact import prepare_scenes
 from .corpus import load_corpus
 from .csvio import load_csv, scenes_to_csv
 from .palette import load_palette
@@ -32,16 +33,6 @@ def _positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
     if v < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
-    return v
-
-
-def _tolerance(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not (v >= 0 and v != float("inf")):
-        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
     return v
 
 
@@ -103,8 +94,7 @@ def _add_import(p: argparse.ArgumentParser) -> None:
                    help="rename a class; renaming two classes to one name merges them")
     p.add_argument("--only", action="append", metavar="CLASS[,CLASS]",
                    help="keep only the objects of these classes (names after renaming)")
-    p.add_argument("--tolerance", type=_tolerance, metavar="T",
-                   help="the scenes' tolerance, in scene units (pixels for images); see docs/importers.md")
+    add_tolerance_arguments(p, "scene units (pixels for images; default: what covers the format's rounding)")
 
 
 def _run_import(args) -> int:
@@ -117,14 +107,14 @@ def _run_import(args) -> int:
     if args.input == "-" and args.fmt in ("yolo", "voc", "parquet"):
         raise UsageError(f"--from {args.fmt} reads files or a folder, not standard input")
     if args.fmt == "parquet" and (args.image_size or args.fixed or args.rename or args.only
-                                  or args.tolerance is not None):
+                                  or args.tolerance is not None or args.normalize):
         raise UsageError("--from parquet reads scenes as they are (docs/scale.md): --image-size, --fixed, "
-                         "--rename, --only and --tolerance are for annotations")
+                         "--rename, --only, --tolerance and --normalize are for annotations")
     opts = ImportOptions(
         fixed=parse_class_list(args.fixed),
         rename=parse_rename(args.rename),
         only=parse_class_list(args.only) if args.only else None,
-        tolerance=args.tolerance,
+        tolerance=args.tolerance if isinstance(args.tolerance, float) else None,
     )
     size = parse_image_size(args.image_size)
     if args.fmt == "coco":
@@ -137,6 +127,11 @@ def _run_import(args) -> int:
         scenes = load_corpus(args.input)
     else:
         scenes = load_csv(args.input, opts, space=parse_space(args.space))
+    # A number is already in opts (set while reading); 'auto' and --normalize act on what was read.
+    scenes, est = prepare_scenes(scenes, tolerance="auto" if args.tolerance == "auto" else None,
+                                 normalize=args.normalize)
+    if est is not None:
+        print(f"parcc: {est.describe()}", file=sys.stderr)
     _write_scenes(scenes, args.output, dump_scenes)
     if args.output != "-":
         n = sum(len(s.objects) for s in scenes)

@@ -9,8 +9,11 @@ objects, and are left out.
 
 The exporter writes two extra keys that the importer reads back, so a round
 trip keeps ids and fixed objects: ``parcc_id`` and ``parcc_fixed`` on each
-annotation; and ``parcc_tolerance`` on an image whose scene has a tolerance
-other than the default.  Other COCO tools ignore them.
+annotation; and ``parcc_tolerance`` on each image.  Other COCO tools ignore them.
+
+Without ``parcc_tolerance``, an image's tolerance covers the rounding of its
+boxes: ``2 * 10**-d`` for boxes written with ``d`` decimals (``0.02`` for two),
+and the exact default for whole pixels (:func:`parcc.io.common.quantisation`).
 
 >>> data = {"images": [{"id": 1, "width": 100, "height": 50}],
 ...         "categories": [{"id": 3, "name": "cup"}],
@@ -28,8 +31,8 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ..errors import UsageError
-from ..scene import DEFAULT_TOLERANCE, Scene, Space, read_text
-from .common import AnnotationError, ImportOptions, RawObject, build_scene, finite
+from ..scene import Scene, Space, read_text
+from .common import AnnotationError, ImportOptions, RawObject, build_scene, decimals, finite, quantisation
 
 __all__ = ["load_coco", "coco_to_scenes", "scenes_to_coco"]
 
@@ -122,7 +125,7 @@ def coco_to_scenes(
         image_meta: dict[str, Any] = {"source": "coco", "image_id": iid}
         if isinstance(im.get("file_name"), str):
             image_meta["file_name"] = im["file_name"]
-        info[iid] = {"w": w, "h": h, "tol": tol, "meta": image_meta, "objects": []}
+        info[iid] = {"w": w, "h": h, "tol": tol, "meta": image_meta, "objects": [], "digits": 0}
         order.append(iid)
 
     for i, a in enumerate(anns):
@@ -159,6 +162,7 @@ def coco_to_scenes(
         if "score" in a:
             meta = {"score": finite(a["score"], filename=fn, record=rec, fld="score")}
         im = info[iid]
+        im["digits"] = max(im["digits"], *(decimals(v) for v in bbox))
         # Top-left, y down -> centre, y up.
         im["objects"].append(
             RawObject(names[cid], x + w / 2, im["h"] - (y + h / 2), w, h, oid, fixed, meta, (fn, None, rec))
@@ -166,7 +170,8 @@ def coco_to_scenes(
 
     return [
         build_scene(Space(0.0, 0.0, info[k]["w"], info[k]["h"]), info[k]["objects"], opts,
-                    tolerance=info[k]["tol"], meta=info[k]["meta"], filename=fn)
+                    tolerance=info[k]["tol"] if info[k]["tol"] is not None else quantisation(info[k]["digits"]),
+                    meta=info[k]["meta"], filename=fn)
         for k in order
     ]
 
@@ -189,8 +194,8 @@ def scenes_to_coco(scenes: Sequence[Scene]) -> dict[str, Any]:
             "width": _num(sp.width),
             "height": _num(sp.height),
         }
-        if s.tolerance != DEFAULT_TOLERANCE:
-            im["parcc_tolerance"] = s.tolerance
+        # Always written: without it, the importer would take the file's decimals for rounding.
+        im["parcc_tolerance"] = s.tolerance
         images.append(im)
         for o in s.objects:
             if not (_finite(o.x) and _finite(o.y)):

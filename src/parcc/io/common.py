@@ -22,6 +22,7 @@ import math
 import re
 import struct
 from dataclasses import dataclass, field
+from decimal import Decimal, InvalidOperation
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -40,6 +41,8 @@ __all__ = [
     "parse_space",
     "image_size",
     "finite",
+    "decimals",
+    "quantisation",
 ]
 
 
@@ -299,3 +302,34 @@ def finite(value: Any, *, filename: str | None, line: int | None = None, record:
     if positive and v <= 0:
         raise bad(f"must be positive, got {value!r}")
     return v
+
+
+# ------------------------------------------------------------------------------
+# Quantisation: the default tolerance of an importer
+
+
+def decimals(value: Any) -> int:
+    """Digits after the decimal point of a number as written (``"0.123456"`` -> 6, ``12`` -> 0, at most 12)."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        return 0
+    text = value.strip() if isinstance(value, str) else repr(float(value))
+    try:
+        exp = Decimal(text).normalize().as_tuple().exponent
+    except (InvalidOperation, ValueError):
+        return 0
+    return min(12, -exp) if isinstance(exp, int) and exp < 0 else 0
+
+
+def quantisation(digits: int, scale: float = 1.0) -> float | None:
+    """The tolerance that covers rounding to ``digits`` decimals of values in units of ``scale``.
+
+    An edge given by one rounded value (a corner) or by two (a corner plus an
+    extent, a centre minus half an extent) is off by at most one unit of the
+    last digit, so the gap between two edges that meet is off by at most two:
+    ``2 * 10**-digits * scale``.  None for whole numbers (``digits`` 0): tools
+    that write whole pixels snap boxes to the pixel grid, where touching boxes
+    share an edge exactly.
+    """
+    if digits <= 0:
+        return None
+    return 2.0 * 10.0 ** -digits * scale

@@ -25,7 +25,7 @@ from pathlib import Path
 from xml.parsers import expat
 
 from ..scene import Scene, Space
-from .common import AnnotationError, ImportOptions, RawObject, build_scene, finite
+from .common import AnnotationError, ImportOptions, RawObject, build_scene, decimals, finite, quantisation
 
 __all__ = ["load_voc", "voc_text_to_scene"]
 
@@ -104,6 +104,7 @@ def voc_text_to_scene(
         raise AnnotationError("missing (or give --image-size WxH)", filename=fn, line=root.line, field="size")
 
     objects = []
+    digits = 0
     for k, ob in enumerate(root.all("object")):
         rec = f"object #{k}"
         name = ob.find("name")
@@ -113,6 +114,7 @@ def voc_text_to_scene(
         if bb is None:
             raise AnnotationError("missing", filename=fn, line=ob.line, record=rec, field="bndbox")
         x0, y0, x1, y1 = (number(bb, t, f"bndbox.{t}", rec) for t in ("xmin", "ymin", "xmax", "ymax"))
+        digits = max(digits, *(decimals(bb.find(t).text) for t in ("xmin", "ymin", "xmax", "ymax")))
         if x1 <= x0:
             raise AnnotationError(f"xmax ({x1:g}) must be greater than xmin ({x0:g})", filename=fn,
                                   line=bb.line_of("xmax"), record=rec, field="bndbox.xmax")
@@ -126,7 +128,8 @@ def voc_text_to_scene(
     fname = root.find("filename")
     if fname is not None and fname.text.strip():
         meta["file_name"] = fname.text.strip()
-    return build_scene(Space(0.0, 0.0, W, H), objects, opts or ImportOptions(), meta=meta, filename=fn)
+    return build_scene(Space(0.0, 0.0, W, H), objects, opts or ImportOptions(), tolerance=quantisation(digits),
+                       meta=meta, filename=fn)
 
 
 def load_voc(path: str | Path, opts: ImportOptions | None = None, *,

@@ -24,7 +24,7 @@ from typing import Sequence
 
 from ..errors import UsageError
 from ..scene import Scene, Space
-from .common import AnnotationError, ImportOptions, RawObject, build_scene, finite, image_size
+from .common import AnnotationError, ImportOptions, RawObject, build_scene, decimals, finite, image_size, quantisation
 
 __all__ = ["load_yolo", "yolo_text_to_scene", "export_yolo", "read_names", "NAMES_FILES", "IMAGE_SUFFIXES"]
 
@@ -62,6 +62,7 @@ def yolo_text_to_scene(
     """One scene from the text of a YOLO label file."""
     W, H = size
     objects = []
+    digits = 0
     for n, line in enumerate(text.splitlines(), start=1):
         s = line.strip()
         if not s or s.startswith("#"):
@@ -86,14 +87,16 @@ def yolo_text_to_scene(
         cy = finite(fields[2], filename=filename, line=n, fld="cy")
         w = finite(fields[3], filename=filename, line=n, fld="w", positive=True)
         h = finite(fields[4], filename=filename, line=n, fld="h", positive=True)
+        digits = max(digits, *(decimals(f) for f in fields[1:5]))
         meta = {"score": finite(fields[5], filename=filename, line=n, fld="confidence")} if len(fields) == 6 else None
         # Normalised, y down -> scene units, y up.
         objects.append(RawObject(names[k], cx * W, H - cy * H, w * W, h * H, None, False, meta, (filename, n, None)))
     scene_meta = {"source": "yolo"}
     if filename:
         scene_meta["file_name"] = Path(filename).name
-    return build_scene(Space(0.0, 0.0, float(W), float(H)), objects, opts or ImportOptions(), meta=scene_meta,
-                       filename=filename)
+    # Normalised values rounded to `digits` decimals: the rounding is in units of the image's longer side.
+    return build_scene(Space(0.0, 0.0, float(W), float(H)), objects, opts or ImportOptions(),
+                       tolerance=quantisation(digits, max(W, H)), meta=scene_meta, filename=filename)
 
 
 def _find_names(folder: Path) -> Path | None:
