@@ -19,9 +19,10 @@ import time
 from collections.abc import Sequence
 from dataclasses import replace
 
-from ..errors import BudgetExceeded, InferenceError, UsageError
+from ..errors import BudgetExceeded, InferenceError, PlanError, UsageError
 from ..logic.ast import Literal, Spec
 from ..logic.printer import to_text
+from ..plan.grid import derive_resolution
 from ..scene import Scene
 from .bayes import infer_bayes
 from .candidates import search_candidates
@@ -31,6 +32,7 @@ from .model import BayesSettings
 from .paper import sample_rand_demos, score_clauses
 from .progress import Progress
 from .result import InferenceResult, InferenceSettings
+from .support import support_rules
 from .templates import Template
 from .truth import ObjectTruth
 
@@ -128,6 +130,8 @@ def infer(
     conditional: ConditionalSettings | None = None,
     bayes: BayesSettings | None = None,
     minimal: bool | None = None,
+    classes: Sequence[str] | None = None,
+    support: float = 1.0,
 ) -> InferenceResult:
     """Infer a specification from demonstrations.
 
@@ -147,6 +151,12 @@ def infer(
     ``result.spec`` is every accepted clause.  ``minimal`` (default: on for
     the conditional method, off for the paper's) also computes the shortened
     view ``result.minimal`` (:func:`parcc.infer.minimal.shorten`).
+
+    ``classes`` restricts the search to clauses whose related and target
+    classes are among them (the other objects stay in the scenes).
+    ``support`` below 1 (the paper's method) also accepts a clause that holds
+    on at least that share of the demonstrations that have its class, with
+    the demonstrations that break it (:mod:`parcc.infer.support`).
     """
     t0 = time.perf_counter()
     if method not in METHODS:
@@ -182,7 +192,21 @@ def infer(
             f"'{tpl.name}' mixes them: use --method paper, or --template paper, strict or loose"
         )
 
-    movable, classes = classes_of(demos)
+    if not (isinstance(support, (int, float)) and 0 < support <= 1):
+        raise UsageError(f"the support must be a share in (0, 1], got {support!r}")
+    if support < 1 and method != "paper":
+        raise UsageError(f"--support is honoured by the paper's method (--method paper); the {method} method "
+                         "already allows for a few broken demonstrations by its own evidence (docs/inference.md)")
+    movable, all_classes = classes_of(demos)
+    if classes is not None:
+        chosen = set(classes)
+        unknown = sorted(chosen - set(all_classes))
+        if unknown:
+            raise UsageError(f"no demonstration has the class(es) {', '.join(unknown)} given to --classes; "
+                             f"the classes are {', '.join(all_classes)}")
+        movable = [c for c in movable if c in chosen]
+        all_classes = [c for c in all_classes if c in chosen]
+    classes = all_classes
     # The conditional method searches without negated literals ("never touches" is one hypothesis).
     counted = tpl.with_negation(False) if method != "paper" else tpl
     total = counted.count(movable, classes, max_length)
@@ -190,14 +214,34 @@ def infer(
         raise BudgetExceeded(total=total, budget=budget, template=tpl.name, max_length=max_length)
 
     if method == "conditional":
+        why = _unplannable(demos) if cond.conditional else None
+        if why is not None:
+            cond = replace(cond, conditional=False)
         result = _conditional(demos, tpl, movable, classes, nonspec, seed, cond)
+        if why is not None:
+            result = replace(result, settings=replace(result.settings, notes=result.settings.notes + (
+                f"no null scenes could be planned ({why}), so the longer clauses and \"never touches\" were "
+                "judged against uniform scattering only; --method paper does not plan",)))
     elif method == "bayes":
         result = _bayes(demos, tpl, movable, classes, seed, bset)
     else:
-        result = _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon, progress)
+        result = _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon, progress,
+                        support)
     if minimal if minimal is not None else method != "paper":
         result = with_minimal(result, demos, threads=bset.threads if method == "bayes" else cond.threads)
     return replace(result, seconds=time.perf_counter() - t0)
+
+
+def _unplannable(demos: Sequence[Scene]) -> str | None:
+    """Why the planner cannot lay out some demonstration's inventory on a grid (None: it can)."""
+    for i, d in enumerate(demos):
+        try:
+            derive_resolution(d, [j for j, o in enumerate(d.objects) if not o.fixed])
+        except PlanError as e:
+            # The planner's own advice names its --resolution, which inference has not: say what is wrong instead.
+            reason = str(e).split(";")[0]
+            return f"demonstration {i}: {reason}"
+    return None
 
 
 def with_minimal(result: InferenceResult, demos: Sequence[Scene], *, threads: int = 2) -> InferenceResult:
@@ -214,7 +258,7 @@ def with_minimal(result: InferenceResult, demos: Sequence[Scene], *, threads: in
 
 
 def _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon,
-           progress) -> InferenceResult:
+           progress, support=1.0) -> InferenceResult:
     bar = Progress(tpl.count(movable, classes, max_length), progress)
     try:
         truth = ObjectTruth(demos)
@@ -226,12 +270,19 @@ def _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cu
     null = list(nonspec) if nonspec is not None else sample_rand_demos(demos, random, seed)
     if not null:
         raise InferenceError("no non-specification scenes: use --random K with K ≥ 1, or --nonspec FILE")
-    scores = score_clauses(cands, truth, ObjectTruth(null), p_cutoff=p_cutoff, epsilon=epsilon)
+    null_truth = ObjectTruth(null)
+    scores = score_clauses(cands, truth, null_truth, p_cutoff=p_cutoff, epsilon=epsilon)
+    if support < 1:
+        if tpl.mixes_related:
+            raise UsageError(f"--support needs a template whose clauses keep to one related class; '{tpl.name}' "
+                             "mixes them: use --template paper, strict or loose")
+        scores += support_rules(demos, truth, null_truth, tpl.groups(movable, classes), max_length, support,
+                                found={s.clause for s in scores}, p_cutoff=p_cutoff, epsilon=epsilon)
     kept = sorted((s for s in scores if s.kept), key=lambda s: to_text(s.clause))
     settings = InferenceSettings(
         method="paper", template=tpl.name, max_length=max_length, negation=tpl.negation,
         nonspec="given" if nonspec is not None else f"random {random}", seed=seed, epsilon=epsilon,
-        p_cutoff=p_cutoff,
+        p_cutoff=p_cutoff, support=support,
     )
     return InferenceResult(Spec(tuple(s.clause for s in kept)), tuple(kept), len(cands), settings, tuple(scores))
 

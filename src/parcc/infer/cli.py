@@ -5,10 +5,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
-from ..cliutil import add_command, add_engine_arguments, out, write_text
+from ..cliutil import add_command, add_engine_arguments, add_tolerance_arguments, out, write_text
 from ..errors import UsageError
+from ..io.common import parse_class_list
+from ..io.contact import prepare_scenes
 from ..io.corpus import load_corpus
 from ..logic.nl import describe
 from ..logic.printer import to_text
@@ -50,6 +53,13 @@ def _add(p: argparse.ArgumentParser) -> None:
                    help="list the clauses the shortened view leaves out, why, and the bound it is proven for")
     p.add_argument("-o", "--output", metavar="FILE",
                    help="also write the specification (every accepted clause) alone to FILE")
+    p.add_argument("--classes", metavar="A,B,...",
+                   help="search only clauses about these classes (the other objects stay in the scenes)")
+    p.add_argument("--support", type=float, default=1.0, metavar="S",
+                   help="the paper's method: also accept a clause that holds on at least the share S of the "
+                        "demonstrations with its class, listing those that break it (default 1: all; "
+                        "docs/inference.md)")
+    add_tolerance_arguments(p, "scene units (default: the tolerance in the scenes file)")
     add_engine_arguments(p, "one process", "the paper's method (--method paper) as counts per Parquet shard, added up")
 
 
@@ -69,6 +79,12 @@ def format_table(result, *, minimal: bool = False) -> str:
             f"{len(result.clauses)} clauses from {result.candidates} candidates "
             f"(violation budget {result.settings.violation_budget} demonstration(s))"
         )
+    if result.settings.support < 1:
+        n = sum(1 for s in result.clauses if s.scene_share is not None)
+        lines.append(f"{n} of them hold on at least {result.settings.support:g} of the demonstrations with their "
+                     "class, not all (--support): audit the demonstrations named")
+    if result.settings.tolerance:
+        lines.append(result.settings.tolerance)
     if result.minimal is not None:
         n = len(result.implied)
         lines.append(f"{n} of them (marked 'implied') follow from the others for every inventory within the bound "
@@ -83,6 +99,9 @@ def _table(rows_in, *, conditional: bool) -> list[str]:
         f = "-" if s.f is None else f"{s.f:.3f}"
         q = f"{s.confidence:.3f}" if conditional and s.confidence is not None else f"{s.p:.3g}"
         sup = f"{s.support}" + (f" ({s.violating} break it)" if s.violating else "")
+        if s.scene_share is not None:
+            sup += f", holds on {s.scene_share:.0%} of demonstrations; broken in " + ", ".join(
+                f"#{i}" + (f" {name}" if name else "") for i, name in s.broken_in)
         if s.implied_by:
             sup += "  implied"
         rows.append((to_text(s.clause), describe(s.clause), q, f, sup))
@@ -105,7 +124,11 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError("only one input can be read from standard input ('-')")
     if args.engine != "dask" and (args.workers is not None or args.scheduler is not None):
         raise UsageError("--workers and --scheduler are for --engine dask")
+    if not 0 < args.support <= 1:
+        raise UsageError(f"--support must be a share in (0, 1], like 0.95, got {args.support:g}")
     if args.engine == "dask":
+        if args.classes or args.support < 1 or args.tolerance is not None or args.normalize:
+            raise UsageError("--classes, --support, --tolerance and --normalize are for --engine local")
         result = _run_dask(args)
     else:
         result = _run_local(args)
@@ -136,7 +159,13 @@ def _run_dask(args: argparse.Namespace) -> InferenceResult:
 def _run_local(args: argparse.Namespace) -> InferenceResult:
     demos = load_corpus(args.demos)
     nonspec = load_corpus(args.nonspec) if args.nonspec is not None else None
-    return infer(
+    demos, est = prepare_scenes(demos, tolerance=args.tolerance, normalize=args.normalize)
+    if nonspec is not None and (args.tolerance is not None or args.normalize):
+        nonspec, _ = prepare_scenes(nonspec, tolerance=est.tolerance if est else args.tolerance,
+                                    normalize=args.normalize)
+    if est is not None:
+        print(f"parcc: {est.describe()}", file=sys.stderr)
+    result = infer(
         demos,
         method=args.method,
         template=args.template,
@@ -149,7 +178,12 @@ def _run_local(args: argparse.Namespace) -> InferenceResult:
         epsilon=args.epsilon,
         budget=args.budget,
         minimal=True if (args.minimal or args.show_implied) else None,
+        classes=sorted(parse_class_list(args.classes)) if args.classes else None,
+        support=args.support,
     )
+    if est is not None:
+        result = replace(result, settings=replace(result.settings, tolerance=est.describe()))
+    return result
 
 
 def _print(args: argparse.Namespace, result: InferenceResult) -> None:

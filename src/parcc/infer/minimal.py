@@ -34,7 +34,9 @@ grid of step r / (n + 1) for n movable objects (shortest paths in its
 constraint graph, with each strict bound tightened by a 1 / (n + 1) step).
 The tolerance only absorbs rounding: arrangements that are coincidences up to
 the tolerance but not exactly are not searched.  Where an edge is not on a
-small-denominator grid (MAX_DENOMINATOR), no semantic proof is attempted.
+small-denominator grid (MAX_DENOMINATOR), or where the bound holds more
+than :data:`MAX_OPTIONAL` optional objects (detector data: every box a size
+of its own), no semantic proof is attempted and the bound says why.
 """
 
 from __future__ import annotations
@@ -52,7 +54,10 @@ from ..plan.encode import Encoding
 from ..plan.grid import Grid, as_fraction, gcd_of
 from ..scene import Box, Scene
 
-__all__ = ["Bound", "Shortened", "bound_of", "can_break", "shorten"]
+__all__ = ["Bound", "Shortened", "bound_of", "can_break", "shorten", "MAX_OPTIONAL"]
+
+#: Most optional objects one proof may hold; beyond it a model would take minutes and gigabytes per clause.
+MAX_OPTIONAL = 200
 
 
 @dataclass(frozen=True)
@@ -64,12 +69,13 @@ class Bound:
     layouts: tuple[Scene, ...]                          # the distinct fixed layouts (fixed objects, space)
     step: Fraction | None                               # the proof grid's step (None: no grid, no proofs)
     margin: tuple[Fraction, Fraction]                   # how far (x, y) objects may stick out of the space
+    no_proof: str | None = None                         # why there is no proof grid (step None)
 
     def describe(self) -> str:
         """The bound in one line, as ``--show-implied`` prints it."""
         counts = ", ".join(f"{c} 0-{n}" for c, n in sorted(self.counts.items()))
         layouts = f"{len(self.layouts)} fixed layout" + ("s" if len(self.layouts) != 1 else "")
-        grid = "no proof grid (edges off any fine grid)" if self.step is None else f"grid step {float(self.step):g}"
+        grid = f"no proof grid ({self.no_proof})" if self.step is None else f"grid step {float(self.step):g}"
         return (f"every inventory with {counts} objects, sizes as seen, the demonstrations' {layouts}, "
                 f"overlaps allowed, objects up to {float(self.margin[0]):g} x {float(self.margin[1]):g} "
                 f"outside the space; {grid}")
@@ -125,12 +131,17 @@ def bound_of(demos: Sequence[Scene]) -> Bound:
         for o in lay.objects:
             values += [as_fraction(v) for v in (o.xmin, o.xmax, o.ymin, o.ymax)]
     step = None
-    if all(v is not None for v in values):
+    no_proof: str | None = "edges off any fine grid"
+    if n > MAX_OPTIONAL:
+        no_proof = (f"the bound has {n} optional objects, more than {MAX_OPTIONAL}: "
+                    f"{sum(len(s) for s in sizes_t.values())} distinct object sizes")
+    elif all(v is not None for v in values):
         r = gcd_of([v for v in values if v is not None]) or Fraction(1)
         step = r / (n + 1)
+        no_proof = None
     mx = sum((Fraction(w) * counts[c] for c, ss in sizes_t.items() for w, _ in ss), Fraction(0))
     my = sum((Fraction(h) * counts[c] for c, ss in sizes_t.items() for _, h in ss), Fraction(0))
-    return Bound(counts, sizes_t, tuple(layouts.values()), step, (mx, my))
+    return Bound(counts, sizes_t, tuple(layouts.values()), step, (mx, my), no_proof)
 
 
 def _universe(bound: Bound, layout: Scene, classes: set[str]) -> tuple[Scene, list[int]]:

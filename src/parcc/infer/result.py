@@ -50,6 +50,8 @@ class ScoredClause:
     broken_demos: int = 0                # demonstrations that break it
     null: str | None = None              # what f was measured on ("uniform", "planned", ...)
     implied_by: tuple[Clause, ...] = ()
+    scene_share: float | None = None     # --support: share of the demonstrations with the class that hold it
+    broken_in: tuple[tuple[int, str | None], ...] = ()   # --support: (index, file name) of those that break it
 
     @property
     def confidence(self) -> float | None:
@@ -73,6 +75,9 @@ class ScoredClause:
             d.update(score=self.score, confidence=self.confidence, violating=self.violating, kept=self.kept)
         if self.implied_by:
             d["implied_by"] = [to_text(c) for c in self.implied_by]
+        if self.scene_share is not None:
+            d["scene_support"] = self.scene_share
+            d["broken_in"] = [{"index": i, "name": name} for i, name in self.broken_in]
         return d
 
 
@@ -114,6 +119,8 @@ class InferenceSettings:
     thresholds: tuple[float, ...] = ()
     notes: tuple[str, ...] = ()
     minimal_bound: str | None = None
+    support: float = 1.0                 # share of demonstrations a clause must hold on (--support)
+    tolerance: str | None = None         # how the tolerance was set, when it was estimated (--tolerance auto)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)

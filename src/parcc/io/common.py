@@ -314,7 +314,7 @@ def decimals(value: Any) -> int:
         return 0
     text = value.strip() if isinstance(value, str) else repr(float(value))
     try:
-        exp = Decimal(text).normalize().as_tuple().exponent
+        exp = Decimal(text).as_tuple().exponent
     except (InvalidOperation, ValueError):
         return 0
     return min(12, -exp) if isinstance(exp, int) and exp < 0 else 0

@@ -5,7 +5,7 @@ caption sits a few pixels under its figure.  ``--tolerance auto`` estimates
 the gap that still counts as touching from the data itself.
 
 **The sample.**  For every object and each of its four sides, the gap to the
-nearest other object that faces that side: one whose extent overlaps the
+nearest other object that faces that side (once per facing pair): one whose extent overlaps the
 object's on the other axis (a box above, its x extent overlapping) and that
 does not overlap the object.  Gaps are in scene units (pixels for images).
 
@@ -17,8 +17,10 @@ placed without regard to each other have a density that falls off from 0
 likelihood ``τ`` lies at one of the sorted gaps, so every split is tried (one
 pass over the sorted gaps).  The fit is compared with "no contact gap" (all
 gaps exponential from 0): the contact component is kept when it gains more
-than ``log n`` in log-likelihood (the BIC price of its two parameters, the
-share and ``τ``); otherwise the estimate is the floor (no contacts found).
+than ``2 log n`` in log-likelihood (twice the BIC price of its two
+parameters, the share and ``τ``: the change point is searched over all n
+positions, and two objects that face each other are measured from both
+sides); otherwise the estimate is the floor (no contacts found).
 
 The floor is the scenes' own tolerance (an importer's quantisation, or 1e-9):
 gaps of exactly touching boxes are at most that, so on exact scenes the
@@ -27,7 +29,7 @@ estimate is the floor.
 >>> from parcc.scene import Box, Scene, Space
 >>> s = Scene(Space(0, 0, 10, 10), (Box("a", "A", 2, 2, 2, 2), Box("b", "B", 2, 4.5, 2, 2)))
 >>> facing_gaps([s]).tolist()
-[0.5, 0.5]
+[0.5]
 """
 
 from __future__ import annotations
@@ -50,31 +52,41 @@ MIN_GAPS = 8
 
 
 def facing_gaps(scenes: Sequence[Scene], *, block: int = 1024) -> np.ndarray:
-    """The nearest facing gap on each side of each object, over all scenes (see the module docstring)."""
-    out: list[np.ndarray] = []
+    """The nearest facing gap on each side of each object, over all scenes (see the module docstring).
+
+    Two objects that are each other's nearest (a figure and the caption under
+    it) give one gap, not two: the sample is of facing pairs.
+    """
+    out: list[float] = []
     for s in scenes:
         objs = [o for o in s.objects if math.isfinite(o.x) and math.isfinite(o.y)]
         n = len(objs)
         if n < 2:
             continue
         b = Boxes.of(objs)
+        pairs: dict[tuple[int, int, int], float] = {}
         for start in range(0, n, block):
             stop = min(n, start + block)
             a = b.take(slice(start, stop))
             ox = np.minimum(a.xmax[:, None], b.xmax[None, :]) - np.maximum(a.xmin[:, None], b.xmin[None, :])
             oy = np.minimum(a.ymax[:, None], b.ymax[None, :]) - np.maximum(a.ymin[:, None], b.ymin[None, :])
+            rows = np.arange(stop - start)
             self_ = np.zeros((stop - start, n), dtype=bool)
-            self_[np.arange(stop - start), np.arange(start, stop)] = True
-            # Facing on y (north/south): x extents overlap; the gap is the y distance, >= 0.
-            for overlap, lo_gap, hi_gap in (
+            self_[rows, np.arange(start, stop)] = True
+            # Facing on y (north/south): x extents overlap; the gap is the y distance, >= 0.  Then on x.
+            for axis, (overlap, lo_gap, hi_gap) in enumerate((
                 (ox, b.ymin[None, :] - a.ymax[:, None], a.ymin[:, None] - b.ymax[None, :]),
                 (oy, b.xmin[None, :] - a.xmax[:, None], a.xmin[:, None] - b.xmax[None, :]),
-            ):
+            )):
                 for gap in (lo_gap, hi_gap):
                     g = np.where((overlap > 0) & (gap >= -s.tolerance) & ~self_, np.maximum(gap, 0.0), np.inf)
-                    near = g.min(axis=1)
-                    out.append(near[np.isfinite(near)])
-    return np.sort(np.concatenate(out)) if out else np.zeros(0)
+                    j = g.argmin(axis=1)
+                    near = g[rows, j]
+                    for r in np.flatnonzero(np.isfinite(near)):
+                        i = start + int(r)
+                        pairs[(min(i, int(j[r])), max(i, int(j[r])), axis)] = float(near[r])
+        out.extend(pairs.values())
+    return np.sort(np.asarray(out, dtype=float))
 
 
 @dataclass(frozen=True)
@@ -86,7 +98,7 @@ class ContactEstimate:
     gaps: int               # facing gaps measured
     contact: int            # of them, in the contact component ([0, tolerance])
     gain: float             # log-likelihood gained over "no contact gap"
-    needed: float           # the gain the contact component needed (log of the number of gaps)
+    needed: float           # the gain the contact component needed (2 log of the number of gaps)
     apart_excess: float     # mean excess of the apart gaps over the tolerance
     scenes: int
 
@@ -145,7 +157,7 @@ def estimate_tolerance(scenes: Sequence[Scene], *, floor: float | None = None) -
         floor = max((s.tolerance for s in scenes), default=0.0)
     g = facing_gaps(scenes)
     n = len(g)
-    needed = math.log(max(n, 2))
+    needed = 2 * math.log(max(n, 2))
     if n < MIN_GAPS:
         return ContactEstimate(floor, floor, n, 0, 0.0, needed, 0.0, len(scenes))
     tau, k, gain, excess = _fit(g, floor)

@@ -114,7 +114,8 @@ def voc_text_to_scene(
         if bb is None:
             raise AnnotationError("missing", filename=fn, line=ob.line, record=rec, field="bndbox")
         x0, y0, x1, y1 = (number(bb, t, f"bndbox.{t}", rec) for t in ("xmin", "ymin", "xmax", "ymax"))
-        digits = max(digits, *(decimals(bb.find(t).text) for t in ("xmin", "ymin", "xmax", "ymax")))
+        digits = max(digits, *(decimals(n.text) for t in ("xmin", "ymin", "xmax", "ymax")
+                               if (n := bb.find(t)) is not None))
         if x1 <= x0:
             raise AnnotationError(f"xmax ({x1:g}) must be greater than xmin ({x0:g})", filename=fn,
                                   line=bb.line_of("xmax"), record=rec, field="bndbox.xmax")
