@@ -1,0 +1,100 @@
+"""Inference on real layouts (issue #18): PubLayNet pages, --classes, --support, messages of `parcc infer`."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from parcc import Box, Scene, Space
+from parcc.check import check
+from parcc.errors import UsageError
+from parcc.infer import infer
+from parcc.io import coco_to_scenes
+from parcc.io.contact import prepare_scenes
+from parcc.logic.printer import to_text
+from parcc.scene import dump_scenes
+
+REPO = Path(__file__).resolve().parents[2]
+PUBLAYNET = REPO / "examples" / "publaynet" / "samples.json"
+CAPTIONS = {"EC_N(figure, text)", "EC_S(table, text)"}
+
+
+@pytest.fixture(scope="module")
+def pages(tmp_path_factory):
+    scenes = coco_to_scenes(json.loads(PUBLAYNET.read_text()))
+    path = tmp_path_factory.mktemp("pub") / "pages.json"
+    dump_scenes(scenes, path)
+    return scenes, path
+
+
+def test_paper_method_with_auto_tolerance_learns_the_caption_rules(pages):
+    scenes, _ = pages
+    demos, est = prepare_scenes(scenes, tolerance="auto")
+    r = infer(demos, method="paper", progress=False)
+    assert CAPTIONS <= {to_text(c) for c in r.spec.clauses}, est.describe() if est else ""
+
+
+def test_default_method_runs_on_pages_of_different_sizes_without_the_planners_advice(pages, run_cli):
+    # 2-decimal pixel boxes on five page sizes: no planning grid fits; inference says so in its own words.
+    _, path = pages
+    code, out, err = run_cli("infer", str(path), "--tolerance", "12")
+    assert code == 0, err
+    assert "--resolution" not in err and "--resolution" not in out
+    assert "judged against uniform scattering only" in err
+    assert "EC_N(figure, text)" in out.splitlines()[: out.splitlines().index("")]
+
+
+def test_the_planners_grid_error_never_reaches_infer(tmp_path, run_cli):
+    # Real-like data, small: pages of two sizes, boxes with 2 decimals, a caption under each figure.
+    scenes = []
+    for k, (w, h) in enumerate([(596.0, 794.0), (612.0, 792.0)] * 3):
+        fy = 500.13 + 7.31 * k
+        scenes.append(Scene(Space(0, 0, w, h), (
+            Box("f", "figure", 300.37, fy, 250.11, 180.07),
+            Box("c", "text", 300.37, fy - 90.035 - 15.03 - 2.0, 250.11, 30.06),
+        ), 3.0))
+    path = tmp_path / "d.json"
+    dump_scenes(scenes, path)
+    code, out, err = run_cli("infer", str(path))
+    assert code == 0, err
+    assert "resolution" not in err
+
+
+def test_classes_restrict_the_search_and_unknown_names_are_refused(pages, run_cli):
+    scenes, path = pages
+    demos, _ = prepare_scenes(scenes, tolerance=12.0)
+    r = infer(demos, method="paper", classes=["figure", "text"], progress=False)
+    assert r.spec.clauses and all(set(c.classes) <= {"figure", "text"} for c in r.spec.clauses)
+    with pytest.raises(UsageError, match="figur.*the classes are figure, list, table, text, title"):
+        infer(demos, classes=["figur", "text"])
+    code, _, err = run_cli("infer", str(path), "--method", "paper", "--classes", "figure,tabel")
+    assert code == 2 and "tabel" in err
+
+
+def test_support_reports_rules_with_exceptions_and_who_breaks_them(pages, run_cli):
+    scenes, path = pages
+    demos, _ = prepare_scenes(scenes, tolerance=12.0)
+    full = infer(demos, method="paper", progress=False)
+    some = infer(demos, method="paper", support=0.95, progress=False)
+    assert {c for c in full.spec.clauses} <= set(some.spec.clauses)
+    extra = [s for s in some.clauses if s.scene_share is not None]
+    assert extra
+    for s in extra:
+        assert 0.95 <= s.scene_share < 1 and s.broken_in
+        # the named demonstrations really break it, the others hold it
+        res = check(s.clause, demos)
+        broken = {sc.index for sc in res.scenes if not sc.holds}
+        assert broken == {i for i, _ in s.broken_in}
+    code, out, _ = run_cli("infer", str(path), "--method", "paper", "--tolerance", "12", "--support", "0.95",
+                           "--format", "json")
+    d = json.loads(out)
+    rows = [c for c in d["clauses"] if "scene_support" in c]
+    assert rows and all(r["broken_in"] and r["broken_in"][0]["name"].endswith(".jpg") for r in rows)
+    code, out, _ = run_cli("infer", str(path), "--method", "paper", "--tolerance", "12", "--support", "0.95")
+    assert "broken in #" in out and "--support" in out
+    with pytest.raises(UsageError, match="paper"):
+        infer(demos, support=0.9)
+    code, _, err = run_cli("infer", str(path), "--support", "1.5")
+    assert code == 2 and "(0, 1]" in err
