@@ -9,7 +9,8 @@ import pytest
 
 
 @pytest.mark.parametrize(
-    "name", ["parcc.limits", "parcc.io.palette", "parcc.io.render", "parcc.io.notebook", "parcc.plan.grid"]
+    "name", ["parcc.limits", "parcc.io.palette", "parcc.io.render", "parcc.io.notebook", "parcc.plan.grid",
+             "parcc.io.contact"]
 )
 def test_docstring_examples(name: str) -> None:
     mod = importlib.import_module(name)
