@@ -64,15 +64,17 @@ def test_places_agree_with_the_evaluator(scene, lit, data):
                 assert others[g, k] == ref[order.index(a)]
 
 
-def test_places_never_overlap_and_include_the_demonstrated_one():
+def test_places_keep_off_the_fixed_objects_and_include_the_demonstrated_one():
     scene = Scene(SPACE, (Box("floor", "Floor", 3.0, 0.5, 6.0, 1.0, fixed=True), Box("a", "A", 1.0, 1.5, 2.0, 1.0),
                           Box("b", "A", 4.0, 4.5, 2.0, 1.0)))
     lay = Layout(scene, 0.5)
     p = lay.places(1)
     assert (p.xmin[0], p.ymin[0]) == (0.0, 1.0)
-    # centres 1..5 in x and 1.5..5.5 in y (off the floor) on a 0.5 grid: 9 x 9; those overlapping
-    # the other A (centre x in 2.5..5, y in 4..5: 6 x 3) are not places; the demonstrated one is
-    assert lay.count(1) == 1 + 9 * 9 - 6 * 3
+    # centres 1..5 in x and 1.5..5.5 in y (off the floor) on a 0.5 grid: 9 x 9, those overlapping
+    # the other A included (q₀ draws whole arrangements: one object's place is near uniform off
+    # the fixed objects); and the demonstrated one
+    assert lay.count(1) == 1 + 9 * 9
+    assert not ((p.ymin < 1.0) & (p.ymax > 0.0)).any()
 
 
 def test_the_likelihood_is_the_size_principle_on_one_object():

@@ -36,6 +36,17 @@ def test_paper_method_with_auto_tolerance_learns_the_caption_rules(pages):
     assert CAPTIONS <= {to_text(c) for c in r.spec.clauses}, est.describe() if est else ""
 
 
+def test_bayes_method_with_auto_tolerance_learns_the_caption_rules(pages):
+    # Packed pages: q₀'s places keep off the fixed objects only, so a figure that cannot move
+    # on its page still tells that figures rest on text (a caption) by chance rarely.
+    scenes, _ = pages
+    demos, est = prepare_scenes(scenes, tolerance="auto")
+    r = infer(demos, method="bayes", progress=False, minimal=False)
+    learned = {to_text(c) for c in r.spec.clauses}
+    assert CAPTIONS <= learned, est.describe() if est else ""
+    assert "EC_N(title, text) | EC_N(title, title)" in learned      # README rule 4: 33 of 34 titles
+
+
 def test_default_method_runs_on_pages_of_different_sizes_without_the_planners_advice(pages, run_cli):
     # 2-decimal pixel boxes on five page sizes: no planning grid fits; inference says so in its own words.
     _, path = pages

@@ -4,8 +4,9 @@ A demonstration of an inventory under the intended specification φ is an
 arrangement drawn from the base distribution q₀ restricted to the arrangements
 that satisfy φ; each object is, independently with probability η
 (``noise``), misplaced: put where q₀ alone would put it, ignoring φ.  q₀ places
-each object uniformly on its places (:mod:`parcc.infer.positions`), never
-overlapping another.
+each object on its places (:mod:`parcc.infer.positions`: a grid off the
+fixed objects, with a share ρ of the mass on places touching another object,
+ρ estimated from the demonstrations).
 
 The evidence that a clause c belongs to φ is read one object at a time, with
 every other object where the person put it (a pseudo-likelihood): for object

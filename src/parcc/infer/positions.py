@@ -5,10 +5,11 @@ demonstration with every other object where the person put it, how many of
 the places the object could have taken satisfy a rule.  q₀'s places for an
 object are a grid over the space (step :attr:`Layout.step`: the data's own
 resolution, or twice the tolerance when that is coarser, at most ``cells``
-positions per axis), never overlapping another object; q₀ gives every place the same
-probability.  The object's own
-position is always one of its places, so a demonstration never has
-probability zero.
+positions per axis), never overlapping a fixed object; q₀ gives every place
+the same probability, or, with a contact habit ρ (:func:`estimate_habit`),
+puts ρ of its mass evenly on the places where the object touches another.
+The object's own position is always one of its places, so a demonstration
+never has probability zero.
 
 :class:`Layout` holds one demonstration as arrays and answers, for object
 ``i`` moved to each of its places at once, the per-object reading of a
@@ -88,8 +89,11 @@ class Layout:
         cx = np.concatenate([[o.x], gx.ravel()])
         cy = np.concatenate([[o.y], gy.ravel()])
         b = Boxes.from_centres(cx, cy, np.full(cx.shape, o.width), np.full(cy.shape, o.height))
-        # No overlap with any other object (people do not put things inside each other).
-        others = [j for j in range(self.n) if j != i]
+        # Off the fixed objects.  Not off the other movable ones: under q₀ a whole arrangement is
+        # drawn at once, and one object's place in it is close to uniform over the free table
+        # however packed the scene; held where the person put them, the others would leave an
+        # object of a packed page or box no room, and its rules no evidence (docs/inference.md).
+        others = [j for j in range(self.n) if j != i and self.scene.objects[j].fixed]
         if others:
             ob = self.boxes.take(np.array(others))
             ox = np.minimum(b.xmax[:, None], ob.xmax[None, :]) - np.maximum(b.xmin[:, None], ob.xmin[None, :])
