@@ -71,38 +71,50 @@ class Layout:
         self._own: dict[tuple[Literal, int], np.ndarray] = {}
         self._contact: dict[int, np.ndarray] = {}
         self._weights: dict[int, np.ndarray] = {}
+        self._grids: dict[tuple[float, float], Boxes] = {}
+        self._touch: dict[tuple[float, float], np.ndarray] = {}
+        self._own_grid: dict[tuple[Literal, float, float], np.ndarray] = {}
         self.step = step
         self.habit = 0.0      # ρ: q₀'s share of mass on places touching something (set by the caller)
 
     # -- places -------------------------------------------------------------------
 
-    def places(self, i: int) -> Boxes:
-        """(G,) the boxes of object ``i`` at each of its places; index 0 is where it was put."""
-        hit = self._places.get(i)
+    def grid(self, width: float, height: float) -> Boxes:
+        """(G-1,) the grid places of a ``width`` x ``height`` object, off the fixed objects (shared by its size).
+
+        Not off the other movable objects: under q₀ a whole arrangement is
+        drawn at once, and one object's place in it is close to uniform over
+        the free table however packed the scene; held where the person put
+        them, the others would leave an object of a packed page or box no
+        room, and its rules no evidence (docs/inference.md).
+        """
+        key = (width, height)
+        hit = self._grids.get(key)
         if hit is not None:
             return hit
-        o = self.scene.objects[i]
         sp = self.scene.space
-        xs = _axis(sp.xmin, sp.xmax, o.width, self.step)
-        ys = _axis(sp.ymin, sp.ymax, o.height, self.step)
+        xs = _axis(sp.xmin, sp.xmax, width, self.step)
+        ys = _axis(sp.ymin, sp.ymax, height, self.step)
         gx, gy = np.meshgrid(xs, ys, indexing="ij")
-        cx = np.concatenate([[o.x], gx.ravel()])
-        cy = np.concatenate([[o.y], gy.ravel()])
-        b = Boxes.from_centres(cx, cy, np.full(cx.shape, o.width), np.full(cy.shape, o.height))
-        # Off the fixed objects.  Not off the other movable ones: under q₀ a whole arrangement is
-        # drawn at once, and one object's place in it is close to uniform over the free table
-        # however packed the scene; held where the person put them, the others would leave an
-        # object of a packed page or box no room, and its rules no evidence (docs/inference.md).
-        others = [j for j in range(self.n) if j != i and self.scene.objects[j].fixed]
-        if others:
-            ob = self.boxes.take(np.array(others))
+        b = Boxes.from_centres(gx.ravel(), gy.ravel(), np.full(gx.size, width), np.full(gy.size, height))
+        fixed = [j for j in range(self.n) if self.scene.objects[j].fixed]
+        if fixed:
+            ob = self.boxes.take(np.array(fixed))
             ox = np.minimum(b.xmax[:, None], ob.xmax[None, :]) - np.maximum(b.xmin[:, None], ob.xmin[None, :])
             oy = np.minimum(b.ymax[:, None], ob.ymax[None, :]) - np.maximum(b.ymin[:, None], ob.ymin[None, :])
-            free = np.asarray(~((ox > self.t) & (oy > self.t)).any(axis=1), dtype=bool)
-            free[0] = True
-            b = b.take(np.flatnonzero(free))
-        self._places[i] = b
+            b = b.take(np.flatnonzero(~((ox > self.t) & (oy > self.t)).any(axis=1)))
+        self._grids[key] = b
         return b
+
+    def places(self, i: int) -> Boxes:
+        """(G,) the boxes of object ``i`` at each of its places; index 0 is where it was put, then :meth:`grid`."""
+        hit = self._places.get(i)
+        if hit is None:
+            o = self.scene.objects[i]
+            g = self.grid(o.width, o.height)
+            own = self.boxes.take(slice(i, i + 1))
+            hit = self._places[i] = Boxes(*(np.concatenate([a, b]) for a, b in zip(own, g, strict=True)))
+        return hit
 
     def count(self, i: int) -> int:
         """How many places object ``i`` has under q₀."""
@@ -113,17 +125,25 @@ class Layout:
         hit = self._contact.get(i)
         if hit is not None:
             return hit
-        p = self.places(i)
-        others = np.array([j for j in range(self.n) if j != i], dtype=np.intp)
-        v = np.zeros(p.xmin.shape, dtype=bool)
-        if others.size:
-            ob = self.boxes.take(others)
-            a = Boxes(p.xmin[:, None], p.ymin[:, None], p.xmax[:, None], p.ymax[:, None])
-            b = Boxes(ob.xmin[None, :], ob.ymin[None, :], ob.xmax[None, :], ob.ymax[None, :])
-            for d in "NSEW":
-                v |= np.asarray(PARCC_VECTOR[("EC", d)](a, b, self.t), dtype=bool).any(axis=1)
-        self._contact[i] = v
-        return v
+        o = self.scene.objects[i]
+        key = (o.width, o.height)
+        touch = self._touch.get(key)
+        if touch is None:
+            # (G-1, n): each grid place of this size against every object as placed
+            g = self.grid(o.width, o.height)
+            touch = self._touch[key] = self._touching(g, self.boxes)
+        others = np.arange(self.n) != i
+        first = self._touching(self.boxes.take(slice(i, i + 1)), self.boxes.take(others))[0].any()
+        hit = self._contact[i] = np.concatenate([[first], touch[:, others].any(axis=1)])
+        return hit
+
+    def _touching(self, places: Boxes, objs: Boxes) -> np.ndarray:
+        a = Boxes(*(v[:, None] for v in places))
+        b = Boxes(*(v[None, :] for v in objs))
+        out = np.zeros((places.xmin.shape[0], objs.xmin.shape[0]), dtype=bool)
+        for d in "NSEW":
+            out |= np.asarray(PARCC_VECTOR[("EC", d)](a, b, self.t), dtype=bool)
+        return out
 
     def weights(self, i: int) -> np.ndarray:
         """(G,) q₀'s probability of each place of object ``i``: uniform, with ``habit`` of it on contact places."""
@@ -166,8 +186,18 @@ class Layout:
 
     def _own_of(self, lit: Literal, i: int) -> np.ndarray:
         b = self.by_class.get(lit.target, np.zeros(0, np.intp))
-        b = b[b != i]
-        p = self.places(i)
+        if not (b == i).any():
+            # ``i`` is none of the targets: the grid part is the same for every object of its size
+            o = self.scene.objects[i]
+            key = (lit, o.width, o.height)
+            g = self._own_grid.get(key)
+            if g is None:
+                g = self._own_grid[key] = self._read(lit, self.grid(o.width, o.height), b)
+            return np.concatenate([self._read(lit, self.boxes.take(slice(i, i + 1)), b), g])
+        return self._read(lit, self.places(i), b[b != i])
+
+    def _read(self, lit: Literal, p: Boxes, b: np.ndarray) -> np.ndarray:
+        """(len(p),) the per-object reading of ``lit`` at places ``p`` against the targets ``b``."""
         v: np.ndarray
         if b.size == 0:
             v = np.full(p.xmin.shape, lit.kind == "DR")
