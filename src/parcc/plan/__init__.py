@@ -8,7 +8,8 @@
 The modules follow the model's shape: ``grid`` (resolution), ``encode`` (the
 CP-SAT interpreter of the formula AST), ``solve`` (the solve loop, statuses,
 decoding and the evaluator's re-check), ``diversity``, ``core``
-(infeasibility explanations) and ``place``.  See ``docs/planner.md``.
+(infeasibility explanations), ``place`` and ``sample`` (near-uniform
+arrangements by a Markov chain, with its mixing diagnostics).  See ``docs/planner.md``.
 """
 
 from .diversity import mean_displacement
@@ -16,10 +17,12 @@ from .encode import Encoding, encode
 from .grid import derive_resolution
 from .inventory import inventory_from_dict, load_inventory, loads_inventory
 from .place import place
+from .sample import Mixing, Sample, sample
 from .solve import STATUSES, PlanBug, PlanResult, plan
 
 __all__ = [
     "plan", "place", "PlanResult", "PlanBug", "STATUSES",
     "inventory_from_dict", "load_inventory", "loads_inventory",
     "mean_displacement", "derive_resolution", "Encoding", "encode",
+    "sample", "Sample", "Mixing",
 ]

@@ -17,7 +17,7 @@ from ..errors import UsageError
 from ..logic.ast import FormulaLike
 from ..scene import Box, Scene
 from .inventory import parse_object_arg
-from .solve import PlanResult, _formula, solve_placement
+from .solve import PlanResult, as_formula, solve_placement
 
 __all__ = ["place"]
 
@@ -76,7 +76,7 @@ def place(
     scene with the new objects; ``result.completions`` the scenes with the
     remaining objects as well.
     """
-    formula = _formula(spec)
+    formula = as_formula(spec)
     taken = {o.id for o in scene.objects}
     new = _as_boxes(new_objects, taken, "new object")
     if not new:

@@ -61,7 +61,7 @@ from ..logic.semantics import holds
 from ..scene import Box, Scene
 from .encode import conjuncts
 from .grid import derive_resolution
-from .solve import _formula, plan
+from .solve import as_formula, plan
 
 __all__ = ["Mixing", "Sample", "effective_sample_size", "sample", "split_rhat"]
 
@@ -467,7 +467,7 @@ def sample(
         raise UsageError(f"the number of chains must be a whole number of at least 1, got {chains!r}")
     if not (0 <= p_uniform and 0 <= p_contact and p_uniform + p_contact <= 1):
         raise UsageError("p_uniform and p_contact must be ≥ 0 with a sum of at most 1")
-    formula = _formula(spec)
+    formula = as_formula(spec)
     movable = [i for i, o in enumerate(inventory.objects) if not o.fixed]
     if starts is None:
         starts = []

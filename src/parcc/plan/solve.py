@@ -137,7 +137,7 @@ def plan(
     ``effort`` bounds the search for a better arrangement once one is found,
     in CP-SAT's deterministic seconds (default ``IMPROVE_DETERMINISTIC_TIME``).
     """
-    formula = _formula(spec)
+    formula = as_formula(spec)
     if not isinstance(inventory, Scene):
         inventory = inventory_from_dict(inventory)
     movable = [i for i, o in enumerate(inventory.objects) if not o.fixed]
@@ -146,7 +146,8 @@ def plan(
                            effort=effort)
 
 
-def _formula(spec):
+def as_formula(spec):
+    """The formula AST of a specification given as text, a Spec or any formula (SPEC.md §4)."""
     if isinstance(spec, str):
         return parse(spec)
     return _coerce(spec)
