@@ -310,7 +310,8 @@ def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings) -> InferenceRes
     by_clause = {r.clause: r for r in run.scored}
     settings = InferenceSettings(
         method="bayes", template=tpl.name, max_length=s.max_length, negation=True,
-        nonspec=f"none: q0 uniform on a grid of step {run.step:g}", seed=seed,
+        nonspec=f"no random scenes: q0 on a grid of step {run.step:g} off the fixed objects, "
+                f"{run.habit:.2f} of it on places touching something (estimated)", seed=seed,
         epsilon=0.0, noise=s.noise, rounds=run.rounds, rechecks=run.dropped,
     )
     return InferenceResult(run.spec, tuple(by_clause[c] for c in run.spec.clauses), run.candidates, settings,

@@ -44,6 +44,7 @@ class BayesRun:
     dropped: int
     step: float
     seconds: float
+    habit: float = 0.0       # ρ: q₀'s share of mass on contact places, estimated
 
 
 def _hypotheses(cands: Sequence[Clause], related: Sequence[str], targets: Sequence[str], fixed: frozenset[str],
@@ -96,7 +97,7 @@ def infer_bayes(
     kept = set(accepted)
     rows = [_row(c, last.get(c), c in kept) for c in sorted(last, key=str)]
     spec = Spec(tuple(sorted(kept, key=str)))
-    return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0)
+    return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit)
 
 
 def _row(c: Clause, x: Scored | None, kept: bool) -> ScoredClause:

@@ -74,6 +74,11 @@ def format_table(result, *, minimal: bool = False) -> str:
             f"{len(result.clauses)} of {result.candidates} candidate clauses kept "
             f"(p < {result.settings.p_cutoff}, R: {result.settings.nonspec})"
         )
+    elif result.settings.method == "bayes":
+        lines.append(
+            f"{len(result.clauses)} clauses from {result.candidates} hypotheses (posterior log-odds > 0; "
+            f"misplaced objects η = {result.settings.noise:g}; {result.settings.nonspec})"
+        )
     else:
         lines.append(
             f"{len(result.clauses)} clauses from {result.candidates} candidates "
