@@ -346,7 +346,7 @@ def main_generated(args, methods: list[str]) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--methods", default="paper-N2,paper-N3,conditional",
+    ap.add_argument("--methods", default="paper-N2,paper-N3,conditional,bayes",
                     help="comma-separated; 'ablation' adds the conditional method without each ingredient")
     ap.add_argument("--cases", default="")
     ap.add_argument("--split", default="all", choices=("all", "dev", "heldout", "public"))
