@@ -17,8 +17,10 @@ def test_the_specification_answer_records_empty_rules_and_unknown_classes(client
 
     empty = stored({"text": "", "mode": "builder", "confirmed": True})
     assert (empty["clauses"], empty["unknown_classes"], empty["confirmed"]) == (0, [], True)
-    apple = stored({"text": "DR_N(Apple, WallS)\nEC_S(R, WallN)", "mode": "text"})
-    assert (apple["clauses"], apple["unknown_classes"], apple["confirmed"]) == (2, ["Apple"], False)
+    apple = stored({"text": "DR_N(Apple, WallS)\nEC_S(R, WallN)", "mode": "text", "confirmed": True})
+    assert (apple["clauses"], apple["unknown_classes"], apple["confirmed"]) == (2, ["Apple"], True)
+    plain = stored({"text": "EC_S(R, WallN)", "mode": "text"})
+    assert (plain["clauses"], plain["unknown_classes"], plain["confirmed"]) == (1, [], False)
     r = client.post(url, json={"key": "specification", "value": {"text": "", "confirmed": "yes"}}, headers=h)
     assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "value", "confirmed"]
 
@@ -44,3 +46,29 @@ def test_an_infeasible_plan_gives_its_core_in_english(client):
     assert out["status"] == "infeasible" and out["core"]
     assert out["core_english"] == [describe(parse_spec(c).clauses[0]) for c in out["core"]]
     assert any("directly north of a WallS, touching it" in e for e in out["core_english"])
+
+
+def test_an_empty_or_unknown_class_specification_is_refused_until_confirmed(client):
+    """Bugs 3 and 4: "block until fixed or confirmed" holds on the server, not only on the page."""
+    from .conftest import error_text
+
+    sid, h, _ = new_session(client, "study")
+    url = f"/api/sessions/{sid}/answers"
+    client.post(url, json={"key": "consent", "value": True}, headers=h)
+    for value in ("", "  \n", {"text": "", "mode": "builder"}, {"text": "", "confirmed": False}):
+        r = client.post(url, json={"key": "specification", "value": value, "submission": "sub-empty-1"}, headers=h)
+        assert r.status_code == 422, (value, r.text)
+        assert r.json()["detail"][0]["type"] == "unconfirmed"
+        assert r.json()["detail"][0]["loc"] == ["body", "value", "confirmed"]
+        assert "no rule" in error_text(r)
+    r = client.post(url, json={"key": "specification", "value": {"text": "DR_N(Apple, WallS)\nDR_N(R, Pear)"}},
+                    headers=h)
+    assert r.status_code == 422 and r.json()["detail"][0]["type"] == "unconfirmed"
+    msg = error_text(r)
+    assert "Apple, Pear" in msg and "the classes are R, G, B, WallS, WallN, WallW, WallE" in msg
+    # Nothing was stored, so the same submission id may carry the confirmed answer.
+    assert [a["key"] for a in client.get(url, headers=h).json()] == ["consent"]
+    r = client.post(url, json={"key": "specification", "value": {"text": "", "confirmed": True},
+                               "submission": "sub-empty-1"}, headers=h)
+    assert r.status_code == 201, r.text
+    assert [a["key"] for a in client.get(url, headers=h).json()] == ["consent", "specification"]

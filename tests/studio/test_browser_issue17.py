@@ -96,8 +96,13 @@ def test_typed_rules_survive_a_visit_to_the_menus(page, live):
 
 def test_an_empty_specification_is_submitted_only_once_confirmed(page, live):
     sid = at_specification(page, live)
+    # The server decides: the unconfirmed answer is refused (422 "unconfirmed"), then the page asks.
+    statuses: list[tuple[int, object]] = []
+    page.on("response", lambda r: statuses.append((r.status, r.request.post_data_json["value"]["confirmed"]))
+            if r.url.endswith("/answers") and r.request.method == "POST" else None)
     page.click("#spec-next")
     page.wait_for_selector("#spec-confirm:has-text('no rules')", timeout=5000)
+    assert statuses == [(422, False)]
     assert not any(a["key"] == "specification" for a in answers(live, sid))
     shot(page, "17-3-empty-spec-confirm")
     page.click("#spec-confirm-yes")
@@ -107,6 +112,8 @@ def test_an_empty_specification_is_submitted_only_once_confirmed(page, live):
         time.sleep(0.1)
     spec = next(a["value"] for a in answers(live, sid) if a["key"] == "specification")
     assert spec["clauses"] == 0 and spec["confirmed"] is True
+    page.wait_for_function("() => document.body.dataset.step !== 'specification'")
+    assert statuses == [(422, False), (201, True)]
     assert page.errors == []
 
 

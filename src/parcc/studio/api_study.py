@@ -25,7 +25,9 @@ router = APIRouter(prefix="/api/sessions/{id}", tags=["study"])
         400, 401, 403, 404, 409, 413, 422,
         s409="A rating before the comparison, or a second rating, in a study session; "
         "a submission id already used for another key",
-        s422="A value the key's rule refuses (consent true, a specification that parses, ratings 1-5)",
+        s422="A value the key's rule refuses (consent true, a specification that parses and, when it has no "
+        "rule or names a class the environment does not have, carries confirmed: true (type 'unconfirmed'), "
+        "ratings 1-5)",
     ),
 )
 def post_answer(body: AnswerIn, db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:

@@ -54,6 +54,8 @@ CODES: dict[str, str] = {
     "running": "an inference of this session is already running (409): one at a time per session",
     "cancelled": "the inference was cancelled by POST .../infer/cancel (409); nothing was stored",
     "budget": "inference settings that allow more candidate clauses than the studio's budget (422)",
+    "unconfirmed": "a specification answer with no rule, or naming a class the environment does not have, "
+    "without confirmed: true (422)",
     "invalid_value": "a value the study or the library refuses (422)",
 }
 

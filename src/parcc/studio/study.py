@@ -476,10 +476,20 @@ def _answer_value(db: Database, cfg: StudioConfig, session: Session, key: str, v
         if confirmed is not None and not isinstance(confirmed, bool):
             raise StudyError("specification: field 'confirmed' must be true or false",
                              loc=("body", "value", "confirmed"))
-        # What the report flags: no rule at all, or classes the environment does
-        # not have (the page asks the participant to confirm both).
+        # No rule at all, or classes the environment does not have: refused
+        # until the participant confirms it (the page asks), and flagged in
+        # the report either way.
+        classes = environment_classes(cfg)
+        unknown = _unknown_classes(spec, classes)
+        if (not spec.clauses or unknown) and confirmed is not True:
+            what = ("has no rule: it says that any arrangement would do" if not spec.clauses else
+                    f"names {'a class' if len(unknown) == 1 else 'classes'} the environment does not have: "
+                    f"{', '.join(unknown)} (the classes are {', '.join(classes)})")
+            raise StudyError(f"specification: the specification {what}; fix it, or send it as "
+                             f"{{\"text\": …, \"confirmed\": true}} once the participant has confirmed it",
+                             loc=("body", "value", "confirmed"), code="unconfirmed")
         value = {"text": text, "canonical": to_text(spec), "mode": mode, "clauses": len(spec.clauses),
-                 "unknown_classes": _unknown_classes(spec, environment_classes(cfg)), "confirmed": bool(confirmed)}
+                 "unknown_classes": unknown, "confirmed": bool(confirmed)}
     elif key == "likert":
         value = _likert(db, session, value)
     return value

@@ -294,31 +294,39 @@ function specification(step) {
     go.disabled = !s.valid;
     if (asked !== null && s.value() !== asked) { asked = null; ask.replaceChildren(); }
   } });
-  const submit = async (confirmed) => {
-    go.disabled = true;
-    try {
-      await answer("specification", { text: input.value(), mode: input.mode, confirmed }, submission);
-      next();
-    } catch (e) { fail(e); go.disabled = false; }
-  };
-  go.addEventListener("click", async () => {
-    if (!input.valid) return;
-    let res;
-    try { res = await api.validate(input.value(), classes); } catch (e) { fail(e); return; }
-    if (!res.ok) return;
+  // The server refuses such a specification unless it is confirmed (422
+  // "unconfirmed"): the page then asks, in its own words, and sends it again.
+  const unconfirmed = (e) => e instanceof ApiError && e.status === 422 && Array.isArray(e.detail) &&
+    e.detail.some((d) => d && d.type === "unconfirmed");
+  const confirm = async (text, refusal) => {
+    let res = null;
+    try { res = await api.validate(text, classes); } catch { res = null; }
     const doubts = [];
-    if (res.clauses === 0) doubts.push("Your specification has no rules: it says that any arrangement would do.");
-    if (res.unknown_classes.length) {
+    if (res && res.ok && res.clauses === 0) doubts.push("Your specification has no rules: it says that any arrangement would do.");
+    if (res && res.ok && res.unknown_classes.length) {
       doubts.push(`There is no class ${res.unknown_classes.join(", ")} here. The classes are ${classes.join(", ")}.`);
     }
-    if (!doubts.length) { submit(false); return; }
-    asked = input.value();
+    if (!doubts.length) doubts.push(errorText(refusal));
+    asked = text;
     const yes = h("button", { type: "button", id: "spec-confirm-yes" }, "Yes, submit it as it is");
     yes.addEventListener("click", () => { ask.replaceChildren(); submit(true); });
     ask.replaceChildren(...doubts.map((t) => h("p", { class: "hint", text: t })),
       h("p", { text: "Change your rules above, or submit them as they are:" }), yes);
+    go.disabled = !input.valid;
     yes.focus();
-  });
+  };
+  const submit = async (confirmed) => {
+    const text = input.value();
+    go.disabled = true;
+    try {
+      await answer("specification", { text, mode: input.mode, confirmed }, submission);
+      next();
+    } catch (e) {
+      if (!confirmed && unconfirmed(e)) { await confirm(text, e); return; }
+      fail(e); go.disabled = false;
+    }
+  };
+  go.addEventListener("click", () => { if (input.valid) submit(false); });
   const intro = h("div", { class: "parcc-intro" },
     h("p", { text: step.text || "Now write down the rules of your arrangements in PARCC. Each rule is about every object of one class:" }),
     h("ul", {},
