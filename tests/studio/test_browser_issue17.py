@@ -241,3 +241,47 @@ def test_the_negation_box_acts_and_an_infeasible_plan_names_its_clauses(page, li
     assert "directly north of a WallS, touching it" in core and "directly south of a WallN, touching it" in core
     shot(page, "17-7-plan-core")
     assert page.errors == []
+
+
+# -- bug 9 in the study: the comparison is the session's one run ----------------------------
+
+
+def test_two_tabs_at_the_comparison_run_it_once(browser, tmp_path):
+    from .conftest import Server
+    from .test_infer_plan import EXAMPLES
+
+    cfg = tmp_path / "slow.json"
+    cfg.write_text(json.dumps({"inference": {"method": "conditional", "max_length": 3}}))
+    srv = Server(tmp_path / "slow.db", cfg).start()
+    ctx = browser.new_context(viewport={"width": 1280, "height": 1000})
+    try:
+        status, s = http("POST", f"{srv.url}/api/sessions", {"mode": "study"})
+        sid, token = s["id"], s["token"]
+        bodies = [("/answers", {"key": "consent", "value": True})]
+        bodies += [("/demonstrations", {"phase": "training", "scene": scene()})] * 5
+        bodies += [("/answers", {"key": "examples", "value": {"seen": True}})]
+        bodies += [("/demonstrations", {"phase": "demonstration", "scene": d}) for d in EXAMPLES]
+        bodies += [("/answers", {"key": "description", "value": "reds up"}),
+                   ("/answers", {"key": "specification", "value": "DR_N(R, WallS)"})]
+        for path, body in bodies:
+            assert http("POST", f"{srv.url}/api/sessions/{sid}{path}", body, token=token)[0] == 201
+        tabs = [ctx.new_page(), ctx.new_page()]
+        seen: list[int] = []
+        for t in tabs:
+            t.on("response", lambda r: seen.append(r.status) if r.url.endswith("/comparison") else None)
+        tabs[0].goto(srv.url + "/study")
+        tabs[0].evaluate("([k, v]) => localStorage.setItem(k, v)", [KEY, json.dumps({"id": sid, "token": token})])
+        for t in tabs:
+            t.goto(srv.url + "/study")
+        for t in tabs:
+            t.wait_for_selector("#wait-progress:has-text('s so far')", timeout=10_000)
+        shot(tabs[1], "17-9-comparison-wait")
+        for t in tabs:
+            t.wait_for_selector("#likert", timeout=120_000)
+        assert 409 in seen  # the second tab waited for the first one's run
+        status, results = http("GET", f"{srv.url}/api/sessions/{sid}/export", token=ADMIN)
+        assert [r["kind"] for r in results["results"]] == ["inference", "comparison"]
+        assert all(t.locator("p.error").count() == 0 for t in tabs)
+    finally:
+        ctx.close()
+        srv.stop()

@@ -93,3 +93,55 @@ def test_the_negation_switch_acts_on_the_conditional_method(client):
     assert any(c["clause"].startswith("!") for c in on["clauses"]), on["spec"]
     assert not any("!" in c["clause"] for c in off["clauses"]), off["spec"]
     assert on["settings"]["negation"] is True and off["settings"]["negation"] is False
+
+
+def test_the_comparison_is_the_sessions_one_run_too(tmp_path):
+    """The comparison step's inference and planning are guarded like /infer: a second
+    request while it runs is 409 'running', its progress is readable, and a cancel
+    stops it with nothing stored; the next request makes the comparison."""
+    from fastapi.testclient import TestClient
+
+    from parcc.studio.app import create_app
+
+    from .conftest import ADMIN
+
+    app = create_app(tmp_path / "c.db", admin_token=ADMIN, config={"inference": SLOW | {"template": "paper"}})
+    with TestClient(app) as client:
+        sid, h, _ = new_session(client, "study")
+        url = f"/api/sessions/{sid}"
+        client.post(f"{url}/answers", json={"key": "consent", "value": True}, headers=h)
+        for s in EXAMPLES:
+            assert client.post(f"{url}/demonstrations", json={"phase": "demonstration", "scene": s},
+                               headers=h).status_code == 201
+        assert client.post(f"{url}/answers", json={"key": "specification", "value": "DR_N(R, WallS)"},
+                           headers=h).status_code == 201
+        box: dict = {}
+
+        def go():
+            box["r"] = client.post(f"{url}/comparison", headers=h)
+            box["at"] = time.monotonic()
+
+        t = threading.Thread(target=go)
+        t.start()
+        try:
+            p = _wait_running(client, sid, h)
+            assert p["stage"]
+            second = client.post(f"{url}/comparison", headers=h)
+            assert second.status_code == 409 and second.json()["detail"][0]["type"] == "running", second.text
+            infer = client.post(f"{url}/infer", json={"method": "paper"}, headers=h)
+            assert infer.status_code == 409 and infer.json()["detail"][0]["type"] == "running"
+            cancelled_at = time.monotonic()
+            assert client.post(f"{url}/infer/cancel", headers=h).status_code == 200
+            t.join(60)
+        finally:
+            client.post(f"{url}/infer/cancel", headers=h)
+            t.join(60)
+        r = box["r"]
+        assert r.status_code == 409 and r.json()["detail"][0]["type"] == "cancelled", r.text
+        assert box["at"] - cancelled_at < 4.0
+        assert client.get(f"{url}/export", headers=h).json()["results"] == []  # nothing stored
+        done = client.post(f"{url}/comparison", headers=h)
+        assert done.status_code == 200, done.text
+        assert set(done.json()) == {"left", "right"}
+        kinds = [r["kind"] for r in client.get(f"{url}/export", headers=h).json()["results"]]
+        assert kinds == ["inference", "comparison"]

@@ -7,7 +7,7 @@ from typing import Any
 from fastapi import APIRouter
 
 from . import study
-from .deps import DB, Config, CurrentSession
+from .deps import DB, Config, CurrentSession, InferenceRuns
 from .models import AnswerIn, ComparisonOut, Completion, Created
 from .problems import responses
 
@@ -48,12 +48,13 @@ def get_answers(db: DB, s: CurrentSession) -> list[dict[str, Any]]:
     responses=responses(
         401, 403, 404, 409, 413, 422,
         s409="No specification answer yet, no demonstration of the comparison's phase, "
-        "or demonstrations that cannot be used for inference (type 'budget': over the candidate budget)",
+        "or demonstrations that cannot be used for inference (type 'budget': over the candidate budget); "
+        "an inference of this session already running (type 'running'), or this one cancelled (type 'cancelled')",
         s422="A body nested deeper than limits.max_json_depth (the comparison reads no body)",
     ),
 )
-def post_comparison(db: DB, cfg: Config, s: CurrentSession) -> dict[str, Any]:
-    out = study.comparison(db, cfg, s)
+def post_comparison(db: DB, cfg: Config, s: CurrentSession, runs: InferenceRuns) -> dict[str, Any]:
+    out = study.comparison(db, cfg, s, runs)
     study.advance(db, cfg, s)
     return out
 

@@ -36,6 +36,7 @@ from typing import Any
 
 from ..errors import BudgetExceeded, InferenceError, ParccError, ParseError, SceneError
 from ..infer import Cancelled, Watch, watching
+from ..infer.progress import checkpoint
 from ..infer import infer as infer_spec
 from ..infer.conditional import ConditionalSettings
 from ..logic.ast import Spec
@@ -751,12 +752,16 @@ def _sides(c: Mapping[str, Any]) -> dict[str, Any]:
     return {"left": side(c["left"]), "right": side(c["right"])}
 
 
-def comparison(db: Database, cfg: StudioConfig, session: Session) -> dict[str, Any]:
+def comparison(db: Database, cfg: StudioConfig, session: Session, runs: Runs | None = None) -> dict[str, Any]:
     """Study step 7: infer Φ_D, plan C_D from it and C_S from Φ_S; ``{"left", "right"}``.
 
     Idempotent: the first comparison of a session stands, and is what later
     calls return.  Its inference and its comparison are written in one
-    transaction.
+    transaction.  With ``runs``, its inference and planning are the
+    session's one run at a time, as :func:`infer`'s are: a second request
+    while it runs is a 409 ``running`` (a second tab, a double click), its
+    progress is read and it is cancelled at ``/infer/progress`` and
+    ``/infer/cancel`` (409 ``cancelled``, nothing stored).
     """
     sid = session.id
     existing = db.results(sid, "comparison")
@@ -766,16 +771,31 @@ def comparison(db: Database, cfg: StudioConfig, session: Session) -> dict[str, A
     spec_answer = db.latest("answers", sid, "specification")
     if spec_answer is None:
         raise OutOfOrder("comparison: the participant's specification (answer 'specification') is missing")
+    with runs.run(sid) if runs is not None else _no_watch():
+        # The run that held the guard before this one may have written it.
+        existing = db.results(sid, "comparison")
+        if existing:
+            return _sides(existing[0]["data"])
+        try:
+            record = _compare(db, cfg, session, phase, spec_answer)
+        except Cancelled as e:
+            raise Conflict(f"{e}: nothing was stored", code="cancelled") from None
+    return _sides(db.add_comparison(sid, [("inference", record.pop("_inference")), ("comparison", record)]))
+
+
+def _compare(db: Database, cfg: StudioConfig, session: Session, phase: str,
+             spec_answer: dict[str, Any]) -> dict[str, Any]:
     inference = _run_inference(db, cfg, session, phase)
-    rows = db.demonstrations(sid, phase)
+    rows = db.demonstrations(session.id, phase)
     inventory = Scene.from_dict(_strip_positions(rows[-1]["scene"]), require_positions=False)
     seed = int(cfg.planning.get("seed", 0))
-    plans = {
-        "C_D": _optimised_plan(cfg, parse_spec(inference["spec"]), inventory, seed),
-        "C_S": _optimised_plan(cfg, parse_spec(spec_answer["value"]["text"]), inventory, seed),
-    }
+    plans = {}
+    for name, text in (("C_D", inference["spec"]), ("C_S", spec_answer["value"]["text"])):
+        checkpoint(f"planning {name}")
+        plans[name] = _optimised_plan(cfg, parse_spec(text), inventory, seed)
+    checkpoint()
     left = ("C_D", "C_S")[secrets.randbelow(2)] if cfg.study.randomise_sides else "C_D"
-    record = {
+    return {
         "left": left,
         "right": "C_S" if left == "C_D" else "C_D",
         "phi_d": inference["spec"],
@@ -786,8 +806,8 @@ def comparison(db: Database, cfg: StudioConfig, session: Session) -> dict[str, A
                 "message": p.get("message")}
             for k, p in plans.items()
         },
+        "_inference": inference,
     }
-    return _sides(db.add_comparison(sid, [("inference", inference), ("comparison", record)]))
 
 
 # ------------------------------------------------------------------------------

@@ -341,12 +341,29 @@ function specification(step) {
   }).catch(() => {});
 }
 
+// The comparison is the session's one inference run: another tab's run
+// (409 "running") is waited for, and the time so far is shown.
+const sleep = (ms) => new Promise((ok) => setTimeout(ok, ms));
 async function comparison(step, info) {
-  page("Please wait", h("p", { text: "The computer is making two arrangements from your answers…", class: "wait" }));
+  const elapsed = h("p", { id: "wait-progress", role: "status" });
+  page("Please wait", h("p", { text: "The computer is making two arrangements from your answers. This can take a minute.", class: "wait" }), elapsed);
+  const t0 = performance.now();
+  const tick = setInterval(() => { elapsed.textContent = `${Math.round((performance.now() - t0) / 1000)} s so far…`; }, 1000);
   try {
-    await api.call("POST", api.s("/comparison"));
+    for (;;) {
+      try { await api.call("POST", api.s("/comparison")); break; } catch (e) {
+        const running = e instanceof ApiError && e.status === 409 && Array.isArray(e.detail) && e.detail.some((d) => d && d.type === "running");
+        if (!running) throw e;
+        await sleep(1000);
+      }
+    }
+    clearInterval(tick);
     next();
-  } catch (e) { fail(e); main.append(h("button", { type: "button", onclick: () => next() }, "Try again")); }
+  } catch (e) {
+    clearInterval(tick);
+    fail(e);
+    document.getElementById("message").append(h("button", { type: "button", id: "retry", onclick: () => next() }, "Try again"));
+  }
 }
 
 async function likert() {
