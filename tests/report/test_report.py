@@ -244,3 +244,42 @@ def test_an_empty_specification_and_unknown_classes_are_flagged(tmp_path):
     assert "1 participant gave an empty specification" in md and "p001" in md
     rows = {r["id"]: r["flags"] for r in csv.DictReader(open(out / "participants.csv", encoding="utf-8"))}
     assert rows == {"p000": "", "p001": "empty specification", "p002": "unknown classes: Apple (confirmed)"}
+
+
+def test_a_database_of_an_older_schema_is_read_through_a_migrated_copy(tmp_path, capsys):
+    """A database the server of this parcc has not opened yet (schema 1): reported, the file untouched."""
+    import hashlib
+    import sqlite3
+
+    from parcc.studio.db import MIGRATIONS, SCHEMA_VERSION
+
+    path = tmp_path / "old.db"
+    with sqlite3.connect(path) as conn:
+        conn.executescript(MIGRATIONS[0])
+        conn.execute("CREATE TABLE schema_version (version INTEGER NOT NULL)")
+        conn.execute("INSERT INTO schema_version VALUES (1)")
+        conn.execute("INSERT INTO sessions (id, token_hash, mode, grp, created) VALUES ('old', 'h', 'study', 'A', 1)")
+        conn.execute("INSERT INTO answers (session_id, key, value, created) VALUES "
+                     "('old', 'specification', '{\"text\": \"DR_N(R, WallS)\", \"canonical\": \"DR_N(R, WallS)\"}', 2)")
+    conn.close()
+    before = hashlib.sha256(path.read_bytes()).hexdigest()
+    assert main(["report", "--db", str(path), "-o", str(tmp_path / "rep")]) == 0
+    err = capsys.readouterr().err
+    assert f"schema version 1: it was read through a copy migrated to version {SCHEMA_VERSION}" in err
+    assert "Traceback" not in err
+    assert hashlib.sha256(path.read_bytes()).hexdigest() == before
+    (p,) = load_participants(path)
+    assert (p.id, p.group, p.phi_s) == ("old", "A", "DR_N(R, WallS)")
+    assert "read through a copy migrated" in (tmp_path / "rep" / "summary.md").read_text()
+
+    # A newer schema, and an SQLite file of something else: one clear line each, exit 2.
+    newer, other = tmp_path / "newer.db", tmp_path / "other.db"
+    for f, sql in ((newer, f"CREATE TABLE schema_version (version INTEGER); INSERT INTO schema_version VALUES "
+                           f"({SCHEMA_VERSION + 1})"), (other, "CREATE TABLE t (x)")):
+        c = sqlite3.connect(f)
+        c.executescript(sql)
+        c.close()
+    assert main(["report", "--db", str(newer), "-o", str(tmp_path / "r2")]) == 2
+    assert "written by a newer parcc" in capsys.readouterr().err
+    assert main(["report", "--db", str(other), "-o", str(tmp_path / "r3")]) == 2
+    assert "not a parcc studio database" in capsys.readouterr().err

@@ -23,6 +23,9 @@ from __future__ import annotations
 
 import json
 import math
+import sqlite3
+import tempfile
+from contextlib import closing
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -32,7 +35,7 @@ from ..geometry import OPPOSITE
 from ..logic.ast import Clause, Literal, Spec
 from ..logic.parser import parse_spec
 from ..logic.printer import to_text
-from ..studio.db import EXPORT_FORMAT, Database
+from ..studio.db import EXPORT_FORMAT, SCHEMA_VERSION, Database
 
 __all__ = ["Participant", "load_export", "load_participants", "participants_from_export", "analyse", "includes",
            "clause_implies", "abandoned"]
@@ -108,9 +111,45 @@ def load_export(path: str | Path) -> dict[str, Any]:
             raise UsageError(f"{path}: not readable JSON ({e})") from None
         return _check_export(data, str(path))
     try:
-        return Database(path, readonly=True).export()
-    except Exception as e:  # sqlite3.DatabaseError, schema mismatch
+        version = _schema_version(path)
+        if version == SCHEMA_VERSION:
+            return Database(path, readonly=True).export()
+    except sqlite3.Error as e:
         raise UsageError(f"{path}: not a parcc studio database or JSON export ({e})") from None
+    if version is None:
+        raise UsageError(f"{path}: an SQLite file, but not a parcc studio database (it has no schema_version table)")
+    if version > SCHEMA_VERSION:
+        raise UsageError(f"{path}: schema version {version} was written by a newer parcc; this parcc reads versions "
+                         f"up to {SCHEMA_VERSION}: upgrade parcc, or report from the server's JSON export "
+                         f"(GET /api/admin/export)")
+    # An older schema (a database the server of this parcc has not opened
+    # yet): migrate a copy, never the file itself.
+    with tempfile.TemporaryDirectory(prefix="parcc-report-") as tmp:
+        copy = Path(tmp) / "copy.db"
+        try:
+            with closing(_open_readonly(path)) as src, closing(sqlite3.connect(copy)) as dst:
+                src.backup(dst)
+            data = Database(copy).export()
+        except (sqlite3.Error, RuntimeError) as e:
+            raise UsageError(f"{path}: schema version {version} could not be brought up to version "
+                             f"{SCHEMA_VERSION} ({e})") from None
+    data["notes"] = [f"{path} has schema version {version}: it was read through a copy migrated to version "
+                     f"{SCHEMA_VERSION} (the file itself is unchanged)"]
+    return data
+
+
+def _open_readonly(path: Path) -> sqlite3.Connection:
+    return sqlite3.connect(path.resolve().as_uri() + "?mode=ro", uri=True, timeout=30.0)
+
+
+def _schema_version(path: Path) -> int | None:
+    """The studio schema version of an SQLite file, read-only; ``None`` for an SQLite file of something else."""
+    with closing(_open_readonly(path)) as conn:
+        row = conn.execute("SELECT name FROM sqlite_master WHERE type='table' AND name='schema_version'").fetchone()
+        if row is None:
+            return None
+        v = conn.execute("SELECT version FROM schema_version").fetchone()
+        return None if v is None else int(v[0])
 
 
 def load_participants(db_path: str | Path) -> list[Participant]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from ..cliutil import add_command
@@ -20,7 +21,10 @@ def _add(p: argparse.ArgumentParser) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     res = write_report(args.db, args.output, args.truth)
-    print(f"{res['participants']} participants ({res['complete']} complete, {res['abandoned']['count']} abandoned); "
+    for note in res["read_notes"]:
+        print(f"parcc report: note: {note}", file=sys.stderr)
+    n = res["participants"]
+    print(f"{n} {'participant' if n == 1 else 'participants'} ({res['complete']} complete, {res['abandoned']['count']} abandoned); "
           f"wrote {Path(args.output) / 'summary.md'}")
     return 0
 

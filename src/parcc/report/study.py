@@ -42,7 +42,8 @@ def _abandoned_line(ab: dict[str, Any]) -> str:
 
 def _markdown(res: dict[str, Any], truth_name: str | None, figures: list[Path]) -> str:
     L = ["# Study report", ""]
-    L.append(f"{res['participants']} study participants, {res['complete']} with Likert answers "
+    n = res["participants"]
+    L.append(f"{n} study {'participant' if n == 1 else 'participants'}, {res['complete']} with Likert answers "
              f"({', '.join(f'group {g}: {n}' for g, n in res['by_group'].items()) or 'none'}). "
              f"C_D was shown on the left to {res['left_is_cd']} of them.")
     L += ["", _abandoned_line(res["abandoned"])]
@@ -94,6 +95,9 @@ def write_report(db: str | Path, out_dir: str | Path, truth: str | Path | None =
     data = load_export(db)
     people = participants_from_export(data)
     res = analyse(people, truth_spec, withdrawn=len(data.get("withdrawals", [])))
+    # How the data were read (an older database through a migrated copy).
+    res["read_notes"] = [str(n) for n in data.get("notes", []) if isinstance(n, str)]
+    res["notes"] = res["read_notes"] + res["notes"]
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)
