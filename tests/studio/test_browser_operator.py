@@ -152,11 +152,14 @@ def test_a_whole_study_as_an_operator_sees_it(pg, ops):
             "Arrow keys move it; Escape puts it back beside the table.", (o.id, where)
 
     pg.click("#examples-next")
+    minutes = []
     for i in range(2):
         pg.wait_for_selector(f"h1:has-text('Your arrangements: {i + 1} of 2')")
         assert _progress(pg).startswith("Step 4 of 8")
+        minutes.append(pg.text_content("#progress .time"))
         keyboard_all(pg)
         pg.click("#done")
+    assert minutes == [" · about 19 minutes left", " · about 18 minutes left"]  # counts down per demonstration
     pg.wait_for_selector("#description")
     assert _progress(pg).startswith("Step 5 of 8") and pg.is_visible("footer #withdraw")
     pg.fill("#description", "reds along the top")
@@ -187,6 +190,7 @@ def test_a_whole_study_as_an_operator_sees_it(pg, ops):
     # The end: the completion code, the participant code for later, the redirect.
     pg.wait_for_selector("#completion-code")
     assert pg.text_content("#completion-code") == "CX42QZ"
+    assert _progress(pg) == "All 8 steps done"  # the closing page says where the participant is too
     assert code in pg.text_content(".withdraw-later")
     assert pg.get_attribute("#completion-link", "href") == "https://example.org/complete?cc=CX42QZ"
     shot(pg, "ops-04-thanks")

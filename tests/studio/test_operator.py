@@ -233,3 +233,21 @@ def test_a_version_1_database_is_migrated_with_its_data(tmp_path):
     s = db.session("old")
     assert s is not None and s.participant is None and s.completed is None
     assert db.export()["sessions"][0]["created"] == "1970-01-01T00:00:01.000+00:00"
+
+
+def test_the_expected_time_counts_down_within_a_demonstration_step(client):
+    """'About M minutes left' drops with each demonstration made, not only between steps."""
+    from .conftest import scene
+
+    d, h = _start(client)
+    sid = d["id"]
+    client.post(f"/api/sessions/{sid}/answers", json={"key": "consent", "value": True}, headers=h)
+    seen = []
+    for _ in range(5):
+        step = client.get(f"/api/sessions/{sid}", headers=h).json()["step"]
+        seen.append((step["number"], step["minutes_left"]))
+        assert client.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "training", "scene": scene()},
+                           headers=h).status_code == 201
+    step = client.get(f"/api/sessions/{sid}", headers=h).json()["step"]
+    # The paper's protocol: 5 practice demonstrations of 0.75 minutes, then 25 minutes of the rest.
+    assert seen == [(2, 29), (2, 28), (2, 27), (2, 27), (2, 26)] and (step["number"], step["minutes_left"]) == (3, 25)

@@ -191,11 +191,21 @@ def current_step(cfg: StudioConfig, progress: Mapping[str, Any]) -> int:
     return next((i for i, st in enumerate(steps) if not step_done(st, progress)), len(steps))
 
 
-def _step_info(cfg: StudioConfig, index: int) -> dict[str, Any]:
+def _step_left(step: Step, progress: Mapping[str, Any] | None) -> float:
+    """The expected minutes still to go in ``step``: a demonstration step counts down per demonstration."""
+    m = step.expected_minutes()
+    if progress is None or step.kind not in ("training", "demonstrations") or not step.count:
+        return m
+    made = int(progress["demonstrations"].get(step.phase, 0))
+    return m * max(0, step.count - made) / step.count
+
+
+def _step_info(cfg: StudioConfig, index: int, progress: Mapping[str, Any] | None = None) -> dict[str, Any]:
     steps = _counted(cfg)
-    left = sum(st.expected_minutes() for st in steps[index:])
+    left = sum(_step_left(st, progress) if i == index else st.expected_minutes()
+               for i, st in enumerate(steps[index:], start=index))
     return {"index": index, "number": min(index + 1, len(steps)), "of": len(steps),
-            "kind": steps[index].kind if index < len(steps) else "thanks", "minutes_left": round(left)}
+            "kind": steps[index].kind if index < len(steps) else "thanks", "minutes_left": int(left + 0.5)}  # as the page rounds (half up)
 
 
 def advance(db: Database, cfg: StudioConfig, session: Session) -> None:
@@ -245,7 +255,7 @@ def session_info(db: Database, session: Session, cfg: StudioConfig | None = None
     out = {"id": session.id, "mode": session.mode, "group": session.group, "created": session.created,
            "progress": progress}
     if cfg is not None and session.mode == "study":
-        out["step"] = _step_info(cfg, current_step(cfg, progress))
+        out["step"] = _step_info(cfg, current_step(cfg, progress), progress)
         out["completed"] = iso(session.completed)
     return out
 

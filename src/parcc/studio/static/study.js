@@ -21,6 +21,7 @@ const LIKERT = [
 
 function progressLine() {
   if (!current) return null;
+  if (current.finished) return h("p", { class: "progress", id: "progress" }, `All ${current.of} steps done`);
   const m = Math.max(1, Math.round(current.minutes));
   const time = current.number === 1 && !api.session ? `about ${m} minutes in all` : `about ${m} ${m === 1 ? "minute" : "minutes"} left`;
   return h("p", { class: "progress", id: "progress" }, `Step ${current.number} of ${current.of}`, h("span", { class: "time", text: ` · ${time}` }));
@@ -116,7 +117,12 @@ function showStep(step, info) {
   document.body.dataset.step = step.kind;
   const counted = cfg.study.steps.filter((st) => st.kind !== "thanks");
   const k = counted.indexOf(step);
-  current = k < 0 ? null : { number: k + 1, of: counted.length, minutes: counted.slice(k).reduce((t, st) => t + st.minutes, 0) };
+  // The minutes still to go: a demonstration step counts down per demonstration made.
+  const made = (st) => (info && st.phase ? info.progress.demonstrations[st.phase] || 0 : 0);
+  const left = (st, i) => (i > 0 || !st.count || !["training", "demonstrations"].includes(st.kind) ? st.minutes
+    : st.minutes * Math.max(0, st.count - made(st)) / st.count);
+  current = k >= 0 ? { number: k + 1, of: counted.length, minutes: counted.slice(k).reduce((t, st, i) => t + left(st, i), 0) }
+    : step.kind === "thanks" ? { finished: true, of: counted.length } : null;
   logEvent("step", { step: step.kind, phase: step.phase || null });
   const steps = { consent, training: demos, demonstrations: demos, examples, description, specification, comparison, likert, thanks };
   return steps[step.kind](step, info);
