@@ -24,8 +24,8 @@ def _run(args: argparse.Namespace) -> int:
     for note in res["read_notes"]:
         print(f"parcc report: note: {note}", file=sys.stderr)
     n = res["participants"]
-    print(f"{n} {'participant' if n == 1 else 'participants'} ({res['complete']} complete, {res['abandoned']['count']} abandoned); "
-          f"wrote {Path(args.output) / 'summary.md'}")
+    print(f"{n} {'participant' if n == 1 else 'participants'} ({res['complete']} complete, "
+          f"{res['abandoned']['count']} abandoned); wrote {Path(args.output) / 'summary.md'}")
     return 0
 
 

@@ -36,9 +36,9 @@ from typing import Any
 
 from ..errors import BudgetExceeded, InferenceError, ParccError, ParseError, SceneError
 from ..infer import Cancelled, Watch, watching
-from ..infer.progress import checkpoint
 from ..infer import infer as infer_spec
 from ..infer.conditional import ConditionalSettings
+from ..infer.progress import checkpoint
 from ..logic.ast import Spec
 from ..logic.nl import describe, describe_lines
 from ..logic.parser import parse_spec
@@ -204,8 +204,9 @@ def _step_info(cfg: StudioConfig, index: int, progress: Mapping[str, Any] | None
     steps = _counted(cfg)
     left = sum(_step_left(st, progress) if i == index else st.expected_minutes()
                for i, st in enumerate(steps[index:], start=index))
+    # Rounded half up, as the page rounds it.
     return {"index": index, "number": min(index + 1, len(steps)), "of": len(steps),
-            "kind": steps[index].kind if index < len(steps) else "thanks", "minutes_left": int(left + 0.5)}  # as the page rounds (half up)
+            "kind": steps[index].kind if index < len(steps) else "thanks", "minutes_left": int(left + 0.5)}
 
 
 def advance(db: Database, cfg: StudioConfig, session: Session) -> None:
