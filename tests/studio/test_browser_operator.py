@@ -209,8 +209,11 @@ def test_the_same_participant_id_cannot_start_again(pg, ops):
     pg.goto(f"{ops.url}/study?PROLIFIC_PID=pid-twice")
     pg.click("#consent-box")
     pg.click("#consent-start")
-    pg.wait_for_selector("p.error")
-    assert "'pid-twice' has a session already" in pg.text_content("p.error")
+    pg.wait_for_selector("#duplicate")
+    assert pg.text_content("h1") == "You have already started this study"
+    assert "contact the researcher" in pg.text_content("#app") and pg.locator("p.error").count() == 0
+    assert pg.locator("#consent-start").count() == 0  # nothing to press again
+    shot(pg, "ops-05-second-session")
     assert [s["participant"] for s in _sessions(ops)].count("pid-twice") == 1
 
 

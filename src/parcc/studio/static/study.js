@@ -159,7 +159,18 @@ function consent() {
       localStorage.setItem(KEY, JSON.stringify({ id: s.id, token: s.token, code: s.code }));
       await answer("consent", true, submissionId());
       next();
-    } catch (e) { fail(e); start.disabled = false; }
+    } catch (e) {
+      if (e instanceof ApiError && e.status === 409 && Array.isArray(e.detail) && e.detail.some((d) => d && d.type === "duplicate_participant")) {
+        // One session per recruitment id: not an error of the participant's, and nothing to retry.
+        current = null;
+        document.body.dataset.step = "duplicate";
+        page("You have already started this study",
+          h("p", { id: "duplicate", text: "A session of this study was already started with your participant id, and each person takes part once." }),
+          h("p", { text: "If you started it in another browser or on another device, please go back there to continue. If you did not start it, or cannot go back to it, please contact the researcher through the recruitment site." }));
+        return;
+      }
+      fail(e); start.disabled = false;
+    }
   });
   page("Welcome", h("div", { class: "consent-text" }, ...tree(cfg.study.consent)),
     h("p", {}, box, h("label", { for: "consent-box" }, " I have read this and I agree to take part.")),
