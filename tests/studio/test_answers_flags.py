@@ -72,3 +72,14 @@ def test_an_empty_or_unknown_class_specification_is_refused_until_confirmed(clie
                                "submission": "sub-empty-1"}, headers=h)
     assert r.status_code == 201, r.text
     assert [a["key"] for a in client.get(url, headers=h).json()] == ["consent", "specification"]
+
+
+def test_the_participants_typed_text_is_kept_with_a_menus_answer(client):
+    sid, h, _ = new_session(client, "study")
+    url = f"/api/sessions/{sid}/answers"
+    r = client.post(url, json={"key": "specification", "value": {"text": "DR_N(G, WallS)", "mode": "builder",
+                                                                  "typed": "DR_N(R, WallS)  # mine"}}, headers=h)
+    assert r.status_code == 201, r.text
+    assert client.get(url, headers=h).json()[-1]["value"]["typed"] == "DR_N(R, WallS)  # mine"
+    r = client.post(url, json={"key": "specification", "value": {"text": "DR_N(G, WallS)", "typed": 3}}, headers=h)
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "value", "typed"]

@@ -91,6 +91,46 @@ def test_typed_rules_survive_a_visit_to_the_menus(page, live):
     assert page.errors == []
 
 
+def _stored_spec(live, sid):
+    deadline = time.monotonic() + 20
+    while not any(a["key"] == "specification" for a in answers(live, sid)):
+        assert time.monotonic() < deadline, "the specification was not stored"
+        time.sleep(0.1)
+    return next(a["value"] for a in answers(live, sid) if a["key"] == "specification")
+
+
+def test_typed_text_is_what_is_submitted_from_unchanged_menus(page, live):
+    """Typed text shown in the menus and submitted from there is stored as typed (its comment too)."""
+    sid = at_specification(page, live)
+    typed = "# reds hang from the top\nDR_N(R, WallS)"
+    page.click("text=Type the text")
+    page.fill(".spec-text", typed)
+    page.wait_for_selector(".spec-feedback .english")
+    page.click("text=Build with menus")
+    page.wait_for_selector("select[aria-label='rule 1 part 1: class']")
+    page.click("#spec-next")
+    spec = _stored_spec(live, sid)
+    assert spec["text"] == typed and spec["canonical"] == "DR_N(R, WallS)" and "typed" not in spec
+    assert page.errors == []
+
+
+def test_typed_text_is_kept_with_an_answer_made_with_changed_menus(page, live):
+    """Menus changed after typing and submitted: the menus' rules are the answer, the typed text is kept."""
+    sid = at_specification(page, live)
+    typed = "DR_N(R, WallS)  # mine"
+    page.click("text=Type the text")
+    page.fill(".spec-text", typed)
+    page.wait_for_selector(".spec-feedback .english")
+    page.click("text=Build with menus")
+    page.wait_for_selector("select[aria-label='rule 1 part 1: class']")
+    page.select_option("select[aria-label='rule 1 part 1: class']", "G")
+    page.wait_for_selector(".spec-feedback .english:has-text('Every G')")
+    page.click("#spec-next")
+    spec = _stored_spec(live, sid)
+    assert spec["text"] == "DR_N(G, WallS)" and spec["mode"] == "builder" and spec["typed"] == typed
+    assert page.errors == []
+
+
 # -- bugs 3 and 4: an empty specification, an unknown class ------------------------------
 
 

@@ -501,10 +501,23 @@ def _answer_value(db: Database, cfg: StudioConfig, session: Session, key: str, v
                              f"{{\"text\": …, \"confirmed\": true}} once the participant has confirmed it",
                              loc=("body", "value", "confirmed"), code="unconfirmed")
         value = {"text": text, "canonical": to_text(spec), "mode": mode, "clauses": len(spec.clauses),
-                 "unknown_classes": unknown, "confirmed": bool(confirmed)}
+                 "unknown_classes": unknown, "confirmed": bool(confirmed),
+                 **_typed(value, cfg)}
     elif key == "likert":
         value = _likert(db, session, value)
     return value
+
+
+def _typed(value: Any, cfg: StudioConfig) -> dict[str, str]:
+    """A specification answer's ``typed``: the participant's own text when the
+    menus' rules were submitted instead (stored as typed, not parsed)."""
+    typed = value.get("typed") if isinstance(value, dict) else None
+    if typed is None:
+        return {}
+    if not isinstance(typed, str):
+        raise StudyError("specification: field 'typed' must be text", loc=("body", "value", "typed"))
+    _text(typed, cfg, "typed", ("body", "value", "typed"))
+    return {"typed": typed}
 
 
 def add_answer(db: Database, cfg: StudioConfig, session: Session, key: str, value: Any,

@@ -180,7 +180,19 @@ export class SpecInput {
     return this.clauses.map((c) => c.map((l) => `${l.neg ? "!" : ""}${l.rel}_${l.dir}(${l.a}, ${l.b})`).join(" | ")).join("\n");
   }
 
-  value() { return this.mode === "builder" ? this.builderText() : this.text.value; }
+  // The menus loaded from typed text and not changed since say what the
+  // text says: the participant's own text (comments, layout) is the value.
+  value() {
+    if (this.mode !== "builder") return this.text.value;
+    const rules = this.builderText();
+    return this.typed && !this.edited && this.loaded === rules && this.text.value.trim() ? this.text.value : rules;
+  }
+
+  // The participant's typed text when it is not the value (the menus were
+  // changed after it), so that an answer can keep it; otherwise null.
+  typedText() {
+    return this.typed && this.text.value.trim() && this.text.value !== this.value() ? this.text.value : null;
+  }
 
   select(options, value, label, onchange) {
     const s = h("select", { "aria-label": label, onchange: (e) => onchange(e.target.value) });

@@ -336,7 +336,8 @@ function specification(step) {
     const text = input.value();
     go.disabled = true;
     try {
-      await answer("specification", { text, mode: input.mode, confirmed }, submission);
+      const typed = input.typedText(); // kept with the answer: nothing typed is lost
+      await answer("specification", { text, mode: input.mode, confirmed, ...(typed !== null ? { typed } : {}) }, submission);
       next();
     } catch (e) {
       if (!confirmed && unconfirmed(e)) { await confirm(text, e); return; }
