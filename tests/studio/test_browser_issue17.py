@@ -251,7 +251,8 @@ def test_infer_runs_once_shows_progress_and_can_be_cancelled(page, live, tmp_pat
     page.click("#infer")
     assert page.is_disabled("#infer")
     page.dblclick("#infer", force=True)  # a double click while it runs starts nothing
-    page.wait_for_selector("#infer-progress:has-text('Inferring:')", timeout=10_000)
+    # "Done when": an answer within the inference issue's 3 s, or progress shown by then.
+    page.wait_for_selector("#infer-progress:has-text('s so far')", timeout=3_000)
     assert page.is_visible("#infer-cancel")
     shot(page, "17-9-infer-progress")
     page.click("#infer-cancel")
