@@ -6,6 +6,8 @@ from __future__ import annotations
 import threading
 import time
 
+import pytest
+
 from .conftest import error_text, new_session
 from .test_infer_plan import EXAMPLES  # skips without infer/plan
 
@@ -145,3 +147,56 @@ def test_the_comparison_is_the_sessions_one_run_too(tmp_path):
         assert set(done.json()) == {"left", "right"}
         kinds = [r["kind"] for r in client.get(f"{url}/export", headers=h).json()["results"]]
         assert kinds == ["inference", "comparison"]
+
+
+def test_withdrawing_while_the_comparison_runs_stops_it_and_stores_nothing(tmp_path):
+    """A participant who withdraws on the 'Please wait' page: the run is cancelled, no 500,
+    and nothing is written for the deleted session."""
+    from fastapi.testclient import TestClient
+
+    from parcc.studio.app import create_app
+
+    from .conftest import ADMIN
+
+    app = create_app(tmp_path / "w.db", admin_token=ADMIN, config={"inference": SLOW | {"template": "paper"}})
+    with TestClient(app, raise_server_exceptions=False) as client:
+        sid, h, created = new_session(client, "study")
+        url = f"/api/sessions/{sid}"
+        client.post(f"{url}/answers", json={"key": "consent", "value": True}, headers=h)
+        for s in EXAMPLES:
+            client.post(f"{url}/demonstrations", json={"phase": "demonstration", "scene": s}, headers=h)
+        client.post(f"{url}/answers", json={"key": "specification", "value": "DR_N(R, WallS)"}, headers=h)
+        box: dict = {}
+        t = threading.Thread(target=lambda: box.setdefault("r", client.post(f"{url}/comparison", headers=h)))
+        t.start()
+        try:
+            _wait_running(client, sid, h)
+            at = time.monotonic()
+            w = client.post("/api/withdraw", json={"code": created["code"]})
+            assert w.status_code == 200, w.text
+        finally:
+            t.join(60)
+        r = box["r"]
+        assert r.status_code in (404, 409) and r.json()["detail"][0]["type"] in ("cancelled", "not_found"), r.text
+        assert time.monotonic() - at < 4.0
+        admin = {"Authorization": f"Bearer {ADMIN}"}
+        export = client.get("/api/admin/export", headers=admin).json()
+        assert export["sessions"] == [] and len(export["withdrawals"]) == 1
+
+
+def test_a_result_for_a_session_withdrawn_meanwhile_is_a_404_not_a_500(tmp_path):
+    from parcc.studio import study
+    from parcc.studio.config import load_config
+    from parcc.studio.db import Database
+    from parcc.studio.models import PlanIn
+
+    from .conftest import scene
+
+    db, cfg = Database(tmp_path / "g.db"), load_config(None)
+    created = study.create_session(db, cfg, "h", "s1", "study", {}, None)
+    stale = db.session("s1")  # the request's session, read before the withdrawal
+    study.withdraw(db, created["code"])
+    request = PlanIn.model_validate({"spec": "DR_N(R, WallS)", "objects": scene(1)})
+    with pytest.raises(study.NotFound, match="withdrawn while its planning ran"):
+        study.plan(db, cfg, stale, request)
+    assert db.results("s1") == []

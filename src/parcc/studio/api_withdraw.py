@@ -7,7 +7,7 @@ from typing import Any
 from fastapi import APIRouter
 
 from . import study
-from .deps import DB
+from .deps import DB, InferenceRuns
 from .models import WithdrawIn, Withdrawn
 from .problems import responses
 
@@ -22,7 +22,7 @@ router = APIRouter(prefix="/api", tags=["study"])
     summary="Withdraw from the study: delete the session of a participant code",
     responses=responses(400, 404, 413, 422, s404="No session has this participant code (type 'not_found')"),
 )
-def post_withdraw(body: WithdrawIn, db: DB) -> dict[str, Any]:
+def post_withdraw(body: WithdrawIn, db: DB, runs: InferenceRuns) -> dict[str, Any]:
     # The code is the credential: whoever holds it may delete that session's
     # data, and nothing else.  The deletion is logged (table withdrawals).
-    return study.withdraw(db, body.code)
+    return study.withdraw(db, body.code, runs)

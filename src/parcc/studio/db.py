@@ -22,7 +22,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Database", "Session", "GroupCounts", "DuplicateParticipant", "Added", "SCHEMA_VERSION", "MIGRATIONS",
+__all__ = ["Database", "Session", "GroupCounts", "DuplicateParticipant", "SessionGone", "Added", "SCHEMA_VERSION", "MIGRATIONS",
            "EXPORT_FORMAT", "iso"]
 
 #: Migration n (1-based) takes the schema from version n-1 to n.  Never edit
@@ -130,6 +130,10 @@ class GroupCounts:
 
     completed: dict[str | None, int]
     started: dict[str | None, int]
+
+
+class SessionGone(Exception):
+    """The session was deleted (withdrawn) while a request of it was running."""
 
 
 class DuplicateParticipant(Exception):
@@ -428,9 +432,17 @@ class Database:
     def add_event(self, session_id: str, kind: str, data: Any) -> int:
         return self._add("events", session_id, kind, data)
 
+    @staticmethod
+    def _still_there(conn: sqlite3.Connection, session_id: str) -> None:
+        # A session withdrawn while its inference ran: nothing may be written for it.
+        if conn.execute("SELECT 1 FROM sessions WHERE id = ?", (session_id,)).fetchone() is None:
+            raise SessionGone(session_id)
+
     def add_results(self, session_id: str, items: Sequence[tuple[str, Any]]) -> list[int]:
-        """Several results of one step, in one transaction."""
+        """Several results of one step, in one transaction; :class:`SessionGone` when
+        the session was deleted (withdrawn) meanwhile."""
         with self.write() as conn:
+            self._still_there(conn, session_id)
             now = time.time()
             return [
                 _rowid(conn.execute(
@@ -442,8 +454,10 @@ class Database:
 
     def add_comparison(self, session_id: str, items: Sequence[tuple[str, Any]]) -> Any:
         """Write the comparison step (its inference and its comparison) unless
-        one was written meanwhile; returns the comparison that stands."""
+        one was written meanwhile; returns the comparison that stands
+        (:class:`SessionGone` when the session was withdrawn meanwhile)."""
         with self.write() as conn:
+            self._still_there(conn, session_id)
             row = conn.execute(
                 "SELECT data FROM results WHERE session_id = ? AND kind = 'comparison' ORDER BY id LIMIT 1",
                 (session_id,),

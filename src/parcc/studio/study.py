@@ -46,7 +46,7 @@ from ..logic.printer import to_text
 from ..plan import plan as plan_scenes
 from ..scene import Scene
 from .config import Step, StudioConfig
-from .db import Added, Database, DuplicateParticipant, GroupCounts, Session, iso
+from .db import Added, Database, DuplicateParticipant, GroupCounts, Session, SessionGone, iso
 from .models import LARGEST, InferIn, PlanIn
 
 __all__ = [
@@ -240,12 +240,17 @@ def complete(db: Database, cfg: StudioConfig, session: Session) -> dict[str, Any
     return {"completed": iso(done), "completion_code": rec.completion_code, "completion_url": rec.completion_url}
 
 
-def withdraw(db: Database, code: str) -> dict[str, Any]:
-    """Delete the session of a participant code with all its data; the withdrawal is logged."""
+def withdraw(db: Database, code: str, runs: Runs | None = None) -> dict[str, Any]:
+    """Delete the session of a participant code with all its data; the withdrawal is logged.
+
+    With ``runs``, the session's running inference (a comparison being made) is
+    cancelled too: it would store nothing anyway."""
     done = db.withdraw(_code_hash(code)) if normalise_code(code) else None
     if done is None:
         raise NotFound("code: no session has this participant code (check it, or it was withdrawn already)",
                        loc=("body", "code"))
+    if runs is not None:
+        runs.stop(done["session"])
     return {"withdrawn": done["withdrawn"], "deleted": done["deleted"]}
 
 
@@ -653,6 +658,13 @@ class Runs:
             w = self._runs.get(session_id)
         return {"running": False} if w is None else {"running": True, **w.snapshot()}
 
+    def stop(self, session_id: str) -> None:
+        """Cancel the session's running inference, if one runs."""
+        with self._lock:
+            w = self._runs.get(session_id)
+        if w is not None:
+            w.cancel()
+
     def cancel(self, session_id: str) -> dict[str, Any]:
         """Stop the session's running inference; a :class:`Conflict` when none runs."""
         with self._lock:
@@ -677,8 +689,18 @@ def infer(db: Database, cfg: StudioConfig, session: Session, options: InferIn,
             out = _run_inference(db, cfg, session, options.phase, options)
         except Cancelled as e:
             raise Conflict(f"{e}: nothing was stored", code="cancelled") from None
-    db.add_results(session.id, [("inference", out)])
+    with _gone("inference"):
+        db.add_results(session.id, [("inference", out)])
     return out
+
+
+@contextmanager
+def _gone(what: str) -> Iterator[None]:
+    """A session withdrawn while its request ran: 404, and nothing was written."""
+    try:
+        yield
+    except SessionGone:
+        raise NotFound(f"this session was withdrawn while its {what} ran: nothing was stored") from None
 
 
 @contextmanager
@@ -733,7 +755,8 @@ def plan(db: Database, cfg: StudioConfig, session: Session, request: PlanIn) -> 
                          loc=("body", "count"), code="limit")
     out = _run_plan(cfg, spec, inventory, count=request.count, seed=request.seed, soft=request.soft,
                     time_limit=request.time_limit)
-    db.add_results(session.id, [("plan", {"spec": request.spec, "status": out["status"], "scenes": out["scenes"]})])
+    with _gone("planning"):
+        db.add_results(session.id, [("plan", {"spec": request.spec, "status": out["status"], "scenes": out["scenes"]})])
     return out
 
 
@@ -804,7 +827,9 @@ def comparison(db: Database, cfg: StudioConfig, session: Session, runs: Runs | N
             record = _compare(db, cfg, session, phase, spec_answer)
         except Cancelled as e:
             raise Conflict(f"{e}: nothing was stored", code="cancelled") from None
-    return _sides(db.add_comparison(sid, [("inference", record.pop("_inference")), ("comparison", record)]))
+    with _gone("comparison"):
+        stored = db.add_comparison(sid, [("inference", record.pop("_inference")), ("comparison", record)])
+    return _sides(stored)
 
 
 def _compare(db: Database, cfg: StudioConfig, session: Session, phase: str,

@@ -67,7 +67,11 @@ function say(text, kind) {
 // What the participant should do next: not an error.
 function hint(text) { say(text, "hint"); }
 
-function fail(err) { say(`Something went wrong: ${errorText(err)}`, "error"); }
+function fail(err) {
+  // A request still running when the participant withdrew has nothing left to report.
+  if (document.body.dataset.step === "withdrawn") return;
+  say(`Something went wrong: ${errorText(err)}`, "error");
+}
 
 // An answer, once: a retry or a double click sends the same submission id.
 function answer(key, value, submission) {
