@@ -22,8 +22,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Database", "Session", "GroupCounts", "DuplicateParticipant", "SessionGone", "Added", "SCHEMA_VERSION", "MIGRATIONS",
-           "EXPORT_FORMAT", "iso"]
+__all__ = ["Database", "Session", "GroupCounts", "DuplicateParticipant", "SessionGone", "Added", "SCHEMA_VERSION",
+           "MIGRATIONS", "EXPORT_FORMAT", "iso"]
 
 #: Migration n (1-based) takes the schema from version n-1 to n.  Never edit
 #: a released migration: append a new one.
