@@ -266,7 +266,9 @@ def wilcoxon_vs(values: Sequence[int], mu: float, alternative: str) -> dict[str,
     one = stats.wilcoxon(diffs, alternative=alternative)
     res.update(statistic=float(one.statistic), p=_clean(one.pvalue), p_two_sided=_clean(two.pvalue))
     if len(nonzero) < MIN_N:
-        res["note"] = f"only {len(nonzero)} answers differ from {mu:g}: too few for a meaningful test"
+        k = len(nonzero)
+        differ = "answer differs" if k == 1 else "answers differ"
+        res["note"] = f"only {k} {differ} from {mu:g}: too few for a meaningful test"
     return res
 
 

@@ -24,6 +24,11 @@ def _num(x: Any) -> str:
     return "-" if x is None else f"{x:g}" if isinstance(x, (int, float)) else str(x)
 
 
+def _count(n: int, word: str) -> str:
+    """``1 answer``, ``2 answers``."""
+    return f"{n} {word}{'' if n == 1 else 's'}"
+
+
 def _row(*cells: Any) -> str:
     """One row of a Markdown table."""
     return "| " + " | ".join(str(c) for c in cells) + " |"
@@ -64,10 +69,10 @@ def _markdown(res: dict[str, Any], truth_name: str | None, figures: list[Path]) 
                   _p(h3["p"]), h3["note"] or ""))
     if "h4" in res:
         h4 = res["h4"]
-        L.append(_row("H4: Φ_D ≠ Φ_S", h4["test"], f"{res['table1']['n']} participants", "",
+        L.append(_row("H4: Φ_D ≠ Φ_S", h4["test"], _count(res['table1']['n'], "participant"), "",
                       _num(h4.get("statistic")), "", _p(h4.get("p")), h4.get("note") or ""))
     L += ["", f"Q3 (1 = strongly C_D, 5 = strongly C_S): median {_num(res['q3']['median'])} "
-          f"over {res['q3']['n']} answers."]
+          f"over {_count(res['q3']['n'], 'answer')}."]
     if "table1" in res:
         t = res["table1"]
         L += ["", f"## Inclusion of the true clauses ({truth_name})", "",
