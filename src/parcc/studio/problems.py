@@ -53,7 +53,8 @@ CODES: dict[str, str] = {
     "invalid_spec": "specification text that does not parse (422), with line and column",
     "running": "an inference of this session is already running (409): one at a time per session",
     "cancelled": "the inference was cancelled by POST .../infer/cancel (409); nothing was stored",
-    "budget": "inference settings that allow more candidate clauses than the studio's budget (422)",
+    "budget": "inference settings that allow more candidate clauses than the studio's budget (409: for the "
+    "session's stored demonstrations)",
     "unconfirmed": "a specification answer with no rule, or naming a class the environment does not have, "
     "without confirmed: true (422)",
     "invalid_value": "a value the study or the library refuses (422)",
