@@ -91,13 +91,58 @@ def test_typed_rules_survive_a_visit_to_the_menus(page, live):
     assert page.errors == []
 
 
+def _stored_spec(live, sid):
+    deadline = time.monotonic() + 20
+    while not any(a["key"] == "specification" for a in answers(live, sid)):
+        assert time.monotonic() < deadline, "the specification was not stored"
+        time.sleep(0.1)
+    return next(a["value"] for a in answers(live, sid) if a["key"] == "specification")
+
+
+def test_typed_text_is_what_is_submitted_from_unchanged_menus(page, live):
+    """Typed text shown in the menus and submitted from there is stored as typed (its comment too)."""
+    sid = at_specification(page, live)
+    typed = "# reds hang from the top\nDR_N(R, WallS)"
+    page.click("text=Type the text")
+    page.fill(".spec-text", typed)
+    page.wait_for_selector(".spec-feedback .english")
+    page.click("text=Build with menus")
+    page.wait_for_selector("select[aria-label='rule 1 part 1: class']")
+    page.click("#spec-next")
+    spec = _stored_spec(live, sid)
+    assert spec["text"] == typed and spec["canonical"] == "DR_N(R, WallS)" and "typed" not in spec
+    assert page.errors == []
+
+
+def test_typed_text_is_kept_with_an_answer_made_with_changed_menus(page, live):
+    """Menus changed after typing and submitted: the menus' rules are the answer, the typed text is kept."""
+    sid = at_specification(page, live)
+    typed = "DR_N(R, WallS)  # mine"
+    page.click("text=Type the text")
+    page.fill(".spec-text", typed)
+    page.wait_for_selector(".spec-feedback .english")
+    page.click("text=Build with menus")
+    page.wait_for_selector("select[aria-label='rule 1 part 1: class']")
+    page.select_option("select[aria-label='rule 1 part 1: class']", "G")
+    page.wait_for_selector(".spec-feedback .english:has-text('Every G')")
+    page.click("#spec-next")
+    spec = _stored_spec(live, sid)
+    assert spec["text"] == "DR_N(G, WallS)" and spec["mode"] == "builder" and spec["typed"] == typed
+    assert page.errors == []
+
+
 # -- bugs 3 and 4: an empty specification, an unknown class ------------------------------
 
 
 def test_an_empty_specification_is_submitted_only_once_confirmed(page, live):
     sid = at_specification(page, live)
+    # The server decides: the unconfirmed answer is refused (422 "unconfirmed"), then the page asks.
+    statuses: list[tuple[int, object]] = []
+    page.on("response", lambda r: statuses.append((r.status, r.request.post_data_json["value"]["confirmed"]))
+            if r.url.endswith("/answers") and r.request.method == "POST" else None)
     page.click("#spec-next")
     page.wait_for_selector("#spec-confirm:has-text('no rules')", timeout=5000)
+    assert statuses == [(422, False)]
     assert not any(a["key"] == "specification" for a in answers(live, sid))
     shot(page, "17-3-empty-spec-confirm")
     page.click("#spec-confirm-yes")
@@ -107,6 +152,8 @@ def test_an_empty_specification_is_submitted_only_once_confirmed(page, live):
         time.sleep(0.1)
     spec = next(a["value"] for a in answers(live, sid) if a["key"] == "specification")
     assert spec["clauses"] == 0 and spec["confirmed"] is True
+    page.wait_for_function("() => document.body.dataset.step !== 'specification'")
+    assert statuses == [(422, False), (201, True)]
     assert page.errors == []
 
 
@@ -204,7 +251,8 @@ def test_infer_runs_once_shows_progress_and_can_be_cancelled(page, live, tmp_pat
     page.click("#infer")
     assert page.is_disabled("#infer")
     page.dblclick("#infer", force=True)  # a double click while it runs starts nothing
-    page.wait_for_selector("#infer-progress:has-text('Inferring:')", timeout=10_000)
+    # "Done when": an answer within the inference issue's 3 s, or progress shown by then.
+    page.wait_for_selector("#infer-progress:has-text('s so far')", timeout=3_000)
     assert page.is_visible("#infer-cancel")
     shot(page, "17-9-infer-progress")
     page.click("#infer-cancel")
@@ -234,3 +282,47 @@ def test_the_negation_box_acts_and_an_infeasible_plan_names_its_clauses(page, li
     assert "directly north of a WallS, touching it" in core and "directly south of a WallN, touching it" in core
     shot(page, "17-7-plan-core")
     assert page.errors == []
+
+
+# -- bug 9 in the study: the comparison is the session's one run ----------------------------
+
+
+def test_two_tabs_at_the_comparison_run_it_once(browser, tmp_path):
+    from .conftest import Server
+    from .test_infer_plan import EXAMPLES
+
+    cfg = tmp_path / "slow.json"
+    cfg.write_text(json.dumps({"inference": {"method": "conditional", "max_length": 3}}))
+    srv = Server(tmp_path / "slow.db", cfg).start()
+    ctx = browser.new_context(viewport={"width": 1280, "height": 1000})
+    try:
+        status, s = http("POST", f"{srv.url}/api/sessions", {"mode": "study"})
+        sid, token = s["id"], s["token"]
+        bodies = [("/answers", {"key": "consent", "value": True})]
+        bodies += [("/demonstrations", {"phase": "training", "scene": scene()})] * 5
+        bodies += [("/answers", {"key": "examples", "value": {"seen": True}})]
+        bodies += [("/demonstrations", {"phase": "demonstration", "scene": d}) for d in EXAMPLES]
+        bodies += [("/answers", {"key": "description", "value": "reds up"}),
+                   ("/answers", {"key": "specification", "value": "DR_N(R, WallS)"})]
+        for path, body in bodies:
+            assert http("POST", f"{srv.url}/api/sessions/{sid}{path}", body, token=token)[0] == 201
+        tabs = [ctx.new_page(), ctx.new_page()]
+        seen: list[int] = []
+        for t in tabs:
+            t.on("response", lambda r: seen.append(r.status) if r.url.endswith("/comparison") else None)
+        tabs[0].goto(srv.url + "/study")
+        tabs[0].evaluate("([k, v]) => localStorage.setItem(k, v)", [KEY, json.dumps({"id": sid, "token": token})])
+        for t in tabs:
+            t.goto(srv.url + "/study")
+        for t in tabs:
+            t.wait_for_selector("#wait-progress:has-text('s so far')", timeout=10_000)
+        shot(tabs[1], "17-9-comparison-wait")
+        for t in tabs:
+            t.wait_for_selector("#likert", timeout=120_000)
+        assert 409 in seen  # the second tab waited for the first one's run
+        status, results = http("GET", f"{srv.url}/api/sessions/{sid}/export", token=ADMIN)
+        assert [r["kind"] for r in results["results"]] == ["inference", "comparison"]
+        assert all(t.locator("p.error").count() == 0 for t in tabs)
+    finally:
+        ctx.close()
+        srv.stop()

@@ -152,11 +152,14 @@ def test_a_whole_study_as_an_operator_sees_it(pg, ops):
             "Arrow keys move it; Escape puts it back beside the table.", (o.id, where)
 
     pg.click("#examples-next")
+    minutes = []
     for i in range(2):
         pg.wait_for_selector(f"h1:has-text('Your arrangements: {i + 1} of 2')")
         assert _progress(pg).startswith("Step 4 of 8")
+        minutes.append(pg.text_content("#progress .time"))
         keyboard_all(pg)
         pg.click("#done")
+    assert minutes == [" · about 19 minutes left", " · about 18 minutes left"]  # counts down per demonstration
     pg.wait_for_selector("#description")
     assert _progress(pg).startswith("Step 5 of 8") and pg.is_visible("footer #withdraw")
     pg.fill("#description", "reds along the top")
@@ -187,6 +190,7 @@ def test_a_whole_study_as_an_operator_sees_it(pg, ops):
     # The end: the completion code, the participant code for later, the redirect.
     pg.wait_for_selector("#completion-code")
     assert pg.text_content("#completion-code") == "CX42QZ"
+    assert _progress(pg) == "All 8 steps done"  # the closing page says where the participant is too
     assert code in pg.text_content(".withdraw-later")
     assert pg.get_attribute("#completion-link", "href") == "https://example.org/complete?cc=CX42QZ"
     shot(pg, "ops-04-thanks")
@@ -205,8 +209,11 @@ def test_the_same_participant_id_cannot_start_again(pg, ops):
     pg.goto(f"{ops.url}/study?PROLIFIC_PID=pid-twice")
     pg.click("#consent-box")
     pg.click("#consent-start")
-    pg.wait_for_selector("p.error")
-    assert "'pid-twice' has a session already" in pg.text_content("p.error")
+    pg.wait_for_selector("#duplicate")
+    assert pg.text_content("h1") == "You have already started this study"
+    assert "contact the researcher" in pg.text_content("#app") and pg.locator("p.error").count() == 0
+    assert pg.locator("#consent-start").count() == 0  # nothing to press again
+    shot(pg, "ops-05-second-session")
     assert [s["participant"] for s in _sessions(ops)].count("pid-twice") == 1
 
 

@@ -24,6 +24,11 @@ def _num(x: Any) -> str:
     return "-" if x is None else f"{x:g}" if isinstance(x, (int, float)) else str(x)
 
 
+def _count(n: int, word: str) -> str:
+    """``1 answer``, ``2 answers``."""
+    return f"{n} {word}{'' if n == 1 else 's'}"
+
+
 def _row(*cells: Any) -> str:
     """One row of a Markdown table."""
     return "| " + " | ".join(str(c) for c in cells) + " |"
@@ -42,7 +47,8 @@ def _abandoned_line(ab: dict[str, Any]) -> str:
 
 def _markdown(res: dict[str, Any], truth_name: str | None, figures: list[Path]) -> str:
     L = ["# Study report", ""]
-    L.append(f"{res['participants']} study participants, {res['complete']} with Likert answers "
+    n = res["participants"]
+    L.append(f"{n} study {'participant' if n == 1 else 'participants'}, {res['complete']} with Likert answers "
              f"({', '.join(f'group {g}: {n}' for g, n in res['by_group'].items()) or 'none'}). "
              f"C_D was shown on the left to {res['left_is_cd']} of them.")
     L += ["", _abandoned_line(res["abandoned"])]
@@ -63,10 +69,10 @@ def _markdown(res: dict[str, Any], truth_name: str | None, figures: list[Path]) 
                   _p(h3["p"]), h3["note"] or ""))
     if "h4" in res:
         h4 = res["h4"]
-        L.append(_row("H4: Φ_D ≠ Φ_S", h4["test"], f"{res['table1']['n']} participants", "",
+        L.append(_row("H4: Φ_D ≠ Φ_S", h4["test"], _count(res['table1']['n'], "participant"), "",
                       _num(h4.get("statistic")), "", _p(h4.get("p")), h4.get("note") or ""))
     L += ["", f"Q3 (1 = strongly C_D, 5 = strongly C_S): median {_num(res['q3']['median'])} "
-          f"over {res['q3']['n']} answers."]
+          f"over {_count(res['q3']['n'], 'answer')}."]
     if "table1" in res:
         t = res["table1"]
         L += ["", f"## Inclusion of the true clauses ({truth_name})", "",
@@ -94,6 +100,9 @@ def write_report(db: str | Path, out_dir: str | Path, truth: str | Path | None =
     data = load_export(db)
     people = participants_from_export(data)
     res = analyse(people, truth_spec, withdrawn=len(data.get("withdrawals", [])))
+    # How the data were read (an older database through a migrated copy).
+    res["read_notes"] = [str(n) for n in data.get("notes", []) if isinstance(n, str)]
+    res["notes"] = res["read_notes"] + res["notes"]
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -38,6 +38,7 @@ from ..errors import BudgetExceeded, InferenceError, ParccError, ParseError, Sce
 from ..infer import Cancelled, Watch, watching
 from ..infer import infer as infer_spec
 from ..infer.conditional import ConditionalSettings
+from ..infer.progress import checkpoint
 from ..logic.ast import Spec
 from ..logic.nl import describe, describe_lines
 from ..logic.parser import parse_spec
@@ -45,7 +46,7 @@ from ..logic.printer import to_text
 from ..plan import plan as plan_scenes
 from ..scene import Scene
 from .config import Step, StudioConfig
-from .db import Added, Database, DuplicateParticipant, GroupCounts, Session, iso
+from .db import Added, Database, DuplicateParticipant, GroupCounts, Session, SessionGone, iso
 from .models import LARGEST, InferIn, PlanIn
 
 __all__ = [
@@ -190,11 +191,22 @@ def current_step(cfg: StudioConfig, progress: Mapping[str, Any]) -> int:
     return next((i for i, st in enumerate(steps) if not step_done(st, progress)), len(steps))
 
 
-def _step_info(cfg: StudioConfig, index: int) -> dict[str, Any]:
+def _step_left(step: Step, progress: Mapping[str, Any] | None) -> float:
+    """The expected minutes still to go in ``step``: a demonstration step counts down per demonstration."""
+    m = step.expected_minutes()
+    if progress is None or step.kind not in ("training", "demonstrations") or not step.count:
+        return m
+    made = int(progress["demonstrations"].get(step.phase, 0))
+    return m * max(0, step.count - made) / step.count
+
+
+def _step_info(cfg: StudioConfig, index: int, progress: Mapping[str, Any] | None = None) -> dict[str, Any]:
     steps = _counted(cfg)
-    left = sum(st.expected_minutes() for st in steps[index:])
+    left = sum(_step_left(st, progress) if i == index else st.expected_minutes()
+               for i, st in enumerate(steps[index:], start=index))
+    # Rounded half up, as the page rounds it.
     return {"index": index, "number": min(index + 1, len(steps)), "of": len(steps),
-            "kind": steps[index].kind if index < len(steps) else "thanks", "minutes_left": round(left)}
+            "kind": steps[index].kind if index < len(steps) else "thanks", "minutes_left": int(left + 0.5)}
 
 
 def advance(db: Database, cfg: StudioConfig, session: Session) -> None:
@@ -228,12 +240,17 @@ def complete(db: Database, cfg: StudioConfig, session: Session) -> dict[str, Any
     return {"completed": iso(done), "completion_code": rec.completion_code, "completion_url": rec.completion_url}
 
 
-def withdraw(db: Database, code: str) -> dict[str, Any]:
-    """Delete the session of a participant code with all its data; the withdrawal is logged."""
+def withdraw(db: Database, code: str, runs: Runs | None = None) -> dict[str, Any]:
+    """Delete the session of a participant code with all its data; the withdrawal is logged.
+
+    With ``runs``, the session's running inference (a comparison being made) is
+    cancelled too: it would store nothing anyway."""
     done = db.withdraw(_code_hash(code)) if normalise_code(code) else None
     if done is None:
         raise NotFound("code: no session has this participant code (check it, or it was withdrawn already)",
                        loc=("body", "code"))
+    if runs is not None:
+        runs.stop(done["session"])
     return {"withdrawn": done["withdrawn"], "deleted": done["deleted"]}
 
 
@@ -244,7 +261,7 @@ def session_info(db: Database, session: Session, cfg: StudioConfig | None = None
     out = {"id": session.id, "mode": session.mode, "group": session.group, "created": session.created,
            "progress": progress}
     if cfg is not None and session.mode == "study":
-        out["step"] = _step_info(cfg, current_step(cfg, progress))
+        out["step"] = _step_info(cfg, current_step(cfg, progress), progress)
         out["completed"] = iso(session.completed)
     return out
 
@@ -476,13 +493,36 @@ def _answer_value(db: Database, cfg: StudioConfig, session: Session, key: str, v
         if confirmed is not None and not isinstance(confirmed, bool):
             raise StudyError("specification: field 'confirmed' must be true or false",
                              loc=("body", "value", "confirmed"))
-        # What the report flags: no rule at all, or classes the environment does
-        # not have (the page asks the participant to confirm both).
+        # No rule at all, or classes the environment does not have: refused
+        # until the participant confirms it (the page asks), and flagged in
+        # the report either way.
+        classes = environment_classes(cfg)
+        unknown = _unknown_classes(spec, classes)
+        if (not spec.clauses or unknown) and confirmed is not True:
+            what = ("has no rule: it says that any arrangement would do" if not spec.clauses else
+                    f"names {'a class' if len(unknown) == 1 else 'classes'} the environment does not have: "
+                    f"{', '.join(unknown)} (the classes are {', '.join(classes)})")
+            raise StudyError(f"specification: the specification {what}; fix it, or send it as "
+                             f"{{\"text\": …, \"confirmed\": true}} once the participant has confirmed it",
+                             loc=("body", "value", "confirmed"), code="unconfirmed")
         value = {"text": text, "canonical": to_text(spec), "mode": mode, "clauses": len(spec.clauses),
-                 "unknown_classes": _unknown_classes(spec, environment_classes(cfg)), "confirmed": bool(confirmed)}
+                 "unknown_classes": unknown, "confirmed": bool(confirmed),
+                 **_typed(value, cfg)}
     elif key == "likert":
         value = _likert(db, session, value)
     return value
+
+
+def _typed(value: Any, cfg: StudioConfig) -> dict[str, str]:
+    """A specification answer's ``typed``: the participant's own text when the
+    menus' rules were submitted instead (stored as typed, not parsed)."""
+    typed = value.get("typed") if isinstance(value, dict) else None
+    if typed is None:
+        return {}
+    if not isinstance(typed, str):
+        raise StudyError("specification: field 'typed' must be text", loc=("body", "value", "typed"))
+    _text(typed, cfg, "typed", ("body", "value", "typed"))
+    return {"typed": typed}
 
 
 def add_answer(db: Database, cfg: StudioConfig, session: Session, key: str, value: Any,
@@ -618,6 +658,13 @@ class Runs:
             w = self._runs.get(session_id)
         return {"running": False} if w is None else {"running": True, **w.snapshot()}
 
+    def stop(self, session_id: str) -> None:
+        """Cancel the session's running inference, if one runs."""
+        with self._lock:
+            w = self._runs.get(session_id)
+        if w is not None:
+            w.cancel()
+
     def cancel(self, session_id: str) -> dict[str, Any]:
         """Stop the session's running inference; a :class:`Conflict` when none runs."""
         with self._lock:
@@ -642,8 +689,18 @@ def infer(db: Database, cfg: StudioConfig, session: Session, options: InferIn,
             out = _run_inference(db, cfg, session, options.phase, options)
         except Cancelled as e:
             raise Conflict(f"{e}: nothing was stored", code="cancelled") from None
-    db.add_results(session.id, [("inference", out)])
+    with _gone("inference"):
+        db.add_results(session.id, [("inference", out)])
     return out
+
+
+@contextmanager
+def _gone(what: str) -> Iterator[None]:
+    """A session withdrawn while its request ran: 404, and nothing was written."""
+    try:
+        yield
+    except SessionGone:
+        raise NotFound(f"this session was withdrawn while its {what} ran: nothing was stored") from None
 
 
 @contextmanager
@@ -698,7 +755,8 @@ def plan(db: Database, cfg: StudioConfig, session: Session, request: PlanIn) -> 
                          loc=("body", "count"), code="limit")
     out = _run_plan(cfg, spec, inventory, count=request.count, seed=request.seed, soft=request.soft,
                     time_limit=request.time_limit)
-    db.add_results(session.id, [("plan", {"spec": request.spec, "status": out["status"], "scenes": out["scenes"]})])
+    with _gone("planning"):
+        db.add_results(session.id, [("plan", {"spec": request.spec, "status": out["status"], "scenes": out["scenes"]})])
     return out
 
 
@@ -741,12 +799,16 @@ def _sides(c: Mapping[str, Any]) -> dict[str, Any]:
     return {"left": side(c["left"]), "right": side(c["right"])}
 
 
-def comparison(db: Database, cfg: StudioConfig, session: Session) -> dict[str, Any]:
+def comparison(db: Database, cfg: StudioConfig, session: Session, runs: Runs | None = None) -> dict[str, Any]:
     """Study step 7: infer Φ_D, plan C_D from it and C_S from Φ_S; ``{"left", "right"}``.
 
     Idempotent: the first comparison of a session stands, and is what later
     calls return.  Its inference and its comparison are written in one
-    transaction.
+    transaction.  With ``runs``, its inference and planning are the
+    session's one run at a time, as :func:`infer`'s are: a second request
+    while it runs is a 409 ``running`` (a second tab, a double click), its
+    progress is read and it is cancelled at ``/infer/progress`` and
+    ``/infer/cancel`` (409 ``cancelled``, nothing stored).
     """
     sid = session.id
     existing = db.results(sid, "comparison")
@@ -756,16 +818,33 @@ def comparison(db: Database, cfg: StudioConfig, session: Session) -> dict[str, A
     spec_answer = db.latest("answers", sid, "specification")
     if spec_answer is None:
         raise OutOfOrder("comparison: the participant's specification (answer 'specification') is missing")
+    with runs.run(sid) if runs is not None else _no_watch():
+        # The run that held the guard before this one may have written it.
+        existing = db.results(sid, "comparison")
+        if existing:
+            return _sides(existing[0]["data"])
+        try:
+            record = _compare(db, cfg, session, phase, spec_answer)
+        except Cancelled as e:
+            raise Conflict(f"{e}: nothing was stored", code="cancelled") from None
+    with _gone("comparison"):
+        stored = db.add_comparison(sid, [("inference", record.pop("_inference")), ("comparison", record)])
+    return _sides(stored)
+
+
+def _compare(db: Database, cfg: StudioConfig, session: Session, phase: str,
+             spec_answer: dict[str, Any]) -> dict[str, Any]:
     inference = _run_inference(db, cfg, session, phase)
-    rows = db.demonstrations(sid, phase)
+    rows = db.demonstrations(session.id, phase)
     inventory = Scene.from_dict(_strip_positions(rows[-1]["scene"]), require_positions=False)
     seed = int(cfg.planning.get("seed", 0))
-    plans = {
-        "C_D": _optimised_plan(cfg, parse_spec(inference["spec"]), inventory, seed),
-        "C_S": _optimised_plan(cfg, parse_spec(spec_answer["value"]["text"]), inventory, seed),
-    }
+    plans = {}
+    for name, text in (("C_D", inference["spec"]), ("C_S", spec_answer["value"]["text"])):
+        checkpoint(f"planning {name}")
+        plans[name] = _optimised_plan(cfg, parse_spec(text), inventory, seed)
+    checkpoint()
     left = ("C_D", "C_S")[secrets.randbelow(2)] if cfg.study.randomise_sides else "C_D"
-    record = {
+    return {
         "left": left,
         "right": "C_S" if left == "C_D" else "C_D",
         "phi_d": inference["spec"],
@@ -776,8 +855,8 @@ def comparison(db: Database, cfg: StudioConfig, session: Session) -> dict[str, A
                 "message": p.get("message")}
             for k, p in plans.items()
         },
+        "_inference": inference,
     }
-    return _sides(db.add_comparison(sid, [("inference", inference), ("comparison", record)]))
 
 
 # ------------------------------------------------------------------------------

@@ -21,6 +21,7 @@ const LIKERT = [
 
 function progressLine() {
   if (!current) return null;
+  if (current.finished) return h("p", { class: "progress", id: "progress" }, `All ${current.of} steps done`);
   const m = Math.max(1, Math.round(current.minutes));
   const time = current.number === 1 && !api.session ? `about ${m} minutes in all` : `about ${m} ${m === 1 ? "minute" : "minutes"} left`;
   return h("p", { class: "progress", id: "progress" }, `Step ${current.number} of ${current.of}`, h("span", { class: "time", text: ` · ${time}` }));
@@ -66,7 +67,11 @@ function say(text, kind) {
 // What the participant should do next: not an error.
 function hint(text) { say(text, "hint"); }
 
-function fail(err) { say(`Something went wrong: ${errorText(err)}`, "error"); }
+function fail(err) {
+  // A request still running when the participant withdrew has nothing left to report.
+  if (document.body.dataset.step === "withdrawn") return;
+  say(`Something went wrong: ${errorText(err)}`, "error");
+}
 
 // An answer, once: a retry or a double click sends the same submission id.
 function answer(key, value, submission) {
@@ -116,7 +121,12 @@ function showStep(step, info) {
   document.body.dataset.step = step.kind;
   const counted = cfg.study.steps.filter((st) => st.kind !== "thanks");
   const k = counted.indexOf(step);
-  current = k < 0 ? null : { number: k + 1, of: counted.length, minutes: counted.slice(k).reduce((t, st) => t + st.minutes, 0) };
+  // The minutes still to go: a demonstration step counts down per demonstration made.
+  const made = (st) => (info && st.phase ? info.progress.demonstrations[st.phase] || 0 : 0);
+  const left = (st, i) => (i > 0 || !st.count || !["training", "demonstrations"].includes(st.kind) ? st.minutes
+    : st.minutes * Math.max(0, st.count - made(st)) / st.count);
+  current = k >= 0 ? { number: k + 1, of: counted.length, minutes: counted.slice(k).reduce((t, st, i) => t + left(st, i), 0) }
+    : step.kind === "thanks" ? { finished: true, of: counted.length } : null;
   logEvent("step", { step: step.kind, phase: step.phase || null });
   const steps = { consent, training: demos, demonstrations: demos, examples, description, specification, comparison, likert, thanks };
   return steps[step.kind](step, info);
@@ -153,7 +163,18 @@ function consent() {
       localStorage.setItem(KEY, JSON.stringify({ id: s.id, token: s.token, code: s.code }));
       await answer("consent", true, submissionId());
       next();
-    } catch (e) { fail(e); start.disabled = false; }
+    } catch (e) {
+      if (e instanceof ApiError && e.status === 409 && Array.isArray(e.detail) && e.detail.some((d) => d && d.type === "duplicate_participant")) {
+        // One session per recruitment id: not an error of the participant's, and nothing to retry.
+        current = null;
+        document.body.dataset.step = "duplicate";
+        page("You have already started this study",
+          h("p", { id: "duplicate", text: "A session of this study was already started with your participant id, and each person takes part once." }),
+          h("p", { text: "If you started it in another browser or on another device, please go back there to continue. If you did not start it, or cannot go back to it, please contact the researcher through the recruitment site." }));
+        return;
+      }
+      fail(e); start.disabled = false;
+    }
   });
   page("Welcome", h("div", { class: "consent-text" }, ...tree(cfg.study.consent)),
     h("p", {}, box, h("label", { for: "consent-box" }, " I have read this and I agree to take part.")),
@@ -294,31 +315,40 @@ function specification(step) {
     go.disabled = !s.valid;
     if (asked !== null && s.value() !== asked) { asked = null; ask.replaceChildren(); }
   } });
-  const submit = async (confirmed) => {
-    go.disabled = true;
-    try {
-      await answer("specification", { text: input.value(), mode: input.mode, confirmed }, submission);
-      next();
-    } catch (e) { fail(e); go.disabled = false; }
-  };
-  go.addEventListener("click", async () => {
-    if (!input.valid) return;
-    let res;
-    try { res = await api.validate(input.value(), classes); } catch (e) { fail(e); return; }
-    if (!res.ok) return;
+  // The server refuses such a specification unless it is confirmed (422
+  // "unconfirmed"): the page then asks, in its own words, and sends it again.
+  const unconfirmed = (e) => e instanceof ApiError && e.status === 422 && Array.isArray(e.detail) &&
+    e.detail.some((d) => d && d.type === "unconfirmed");
+  const confirm = async (text, refusal) => {
+    let res = null;
+    try { res = await api.validate(text, classes); } catch { res = null; }
     const doubts = [];
-    if (res.clauses === 0) doubts.push("Your specification has no rules: it says that any arrangement would do.");
-    if (res.unknown_classes.length) {
+    if (res && res.ok && res.clauses === 0) doubts.push("Your specification has no rules: it says that any arrangement would do.");
+    if (res && res.ok && res.unknown_classes.length) {
       doubts.push(`There is no class ${res.unknown_classes.join(", ")} here. The classes are ${classes.join(", ")}.`);
     }
-    if (!doubts.length) { submit(false); return; }
-    asked = input.value();
+    if (!doubts.length) doubts.push(errorText(refusal));
+    asked = text;
     const yes = h("button", { type: "button", id: "spec-confirm-yes" }, "Yes, submit it as it is");
     yes.addEventListener("click", () => { ask.replaceChildren(); submit(true); });
     ask.replaceChildren(...doubts.map((t) => h("p", { class: "hint", text: t })),
       h("p", { text: "Change your rules above, or submit them as they are:" }), yes);
+    go.disabled = !input.valid;
     yes.focus();
-  });
+  };
+  const submit = async (confirmed) => {
+    const text = input.value();
+    go.disabled = true;
+    try {
+      const typed = input.typedText(); // kept with the answer: nothing typed is lost
+      await answer("specification", { text, mode: input.mode, confirmed, ...(typed !== null ? { typed } : {}) }, submission);
+      next();
+    } catch (e) {
+      if (!confirmed && unconfirmed(e)) { await confirm(text, e); return; }
+      fail(e); go.disabled = false;
+    }
+  };
+  go.addEventListener("click", () => { if (input.valid) submit(false); });
   const intro = h("div", { class: "parcc-intro" },
     h("p", { text: step.text || "Now write down the rules of your arrangements in PARCC. Each rule is about every object of one class:" }),
     h("ul", {},
@@ -333,12 +363,29 @@ function specification(step) {
   }).catch(() => {});
 }
 
+// The comparison is the session's one inference run: another tab's run
+// (409 "running") is waited for, and the time so far is shown.
+const sleep = (ms) => new Promise((ok) => setTimeout(ok, ms));
 async function comparison(step, info) {
-  page("Please wait", h("p", { text: "The computer is making two arrangements from your answers…", class: "wait" }));
+  const elapsed = h("p", { id: "wait-progress", role: "status" });
+  page("Please wait", h("p", { text: "The computer is making two arrangements from your answers. This can take a minute.", class: "wait" }), elapsed);
+  const t0 = performance.now();
+  const tick = setInterval(() => { elapsed.textContent = `${Math.round((performance.now() - t0) / 1000)} s so far…`; }, 1000);
   try {
-    await api.call("POST", api.s("/comparison"));
+    for (;;) {
+      try { await api.call("POST", api.s("/comparison")); break; } catch (e) {
+        const running = e instanceof ApiError && e.status === 409 && Array.isArray(e.detail) && e.detail.some((d) => d && d.type === "running");
+        if (!running) throw e;
+        await sleep(1000);
+      }
+    }
+    clearInterval(tick);
     next();
-  } catch (e) { fail(e); main.append(h("button", { type: "button", onclick: () => next() }, "Try again")); }
+  } catch (e) {
+    clearInterval(tick);
+    fail(e);
+    document.getElementById("message").append(h("button", { type: "button", id: "retry", onclick: () => next() }, "Try again"));
+  }
 }
 
 async function likert() {
