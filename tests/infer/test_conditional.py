@@ -22,12 +22,18 @@ def fruit(bench_dir):
 
 @pytest.fixture(scope="module")
 def fruit_result(fruit):
-    return infer(fruit, conditional=FAST, seed=0)
+    return infer(fruit, method="conditional", conditional=FAST, seed=0)
 
 
-def test_default_method_is_conditional(fruit_result):
+def test_the_conditional_method_searches_clauses_of_three_literals(fruit_result):
     assert fruit_result.settings.method == "conditional"
     assert fruit_result.settings.max_length == 3
+
+
+def test_default_method_is_bayes(fruit):
+    # the benchmark's choice (docs/inference.md): the generated cases, development and report seeds
+    r = infer(fruit, minimal=False, progress=False)
+    assert r.settings.method == "bayes" and r.settings.max_length == 3
 
 
 def test_kept_clauses_hold_but_for_the_violation_budget(fruit, fruit_result):
@@ -55,8 +61,8 @@ def test_recovers_the_relational_rules_of_fruit(fruit, fruit_result, bench_dir):
 
 
 def test_same_seed_same_result(fruit):
-    a = infer(fruit, conditional=FAST, seed=3).to_dict()
-    b = infer(fruit, conditional=FAST, seed=3).to_dict()
+    a = infer(fruit, method="conditional", conditional=FAST, seed=3).to_dict()
+    b = infer(fruit, method="conditional", conditional=FAST, seed=3).to_dict()
     a.pop("seconds"), b.pop("seconds")
     assert a == b
 
@@ -80,7 +86,7 @@ def test_one_corrupted_demonstration_keeps_the_contact_rule(fruit):
     objs[i] = objs[i].moved(11.0, 10.0)
     bad = [d.with_objects(objs)] + list(fruit[1:])
     assert not holds(parse("EC_N(Orange, Orange) | EC_S(Orange, Orange)"), bad[0])
-    r = infer(bad, conditional=FAST, seed=0)
+    r = infer(bad, method="conditional", conditional=FAST, seed=0)
     assert "EC_N(Orange, Orange) | EC_S(Orange, Orange)" in {to_text(c) for c in r.spec.clauses}
 
 
@@ -98,10 +104,11 @@ def test_an_object_put_outside_the_box_is_set_aside(fruit):
     bad = list(fruit[:2]) + [d.with_objects(objs)] + list(fruit[3:])
     rule = parse("EC_W(Apple, Apple) | EC_W(Apple, WallE)")
     assert not holds(rule, bad[2])
-    r = infer(bad, conditional=FAST, seed=0)
+    r = infer(bad, method="conditional", conditional=FAST, seed=0)
     assert any(objs[i].id in n and "demonstration 3" in n for n in r.settings.notes)
     assert "EC_W(Apple, Apple) | EC_W(Apple, WallE)" in {to_text(c) for c in r.spec.clauses}
-    off = infer(bad, conditional=__import__("dataclasses").replace(FAST, set_aside=False), seed=0)
+    off = infer(bad, method="conditional", conditional=__import__("dataclasses").replace(FAST, set_aside=False),
+                seed=0)
     assert not any("misplaced" in n for n in off.settings.notes)
 
 
@@ -134,9 +141,9 @@ def test_bad_settings_are_refused_early(fruit, run_cli, tmp_path):
     from parcc.errors import UsageError
 
     with pytest.raises(UsageError, match="seed"):
-        infer(fruit, seed=-1)
+        infer(fruit, method="conditional", seed=-1)
     with pytest.raises(UsageError, match="one related class"):
-        infer(fruit, template="free")
+        infer(fruit, method="conditional", template="free")
     for args, msg in [(("--top", "-3"), "--top"), (("-o", str(tmp_path)), "directory"),
                       (("-o", str(tmp_path / "no" / "x.spec")), "no such directory")]:
         code, out, err = run_cli("infer", str(EXAMPLES / "fruit" / "demos.json"), *args)
@@ -146,7 +153,7 @@ def test_bad_settings_are_refused_early(fruit, run_cli, tmp_path):
 def test_a_class_in_one_demonstration_is_not_excused(fruit):
     # Apples only in demonstration 0: leaving it out must not make every apple literal vacuous.
     only = [fruit[0]] + [d.with_objects(o for o in d.objects if o.cls != "Apple") for d in fruit[1:]]
-    r = infer(only, conditional=FAST, seed=0)
+    r = infer(only, method="conditional", conditional=FAST, seed=0)
     for c in r.spec.clauses:
         assert holds(c, only[0]), to_text(c)
 
@@ -160,7 +167,7 @@ def test_rows_say_how_many_null_objects_f_was_measured_on(fruit_result):
 def test_candidates_count_the_never_touches_hypotheses(fruit, fruit_result):
     from dataclasses import replace
 
-    without = infer(fruit, conditional=replace(FAST, negation=False, conditional=False), seed=0)
+    without = infer(fruit, method="conditional", conditional=replace(FAST, negation=False, conditional=False), seed=0)
     touch = {(r.clause.literals[0].related, r.clause.literals[0].target)
              for r in fruit_result.scored if r.clause.literals[0].negated}
     assert touch and fruit_result.candidates == without.candidates + len(touch)
@@ -198,8 +205,8 @@ def test_a_misplaced_object_does_not_cost_a_weak_rule():
     truth, demos = _bench_case("sizes", corrupted=True)
     rule = "EC_N(Big, Big) | EC_N(Big, WallS)"
     assert sum(not holds(parse(rule), d) for d in demos) == 1
-    on = infer(demos, seed=0)
-    off = infer(demos, seed=0, conditional=replace(ConditionalSettings(), set_aside=False))
+    on = infer(demos, method="conditional", seed=0)
+    off = infer(demos, method="conditional", seed=0, conditional=replace(ConditionalSettings(), set_aside=False))
     assert rule in {to_text(c) for c in on.spec.clauses}
     assert rule not in {to_text(c) for c in off.spec.clauses}
     assert any("misplaced" in n for n in on.settings.notes)
@@ -211,7 +218,7 @@ def test_the_rule_that_explains_another_is_the_one_kept(crates):
     # true of them all, but follows from the floor rule; the floor rule is learned.
     truth, demos = crates
     assert all(holds(parse("EC_N(Crate, Crate) | EC_S(Crate, Crate)"), d) for d in demos)
-    r = infer(demos, seed=0)
+    r = infer(demos, method="conditional", seed=0)
     spec = {to_text(c) for c in r.spec.clauses}
     assert "EC_N(Crate, Crate) | EC_N(Crate, WallS)" in spec
     assert "EC_N(Crate, Crate) | EC_S(Crate, Crate)" not in spec

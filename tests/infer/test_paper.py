@@ -193,7 +193,7 @@ def test_bad_inputs():
         infer([a], max_length=0)
     other = Scene(sp, (Box("c", "C", 5, 5, 1, 1),))
     with pytest.raises(InferenceError, match="classes"):
-        infer([a], nonspec=[other])
+        infer([a], method="paper", nonspec=[other])
     with pytest.raises(UsageError, match="unknown template"):
         infer([a], template="nope")
     with pytest.raises(UsageError, match="unknown method"):
@@ -207,7 +207,8 @@ def test_cli_bad_input_exit_2(tmp_path, run_cli, bench_dir):
                                  "objects": [{"class": "Pear", "x": 5, "y": 5, "width": 1, "height": 1}]}))
     for args, msg in [
         (("infer", str(d / "demos.json"), "--max-length", "0"), "--max-length"),
-        (("infer", str(d / "demos.json"), "--nonspec", str(other)), "classes"),
+        (("infer", str(d / "demos.json"), "--method", "paper", "--nonspec", str(other)), "classes"),
+        (("infer", str(d / "demos.json"), "--nonspec", str(other)), "--method paper or --method conditional"),
         (("infer", str(tmp_path / "missing.json")), "no such file"),
     ]:
         code, out, err = run_cli(*args)

@@ -47,10 +47,22 @@ def test_bayes_method_with_auto_tolerance_learns_the_caption_rules(pages):
     assert "EC_N(title, text) | EC_N(title, title)" in learned      # README rule 4: 33 of 34 titles
 
 
-def test_default_method_runs_on_pages_of_different_sizes_without_the_planners_advice(pages, run_cli):
+def test_default_method_learns_the_caption_rules_from_the_imported_pages(tmp_path, run_cli):
+    # Issue 18's "done when", as a user runs it: import with the tolerance found, then infer.
+    pages = tmp_path / "pages.json"
+    code, out, err = run_cli("import", "--from", "coco", str(PUBLAYNET), "--tolerance", "auto", "-o", str(pages))
+    assert code == 0, err
+    assert "tolerance auto" in err
+    code, out, err = run_cli("infer", str(pages))
+    assert code == 0, err
+    spec = out.splitlines()[: out.splitlines().index("")]
+    assert CAPTIONS <= set(spec), out
+
+
+def test_conditional_method_runs_on_pages_of_different_sizes_without_the_planners_advice(pages, run_cli):
     # 2-decimal pixel boxes on five page sizes: no planning grid fits; inference says so in its own words.
     _, path = pages
-    code, out, err = run_cli("infer", str(path), "--tolerance", "12")
+    code, out, err = run_cli("infer", str(path), "--method", "conditional", "--tolerance", "12")
     assert code == 0, err
     assert "--resolution" not in err and "--resolution" not in out
     assert "judged against uniform scattering only" in err
@@ -68,9 +80,10 @@ def test_the_planners_grid_error_never_reaches_infer(tmp_path, run_cli):
         ), 3.0))
     path = tmp_path / "d.json"
     dump_scenes(scenes, path)
-    code, out, err = run_cli("infer", str(path))
-    assert code == 0, err
-    assert "resolution" not in err
+    for method in ("bayes", "conditional"):
+        code, out, err = run_cli("infer", str(path), "--method", method)
+        assert code == 0, err
+        assert "resolution" not in err
 
 
 def test_classes_restrict_the_search_and_unknown_names_are_refused(pages, run_cli):

@@ -40,7 +40,7 @@ __all__ = ["infer", "count_candidates", "classes_of", "paper_settings", "check_s
 
 #: Candidate clauses a search may consider before it refuses (``--budget``).
 DEFAULT_BUDGET = 20_000_000
-METHODS = ("conditional", "paper", "bayes")  # the first is the default
+METHODS = ("bayes", "conditional", "paper")  # the first is the default
 
 
 def classes_of(demos: Sequence[Scene]) -> tuple[list[str], list[str]]:
@@ -116,7 +116,7 @@ def count_candidates(demos: Sequence[Scene], template: Template, max_length: int
 def infer(
     demos: Sequence[Scene],
     *,
-    method: str = "conditional",
+    method: str = "bayes",
     template: str | Template = "paper",
     max_length: int | None = None,
     negation: bool = False,
@@ -135,21 +135,22 @@ def infer(
 ) -> InferenceResult:
     """Infer a specification from demonstrations.
 
-    ``method="conditional"`` (the default, see :mod:`parcc.infer.conditional`)
-    recovers what people meant more faithfully; ``max_length`` defaults to 3.
+    ``method="bayes"`` (the default, :mod:`parcc.infer.bayes`, settings
+    ``bayes=BayesSettings(...)``) inverts one generative model of
+    demonstrations and draws no random scenes: it refuses ``random``,
+    ``epsilon``, ``p_cutoff`` and ``nonspec``; ``max_length`` defaults to 3.
+    ``method="conditional"`` (:mod:`parcc.infer.conditional`, the default
+    before it) judges clauses against planned and random scenes.
     ``method="paper"`` is SPEC.md §6 exactly: Algorithm 1 over the template's
     clauses up to ``max_length`` literals (default 2), then Algorithm 2
     against ``nonspec`` (or ``random`` scenes from SampleRandDemo, default
     100, seeded by ``seed``) with the cut-off ``p_cutoff`` (default 0.05; the
     paper's alone: other methods refuse it).  ``random``, ``epsilon`` and
     ``max_length`` override the conditional method's settings
-    (``conditional=ConditionalSettings(...)``) when given.  ``method="bayes"``
-    (:mod:`parcc.infer.bayes`, settings ``bayes=BayesSettings(...)``) inverts
-    one generative model of demonstrations and draws no random scenes: it
-    refuses ``random``, ``epsilon``, ``p_cutoff`` and ``nonspec``.
+    (``conditional=ConditionalSettings(...)``) when given.
 
     ``result.spec`` is every accepted clause.  ``minimal`` (default: on for
-    the conditional method, off for the paper's) also computes the shortened
+    the bayes and conditional methods, off for the paper's) also computes the shortened
     view ``result.minimal`` (:func:`parcc.infer.minimal.shorten`).
 
     ``classes`` restricts the search to clauses whose related and target
@@ -168,8 +169,12 @@ def infer(
         for name, v in (("--p-cutoff", p_cutoff), ("--random", random), ("--epsilon", epsilon),
                         ("--nonspec", nonspec)):
             if v is not None:
-                raise UsageError(f"{name} is not used by the bayes method, which judges each object against the "
-                                 "places it could have taken (docs/inference.md)")
+                used = "the paper's cut-off: --method paper" if name == "--p-cutoff" else \
+                    "for --method paper or --method conditional, which judge clauses against such scenes"
+                raise UsageError(f"{name} is not used by the bayes method (the default), which judges each object "
+                                 f"against the places it could have taken; it is {used} (docs/inference.md)")
+        if conditional is not None:
+            raise UsageError("conditional= settings are for method='conditional'; the bayes method takes bayes=")
         bset = replace(bset, max_length=bset.max_length if max_length is None else max_length)
         max_length, random, epsilon = bset.max_length, 1, 0.01
     elif method == "conditional":
