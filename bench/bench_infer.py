@@ -8,7 +8,10 @@ Prints measured numbers only:
    1–3, 4 walls, a 40 × 40 table, 40 demonstrations, N=3, template paper,
    k_r=100 — timed as a whole ``parcc infer`` process, start-up and imports
    included (target < 0.5 s), with its peak resident memory (target < 1 GB);
-3. a growth table over classes (4, 8, 16, 32) and demonstrations (10, 100, 1000).
+3. a growth table over classes (4, 8, 16, 32) and demonstrations (10, 100, 1000);
+4. the default method (bayes) against the paper's on the scale case's classes, in-process, over
+   10, 20 and 40 demonstrations (issue 14's target: within 10x the paper's, near-linear growth),
+   without and with the shortened view.
 
 Run: ``python bench/bench_infer.py [--quick]``.
 """
@@ -105,7 +108,7 @@ def main() -> None:
             print(f"  {case:9s} {t * 1000:7.1f} ms   candidates {r.candidates:3d}, kept {len(r.clauses):3d}"
                   "   target < 200 ms")
 
-    print("== default inference (--method conditional) on the public cases, whole process (target < 5 s)")
+    print("== default inference (bayes) on the public cases, whole process (target < 3 s)")
     if bd is not None:
         for case in ("fruit", "kitting", "stacking"):
             t = time.perf_counter()
@@ -157,6 +160,22 @@ def main() -> None:
                                                   budget=10**10),
                         1 if n_demos == 1000 else 2)
             print(f"  {n_classes:7d} {n_demos:6d} {n_obj:8d} {t:8.3f} {t / n_obj * 1e6:10.1f}")
+
+    print("== the default method (bayes) against the paper's, 12 classes, in-process (target: within 10x)")
+    print(f"  {'demos':>6} {'objects':>8} {'paper s':>8} {'bayes s':>8} {'ratio':>6} {'us/object':>10} "
+          f"{'+ shortened view s':>19}")
+    for n_demos in (10, 20) if args.quick else (10, 20, 40):
+        demos = generated_case(12, n_demos, seed=1)
+        n_obj = sum(len(d.objects) for d in demos)
+        tp = best_of(lambda demos=demos: infer(demos, method="paper", max_length=3, random=100, seed=0,
+                                               progress=False), 2)
+        t = time.perf_counter()
+        infer(demos, minimal=False, progress=False)
+        tb = time.perf_counter() - t
+        t = time.perf_counter()
+        infer(demos, progress=False)
+        tm = time.perf_counter() - t
+        print(f"  {n_demos:6d} {n_obj:8d} {tp:8.3f} {tb:8.2f} {tb / tp:6.0f} {tb / n_obj * 1e6:10.0f} {tm:19.2f}")
 
 
 if __name__ == "__main__":
