@@ -15,6 +15,7 @@ from parcc.geometry import PARCC_SCALAR
 from parcc.infer import infer
 from parcc.infer.model import BayesSettings, object_log_ratio
 from parcc.infer.positions import Layout, estimate_habit
+from parcc.infer.progress import Cancelled, Watch, watching
 from parcc.infer.search import Hypothesis, score
 from parcc.infer.truth import ObjectTruth
 from parcc.logic.ast import Clause, Literal
@@ -139,6 +140,37 @@ def test_options_the_method_does_not_use_are_refused(fruit):
     for kw in ({"random": 50}, {"epsilon": 0.1}, {"p_cutoff": 0.01}, {"nonspec": fruit}):
         with pytest.raises(UsageError, match="not used by the bayes method"):
             infer(fruit, method="bayes", **kw)
+
+
+def test_never_touches_off_considers_no_such_rule(fruit):
+    on = infer(fruit, method="bayes", minimal=False)
+    off = infer(fruit, method="bayes", minimal=False, bayes=BayesSettings(never_touches=False))
+    assert on.settings.negation is True and off.settings.negation is False
+    assert any(s.null == "never touches" for s in on.scored)
+    assert not any(s.null == "never touches" or "!" in to_text(s.clause) for s in off.scored)
+    assert off.candidates < on.candidates
+
+
+class _StopAtRound(Watch):
+    """A watch that records the stages and cancels itself when the search reports its first round."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.stages: list[str] = []
+
+    def report(self, stage, done=None, total=None):
+        super().report(stage, done, total)
+        self.stages.append(stage)
+        if stage.startswith("round"):
+            self.cancel()
+
+
+def test_the_search_reports_its_stages_and_stops_when_cancelled(fruit):
+    w = _StopAtRound()
+    with watching(w), pytest.raises(Cancelled, match="during round 1"):
+        infer(fruit, method="bayes")
+    assert w.stages[:3] == ["starting", "candidate clauses", "the places each object could have taken"]
+    assert w.stages[3].startswith("round 1")
 
 
 @settings(max_examples=40)

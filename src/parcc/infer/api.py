@@ -311,10 +311,10 @@ def _conditional(demos, tpl, movable, classes, nonspec, seed, s: ConditionalSett
 
 
 def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings) -> InferenceResult:
-    run = infer_bayes(demos, movable, classes, settings=s, template=tpl, negation=True)
+    run = infer_bayes(demos, movable, classes, settings=s, template=tpl, negation=s.never_touches)
     by_clause = {r.clause: r for r in run.scored}
     settings = InferenceSettings(
-        method="bayes", template=tpl.name, max_length=s.max_length, negation=True,
+        method="bayes", template=tpl.name, max_length=s.max_length, negation=s.never_touches,
         nonspec=f"no random scenes: q0 on a grid of step {run.step:g} off the fixed objects, "
                 f"{run.habit:.2f} of it on places touching something (estimated)", seed=seed,
         epsilon=0.0, noise=s.noise, rounds=run.rounds, rechecks=run.dropped,

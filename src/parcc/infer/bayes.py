@@ -26,6 +26,7 @@ from ..scene import Scene
 from .conditional import robust_candidates
 from .model import BayesSettings, prior_cost
 from .positions import Layout, estimate_habit, grid_step
+from .progress import checkpoint
 from .result import ScoredClause
 from .search import Hypothesis, Scored, never_touches, search
 from .templates import Template
@@ -85,8 +86,10 @@ def infer_bayes(
     s = settings or BayesSettings()
     tpl = (template or Template.named("paper")).with_negation(False)
     k = 1 if len(demos) >= 6 else 0
+    checkpoint("candidate clauses")
     cands = robust_candidates(demos, tpl, related, targets, s.max_length, k)
     fixed = frozenset(o.cls for d in demos for o in d.objects if o.fixed)
+    checkpoint("the places each object could have taken")
     step = grid_step(list(demos), s.cells)
     layouts = [Layout(d, step) for d in demos]
     habit = estimate_habit(layouts)

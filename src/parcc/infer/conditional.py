@@ -144,6 +144,7 @@ def robust_candidates(
     for r in range(1, k + 1):
         subsets.extend(combinations(range(len(demos)), r))
     for left_out in subsets:
+        checkpoint()  # a cancelled run stops between subsets
         kept = [d for i, d in enumerate(demos) if i not in left_out]
         if not kept:
             continue

@@ -44,13 +44,16 @@ __all__ = ["BayesSettings", "object_log_ratio", "prior_cost", "posterior"]
 
 @dataclass(frozen=True)
 class BayesSettings:
-    """The model's four free parameters (docs/inference.md says where each default comes from)."""
+    """The model's four free parameters (docs/inference.md says where each default comes from), and two others."""
 
     noise: float = 0.02        # η: the chance that one object is misplaced
     cost: float = 3.0          # prior nats per literal
     max_length: int = 3        # the longest clause considered
     cells: int = 48            # q₀'s grid: at most this many places per axis of the space
     threads: int = 2           # not the model's: the shortened view's solver threads
+    # Not the model's either: a switch of the search space.  Off, the search
+    # considers no "no A touches a B" hypotheses at all (the studio's negation box).
+    never_touches: bool = True
 
 
 def object_log_ratio(*, m_c: float, m_phi: float, satisfied: bool, noise: float) -> float:

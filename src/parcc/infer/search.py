@@ -32,6 +32,7 @@ import numpy as np
 from ..logic.ast import Clause, Literal
 from .model import BayesSettings, object_log_ratio
 from .positions import Layout
+from .progress import checkpoint
 
 __all__ = ["Hypothesis", "Scored", "score", "search"]
 
@@ -168,6 +169,10 @@ class SearchTrace:
     dropped: int = 0
 
 
+#: Hypotheses scored between two checkpoints (a cancelled run stops within a fraction of a second).
+CHECK_EVERY = 16
+
+
 def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: frozenset[str],
            s: BayesSettings, cost_of: Callable[[Clause], float],
            max_rounds: int = 200) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace]:
@@ -179,24 +184,13 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
     trace = SearchTrace()
     while pending and trace.rounds < max_rounds:
         trace.rounds += 1
-        scored = [score(h, accepted, layouts, fixed, s, cache) for h in pending]
+        scored = _score_all(pending, accepted, layouts, fixed, s, cache, trace.rounds)
         for x in scored:
             for c in x.hypothesis.clauses:
                 last[c] = x
-        passing = sorted((x for x in scored if x.log_odds > 0),
-                         key=lambda x: (-x.log_odds, x.hypothesis.length, [str(c) for c in x.hypothesis.clauses]))
-        if not passing:
+        taken = _take(scored, fixed)
+        if not taken:
             break
-        # The best, and every passing hypothesis that shares no movable class with a better one
-        # taken: its score is judged given clauses among its own classes only, so it stays the same.
-        taken: list[Scored] = []
-        touched: set[str] = set()
-        for x in passing:
-            mine = x.hypothesis.classes - fixed
-            if mine & touched:
-                continue
-            taken.append(x)
-            touched |= mine
         single: set[Clause] = set()
         for x in taken:
             new = [c for c in x.hypothesis.clauses if c not in accepted]
@@ -205,16 +199,57 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
                 single.update(new)
         done = {x.hypothesis for x in taken}
         pending = [h for h in pending if h not in done and not set(h.clauses) <= set(accepted)]
-        # Backward: what the rest now explains goes (each judged as one clause).
-        for c in sorted(accepted, key=str):
-            if not ((c.classes - fixed) & touched) or c in single:
-                continue
-            rest = [o for o in accepted if o != c]
-            x = score(Hypothesis((c,), "clause", cost_of(c)), rest, layouts, fixed, s, cache)
-            last[c] = x
-            # Explained away: the rest leaves the objects no place that breaks it (or it fits worse
-            # than no rule).  A weak but genuine part of an accepted hypothesis stays: its prior was paid.
-            if x.log_ratio <= 0:
-                accepted.remove(c)
-                trace.dropped += 1
+        touched = {c for x in taken for c in x.hypothesis.classes - fixed}
+        trace.dropped += _prune(accepted, touched, single, layouts, fixed, s, cost_of, cache, last)
     return accepted, last, trace
+
+
+def _score_all(pending: Sequence[Hypothesis], accepted: Sequence[Clause], layouts: Sequence[Layout],
+               fixed: frozenset[str], s: BayesSettings, cache: dict, round_no: int) -> list[Scored]:
+    """Every pending hypothesis scored against φ, with a checkpoint every :data:`CHECK_EVERY` of them."""
+    stage = f"round {round_no}: scoring rules"
+    out: list[Scored] = []
+    for n, h in enumerate(pending):
+        if n % CHECK_EVERY == 0:
+            checkpoint(stage, n, len(pending))
+        out.append(score(h, accepted, layouts, fixed, s, cache))
+    return out
+
+
+def _take(scored: Sequence[Scored], fixed: frozenset[str]) -> list[Scored]:
+    """The best passing hypothesis, and every passing one that shares no movable class with a better one taken.
+
+    Its score is judged given clauses among its own classes only, so it stays the same.
+    """
+    passing = sorted((x for x in scored if x.log_odds > 0),
+                     key=lambda x: (-x.log_odds, x.hypothesis.length, [str(c) for c in x.hypothesis.clauses]))
+    taken: list[Scored] = []
+    touched: set[str] = set()
+    for x in passing:
+        mine = x.hypothesis.classes - fixed
+        if mine & touched:
+            continue
+        taken.append(x)
+        touched |= mine
+    return taken
+
+
+def _prune(accepted: list[Clause], touched: set[str], single: set[Clause], layouts: Sequence[Layout],
+           fixed: frozenset[str], s: BayesSettings, cost_of: Callable[[Clause], float], cache: dict,
+           last: dict[Clause, Scored]) -> int:
+    """Backward: drop from ``accepted`` what the rest now explains (each judged as one clause); how many went."""
+    dropped = 0
+    for n, c in enumerate(sorted(accepted, key=str)):
+        if n % CHECK_EVERY == 0:
+            checkpoint()
+        if not ((c.classes - fixed) & touched) or c in single:
+            continue
+        rest = [o for o in accepted if o != c]
+        x = score(Hypothesis((c,), "clause", cost_of(c)), rest, layouts, fixed, s, cache)
+        last[c] = x
+        # Explained away: the rest leaves the objects no place that breaks it (or it fits worse
+        # than no rule).  A weak but genuine part of an accepted hypothesis stays: its prior was paid.
+        if x.log_ratio <= 0:
+            accepted.remove(c)
+            dropped += 1
+    return dropped
