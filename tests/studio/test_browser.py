@@ -251,10 +251,10 @@ def test_workbench_infer_and_plan(page, live, tmp_path):
                                 "objects": [{"class": "<b>x</b>", "x": 0, "y": 0, "width": -1, "height": 1}]}]))
     page.set_input_files("#upload", str(bad))
     page.wait_for_selector("p.error:has-text('must be positive')")
-    assert page.input_value("#method") == "conditional" and page.input_value("#max-length") == "3"
+    assert page.input_value("#method") == "bayes" and page.input_value("#max-length") == "3"
     with page.expect_response(lambda r: r.url.endswith("/infer")) as resp:
         page.click("#infer")
-    assert resp.value.request.post_data_json["method"] == "conditional"
+    assert resp.value.request.post_data_json["method"] == "bayes"
     page.wait_for_selector("#spec-out")
     assert page.locator("#english-out li").count() >= 1
     assert page.locator("table.clauses th:has-text('confidence')").count() == 1

@@ -233,30 +233,69 @@ def test_no_blank_api_page_offline(page, live):
 # -- bugs 6, 7 and 9: the workbench -------------------------------------------------------------
 
 
-def workbench_with_examples(pg, live, tmp_path):
+def workbench_with_examples(pg, live, tmp_path, times=1):
     from .test_infer_plan import EXAMPLES
 
     pg.goto(live.url + "/workbench")
     pg.wait_for_selector(".editor-svg g.obj")
     f = tmp_path / "scenes.json"
-    f.write_text(json.dumps({"scenes": EXAMPLES}))
+    f.write_text(json.dumps({"scenes": EXAMPLES * times}))
     pg.set_input_files("#upload", str(f))
-    pg.wait_for_selector(f"#demo-count:has-text('{len(EXAMPLES)} demonstrations stored')")
+    pg.wait_for_selector(f"#demo-count:has-text('{len(EXAMPLES) * times} demonstrations stored')")
+
+
+# Every text #infer-progress shows, and when the answer came (ms after the click).
+WATCH_JS = """() => {
+  window.seen = []; window.answered = null; window.clicked = null;
+  const progress = document.querySelector('#infer-progress'), out = document.querySelector('#infer-out');
+  new MutationObserver(() => { if (progress.textContent) window.seen.push(progress.textContent); })
+    .observe(progress, { childList: true, subtree: true, characterData: true });
+  new MutationObserver(() => {
+    if (document.querySelector('#spec-out') && window.answered === null)
+      window.answered = performance.now() - window.clicked;
+  }).observe(out, { childList: true, subtree: true });
+  document.querySelector('#infer')
+    .addEventListener('click', () => { window.clicked = performance.now(); }, { capture: true });
+}"""
+
+
+def test_the_default_method_is_bayes_and_answers_within_3_s_with_progress(page, live, tmp_path):
+    """Issue 14's 'done when': the workbench uses the default method within 3 s per inference."""
+    workbench_with_examples(page, live, tmp_path)
+    assert page.input_value("#method") == "bayes" and page.input_value("#max-length") == "3"
+    assert page.is_checked("#negation")
+    assert page.locator("#template option[value='free']").is_disabled()  # bayes cannot judge mixed clauses
+    page.evaluate(WATCH_JS)
+    with page.expect_response(lambda r: r.url.endswith("/infer") and r.request.method == "POST") as resp:
+        page.click("#infer")
+    body = resp.value.request.post_data_json
+    assert body == {"method": "bayes", "max_length": 3, "template": "paper", "negation": True}
+    page.wait_for_selector("#spec-out")
+    answered, seen = page.evaluate("() => [window.answered, window.seen]")
+    assert answered < 3_000, f"the answer took {answered:.0f} ms"
+    assert any(t.startswith("Inferring: ") and "s so far" in t for t in seen), seen
+    assert "!EC_" in page.text_content("#spec-out")  # its "never touches" rules, on by default
+    assert "no non-specification scenes" in page.text_content("#infer-out")
+    assert page.text_content("#infer-progress") == ""
+    page.select_option("#method", "paper")
+    assert page.input_value("#max-length") == "2" and not page.is_checked("#negation")
+    assert page.locator("#template option[value='free']").is_enabled()
+    assert page.errors == []
 
 
 def test_infer_runs_once_shows_progress_and_can_be_cancelled(page, live, tmp_path):
-    workbench_with_examples(page, live, tmp_path)
+    workbench_with_examples(page, live, tmp_path, times=4)  # 32: a bayes run of a few seconds
     posts: list[str] = []
     page.on("request", lambda r: posts.append(r.url) if r.method == "POST" and r.url.endswith("/infer") else None)
     page.click("#infer")
     assert page.is_disabled("#infer")
     page.dblclick("#infer", force=True)  # a double click while it runs starts nothing
-    # "Done when": an answer within the inference issue's 3 s, or progress shown by then.
-    page.wait_for_selector("#infer-progress:has-text('s so far')", timeout=3_000)
+    # The bayes search's own stages are shown.
+    page.wait_for_selector("#infer-progress:has-text('round')", timeout=3_000)
     assert page.is_visible("#infer-cancel")
     shot(page, "17-9-infer-progress")
     page.click("#infer-cancel")
-    page.wait_for_selector("#infer-out:has-text('Inference cancelled')", timeout=10_000)
+    page.wait_for_selector("#infer-out:has-text('Inference cancelled')", timeout=2_000)
     assert len(posts) == 1
     assert page.is_enabled("#infer") and not page.is_visible("#infer-cancel")
     assert page.errors == []
@@ -264,7 +303,7 @@ def test_infer_runs_once_shows_progress_and_can_be_cancelled(page, live, tmp_pat
 
 def test_the_negation_box_acts_and_an_infeasible_plan_names_its_clauses(page, live, tmp_path):
     workbench_with_examples(page, live, tmp_path)
-    assert page.is_checked("#negation")  # the conditional method's default
+    assert page.input_value("#method") == "bayes" and page.is_checked("#negation")  # bayes's default
     page.uncheck("#negation")
     with page.expect_response(lambda r: r.url.endswith("/infer") and r.request.method == "POST",
                               timeout=120_000) as resp:

@@ -200,3 +200,72 @@ def test_a_result_for_a_session_withdrawn_meanwhile_is_a_404_not_a_500(tmp_path)
     with pytest.raises(study.NotFound, match="withdrawn while its planning ran"):
         study.plan(db, cfg, stale, request)
     assert db.results("s1") == []
+
+
+# -- the bayes method (the library's default, the workbench's since issue 14) ------------------
+
+NEVER = ("!EC_N", "!EC_S", "!EC_E", "!EC_W")
+
+
+def test_the_bayes_method_is_accepted_and_its_options_act(client):
+    from parcc.infer import infer
+    from parcc.scene import scenes_from_json
+
+    sid, h = _with_examples(client)
+    url = f"/api/sessions/{sid}/infer"
+    on = client.post(url, json={"method": "bayes"}, headers=h)
+    assert on.status_code == 200, on.text
+    on = on.json()
+    # The bayes method's own defaults, not the config's paper protocol (max_length 2, no negation).
+    assert on["settings"]["method"] == "bayes" and on["settings"]["max_length"] == 3
+    assert on["nonspec_source"]["kind"] == "none"
+    assert on["spec"] == infer(scenes_from_json(EXAMPLES), method="bayes").to_dict()["spec"]
+    assert any(c["clause"].startswith(NEVER) for c in on["clauses"]), on["spec"]
+    # negation off: no "never touches" rule is even considered.
+    off = client.post(url, json={"method": "bayes", "negation": False}, headers=h).json()
+    assert off["settings"]["negation"] is False and on["settings"]["negation"] is True
+    assert not any("!" in c["clause"] for c in off["clauses"]), off["spec"]
+    assert off["candidates"] < on["candidates"]
+    # max_length and template act too.
+    short = client.post(url, json={"method": "bayes", "max_length": 1}, headers=h).json()
+    assert short["settings"]["max_length"] == 1 and not any("|" in c["clause"] for c in short["clauses"])
+    strict = client.post(url, json={"method": "bayes", "template": "strict"}, headers=h).json()
+    assert strict["settings"]["template"] == "strict" and strict["spec"] != on["spec"]
+    for c in strict["clauses"]:  # strict: the literals of a clause share their target class
+        assert len({lit.split(", ")[1] for lit in c["clause"].split(" | ")}) == 1, c["clause"]
+
+
+def test_the_bayes_method_refuses_non_specification_scenes(client):
+    sid, h = _with_examples(client)
+    r = client.post(f"/api/sessions/{sid}/infer", json={"method": "bayes", "nonspec": "random"}, headers=h)
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "nonspec"], r.text
+    assert "uses no non-specification scenes" in error_text(r)
+
+
+def test_a_bayes_run_shows_its_stages_and_a_cancel_stops_it(client):
+    sid, h, _ = new_session(client)
+    for s in EXAMPLES * 4:  # 32 demonstrations: a few seconds of bayes
+        assert client.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "demonstration", "scene": s},
+                           headers=h).status_code == 201
+    t, box = _start(client, sid, h, {"method": "bayes"})
+    try:
+        # The search reports its rounds (a stage only its checkpoints report) ...
+        deadline = time.monotonic() + 30
+        while not (p := client.get(f"/api/sessions/{sid}/infer/progress", headers=h).json()).get(
+                "stage", "").startswith("round") and time.monotonic() < deadline:
+            assert "r" not in box, "the run ended before its search showed a round"
+            time.sleep(0.02)
+        assert p["stage"].startswith("round 1") and p["total"] > 0, p
+        second = client.post(f"/api/sessions/{sid}/infer", json={"method": "bayes"}, headers=h)
+        assert second.status_code == 409 and second.json()["detail"][0]["type"] == "running"
+        # ... and stops within a second or two of the cancel, mid-search.
+        cancelled_at = time.monotonic()
+        assert client.post(f"/api/sessions/{sid}/infer/cancel", headers=h).status_code == 200
+        t.join(30)
+    finally:
+        client.post(f"/api/sessions/{sid}/infer/cancel", headers=h)
+        t.join(60)
+    r = box["r"]
+    assert r.status_code == 409 and r.json()["detail"][0]["type"] == "cancelled", r.text
+    assert box["at"] - cancelled_at < 2.0
+    assert client.get(f"/api/sessions/{sid}/export", headers=h).json()["results"] == []

@@ -228,7 +228,8 @@ class EventIn(BaseModel):
 class InferIn(BaseModel):
     model_config = _REQUEST
     phase: str = Field(default="demonstration", min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.:-]+$")
-    method: Literal["conditional", "paper"] | None = None
+    method: Literal["bayes", "conditional", "paper"] | None = Field(
+        default=None, description="the inference method; unset: the config's (the study's protocol)")
     template: Literal["paper", "strict", "loose", "free"] | None = None
     max_length: Annotated[int, Field(ge=1, le=4), BeforeValidator(_whole)] | None = None
     negation: bool | None = None

@@ -35,9 +35,10 @@ from functools import partial
 from typing import Any
 
 from ..errors import BudgetExceeded, InferenceError, ParccError, ParseError, SceneError
-from ..infer import Cancelled, Watch, watching
+from ..infer import METHODS, Cancelled, Watch, watching
 from ..infer import infer as infer_spec
 from ..infer.conditional import ConditionalSettings
+from ..infer.model import BayesSettings
 from ..infer.progress import checkpoint
 from ..logic.ast import Spec
 from ..logic.nl import describe, describe_lines
@@ -582,6 +583,32 @@ def _nonspec(
     return None, source
 
 
+def _bayes_settings(kw: dict[str, Any], cfg: StudioConfig, options: InferIn | None,
+                    want: str) -> tuple[None, dict[str, Any]]:
+    """Turn ``kw`` into the bayes method's settings, in place; it uses no non-specification scenes.
+
+    The scene settings of the other methods go (the library refuses them).
+    The config's ``max_length`` and ``negation`` are its method's (the paper's
+    protocol by default), so unless that method is bayes, a request that
+    leaves them unset gets the bayes method's own (3, and its "never touches"
+    rules on); ``negation`` becomes ``BayesSettings.never_touches``.
+    """
+    if want != "auto":
+        raise StudyError(f"nonspec: {want!r}; the bayes method uses no non-specification scenes "
+                         "(choose method 'conditional' or 'paper' for them, or leave nonspec 'auto')",
+                         loc=("body", "nonspec"))
+    for key in ("random", "epsilon", "p_cutoff"):
+        kw.pop(key, None)
+    if cfg.inference.get("method") != "bayes":
+        for key in ("max_length", "negation"):
+            if options is None or getattr(options, key) is None:
+                kw.pop(key, None)
+    negation = kw.pop("negation", None)
+    if negation is not None:
+        kw["bayes"] = BayesSettings(never_touches=bool(negation))
+    return None, {"kind": "none", "note": "the bayes method draws no non-specification scenes"}
+
+
 def _run_inference(
     db: Database, cfg: StudioConfig, session: Session, phase: str, options: InferIn | None = None
 ) -> dict[str, Any]:
@@ -594,11 +621,15 @@ def _run_inference(
     if options is not None:
         kw.update(options.model_dump(include={"method", "template", "max_length", "negation", "seed"},
                                      exclude_none=True))
+    kw.setdefault("method", METHODS[0])
     want = options.nonspec if options is not None else "auto"
-    nonspec, source = _nonspec(db, cfg, session, want, int(kw.get("random", 100)))
-    if kw.get("method", "conditional") != "paper":
+    if kw["method"] == "bayes":
+        nonspec, source = _bayes_settings(kw, cfg, options, want)
+    else:
+        nonspec, source = _nonspec(db, cfg, session, want, int(kw.get("random", 100)))
+    if kw["method"] != "paper":
         kw.pop("p_cutoff", None)  # the paper's cut-off; other methods refuse it
-    if kw.get("method", "conditional") == "conditional" and "negation" in kw:
+    if kw["method"] == "conditional" and "negation" in kw:
         # The conditional method's own switch for its "never touches" rules
         # (on by default): infer's negation= alone only ever turns them on.
         kw["conditional"] = replace(kw.get("conditional") or ConditionalSettings(), negation=bool(kw["negation"]))

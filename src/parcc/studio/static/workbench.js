@@ -100,19 +100,27 @@ async function start() {
   });
 
   // -- inference ---------------------------------------------------------------------
-  // Everyday inference uses the library's default method (what people meant); the
+  // Everyday inference uses the library's default method (bayes: what people meant); the
   // study flow keeps the configured protocol (cfg.inference, the paper's by default).
   const method = h("select", { id: "method", "aria-label": "inference method" },
-    h("option", { value: "conditional", selected: true }, "conditional (default)"),
+    h("option", { value: "bayes", selected: true }, "bayes (default)"),
+    h("option", { value: "conditional" }, "conditional"),
     h("option", { value: "paper" }, "paper"));
-  const lengthFor = (m) => (m === "conditional" ? 3 : (cfg.inference.max_length || 2));
-  // Each method's own default for negated rules: the conditional method's
-  // "never touches" rules are on unless unticked, the paper's are off.
-  const negationFor = (m) => (m === "conditional" ? true : Boolean(cfg.inference.negation));
-  const maxLen = h("select", { id: "max-length", "aria-label": "maximum clause length" }, ...[1, 2, 3].map((n) => h("option", { value: n, selected: n === lengthFor("conditional") }, String(n))));
-  method.addEventListener("change", () => { maxLen.value = String(lengthFor(method.value)); negation.checked = negationFor(method.value); });
+  const lengthFor = (m) => (m === "paper" ? (cfg.inference.max_length || 2) : 3);
+  // Each method's own default for negated rules: the bayes and conditional
+  // methods' "never touches" rules are on unless unticked, the paper's are off.
+  const negationFor = (m) => (m === "paper" ? Boolean(cfg.inference.negation) : true);
+  const maxLen = h("select", { id: "max-length", "aria-label": "maximum clause length" }, ...[1, 2, 3].map((n) => h("option", { value: n, selected: n === lengthFor(method.value) }, String(n))));
   const template = h("select", { id: "template", "aria-label": "template" }, ...["paper", "strict", "loose", "free"].map((t) => h("option", { value: t, selected: t === (cfg.inference.template || "paper") }, t)));
-  const negation = h("input", { type: "checkbox", id: "negation", checked: negationFor("conditional") });
+  // "free" mixes related classes in one clause, which only the paper's method can judge: hidden for the others.
+  const onlyPaper = (m) => {
+    const free = template.querySelector("option[value='free']");
+    free.hidden = free.disabled = m !== "paper";
+    if (free.disabled && template.value === "free") template.value = "paper";
+  };
+  onlyPaper(method.value);
+  method.addEventListener("change", () => { maxLen.value = String(lengthFor(method.value)); negation.checked = negationFor(method.value); onlyPaper(method.value); });
+  const negation = h("input", { type: "checkbox", id: "negation", checked: negationFor(method.value) });
   const inferBtn = h("button", { type: "button", id: "infer" }, "Infer the specification");
   const inferOut = h("div", { id: "infer-out", "aria-live": "polite" });
   const specText = h("textarea", { id: "plan-spec", rows: 6, cols: 60, spellcheck: "false", "aria-label": "specification to plan from" });
@@ -120,19 +128,26 @@ async function start() {
   const inferProgress = h("p", { id: "infer-progress", role: "status" });
   // One run at a time (the server refuses a second one too): the button is
   // off while it runs, the progress is polled, and Cancel stops the run.
+  // The first poll comes soon (a bayes run of the examples takes under a second).
   let poll = null;
+  let first = null;
+  let live = false;
+  const tick = async () => {
+    try {
+      const p = await api.call("GET", api.s("/infer/progress"));
+      if (live && p.running) inferProgress.textContent = `Inferring: ${p.stage}${p.total ? ` (${p.done} of ${p.total})` : ""}, ${p.seconds} s so far…`;
+    } catch { /* the answer of the run itself says what went wrong */ }
+  };
   const running = (on) => {
+    live = on;
     inferBtn.disabled = on;
     cancelBtn.hidden = !on;
     cancelBtn.disabled = false;
     clearInterval(poll);
+    clearTimeout(first);
     if (!on) { inferProgress.textContent = ""; return; }
-    poll = setInterval(async () => {
-      try {
-        const p = await api.call("GET", api.s("/infer/progress"));
-        if (p.running) inferProgress.textContent = `Inferring: ${p.stage}${p.total ? ` (${p.done} of ${p.total})` : ""}, ${p.seconds} s so far…`;
-      } catch { /* the answer of the run itself says what went wrong */ }
-    }, 500);
+    first = setTimeout(tick, 150);
+    poll = setInterval(tick, 500);
   };
   cancelBtn.addEventListener("click", async () => {
     cancelBtn.disabled = true;
@@ -148,7 +163,7 @@ async function start() {
       const table = h("table", { class: "clauses" }, h("tr", {}, h("th", { text: "clause" }), h("th", { text: scored ? "confidence" : "p" }), h("th", { text: "f" })));
       for (const c of r.clauses) table.append(h("tr", {}, h("td", { text: c.clause }), h("td", { text: scored ? Number(c.confidence).toFixed(3) : Number(c.p).toPrecision(3) }), h("td", { text: c.f === null ? "-" : Number(c.f).toFixed(3) })));
       inferOut.replaceChildren(
-        h("p", { text: `${r.clauses.length} clauses kept of ${r.candidates} candidates (non-specification scenes: ${r.nonspec_source.kind}).` }),
+        h("p", { text: `${r.clauses.length} clauses kept of ${r.candidates} candidates (${r.nonspec_source.kind === "none" ? "no non-specification scenes" : `non-specification scenes: ${r.nonspec_source.kind}`}).` }),
         h("pre", { id: "spec-out", text: r.spec || "(empty: no rule was found)" }),
         h("ol", { id: "english-out" }, ...r.english.map((t) => h("li", { text: t }))),
         table);
