@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -49,13 +50,20 @@ class Hypothesis:
     def related(self) -> str:
         return self.clauses[0].literals[0].related
 
-    @property
+    @cached_property
     def classes(self) -> frozenset[str]:
         return frozenset(c for cl in self.clauses for c in cl.classes)
 
     @property
     def length(self) -> int:
         return sum(len(c) for c in self.clauses)
+
+    @cached_property
+    def _hash(self) -> int:
+        return hash((self.clauses, self.kind, self.cost))
+
+    def __hash__(self) -> int:     # a cache key many times over: hashed once
+        return self._hash
 
 
 @dataclass(frozen=True)
@@ -85,7 +93,20 @@ def _given(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> 
     if all(_targets(c) <= fixed for c in h.clauses):
         return tuple(c for c in accepted if c.literals[0].related == h.related and _targets(c) <= fixed)
     allowed = h.classes | fixed
-    return tuple(c for c in accepted if c.classes <= allowed)
+    return tuple(c for c in accepted if _classes(c) <= allowed)
+
+
+_CLASSES: dict[int, tuple[Clause, frozenset[str]]] = {}
+
+
+def _classes(c: Clause) -> frozenset[str]:
+    """``c.classes``, remembered by identity (the accepted clauses are asked again and again)."""
+    hit = _CLASSES.get(id(c))
+    if hit is None or hit[0] is not c:
+        if len(_CLASSES) > 100_000:
+            _CLASSES.clear()
+        hit = _CLASSES[id(c)] = (c, c.classes)
+    return hit[1]
 
 
 def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], fixed: frozenset[str],
@@ -182,9 +203,11 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
     last: dict[Clause, Scored] = {}
     pending = list(hypotheses)
     trace = SearchTrace()
+    current: dict[Hypothesis, Scored] = {}
+    changed: set[str] | None = None     # the movable classes whose accepted clauses changed last round
     while pending and trace.rounds < max_rounds:
         trace.rounds += 1
-        scored = _score_all(pending, accepted, layouts, fixed, s, cache, trace.rounds)
+        scored = _score_all(pending, accepted, layouts, fixed, s, cache, trace.rounds, current, changed)
         for x in scored:
             for c in x.hypothesis.clauses:
                 last[c] = x
@@ -198,21 +221,32 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
             if len(new) == 1:
                 single.update(new)
         done = {x.hypothesis for x in taken}
-        pending = [h for h in pending if h not in done and not set(h.clauses) <= set(accepted)]
+        acc = set(accepted)
+        pending = [h for h in pending if h not in done and not set(h.clauses) <= acc]
         touched = {c for x in taken for c in x.hypothesis.classes - fixed}
         trace.dropped += _prune(accepted, touched, single, layouts, fixed, s, cost_of, cache, last)
+        changed = touched
     return accepted, last, trace
 
 
 def _score_all(pending: Sequence[Hypothesis], accepted: Sequence[Clause], layouts: Sequence[Layout],
-               fixed: frozenset[str], s: BayesSettings, cache: dict, round_no: int) -> list[Scored]:
-    """Every pending hypothesis scored against φ, with a checkpoint every :data:`CHECK_EVERY` of them."""
+               fixed: frozenset[str], s: BayesSettings, cache: dict, round_no: int,
+               current: dict[Hypothesis, Scored], changed: set[str] | None) -> list[Scored]:
+    """Every pending hypothesis scored against φ, with a checkpoint every :data:`CHECK_EVERY` of them.
+
+    A hypothesis is judged given the accepted clauses among its own classes and
+    the fixed ones: one that shares no movable class with last round's changes
+    (``changed``: the classes of what was taken, which are also the only ones
+    the backward step may drop) keeps its score in ``current`` exactly.
+    """
     stage = f"round {round_no}: scoring rules"
     out: list[Scored] = []
     for n, h in enumerate(pending):
         if n % CHECK_EVERY == 0:
             checkpoint(stage, n, len(pending))
-        out.append(score(h, accepted, layouts, fixed, s, cache))
+        if changed is None or h not in current or (h.classes - fixed) & changed:
+            current[h] = score(h, accepted, layouts, fixed, s, cache)
+        out.append(current[h])
     return out
 
 
