@@ -30,7 +30,7 @@ from .conditional import ConditionalSettings, infer_conditional
 from .minimal import shorten
 from .model import BayesSettings
 from .paper import sample_rand_demos, score_clauses
-from .progress import Progress, checkpoint
+from .progress import Progress, StageLine, checkpoint, current, watching
 from .result import InferenceResult, InferenceSettings
 from .support import support_rules
 from .templates import Template
@@ -229,7 +229,15 @@ def infer(
                 f"no null scenes could be planned ({why}), so the longer clauses and \"never touches\" were "
                 "judged against uniform scattering only; --method paper does not plan",)))
     elif method == "bayes":
-        result = _bayes(demos, tpl, movable, classes, seed, bset)
+        if progress and current() is None:
+            line = StageLine()
+            try:
+                with watching(line):
+                    result = _bayes(demos, tpl, movable, classes, seed, bset)
+            finally:
+                line.close()
+        else:
+            result = _bayes(demos, tpl, movable, classes, seed, bset)
     else:
         result = _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon, progress,
                         support)

@@ -32,7 +32,7 @@ from typing import Any
 
 from ..errors import InferenceError
 
-__all__ = ["Progress", "Watch", "Cancelled", "watching", "checkpoint", "current"]
+__all__ = ["Progress", "StageLine", "Watch", "Cancelled", "watching", "checkpoint", "current"]
 
 
 class Cancelled(InferenceError):
@@ -126,6 +126,33 @@ class Progress:
         frac = min(1.0, self.done / self.total)
         bar = "#" * int(frac * 30)
         sys.stderr.write(f"\rinfer: [{bar:<30}] {frac:5.1%} {el:5.1f}s")
+        sys.stderr.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            sys.stderr.write("\n")
+
+
+class StageLine(Watch):
+    """A :class:`Watch` that shows its stages on stderr, for runs longer than ~2 s; silent when not a terminal.
+
+    For methods that report stages (``round 3: scoring rules 1200/19068``)
+    rather than a count of candidates; :meth:`close` ends the line.
+    """
+
+    def __init__(self, enabled: bool = True) -> None:
+        super().__init__()
+        self.enabled = enabled and sys.stderr.isatty()
+        self.shown = False
+
+    def report(self, stage: str, done: int | None = None, total: int | None = None) -> None:
+        super().report(stage, done, total)
+        el = time.monotonic() - self.started
+        if not self.enabled or el < 2.0:
+            return
+        count = f" {done}/{total}" if done is not None and total else ""
+        sys.stderr.write(f"\rinfer: {stage}{count}  {el:5.1f}s".ljust(72))
         sys.stderr.flush()
         self.shown = True
 
