@@ -212,3 +212,25 @@ def test_the_habit_is_estimated_by_maximum_likelihood():
     G, n = lays[0].count(1), int(lays[0].contact(1).sum())
     expected = (0.5 - n / G) / (1 - n / G)
     assert estimate_habit(lays) == pytest.approx(expected, abs=0.01)
+
+
+def _walls():
+    return (Box("wallS", "WallS", 10.0, 3.5, 14, 1, fixed=True), Box("wallN", "WallN", 10.0, 16.5, 14, 1, fixed=True),
+            Box("wallW", "WallW", 3.5, 10.0, 1, 12, fixed=True), Box("wallE", "WallE", 16.5, 10.0, 1, 12, fixed=True))
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_one_misplaced_object_does_not_take_a_wall_out_of_the_box_rules(seed):
+    # Eight demonstrations of one A inside the box, one of them put north of it by mistake.  The box
+    # rules are one statement: its north wall, weak alone given the other three (the table north of
+    # the box is as open as the box), stays unless the rest explains it.
+    import random
+
+    rng = random.Random(seed)
+    demos = []
+    for d in range(8):
+        x, y = (9.5, 20.5) if d == 0 else (rng.randrange(5, 16) + 0.5, rng.randrange(5, 16) + 0.5)
+        demos.append(Scene(Space(0, 0, 24, 24), (*_walls(), Box("a", "A", x, y, 1, 1))))
+    r = infer(demos, progress=False, minimal=False)
+    assert {to_text(c) for c in r.spec.clauses} >= {"DR_N(A, WallS)", "DR_S(A, WallN)", "DR_E(A, WallW)",
+                                                     "DR_W(A, WallE)"}

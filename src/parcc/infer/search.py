@@ -204,6 +204,7 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
     pending = list(hypotheses)
     trace = SearchTrace()
     current: dict[Hypothesis, Scored] = {}
+    block: set[Clause] = set()          # parts of an accepted statement of several clauses
     changed: set[str] | None = None     # the movable classes whose accepted clauses changed last round
     while pending and trace.rounds < max_rounds:
         trace.rounds += 1
@@ -220,11 +221,13 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
             accepted.extend(new)
             if len(new) == 1:
                 single.update(new)
+            if len(x.hypothesis.clauses) > 1:
+                block.update(new)
         done = {x.hypothesis for x in taken}
         acc = set(accepted)
         pending = [h for h in pending if h not in done and not set(h.clauses) <= acc]
         touched = {c for x in taken for c in x.hypothesis.classes - fixed}
-        trace.dropped += _prune(accepted, touched, single, layouts, fixed, s, cost_of, cache, last)
+        trace.dropped += _prune(accepted, touched, single, layouts, fixed, s, cost_of, cache, last, block)
         changed = touched
     return accepted, last, trace
 
@@ -270,8 +273,13 @@ def _take(scored: Sequence[Scored], fixed: frozenset[str]) -> list[Scored]:
 
 def _prune(accepted: list[Clause], touched: set[str], single: set[Clause], layouts: Sequence[Layout],
            fixed: frozenset[str], s: BayesSettings, cost_of: Callable[[Clause], float], cache: dict,
-           last: dict[Clause, Scored]) -> int:
-    """Backward: drop from ``accepted`` what the rest now explains (each judged as one clause); how many went."""
+           last: dict[Clause, Scored], block: set[Clause]) -> int:
+    """Backward: drop from ``accepted`` what the rest now explains (each judged as one clause); how many went.
+
+    A part of a statement of several clauses (``block``: a class's box rules, "never touches") was
+    paid for with the statement; it goes only when the rest explains it (no object could break it
+    where the rest holds), not because one misplaced object makes it fit worse alone.
+    """
     dropped = 0
     for n, c in enumerate(sorted(accepted, key=str)):
         if n % CHECK_EVERY == 0:
@@ -283,7 +291,7 @@ def _prune(accepted: list[Clause], touched: set[str], single: set[Clause], layou
         last[c] = x
         # Explained away: the rest leaves the objects no place that breaks it (or it fits worse
         # than no rule).  A weak but genuine part of an accepted hypothesis stays: its prior was paid.
-        if x.log_ratio <= 0:
+        if x.log_ratio <= 0 and (c not in block or x.violating == 0):
             accepted.remove(c)
             dropped += 1
     return dropped
