@@ -9,10 +9,8 @@ navigation bar at the bottom with a floating button above it on some screens.
 
 Printed, measured in this run: for each method, the whole ``parcc infer``
 process time (start-up included), the number of clauses, and whether the
-rules every screen keeps by construction were learned:
-
-* ``EC_S(toolbar, statusbar)``: the toolbar sits directly under the status bar;
-* ``EC_N(navbar, ...)`` is not asked: the body above it varies.
+rule every screen keeps by construction, ``EC_S(toolbar, statusbar)`` (the
+toolbar sits directly under the status bar), was learned.
 
 Target (issue #18): the default method within 60 s on 200 screens.
 

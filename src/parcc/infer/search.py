@@ -93,20 +93,8 @@ def _given(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> 
     if all(_targets(c) <= fixed for c in h.clauses):
         return tuple(c for c in accepted if c.literals[0].related == h.related and _targets(c) <= fixed)
     allowed = h.classes | fixed
-    return tuple(c for c in accepted if _classes(c) <= allowed)
+    return tuple(c for c in accepted if c.classes <= allowed)
 
-
-_CLASSES: dict[int, tuple[Clause, frozenset[str]]] = {}
-
-
-def _classes(c: Clause) -> frozenset[str]:
-    """``c.classes``, remembered by identity (the accepted clauses are asked again and again)."""
-    hit = _CLASSES.get(id(c))
-    if hit is None or hit[0] is not c:
-        if len(_CLASSES) > 100_000:
-            _CLASSES.clear()
-        hit = _CLASSES[id(c)] = (c, c.classes)
-    return hit[1]
 
 
 def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], fixed: frozenset[str],

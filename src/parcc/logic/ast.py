@@ -30,7 +30,7 @@ Clause(literals=(Literal(kind='DR', direction='N', related='A', target='B', nega
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import singledispatch
 from typing import Callable, ClassVar, Iterable, Iterator, Sequence, Union
 
@@ -124,6 +124,8 @@ class Clause:
     """
 
     literals: tuple[Literal, ...]
+    # Every class the clause mentions, made once: inference asks for it in its inner loops.
+    _classes: frozenset[str] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         lits = tuple(self.literals)
@@ -134,6 +136,7 @@ class Clause:
                 raise UsageError(f"a clause holds literals, got {l!r}")
         # Canonical order, no repeats: clauses that mean the same compare equal.
         object.__setattr__(self, "literals", tuple(sorted(set(lits), key=Literal.sort_key)))
+        object.__setattr__(self, "_classes", frozenset(c for l in lits for c in (l.related, l.target)))
 
     @property
     def related_classes(self) -> tuple[str, ...]:
@@ -150,7 +153,7 @@ class Clause:
     @property
     def classes(self) -> frozenset[str]:
         """Every class the clause mentions."""
-        return frozenset(c for l in self.literals for c in (l.related, l.target))
+        return self._classes
 
     def __len__(self) -> int:
         return len(self.literals)
