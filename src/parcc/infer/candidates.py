@@ -29,7 +29,7 @@ import numpy as np
 from ..logic.ast import Clause, Literal
 from .truth import ObjectTruth, pack_bits
 
-__all__ = ["minimal_covers", "search_candidates"]
+__all__ = ["minimal_covers", "search_candidates", "spared_minimal_covers"]
 
 _ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
 
@@ -49,33 +49,90 @@ def minimal_covers(
     ``truth`` is (L, n) bool, one row per literal.  Results come level by level,
     each level in lexicographic order.
     """
+    return [idx for idx, _ in _covers(truth, max_length, progress, None)]
+
+
+def spared_minimal_covers(
+    truth: np.ndarray, spare: np.ndarray, max_length: int
+) -> list[tuple[tuple[int, ...], int]]:
+    """Minimal covers of all objects, or of all but the objects of one spared scene, in one search.
+
+    ``spare`` (n,) gives, for each object (column), the scene it belongs to
+    when a set may leave that scene's objects uncovered, and -1 when it may
+    not; objects of one scene are adjacent.  Returns ``(index set, scene)``:
+    scene -1 for a set that covers every object and no proper subset of which
+    does; scene s for a set that covers every object outside s, misses one in
+    s, and no proper subset of which covers every object outside s.  That is,
+    exactly the union over s of the minimal covers with scene s's objects
+    removed, each with the scene it needs removed (-1 where none is).
+    """
+    return _covers(truth, max_length, None, spare)
+
+
+def _codes(bits: np.ndarray, spare: np.ndarray | None) -> np.ndarray:
+    """(K, W) OR bitsets -> (K,) int: -1 all covered; s ≥ 0 the uncovered ones all in spared scene s; else -2."""
+    cov = _covering(bits)
+    code = np.where(cov, -1, -2)
+    if spare is None or cov.all():
+        return code
+    rows = np.flatnonzero(~cov)
+    fail = ~bits[rows]                      # padding bits are set in ``bits``: never "uncovered"
+    nz = fail != 0
+    W = fail.shape[1]
+    fw = nz.argmax(axis=1)
+    lw = W - 1 - nz[:, ::-1].argmax(axis=1)
+    r = np.arange(rows.size)
+    a, b = fail[r, fw], fail[r, lw]
+    low = np.bitwise_count((a & (~a + np.uint64(1))) - np.uint64(1)).astype(np.intp)   # lowest set bit
+    for sh in (1, 2, 4, 8, 16, 32):
+        b = b | (b >> np.uint64(sh))
+    high = np.bitwise_count(b).astype(np.intp) - 1                                      # highest set bit
+    first, last = spare[fw * 64 + low], spare[lw * 64 + high]
+    ok = (first >= 0) & (first == last)    # objects of a scene are adjacent: first and last in s → all in s
+    code[rows[ok]] = first[ok]
+    return code
+
+
+def _covers(
+    truth: np.ndarray, max_length: int, progress: Callable[[int], None] | None, spare: np.ndarray | None
+) -> list[tuple[tuple[int, ...], int]]:
+    """The level-by-level search of :func:`minimal_covers`, each set with its code (:func:`_codes`).
+
+    A set is minimal when no subset leaves uncovered only objects that it
+    leaves uncovered itself; by monotonicity the subsets one smaller suffice,
+    and each such subset is either found already or contains a found one.
+    """
     L = truth.shape[0]
     if L == 0:
         return []
     bits = pack_bits(truth)
-    single = _covering(bits)
-    out: list[tuple[int, ...]] = [(int(i),) for i in np.flatnonzero(single)]
+    code1 = _codes(bits, spare)
+    out: list[tuple[tuple[int, ...], int]] = [((int(i),), int(code1[i])) for i in np.flatnonzero(code1 >= -1)]
     # Literals that cover alone, or are never true, are in no larger minimal set.
-    usable = np.flatnonzero(~single & truth.any(axis=1))
+    usable = np.flatnonzero((code1 != -1) & truth.any(axis=1))
     if max_length < 2 or usable.size < 2:
         return out
     ub = bits[usable]
+    uc = code1[usable]
     U = usable.size
     iu, ju = np.triu_indices(U, k=1)
     pair_bits = ub[iu] | ub[ju]
-    pair_cover = _covering(pair_bits)
-    out.extend((int(usable[i]), int(usable[j])) for i, j in zip(iu[pair_cover], ju[pair_cover], strict=True))
+    pc = _codes(pair_bits, spare)
+    pmin = (pc == -1) | ((pc >= 0) & (uc[iu] != pc) & (uc[ju] != pc))
+    out.extend(((int(usable[i]), int(usable[j])), int(c))
+               for i, j, c in zip(iu[pmin], ju[pmin], pc[pmin], strict=True))
     if progress:
         progress(iu.size)
     if max_length < 3:
-        return out
-    cover2 = np.zeros((U, U), dtype=bool)
-    cover2[iu, ju] = pair_cover
-    cover2 |= cover2.T
-    # Frontier: non-covering sets of the current level, as local indices (K, n) and OR bits (K, W).
-    sets = np.stack([iu[~pair_cover], ju[~pair_cover]], axis=1)
-    sbits = pair_bits[~pair_cover]
-    found_local: set[tuple[int, ...]] = set()
+        return _sorted_levels(out)
+    code2 = np.full((U, U), -2, dtype=pc.dtype)
+    code2[iu, ju] = pc
+    code2[ju, iu] = pc
+    # Frontier: sets of the current level that do not cover every object, as local indices (K, n) and OR bits (K, W).
+    front = pc != -1
+    sets = np.stack([iu[front], ju[front]], axis=1)
+    sbits = pair_bits[front]
+    found_local: dict[tuple[int, ...], int] = {}
     for n in range(3, max_length + 1):
         new_sets, new_bits = [], []
         last = sets[:, -1] if sets.size else np.zeros(0, dtype=np.int64)
@@ -85,30 +142,30 @@ def minimal_covers(
             if rows.size == 0:
                 continue
             ext = sbits[rows] | ub[k]
-            cov = _covering(ext)
-            if cov.any():
-                hit = rows[cov]
+            ec = _codes(ext, spare)
+            cand = ec >= -1
+            if cand.any():
+                hit, hc = rows[cand], ec[cand]
                 if n == 3:
-                    ok = ~cover2[sets[hit, 0], k] & ~cover2[sets[hit, 1], k]
-                    for r in hit[ok]:
-                        out.append((int(usable[sets[r, 0]]), int(usable[sets[r, 1]]), int(usable[k])))
+                    cab, cak, cbk = code2[sets[hit, 0], sets[hit, 1]], code2[sets[hit, 0], k], code2[sets[hit, 1], k]
+                    ok = (cak != -1) & (cbk != -1) & ((hc == -1) | ((cab != hc) & (cak != hc) & (cbk != hc)))
+                    for r, c in zip(hit[ok], hc[ok], strict=True):
+                        loc: tuple[int, ...] = (int(sets[r, 0]), int(sets[r, 1]), k)
+                        found_local[loc] = int(c)
+                        out.append((tuple(int(usable[x]) for x in loc), int(c)))
                 else:
-                    for r in hit:
-                        cand = tuple(int(x) for x in sets[r]) + (k,)
-                        if not _has_covering_subset(cand, found_local, cover2):
-                            out.append(tuple(int(usable[x]) for x in cand))
-                            found_local.add(cand)
+                    for r, c in zip(hit, hc, strict=True):
+                        loc = tuple(int(x) for x in sets[r]) + (k,)
+                        if not _has_covering_subset(loc, found_local, code2, int(c)):
+                            found_local[loc] = int(c)
+                            out.append((tuple(int(usable[x]) for x in loc), int(c)))
             if n < max_length:
-                keep = rows[~cov]
+                keep = rows[ec != -1]
                 if keep.size:
                     new_sets.append(np.concatenate([sets[keep], np.full((keep.size, 1), k, dtype=sets.dtype)], axis=1))
-                    new_bits.append(ext[~cov])
+                    new_bits.append(ext[ec != -1])
         if progress:
             progress(int(sets.shape[0]) * U)
-        if n == 3:
-            found_local.update(
-                tuple(int(np.searchsorted(usable, x)) for x in c) for c in out if len(c) == 3
-            )
         if n >= max_length or not new_sets:
             break
         # Sort the next frontier lexicographically so results stay in a stable order.
@@ -119,19 +176,22 @@ def minimal_covers(
     return _sorted_levels(out)
 
 
-def _has_covering_subset(cand: tuple[int, ...], found: set[tuple[int, ...]], cover2: np.ndarray) -> bool:
+def _has_covering_subset(cand: tuple[int, ...], found: dict[tuple[int, ...], int], code2: np.ndarray,
+                         code: int) -> bool:
+    """Whether a subset of ``cand`` leaves uncovered only what ``cand`` does (code -1, or ``code`` itself)."""
     for a, b in combinations(cand, 2):
-        if cover2[a, b]:
+        if code2[a, b] == -1 or code2[a, b] == code:
             return True
     for size in range(3, len(cand)):
         for sub in combinations(cand, size):
-            if sub in found:
+            c = found.get(sub)
+            if c is not None and (c == -1 or c == code):
                 return True
     return False
 
 
-def _sorted_levels(sets: list[tuple[int, ...]]) -> list[tuple[int, ...]]:
-    return sorted(sets, key=lambda s: (len(s), s))
+def _sorted_levels(sets: list[tuple[tuple[int, ...], int]]) -> list[tuple[tuple[int, ...], int]]:
+    return sorted(sets, key=lambda s: (len(s[0]), s[0]))
 
 
 # ------------------------------------------------------------------------------

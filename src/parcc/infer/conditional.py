@@ -60,7 +60,7 @@ from ..logic.ast import Clause, Literal, Spec
 from ..logic.printer import to_text
 from ..plan import plan
 from ..scene import Scene
-from .candidates import search_candidates
+from .candidates import search_candidates, spared_minimal_covers
 from .paper import sample_rand_demos
 from .progress import checkpoint, current
 from .result import Preference, ScoredClause
@@ -137,7 +137,22 @@ def _violation_budget(s: ConditionalSettings, n_demos: int) -> int:
 def robust_candidates(
     demos: Sequence[Scene], template: Template, related: Sequence[str], targets: Sequence[str], max_length: int, k: int
 ) -> list[Clause]:
-    """Minimal covering clauses of all demonstrations, or of all but ≤ k of them."""
+    """Minimal covering clauses of all demonstrations, or of all but ≤ k of them.
+
+    For k = 1 (and a template whose clauses keep to one related class) one
+    search over all demonstrations finds them (:func:`spared_minimal_covers`),
+    in the order of :func:`leave_out_candidates`, which it equals; the time
+    grows with the demonstrations, not with their square.
+    """
+    if k == 1 and not template.mixes_related and len(demos) > 1:
+        return _spared_candidates(demos, template, related, targets, max_length)
+    return leave_out_candidates(demos, template, related, targets, max_length, k)
+
+
+def leave_out_candidates(
+    demos: Sequence[Scene], template: Template, related: Sequence[str], targets: Sequence[str], max_length: int, k: int
+) -> list[Clause]:
+    """:func:`robust_candidates` by definition: Algorithm 1 on all demonstrations, then on each set left out."""
     groups = template.groups(related, targets)
     seen: dict[Clause, None] = {}
     subsets: list[tuple[int, ...]] = [()]
@@ -157,6 +172,30 @@ def robust_candidates(
         for c in search_candidates(truth, sub_groups, max_length, mixes_related=template.mixes_related):
             seen.setdefault(c, None)
     return list(seen)
+
+
+def _spared_candidates(demos: Sequence[Scene], template: Template, related: Sequence[str], targets: Sequence[str],
+                       max_length: int) -> list[Clause]:
+    """:func:`leave_out_candidates` with k = 1, from one search per literal group and related class.
+
+    A demonstration may be left out of a class's clauses when at least two
+    others have objects of the class (as there); a clause found with
+    demonstration s left out comes in s's turn, after those of all of them.
+    """
+    truth = ObjectTruth(demos)
+    found: list[tuple[int, int, int, int, tuple[int, ...], Clause]] = []
+    for g, lits in enumerate(template.groups(related, targets).values()):
+        checkpoint()
+        by_related: dict[str, list[Literal]] = {}
+        for l in lits:
+            by_related.setdefault(l.related, []).append(l)
+        for r, rl in enumerate(by_related.values()):
+            scene_of = truth.objects(rl[0].related)[1]
+            spare = scene_of if np.unique(scene_of).size >= 3 else np.full(scene_of.size, -1, dtype=scene_of.dtype)
+            for idx, scene in spared_minimal_covers(truth.matrix(rl), spare, max_length):
+                found.append((scene, g, r, len(idx), idx, Clause(tuple(rl[i] for i in idx))))
+    found.sort(key=lambda x: x[:5])
+    return list(dict.fromkeys(x[5] for x in found))
 
 
 def _object_truth(truth: ObjectTruth, c: Clause) -> np.ndarray:
