@@ -39,7 +39,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["BayesSettings", "object_log_ratio", "prior_cost", "posterior"]
+import numpy as np
+
+__all__ = ["BayesSettings", "log_ratios", "object_log_ratio", "prior_cost", "posterior"]
 
 
 @dataclass(frozen=True)
@@ -63,6 +65,20 @@ def object_log_ratio(*, m_c: float, m_phi: float, satisfied: bool, noise: float)
     if satisfied:
         return math.log(((1.0 - eta) / max(m_c, 1e-300) + eta) / base)
     return math.log(eta / base) if eta > 0 else -math.inf
+
+
+def log_ratios(m_c: np.ndarray, m_phi: np.ndarray, satisfied: np.ndarray, noise: float) -> np.ndarray:
+    """:func:`object_log_ratio` for many objects at once (arrays of one length).
+
+    >>> log_ratios(np.array([0.01, 0.5]), np.array([1.0, 1.0]), np.array([True, False]), 0.0).round(3)
+    array([4.605,  -inf])
+    """
+    eta = noise
+    base = (1.0 - eta) / m_phi + eta
+    with np.errstate(divide="ignore"):
+        kept = np.log(((1.0 - eta) / np.maximum(m_c, 1e-300) + eta) / base)
+        broke = np.log(eta / base) if eta > 0 else np.full(base.shape, -np.inf)
+    return np.where(satisfied, kept, broke)
 
 
 def prior_cost(literals: int, settings: BayesSettings) -> float:

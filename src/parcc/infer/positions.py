@@ -176,23 +176,29 @@ class Layout:
             hit = self._pairs[key] = np.asarray(rel, dtype=bool) & (a[:, None] != b[None, :])
         return hit
 
-    def own(self, lit: Literal, i: int) -> np.ndarray:
-        """(G,) the per-object reading of ``lit`` for object ``i`` at each of its places."""
+    def own(self, lit: Literal, i: int, shared: dict | None = None) -> np.ndarray:
+        """(G,) the per-object reading of ``lit`` for object ``i`` at each of its places.
+
+        Kept in the layout; with ``shared`` (a dict the caller keeps), kept
+        nowhere, and the part that objects of one size share is kept there.
+        """
+        if shared is not None:
+            return self._own_of(lit, i, shared)
         key = (lit, i)
         hit = self._own.get(key)
         if hit is None:
-            hit = self._own[key] = self._own_of(lit, i)
+            hit = self._own[key] = self._own_of(lit, i, self._own_grid)
         return hit
 
-    def _own_of(self, lit: Literal, i: int) -> np.ndarray:
+    def _own_of(self, lit: Literal, i: int, shared: dict) -> np.ndarray:
         b = self.by_class.get(lit.target, np.zeros(0, np.intp))
         if not (b == i).any():
             # ``i`` is none of the targets: the grid part is the same for every object of its size
             o = self.scene.objects[i]
             key = (lit, o.width, o.height)
-            g = self._own_grid.get(key)
+            g = shared.get(key)
             if g is None:
-                g = self._own_grid[key] = self._read(lit, self.grid(o.width, o.height), b)
+                g = shared[key] = self._read(lit, self.grid(o.width, o.height), b)
             return np.concatenate([self._read(lit, self.boxes.take(slice(i, i + 1)), b), g])
         return self._read(lit, self.places(i), b[b != i])
 

@@ -31,7 +31,8 @@ from functools import cached_property
 import numpy as np
 
 from ..logic.ast import Clause, Literal
-from .model import BayesSettings, object_log_ratio
+from .model import BayesSettings, log_ratios
+from .places import ClassPlaces
 from .positions import Layout
 from .progress import checkpoint
 
@@ -90,78 +91,71 @@ def _given(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> 
     the stack as a whole could sit anywhere.  Any other rule is judged given the
     accepted clauses among its own classes and the fixed ones.
     """
-    if all(_targets(c) <= fixed for c in h.clauses):
-        return tuple(c for c in accepted if c.literals[0].related == h.related and _targets(c) <= fixed)
-    allowed = h.classes | fixed
-    return tuple(c for c in accepted if c.classes <= allowed)
+    bears = _bearing(h, fixed)
+    return tuple(c for c in accepted if bears(c))
 
+
+def _bearing(h: Hypothesis, fixed: frozenset[str]) -> Callable[[Clause], bool]:
+    """Whether an accepted clause is among those ``h`` is judged given (:func:`_given`)."""
+    if all(_targets(x) <= fixed for x in h.clauses):
+        related = h.related
+        return lambda c: c.literals[0].related == related and _targets(c) <= fixed
+    allowed = h.classes | fixed
+    return lambda c: c.classes <= allowed
 
 
 def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], fixed: frozenset[str],
           s: BayesSettings, cache: dict) -> Scored:
-    """The posterior log-odds that ``h`` belongs to φ, given the accepted clauses among its classes."""
+    """The posterior log-odds that ``h`` belongs to φ, given the accepted clauses among its classes.
+
+    Every object of the related class at once (:class:`ClassPlaces`): its places
+    keeping φ (``phi``) and keeping h as well, q₀'s masses of both, and the
+    log ratio of :func:`object_log_ratio` per object, summed.
+    """
     given = _given(accepted, h, fixed)
     key = ("score", h, given)
     hit = cache.get(key)
     if hit is not None:
         return hit
-    total = 0.0
-    sat = viol = 0
-    for d, lay in enumerate(layouts):
-        objs = lay.by_class.get(h.related)
-        if objs is None:
-            continue
-        for i in objs.tolist():
-            phi = _feasible(lay, d, i, given, cache)
-            if not phi[0]:
-                continue                     # misplaced under φ already: no evidence either way
-            own = _own(lay, d, i, h, cache)
-            w = lay.weights(i)
-            m_phi = float(w[phi].sum())
-            m_c = float(w[phi & own].sum())
-            ok = bool(own[0])
-            sat += ok
-            viol += not ok
-            total += object_log_ratio(m_c=m_c, m_phi=m_phi, satisfied=ok, noise=s.noise)
+    cp = _places(layouts, h.related, cache)
+    own = cp.clause(h.clauses[0])
+    for c in h.clauses[1:]:
+        own = own & cp.clause(c)
+    if given:
+        phi = cp.holds(given[0], _satisfying(layouts, given[0], cache))
+        for c in given[1:]:
+            phi = phi & cp.holds(c, _satisfying(layouts, c, cache))
+        m_phi = cp.mass(phi, layouts[0].habit)
+        m_c = cp.mass(phi & own, layouts[0].habit)
+        judged = cp.first(phi)              # misplaced under φ already: no evidence either way
+    else:
+        m_phi = np.ones(len(cp))            # q₀'s weights sum to one
+        m_c = cp.mass(own, layouts[0].habit)
+        judged = np.ones(len(cp), dtype=bool)
+    ok = cp.first(own)
+    total = float(log_ratios(m_c[judged], m_phi[judged], ok[judged], s.noise).sum())
+    sat, viol = int((ok & judged).sum()), int((~ok & judged).sum())
     out = cache[key] = Scored(h, total, total - h.cost, sat, viol)
     return out
 
 
-
-def _own(lay: Layout, d: int, i: int, h: Hypothesis, cache: dict) -> np.ndarray:
-    key = ("own", d, i, h.clauses)
+def _places(layouts: Sequence[Layout], cls: str, cache: dict) -> ClassPlaces:
+    key = ("places", cls)
     hit = cache.get(key)
     if hit is None:
-        hit = lay.clause_own(h.clauses[0], i)
-        for c in h.clauses[1:]:
-            hit = hit & lay.clause_own(c, i)
-        cache[key] = hit
+        hit = cache[key] = ClassPlaces(layouts, cls)
     return hit
 
 
-def _feasible(lay: Layout, d: int, i: int, given: tuple[Clause, ...], cache: dict) -> np.ndarray:
-    """(G,) the places of object ``i`` where the clauses hold for every object that keeps them as placed."""
-    key = ("phi", d, i, given)
-    hit = cache.get(key)
-    if hit is None:
-        hit = np.ones(lay.count(i), dtype=bool)
-        for c in given:
-            ck = ("held", d, c)
-            req = cache.get(ck)
-            if req is None:
-                req = cache[ck] = lay.satisfies(c)
-            if req.size:
-                hit = hit & _holds(lay, d, i, c, req, cache)
-        cache[key] = hit
-    return hit
-
-
-def _holds(lay: Layout, d: int, i: int, c: Clause, req: np.ndarray, cache: dict) -> np.ndarray:
-    key = ("holds", d, i, c)
-    hit = cache.get(key)
-    if hit is None:
-        hit = cache[key] = lay.clause_holds(c, i, req)
-    return hit
+def _satisfying(layouts: Sequence[Layout], c: Clause, cache: dict) -> Callable[[int], np.ndarray]:
+    """``d`` -> the objects of demonstration ``d`` that keep ``c`` as placed (kept in ``cache``)."""
+    def get(d: int) -> np.ndarray:
+        key = ("held", d, c)
+        hit = cache.get(key)
+        if hit is None:
+            hit = cache[key] = layouts[d].satisfies(c)
+        return hit
+    return get
 
 
 def never_touches(related: str, target: str, cost: float) -> Hypothesis:
@@ -193,7 +187,7 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
     trace = SearchTrace()
     current: dict[Hypothesis, Scored] = {}
     block: set[Clause] = set()          # parts of an accepted statement of several clauses
-    changed: set[str] | None = None     # the movable classes whose accepted clauses changed last round
+    changed: set[Clause] | None = None  # the clauses accepted or dropped last round
     while pending and trace.rounds < max_rounds:
         trace.rounds += 1
         scored = _score_all(pending, accepted, layouts, fixed, s, cache, trace.rounds, current, changed)
@@ -203,6 +197,7 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
         taken = _take(scored, fixed)
         if not taken:
             break
+        before = set(accepted)
         single: set[Clause] = set()
         for x in taken:
             new = [c for c in x.hypothesis.clauses if c not in accepted]
@@ -216,26 +211,26 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
         pending = [h for h in pending if h not in done and not set(h.clauses) <= acc]
         touched = {c for x in taken for c in x.hypothesis.classes - fixed}
         trace.dropped += _prune(accepted, touched, single, layouts, fixed, s, cost_of, cache, last, block)
-        changed = touched
+        changed = before ^ set(accepted)
     return accepted, last, trace
 
 
 def _score_all(pending: Sequence[Hypothesis], accepted: Sequence[Clause], layouts: Sequence[Layout],
                fixed: frozenset[str], s: BayesSettings, cache: dict, round_no: int,
-               current: dict[Hypothesis, Scored], changed: set[str] | None) -> list[Scored]:
+               current: dict[Hypothesis, Scored], changed: set[Clause] | None) -> list[Scored]:
     """Every pending hypothesis scored against φ, with a checkpoint every :data:`CHECK_EVERY` of them.
 
-    A hypothesis is judged given the accepted clauses among its own classes and
-    the fixed ones: one that shares no movable class with last round's changes
-    (``changed``: the classes of what was taken, which are also the only ones
-    the backward step may drop) keeps its score in ``current`` exactly.
+    A hypothesis's score depends on φ only through the clauses it is judged
+    given (:func:`_given`): one that none of last round's changes
+    (``changed``: the clauses accepted or dropped) bears on keeps its score in
+    ``current`` exactly.
     """
     stage = f"round {round_no}: scoring rules"
     out: list[Scored] = []
     for n, h in enumerate(pending):
         if n % CHECK_EVERY == 0:
             checkpoint(stage, n, len(pending))
-        if changed is None or h not in current or (h.classes - fixed) & changed:
+        if changed is None or h not in current or any(map(_bearing(h, fixed), changed)):
             current[h] = score(h, accepted, layouts, fixed, s, cache)
         out.append(current[h])
     return out

@@ -1,0 +1,130 @@
+"""The search's score over packed places (fast path) against the same model object by object (plain path).
+
+The plain path reads one object at a time from :class:`Layout` (its places,
+q₀'s weights, the clause at each place, where the given clauses hold), sums
+the weights with NumPy and the log ratios with :func:`object_log_ratio` in
+Python; the fast path is :func:`parcc.infer.search.score` over
+:class:`ClassPlaces`.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from parcc import Box, Scene, Space
+from parcc.fidelity.generate import generate_case
+from parcc.infer.conditional import robust_candidates
+from parcc.infer.model import BayesSettings, object_log_ratio
+from parcc.infer.places import ClassPlaces
+from parcc.infer.positions import Layout, estimate_habit, grid_step
+from parcc.infer.search import Hypothesis, _given, score
+from parcc.infer.templates import Template
+from parcc.logic.ast import Clause, Literal
+
+
+def plain_score(h: Hypothesis, accepted, layouts, fixed, s: BayesSettings) -> tuple[float, int, int]:
+    given = _given(accepted, h, fixed)
+    total, sat, viol = 0.0, 0, 0
+    for lay in layouts:
+        for i in lay.by_class.get(h.related, np.zeros(0, np.intp)).tolist():
+            phi = np.ones(lay.count(i), dtype=bool)
+            for c in given:
+                req = lay.satisfies(c)
+                if req.size:
+                    phi &= lay.clause_holds(c, i, req)
+            if not phi[0]:
+                continue
+            own = np.ones(lay.count(i), dtype=bool)
+            for c in h.clauses:
+                own &= lay.clause_own(c, i)
+            w = lay.weights(i)
+            ok = bool(own[0])
+            sat += ok
+            viol += not ok
+            total += object_log_ratio(m_c=float(w[phi & own].sum()), m_phi=float(w[phi].sum()), satisfied=ok,
+                                      noise=s.noise)
+    return total, sat, viol
+
+
+def _layouts(demos, habit: float | None = None):
+    step = grid_step(list(demos), 48)
+    layouts = [Layout(d, step) for d in demos]
+    rho = estimate_habit(layouts) if habit is None else habit
+    for lay in layouts:
+        lay.habit = rho
+    return layouts
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4, 7])
+def test_the_packed_score_is_the_per_object_score(seed):
+    styles = ("uniform", "projection", "tidy", "sequential", "jittered")
+    case = generate_case(seed, style=styles[seed % 5], demos=8, noise=("none", "move")[seed % 2])
+    fixed = frozenset(o.cls for d in case.demos for o in d.objects if o.fixed)
+    movable = sorted({o.cls for d in case.demos for o in d.objects if not o.fixed})
+    every = sorted({o.cls for d in case.demos for o in d.objects})
+    cands = robust_candidates(case.demos, Template.named("paper").with_negation(False), movable, every, 3, 1)
+    rng = random.Random(seed)
+    s = BayesSettings()
+    for habit in (None, 0.0):
+        layouts = _layouts(case.demos, habit)
+        cache: dict = {}
+        for _ in range(25):
+            h = Hypothesis(tuple(rng.sample(cands, 1 if rng.random() < 0.7 else 2)), "clause")
+            if len({c.literals[0].related for c in h.clauses}) > 1:
+                continue
+            accepted = rng.sample(cands, min(len(cands), rng.randint(0, 6)))
+            got = score(h, accepted, layouts, fixed, s, cache)
+            total, sat, viol = plain_score(h, accepted, layouts, fixed, s)
+            assert (got.satisfied, got.violating) == (sat, viol)
+            assert math.isclose(got.log_ratio, total, rel_tol=1e-9, abs_tol=1e-9) or got.log_ratio == total
+
+
+@st.composite
+def scenes(draw):
+    objs = [Box("floor", "Floor", 4.0, 0.5, 8.0, 1.0, fixed=True)]
+    for k in range(draw(st.integers(1, 6))):
+        w, hgt = draw(st.sampled_from([(1.0, 1.0), (2.0, 1.0), (1.0, 3.0)]))
+        x = draw(st.integers(int(w), int(16 - w))) / 2
+        y = draw(st.integers(2 + int(hgt), int(16 - hgt))) / 2
+        objs.append(Box(f"o{k}", draw(st.sampled_from(["A", "B"])), x, y, w, hgt))
+    return Scene(Space(0, 0, 8, 8), tuple(objs))
+
+
+LITERALS = st.builds(Literal, st.sampled_from(["DR", "EC"]), st.sampled_from("NSEW"), st.just("A"),
+                     st.sampled_from(["A", "B", "Floor"]), st.booleans())
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(scenes(), min_size=1, max_size=4), st.lists(LITERALS, min_size=1, max_size=3),
+       st.lists(st.lists(st.builds(Literal, st.sampled_from(["DR", "EC"]), st.sampled_from("NSEW"),
+                                   st.sampled_from(["A", "B"]), st.sampled_from(["A", "B", "Floor"])),
+                         min_size=1, max_size=2), max_size=3),
+       st.sampled_from([0.0, 0.4]))
+def test_packed_and_plain_agree_on_small_scenes(demos, lits, given_lits, habit):
+    """Runs that do not fill whole words, classes some demonstrations lack, given clauses about either class."""
+    layouts = _layouts(demos, habit)
+    fixed = frozenset({"Floor"})
+    h = Hypothesis((Clause(tuple(lits)),), "clause")
+    accepted = [Clause(tuple(g)) for g in given_lits if len({l.related for l in g}) == 1]
+    s = BayesSettings()
+    got = score(h, accepted, layouts, fixed, s, {})
+    total, sat, viol = plain_score(h, accepted, layouts, fixed, s)
+    assert (got.satisfied, got.violating) == (sat, viol)
+    assert got.log_ratio == pytest.approx(total, rel=1e-9, abs=1e-9)
+
+
+def test_runs_are_padded_to_whole_words_and_start_with_the_own_place():
+    scene = Scene(Space(0, 0, 8, 8), (Box("a", "A", 1.0, 1.0, 2.0, 2.0), Box("b", "A", 6.0, 6.0, 1.0, 1.0)))
+    lay = _layouts([scene], 0.0)[0]
+    cp = ClassPlaces([lay], "A")
+    assert cp.start.tolist() == [0, -(-lay.count(0) // 64)]
+    lit = Literal("DR", "E", "A", "A")
+    bits = cp.literal(lit)
+    assert cp.first(bits).tolist() == [bool(lay.own(lit, 0)[0]), bool(lay.own(lit, 1)[0])]
+    assert cp.popcount(bits).tolist() == [int(lay.own(lit, 0).sum()), int(lay.own(lit, 1).sum())]
