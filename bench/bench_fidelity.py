@@ -177,6 +177,11 @@ def _box_template():
 GEN_INVENTORIES = 8
 #: Seconds each evaluation arrangement may take to plan.
 GEN_PLAN_TIME = 5.0
+#: The planner's improvement budget per evaluation arrangement (CP-SAT deterministic seconds; None: the
+#: planner's own, 0.25).  0.05 on development seeds 0-39: 3 of 440 measurements moved, by one
+#: arrangement each (no mean by more than 0.003), and evaluation took a third less time
+#: (docs/fidelity.md, "Evaluation").
+GEN_PLAN_EFFORT: float | None = 0.05
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -210,7 +215,7 @@ def _calibration_pairs(result, truth_plans) -> list[list]:
 
 
 def run_case(seed: int, style: str, demos: int, noise: str, methods: list[str], inventories: int,
-             plan_time: float = GEN_PLAN_TIME) -> list[dict]:
+             plan_time: float = GEN_PLAN_TIME, effort: float | None = GEN_PLAN_EFFORT) -> list[dict]:
     """Rows (one per method) for the generated case of ``seed``."""
     from parcc.fidelity.generate import generate_case
     from parcc.logic.printer import to_text
@@ -222,7 +227,7 @@ def run_case(seed: int, style: str, demos: int, noise: str, methods: list[str], 
     sparse = case.inventories(inventories, seed=seed * 31 + 2, sparse=True)
     from parcc.fidelity.measure import _plan_one
 
-    truth_plans = [_plan_one(case.truth, inv, 7919 * seed + i, plan_time) for i, inv in enumerate(invs)]
+    truth_plans = [_plan_one(case.truth, inv, 7919 * seed + i, plan_time, effort=effort) for i, inv in enumerate(invs)]
     cache: dict = {}
     runs = [(m, METHODS[m], None) for m in methods]
     if case.null and "paper-N2" in methods:
@@ -234,7 +239,7 @@ def run_case(seed: int, style: str, demos: int, noise: str, methods: list[str], 
         r = infer(case.demos, seed=0, nonspec=null, progress=False, **kw)
         dt = time.perf_counter() - t
         fd = fidelity(r.spec, case.truth, invs, seed=seed, time_limit=plan_time, truth_plans=truth_plans,
-                      sparse=sparse, cache=cache)
+                      sparse=sparse, cache=cache, effort=effort)
         rows.append({
             "seed": seed, "style": case.style, "base_style": case.base_style, "domain": case.domain,
             "families": list(case.families), "demos": demos, "noise": noise, "method": name,
@@ -243,7 +248,8 @@ def run_case(seed: int, style: str, demos: int, noise: str, methods: list[str], 
             "truth": to_text(case.truth), "inferred": to_text(r.spec), "redraws": case.redraws,
             "redraw_reasons": list(case.reasons), "classes": len(case.sizes),
             "mixing": [[round(m.rhat, 3), round(m.ess, 1), round(m.acceptance, 3)] for m in mix],
-            "generate_seconds": round(made, 3), "calibration": _calibration_pairs(r, truth_plans),
+            "generate_seconds": round(made, 3), "plan_effort": effort,
+            "calibration": _calibration_pairs(r, truth_plans),
         })
     rows[0]["case_seconds"] = round(time.perf_counter() - t0, 3)
     return rows
@@ -311,8 +317,8 @@ def main_generated(args, methods: list[str]) -> None:
     rows: list[dict] = []
     start = time.perf_counter()
     text = args.format == "text"
-    jobs = [(seed, styles[seed % len(styles)], n, nz, methods, args.inventories or GEN_INVENTORIES)
-            for seed in seeds for n in counts for nz in noises]
+    jobs = [(seed, styles[seed % len(styles)], n, nz, methods, args.inventories or GEN_INVENTORIES, GEN_PLAN_TIME,
+             args.plan_effort) for seed in seeds for n in counts for nz in noises]
     if args.jobs > 1:
         import multiprocessing
 
@@ -322,7 +328,7 @@ def main_generated(args, methods: list[str]) -> None:
         pool = None
         results = map(_run_job, jobs)
     try:
-        for (seed, style, n, nz, _, _), got in zip(jobs, results, strict=True):   # a result per job
+        for (seed, style, n, nz, *_), got in zip(jobs, results, strict=True):   # a result per job
             rows += got
             if args.out:   # after every case, so that a run cut short keeps what it measured
                 Path(args.out).write_text(json.dumps(rows))
@@ -365,6 +371,9 @@ def main() -> None:
     ap.add_argument("--format", default="text", choices=("text", "json"))
     ap.add_argument("--jobs", type=int, default=1, help="generated: cases run in this many processes")
     ap.add_argument("--quick", action="store_true", help="generated: the first 20 seeds only")
+    ap.add_argument("--plan-effort", type=float, default=GEN_PLAN_EFFORT,
+                    help="generated: the planner's improvement budget per evaluation arrangement "
+                         "(CP-SAT deterministic seconds; default: the planner's own)")
     ap.add_argument("--out", default=None, help="generated: also write the JSON rows to this file")
     ap.add_argument("--from", dest="from_", default=None, metavar="FILE", help="print the tables of a JSON run")
     args = ap.parse_args()

@@ -88,8 +88,9 @@ def make_inventories(
     return out
 
 
-def _plan_one(spec, inventory: Scene, seed: int, time_limit: float, style: str = "extreme") -> Scene | None:
-    r = plan(spec, inventory, count=1, seed=seed, time_limit=time_limit, style=style)
+def _plan_one(spec, inventory: Scene, seed: int, time_limit: float, style: str = "extreme",
+              effort: float | None = None) -> Scene | None:
+    r = plan(spec, inventory, count=1, seed=seed, time_limit=time_limit, style=style, effort=effort)
     return r.scenes[0] if r.ok and r.scenes else None
 
 
@@ -111,7 +112,7 @@ def make_demonstrations(spec, inventories: Sequence[Scene], seed: int, time_limi
 
 def fidelity(inferred, truth, inventories: Sequence[Scene], seed: int = 0, time_limit: float = 10.0,
              truth_plans: Sequence[Scene | None] | None = None, sparse: Sequence[Scene] | None = None,
-             cache: dict | None = None) -> Fidelity:
+             cache: dict | None = None, effort: float | None = None) -> Fidelity:
     """Intent and acceptance of ``inferred`` against ``truth`` over the inventories.
 
     ``truth_plans`` (one arrangement of the true specification per inventory)
@@ -120,11 +121,13 @@ def fidelity(inferred, truth, inventories: Sequence[Scene], seed: int = 0, time_
     ``cache`` (a dict kept by the caller for one set of inventories) shares
     the arrangements planned from one inferred specification between methods
     that inferred the same one: planning is deterministic, so this changes
-    no number, only the time.
+    no number, only the time.  ``effort`` is the planner's improvement budget
+    for each arrangement (:func:`parcc.plan.plan`; its default when None).
     """
     if truth_plans is None:
-        truth_plans = [_plan_one(truth, inv, seed * 7919 + i, time_limit) for i, inv in enumerate(inventories)]
-    planned = _planned(inferred, inventories, seed * 7919, time_limit, cache, "full")
+        truth_plans = [_plan_one(truth, inv, seed * 7919 + i, time_limit, effort=effort)
+                       for i, inv in enumerate(inventories)]
+    planned = _planned(inferred, inventories, seed * 7919, time_limit, cache, "full", effort)
     hits = sum(s is not None and holds(truth, s) for s in planned)
     unplannable = sum(s is None for s in planned)
     accepted = sum(t is not None and holds(inferred, t) for t in truth_plans)
@@ -134,8 +137,8 @@ def fidelity(inferred, truth, inventories: Sequence[Scene], seed: int = 0, time_
     if sparse is not None:
         # Only inventories that the truth can be arranged on count: without bolts, "every
         # nut rests on a bolt" cannot hold, so no learned rule could do what was meant.
-        able = _planned(truth, sparse, seed * 7919 + 104729, time_limit, cache, "sparse-truth")
-        sp = _planned(inferred, sparse, seed * 7919 + 104729, time_limit, cache, "sparse")
+        able = _planned(truth, sparse, seed * 7919 + 104729, time_limit, cache, "sparse-truth", effort)
+        sp = _planned(inferred, sparse, seed * 7919 + 104729, time_limit, cache, "sparse", effort)
         judged = [s for s, t in zip(sp, able, strict=True) if t is not None]
         sparse_intent = sum(s is not None and holds(truth, s) for s in judged) / len(judged) if judged else 1.0
     return Fidelity(hits / n if n else 1.0, accepted / n_truth if n_truth else 1.0, n, unplannable,
@@ -143,14 +146,17 @@ def fidelity(inferred, truth, inventories: Sequence[Scene], seed: int = 0, time_
 
 
 def _planned(spec, inventories: Sequence[Scene], seed: int, time_limit: float, cache: dict | None,
-             kind: str) -> list[Scene | None]:
+             kind: str, effort: float | None = None) -> list[Scene | None]:
     """One arrangement of ``spec`` per inventory (None where none was found), through ``cache``."""
+    def plan_all():
+        return [_plan_one(spec, inv, seed + i, time_limit, effort=effort) for i, inv in enumerate(inventories)]
+
     if cache is None:
-        return [_plan_one(spec, inv, seed + i, time_limit) for i, inv in enumerate(inventories)]
-    key = (to_text(spec), kind, seed, time_limit)
+        return plan_all()
+    key = (to_text(spec), kind, seed, time_limit, effort)
     if key in cache:
         return cache[key]
-    out = [_plan_one(spec, inv, seed + i, time_limit) for i, inv in enumerate(inventories)]
+    out = plan_all()
     cache[key] = out
     return out
 
