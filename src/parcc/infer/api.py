@@ -268,6 +268,9 @@ def with_minimal(result: InferenceResult, demos: Sequence[Scene], *, threads: in
     if short.undecided:
         notes += (f"shortened view: {len(short.undecided)} clause(s) kept because the solver could not decide "
                   f"in its limit: " + "; ".join(to_text(c) for c in short.undecided),)
+    if short.untried:
+        notes += (f"shortened view: {len(short.untried)} clause(s) kept untried, the proofs' budget "
+                  f"({short.solves} solves, {short.seconds:.1f} deterministic solver seconds) spent",)
     settings = replace(result.settings, minimal_bound=short.bound.describe(), notes=notes)
     return replace(result, clauses=clauses, scored=scored, minimal=short.spec, settings=settings)
 

@@ -55,10 +55,14 @@ from ..plan.grid import Grid, as_fraction, gcd_of
 from ..scene import Box, Scene
 from .progress import checkpoint
 
-__all__ = ["Bound", "Shortened", "bound_of", "can_break", "shorten", "MAX_OPTIONAL"]
+__all__ = ["Bound", "Shortened", "bound_of", "can_break", "shorten", "MAX_OPTIONAL", "TOTAL_TIME"]
 
 #: Most optional objects one proof may hold; beyond it a model would take minutes and gigabytes per clause.
 MAX_OPTIONAL = 200
+#: Deterministic solver seconds for all the proofs of one view together: on the public cases the
+#: view takes a fraction of it; on 12 classes and 10-40 demonstrations every proof ran to its own limit
+#: (two deterministic seconds) and the view took over a minute to leave nothing out.
+TOTAL_TIME = 20.0
 
 
 @dataclass(frozen=True)
@@ -91,6 +95,8 @@ class Shortened:
     bound: Bound
     solves: int = 0
     undecided: tuple[Clause, ...] = field(default=())   # kept because the solver reached its limit
+    untried: tuple[Clause, ...] = field(default=())     # kept because the solves or their time ran out first
+    seconds: float = 0.0                                # deterministic solver time, all proofs together
 
 
 def _converse(c: Clause) -> Clause | None:
@@ -162,8 +168,32 @@ def can_break(rest: Spec, c: Clause, bound: Bound, layout: Scene, time_limit: fl
 
     True: yes; False: proved not; None: the solver reached its limit.
     """
+    return _can_break(rest, c, bound, layout, time_limit)[0]
+
+
+def _can_break(rest: Spec, c: Clause, bound: Bound, layout: Scene, time_limit: float) -> tuple[bool | None, float]:
+    """:func:`can_break` and the deterministic time the solver took.
+
+    A scene with objects of ``c``'s own classes only is tried first: it is
+    one of the bound's (the others' objects left out), so a witness there is
+    a witness, found on a model a fraction of the size; without one, the
+    whole bound decides.
+    """
     assert bound.step is not None
     classes = set(c.classes) | {k for o in rest.clauses for k in o.classes}
+    spent = 0.0
+    if (classes - set(c.classes)) & set(bound.counts):
+        found, spent = _solve_break(rest, c, bound, layout, time_limit, set(c.classes))
+        if found is True:
+            return True, spent
+    found, more = _solve_break(rest, c, bound, layout, time_limit, classes)
+    return found, spent + more
+
+
+def _solve_break(rest: Spec, c: Clause, bound: Bound, layout: Scene, time_limit: float,
+                 classes: set[str]) -> tuple[bool | None, float]:
+    """Whether a scene of the bound with objects of ``classes`` only keeps ``rest`` and breaks ``c``."""
+    assert bound.step is not None
     scene, optional = _universe(bound, layout, classes)
     enc = Encoding(scene, optional, Grid(bound.step), optional=optional, overlap=True,
                    margin=max(bound.margin))
@@ -175,7 +205,7 @@ def can_break(rest: Spec, c: Clause, bound: Bound, layout: Scene, time_limit: fl
     enc.enforce(rest)
     lit = enc.truth(c)
     if isinstance(lit, bool):
-        return not lit
+        return not lit, 0.0
     enc.model.add_bool_or([enc.negate(lit)])
     solver = cp_model.CpSolver()
     # Deterministic time, not wall-clock: the same input gives the same answer on any machine.
@@ -183,11 +213,12 @@ def can_break(rest: Spec, c: Clause, bound: Bound, layout: Scene, time_limit: fl
     solver.parameters.max_time_in_seconds = 60.0
     solver.parameters.num_workers = 1
     code = solver.solve(enc.model)
+    spent = solver.deterministic_time
     if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        return True
+        return True, spent
     if code == cp_model.INFEASIBLE:
-        return False
-    return None
+        return False, spent
+    return None, spent
 
 
 def _component(c: Clause, rest: list[Clause], movable: set[str]) -> list[Clause]:
@@ -219,8 +250,14 @@ def shorten(
     time_limit: float = 2.0,
     max_solves: int = 200,
     threads: int = 2,
+    total_time: float = TOTAL_TIME,
 ) -> Shortened:
-    """The shortened view of ``spec`` for the inventories that ``demos`` stand for (:func:`bound_of`)."""
+    """The shortened view of ``spec`` for the inventories that ``demos`` stand for (:func:`bound_of`).
+
+    Each proof may take ``time_limit`` deterministic solver seconds, all of
+    them together ``total_time`` and ``max_solves`` solves; a clause not tried
+    within those stays in the view (``untried``).
+    """
     bound = bound_of(demos)
     clauses = list(spec.clauses)
     why: dict[Clause, tuple[Clause, ...]] = {}
@@ -240,17 +277,24 @@ def shorten(
     # The layouts of one clause are solved at once (``threads``); every answer is
     # deterministic, so the result does not depend on which finishes first.
     solves = 0
+    spent = 0.0
     undecided: list[Clause] = []
+    untried: list[Clause] = []
     if bound.step is not None:
         with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
             for c in sorted(list(clauses), key=lambda c: (-len(c), str(c))):
                 rest = _component(c, [o for o in clauses if o != c], set(bound.counts))
-                if not rest or solves + len(bound.layouts) > max_solves:
+                if not rest:
+                    continue
+                if solves + len(bound.layouts) > max_solves or spent >= total_time:
+                    untried.append(c)
                     continue
                 checkpoint("the shortened view", solves, max_solves)
                 rest_spec = Spec(tuple(rest))
-                jobs = [pool.submit(can_break, rest_spec, c, bound, lay, time_limit) for lay in bound.layouts]
-                answers = [j.result() for j in jobs]
+                jobs = [pool.submit(_can_break, rest_spec, c, bound, lay, time_limit) for lay in bound.layouts]
+                got = [j.result() for j in jobs]
+                answers = [a for a, _ in got]
+                spent += sum(t for _, t in got)
                 solves += len(jobs)
                 if all(a is False for a in answers):
                     why[c] = tuple(rest)
@@ -261,4 +305,4 @@ def shorten(
     kept = set(final)
     # Name reasons that are in the shortened view.
     why = {c: (r if all(x in kept for x in r) else final) for c, r in why.items()}
-    return Shortened(Spec(final), why, bound, solves, tuple(undecided))
+    return Shortened(Spec(final), why, bound, solves, tuple(undecided), tuple(untried), spent)

@@ -35,13 +35,21 @@ class ClassPlaces:
         self.objects: list[tuple[int, int]] = [
             (d, int(i)) for d, lay in enumerate(layouts) for i in lay.by_class.get(cls, np.zeros(0, np.intp))]
         counts = np.array([layouts[d].count(i) for d, i in self.objects], dtype=np.int64)
-        words = -(-counts // 64)
+        words = self.words = -(-counts // 64)
         self.start = (np.cumsum(words) - words).astype(np.intp)                      # first word of each run
         self.n_words = int(words.sum())
         self.G = counts.astype(float)
+        # the objects of each demonstration that has some: (d, their indices in it, their positions here)
+        runs: dict[int, list[int]] = {}
+        for k, (d, _) in enumerate(self.objects):
+            runs.setdefault(d, []).append(k)
+        self._runs: list[tuple[int, np.ndarray, np.ndarray]] = [
+            (d, np.array([self.objects[k][1] for k in ks], dtype=np.intp), np.array(ks, dtype=np.intp))
+            for d, ks in runs.items()]
         self._lits: dict[Literal, np.ndarray] = {}
         self._held: dict[Clause, np.ndarray] = {}
         self.contact = self.pack(lambda d, i: layouts[d].contact(i))
+        self.valid = self.pack(lambda d, i: np.ones(layouts[d].count(i), dtype=bool))   # every real place
         self.n_contact = self.popcount(self.contact).astype(float)
 
     def __len__(self) -> int:
@@ -82,8 +90,14 @@ class ClassPlaces:
         """The per-object reading of ``lit`` at every place of every object (packed; kept)."""
         hit = self._lits.get(lit)
         if hit is None:
-            shared: list[dict] = [{} for _ in self.layouts]   # one size's grid part, while packing only
-            hit = self._lits[lit] = self.pack(lambda d, i: self.layouts[d].own(lit, i, shared[d]))
+            buf = np.zeros(self.n_words * 64, dtype=bool)
+            for d, idx, ks in self._runs:
+                first, rest = self.layouts[d].own_parts(lit, idx, {})
+                at = self.start[ks] * 64
+                buf[at] = first
+                for s, g in zip(at.tolist(), rest, strict=True):
+                    buf[s + 1:s + 1 + g.size] = g
+            hit = self._lits[lit] = np.packbits(buf, bitorder="little").view(np.uint64)
         return hit
 
     def clause(self, c: Clause) -> np.ndarray:
@@ -96,13 +110,18 @@ class ClassPlaces:
     def holds(self, c: Clause, satisfying: Callable[[int], np.ndarray]) -> np.ndarray:
         """Where ``c`` holds for every object of its demonstration that keeps it as placed (packed; kept).
 
-        ``satisfying(d)`` gives those objects (:meth:`Layout.satisfies`).
+        ``satisfying(d)`` gives those objects (:meth:`Layout.satisfies`).  An
+        object of the class that keeps ``c`` must go on keeping it; the others of
+        ``c``'s class must too, which moving this one can change only when this
+        class is one of ``c``'s targets (:meth:`Layout.others_hold`).
         """
         hit = self._held.get(c)
         if hit is None:
-            def read(d: int, i: int) -> np.ndarray:
-                lay, req = self.layouts[d], satisfying(d)
-                return lay.clause_holds(c, i, req) if req.size else np.ones(lay.count(i), dtype=bool)
-
-            hit = self._held[c] = self.pack(read)
+            bits = self.valid
+            if c.literals[0].related == self.cls:
+                keeps = np.array([bool((satisfying(d) == i).any()) for d, i in self.objects], dtype=bool)
+                bits = np.where(np.repeat(keeps, self.words), self.clause(c), self.valid)
+            if any(lit.target == self.cls for lit in c.literals):
+                bits = bits & self.pack(lambda d, i: self.layouts[d].others_hold(c, i, satisfying(d)))
+            hit = self._held[c] = bits
         return hit

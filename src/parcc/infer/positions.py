@@ -191,16 +191,30 @@ class Layout:
         return hit
 
     def _own_of(self, lit: Literal, i: int, shared: dict) -> np.ndarray:
+        first, rest = self.own_parts(lit, np.array([i], dtype=np.intp), shared)
+        return np.concatenate([first, rest[0]])
+
+    def own_parts(self, lit: Literal, idx: np.ndarray, shared: dict) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The per-object reading of ``lit`` for objects ``idx`` of its related class: (k,) where each was put,
+        and for each its (G-1,) grid places (:meth:`own` is the two end to end).
+
+        ``shared`` keeps the grid part that objects of one size share when none of them is a target.
+        """
         b = self.by_class.get(lit.target, np.zeros(0, np.intp))
-        if not (b == i).any():
-            # ``i`` is none of the targets: the grid part is the same for every object of its size
+        if lit.target == lit.related and b.size:
+            # the class is its own target: each object against the others
+            full = [self._read(lit, self.places(int(i)), b[b != i]) for i in idx]
+            return np.array([f[0] for f in full], dtype=bool), [f[1:] for f in full]
+        first = self._read(lit, self.boxes.take(idx), b)
+        rest = []
+        for i in idx.tolist():
             o = self.scene.objects[i]
             key = (lit, o.width, o.height)
             g = shared.get(key)
             if g is None:
                 g = shared[key] = self._read(lit, self.grid(o.width, o.height), b)
-            return np.concatenate([self._read(lit, self.boxes.take(slice(i, i + 1)), b), g])
-        return self._read(lit, self.places(i), b[b != i])
+            rest.append(g)
+        return first, rest
 
     def _read(self, lit: Literal, p: Boxes, b: np.ndarray) -> np.ndarray:
         """(len(p),) the per-object reading of ``lit`` at places ``p`` against the targets ``b``."""
@@ -257,9 +271,20 @@ class Layout:
 
     def clause_holds(self, c: Clause, i: int, required: np.ndarray) -> np.ndarray:
         """(G,) every object of ``required`` satisfies ``c`` with object ``i`` at each place."""
-        ok = np.ones(self.count(i), dtype=bool)
+        ok = self.others_hold(c, i, required)
         if (required == i).any():
             ok &= self.clause_own(c, i)
+        return ok
+
+    def others_hold(self, c: Clause, i: int, required: np.ndarray) -> np.ndarray:
+        """(G,) every object of ``required`` but ``i`` satisfies ``c`` with object ``i`` at each place.
+
+        Those objects keep ``c`` as placed; moving ``i`` changes their reading
+        only when ``i``'s class is a target of ``c``.
+        """
+        ok = np.ones(self.count(i), dtype=bool)
+        if not any(lit.target == self.cls[i] for lit in c.literals):
+            return ok
         who = required[required != i]
         if who.size:
             v = self.others(c.literals[0], i, who)
