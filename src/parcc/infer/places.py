@@ -89,6 +89,8 @@ class ClassPlaces:
     def literal(self, lit: Literal) -> np.ndarray:
         """The per-object reading of ``lit`` at every place of every object (packed; kept)."""
         hit = self._lits.get(lit)
+        if hit is None and lit.negated:
+            hit = self._lits[lit] = ~self.literal(lit.positive) & self.valid
         if hit is None:
             buf = np.zeros(self.n_words * 64, dtype=bool)
             for d, idx, ks in self._runs:
