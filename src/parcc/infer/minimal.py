@@ -59,9 +59,8 @@ __all__ = ["Bound", "Shortened", "bound_of", "can_break", "shorten", "MAX_OPTION
 
 #: Most optional objects one proof may hold; beyond it a model would take minutes and gigabytes per clause.
 MAX_OPTIONAL = 200
-#: Deterministic solver seconds for all the proofs of one view together: on the public cases the
-#: view takes a fraction of it; on 12 classes and 10-40 demonstrations every proof ran to its own limit
-#: (two deterministic seconds) and the view took over a minute to leave nothing out.
+#: Deterministic solver seconds for all the proofs of one view together, a guard beside the count of
+#: solves: the public cases use under 0.1 s of it, bench_infer's 12-class cases under 0.1 s too.
 TOTAL_TIME = 20.0
 
 
