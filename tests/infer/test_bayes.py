@@ -18,7 +18,7 @@ from parcc.infer.positions import Layout, estimate_habit
 from parcc.infer.progress import Cancelled, Watch, watching
 from parcc.infer.search import Hypothesis, score
 from parcc.infer.truth import ObjectTruth
-from parcc.logic.ast import Clause, Literal
+from parcc.logic.ast import Clause, Literal, Spec
 from parcc.logic.printer import to_text
 
 SPACE = Space(0, 0, 6, 6)
@@ -234,3 +234,33 @@ def test_one_misplaced_object_does_not_take_a_wall_out_of_the_box_rules(seed):
     r = infer(demos, progress=False, minimal=False)
     assert {to_text(c) for c in r.spec.clauses} >= {"DR_N(A, WallS)", "DR_S(A, WallN)", "DR_E(A, WallW)",
                                                      "DR_W(A, WallE)"}
+
+
+def _column(north: bool, k: int) -> Scene:
+    """An A above (or below) two Bs, and in the last scene a C east of the A."""
+    a_y, b_y = (12.0, 9.0) if north else (3.0, 9.0)     # north of the Bs leaves an A little room
+    objs = [Box("a", "A", 2.0 + k % 3, a_y, 2.0, 2.0), Box("b0", "B", 2.0, b_y, 2.0, 2.0),
+            Box("b1", "B", 6.0, b_y, 2.0, 2.0)]
+    if k == 11:
+        objs.append(Box("c", "C", 10.0, 12.0, 1.0, 1.0))
+    return Scene(Space(0, 0, 12, 14), tuple(objs))
+
+
+@pytest.mark.parametrize("broken, shrinks", [(2, True), (6, False)])
+def test_a_disjunction_gives_way_to_its_part_when_the_posterior_prefers_it(broken, shrinks):
+    """"A north of the Bs, or east of every C" holds everywhere only because C is absent where the A
+    is south; with two scenes of twelve breaking "A north of the Bs", the stronger rule is likelier
+    (two misplaced As); with six of twelve it is not."""
+    from parcc.infer.positions import grid_step
+    from parcc.infer.search import _shrink
+
+    whole = Clause((Literal("DR", "N", "A", "B"), Literal("DR", "E", "A", "C")))
+    part = Clause((Literal("DR", "N", "A", "B"),))
+    demos = [_column(k >= broken, k) for k in range(12)]
+    assert all(holds(Spec((whole,)), d) for d in demos) and sum(not holds(Spec((part,)), d) for d in demos) == broken
+    step = grid_step(demos, 48)
+    layouts = [Layout(d, step) for d in demos]
+    accepted = [whole]
+    s = BayesSettings()
+    n = _shrink(accepted, layouts, frozenset(), s, lambda c: 3.0 * len(c), {}, {})
+    assert (accepted, n) == (([part], 1) if shrinks else ([whole], 0))

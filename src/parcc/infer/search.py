@@ -170,6 +170,7 @@ class SearchTrace:
 
     rounds: int = 0
     dropped: int = 0
+    shrunk: int = 0          # disjunctions that gave way to a part of them
 
 
 #: Hypotheses scored between two checkpoints (a cancelled run stops within a fraction of a second).
@@ -212,7 +213,54 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
         touched = {c for x in taken for c in x.hypothesis.classes - fixed}
         trace.dropped += _prune(accepted, touched, single, layouts, fixed, s, cost_of, cache, last, block)
         changed = before ^ set(accepted)
+    before = set(accepted)
+    trace.shrunk = _shrink(accepted, layouts, fixed, s, cost_of, cache, last)
+    if trace.shrunk:
+        # what a stronger rule now explains (a longer clause that contains it, say) goes as in a round
+        touched = {k for c in before ^ set(accepted) for k in c.classes - fixed}
+        trace.dropped += _prune(accepted, touched, set(), layouts, fixed, s, cost_of, cache, last, block)
     return accepted, last, trace
+
+
+def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[str], s: BayesSettings,
+            cost_of: Callable[[Clause], float], cache: dict, last: dict[Clause, Scored]) -> int:
+    """A disjunction gives way to a part of it when the posterior prefers the stronger rule; how many did.
+
+    Candidates are the minimal clauses that the demonstrations keep, so a
+    rule that one or two misplaced objects break is proposed only with a
+    literal that covers them by chance (``DR_E(ad, ad)``, vacuous on every
+    screen with one ad, beside "north or south of the images").  For each
+    accepted clause of two or more literals, each clause with one literal
+    fewer is judged against the same rest of φ (the clauses its own classes
+    are judged given); the best replaces it when its posterior log-odds is
+    higher, the objects it breaks then read as misplaced (η).  Longest and
+    first in order first, until none gives way.
+    """
+    shrunk = 0
+    again = True
+    while again:
+        again = False
+        for c in sorted((c for c in accepted if len(c) > 1), key=lambda c: (-len(c), str(c))):
+            rest = [o for o in accepted if o != c]
+            best: tuple[Clause, Scored] | None = None
+            for lit in c.literals:
+                sub = Clause(tuple(x for x in c.literals if x != lit))
+                h = Hypothesis((sub,), "clause", cost_of(sub))
+                x = score(h, rest, layouts, fixed, s, cache)
+                whole = score(Hypothesis((c,), "clause", cost_of(c)), _given(rest, h, fixed), layouts, fixed, s,
+                              cache)
+                if x.log_odds > whole.log_odds and (best is None or x.log_odds > best[1].log_odds):
+                    best = (sub, x)
+            if best is not None:
+                if best[0] in accepted:
+                    accepted.remove(c)
+                else:
+                    accepted[accepted.index(c)] = best[0]
+                last[best[0]] = best[1]
+                shrunk += 1
+                again = True
+                break
+    return shrunk
 
 
 def _score_all(pending: Sequence[Hypothesis], accepted: Sequence[Clause], layouts: Sequence[Layout],
