@@ -264,3 +264,18 @@ def test_a_disjunction_gives_way_to_its_part_when_the_posterior_prefers_it(broke
     s = BayesSettings()
     n = _shrink(accepted, layouts, frozenset(), s, lambda c: 3.0 * len(c), {}, {})
     assert (accepted, n) == (([part], 1) if shrinks else ([whole], 0))
+
+
+def test_an_object_that_breaks_the_rest_says_nothing_about_a_new_rule():
+    """The model's third case: an object that breaks φ as placed is misplaced under φ and under φ ∧ c alike."""
+    floor = Box("floor", "Floor", 3.0, 0.5, 6.0, 1.0, fixed=True)
+    scene = Scene(SPACE, (floor, Box("a0", "A", 1.0, 1.5, 1.0, 1.0), Box("a1", "A", 3.0, 1.5, 1.0, 1.0),
+                          Box("a2", "A", 5.0, 4.5, 1.0, 1.0)))        # a2 floats: it breaks "rests on the floor"
+    lay = Layout(scene, 0.5)
+    on_floor = Clause((Literal("EC", "N", "A", "Floor"),))
+    north = Hypothesis((Clause((Literal("DR", "N", "A", "Floor"),)),), "clause", 3.0)
+    x = score(north, [on_floor], [lay], frozenset({"Floor"}), BayesSettings(), {})
+    assert (x.satisfied, x.violating) == (2, 0)
+    assert x.log_ratio == 0.0       # on the floor, lying north of it is implied: nothing to learn
+    alone = score(north, [], [lay], frozenset({"Floor"}), BayesSettings(), {})
+    assert alone.satisfied == 3

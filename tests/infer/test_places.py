@@ -35,9 +35,7 @@ def plain_score(h: Hypothesis, accepted, layouts, fixed, s: BayesSettings) -> tu
         for i in lay.by_class.get(h.related, np.zeros(0, np.intp)).tolist():
             phi = np.ones(lay.count(i), dtype=bool)
             for c in given:
-                req = lay.satisfies(c)
-                if req.size:
-                    phi &= lay.clause_holds(c, i, req)
+                phi &= lay.clause_holds(c, i, lay.satisfies(c))
             if not phi[0]:
                 continue
             own = np.ones(lay.count(i), dtype=bool)

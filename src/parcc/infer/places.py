@@ -113,16 +113,16 @@ class ClassPlaces:
         """Where ``c`` holds for every object of its demonstration that keeps it as placed (packed; kept).
 
         ``satisfying(d)`` gives those objects (:meth:`Layout.satisfies`).  An
-        object of the class that keeps ``c`` must go on keeping it; the others of
-        ``c``'s class must too, which moving this one can change only when this
-        class is one of ``c``'s targets (:meth:`Layout.others_hold`).
+        object of ``c``'s class must keep it (one that breaks it where it was
+        put reads as misplaced: no evidence); the others of ``c``'s class that
+        keep it must too, which moving this one can change only when this class
+        is one of ``c``'s targets (:meth:`Layout.others_hold`).
         """
         hit = self._held.get(c)
         if hit is None:
             bits = self.valid
             if c.literals[0].related == self.cls:
-                keeps = np.array([bool((satisfying(d) == i).any()) for d, i in self.objects], dtype=bool)
-                bits = np.where(np.repeat(keeps, self.words), self.clause(c), self.valid)
+                bits = self.clause(c)     # an object that breaks it as placed is misplaced under φ
             if any(lit.target == self.cls for lit in c.literals):
                 bits = bits & self.pack(lambda d, i: self.layouts[d].others_hold(c, i, satisfying(d)))
             hit = self._held[c] = bits

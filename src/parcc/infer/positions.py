@@ -270,9 +270,14 @@ class Layout:
         return v
 
     def clause_holds(self, c: Clause, i: int, required: np.ndarray) -> np.ndarray:
-        """(G,) every object of ``required`` satisfies ``c`` with object ``i`` at each place."""
+        """(G,) object ``i`` (of ``c``'s class) and every other object of ``required`` satisfy ``c``,
+        with ``i`` at each place.
+
+        At ``i``'s own place this is False when ``i`` breaks ``c`` as placed:
+        it is misplaced under φ, and the model reads no evidence from it.
+        """
         ok = self.others_hold(c, i, required)
-        if (required == i).any():
+        if self.cls[i] == c.literals[0].related:
             ok &= self.clause_own(c, i)
         return ok
 
