@@ -74,7 +74,8 @@ class ClassPlaces:
         """(objects,) bool: the bit of each object's own place (the first of its run)."""
         if not self.objects:
             return np.zeros(0, dtype=bool)
-        return (bits[self.start] & np.uint64(1)).astype(bool)
+        # the first byte of the run, whatever the machine's byte order: packbits put place 0 in its bit 0
+        return (bits.view(np.uint8)[self.start * 8] & 1).astype(bool)
 
     def mass(self, bits: np.ndarray, habit: float) -> np.ndarray:
         """(objects,) q₀'s mass of the places set in ``bits``, per object (module docstring)."""
