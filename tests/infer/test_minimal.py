@@ -257,3 +257,11 @@ def test_a_witness_of_the_own_classes_first_answers_as_the_whole_bound(rest_lits
     got, _ = _can_break(rest, c, b, b.layouts[0], 2.0)
     if whole is not None and got is not None:
         assert got == whole
+
+
+def test_a_spent_budget_keeps_the_clauses_it_did_not_try():
+    """With no solver time left, nothing is left out that needs a proof, and the view says which went untried."""
+    whole = parse("EC_N(A, Floor)\nDR_N(A, Floor)")
+    short = shorten(whole, [_demo()], total_time=0.0)
+    assert _texts(short.spec) == _texts(whole)
+    assert short.solves == 0 and [to_text(c) for c in short.untried] == ["DR_N(A, Floor)", "EC_N(A, Floor)"]

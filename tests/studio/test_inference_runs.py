@@ -244,7 +244,7 @@ def test_the_bayes_method_refuses_non_specification_scenes(client):
 
 def test_a_bayes_run_shows_its_stages_and_a_cancel_stops_it(client):
     sid, h, _ = new_session(client)
-    for s in EXAMPLES * 4:  # 32 demonstrations: a few seconds of bayes
+    for s in EXAMPLES * 12:  # 96 demonstrations: over a second of bayes's search on this machine
         assert client.post(f"/api/sessions/{sid}/demonstrations", json={"phase": "demonstration", "scene": s},
                            headers=h).status_code == 201
     t, box = _start(client, sid, h, {"method": "bayes"})

@@ -67,7 +67,8 @@ from .result import Preference, ScoredClause
 from .templates import Template
 from .truth import ObjectTruth
 
-__all__ = ["ConditionalSettings", "ConditionalRun", "infer_conditional", "robust_candidates"]
+__all__ = ["ConditionalSettings", "ConditionalRun", "infer_conditional", "leave_out_candidates",
+           "robust_candidates"]
 
 #: A hypothesis: a clause, or (A, B) for "no A touches a B" (its four parts: :func:`_parts`).
 _Key = Clause | tuple[str, str]

@@ -62,7 +62,7 @@ class ClassPlaces:
             v = read(d, i)
             s = int(self.start[k]) * 64
             buf[s:s + v.size] = v
-        return np.packbits(buf, bitorder="little").view(np.uint64)
+        return _words(buf)
 
     def popcount(self, bits: np.ndarray) -> np.ndarray:
         """(objects,) the set bits of each object's run."""
@@ -100,7 +100,7 @@ class ClassPlaces:
                 buf[at] = first
                 for s, g in zip(at.tolist(), rest, strict=True):
                     buf[s + 1:s + 1 + g.size] = g
-            hit = self._lits[lit] = np.packbits(buf, bitorder="little").view(np.uint64)
+            hit = self._lits[lit] = _words(buf)
         return hit
 
     def clause(self, c: Clause) -> np.ndarray:
@@ -128,3 +128,8 @@ class ClassPlaces:
                 bits = bits & self.pack(lambda d, i: self.layouts[d].others_hold(c, i, satisfying(d)))
             hit = self._held[c] = bits
         return hit
+
+
+def _words(buf: np.ndarray) -> np.ndarray:
+    """Bools, a multiple of 64 of them, as uint64 words: place k of a run in bit k % 8 of byte k // 8."""
+    return np.packbits(buf, bitorder="little").view(np.uint64)

@@ -176,23 +176,19 @@ class Layout:
             hit = self._pairs[key] = np.asarray(rel, dtype=bool) & (a[:, None] != b[None, :])
         return hit
 
-    def own(self, lit: Literal, i: int, shared: dict | None = None) -> np.ndarray:
-        """(G,) the per-object reading of ``lit`` for object ``i`` at each of its places.
+    def own(self, lit: Literal, i: int) -> np.ndarray:
+        """(G,) the per-object reading of ``lit`` for object ``i`` at each of its places (kept).
 
-        Kept in the layout; with ``shared`` (a dict the caller keeps), kept
-        nowhere, and the part that objects of one size share is kept there.
+        The search reads all of a class's objects at once (:meth:`own_parts`,
+        through :class:`parcc.infer.places.ClassPlaces`); this is the same
+        reading for one object.
         """
-        if shared is not None:
-            return self._own_of(lit, i, shared)
         key = (lit, i)
         hit = self._own.get(key)
         if hit is None:
-            hit = self._own[key] = self._own_of(lit, i, self._own_grid)
+            first, rest = self.own_parts(lit, np.array([i], dtype=np.intp), self._own_grid)
+            hit = self._own[key] = np.concatenate([first, rest[0]])
         return hit
-
-    def _own_of(self, lit: Literal, i: int, shared: dict) -> np.ndarray:
-        first, rest = self.own_parts(lit, np.array([i], dtype=np.intp), shared)
-        return np.concatenate([first, rest[0]])
 
     def own_parts(self, lit: Literal, idx: np.ndarray, shared: dict) -> tuple[np.ndarray, list[np.ndarray]]:
         """The per-object reading of ``lit`` for objects ``idx`` of its related class: (k,) where each was put,
