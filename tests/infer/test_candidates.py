@@ -95,3 +95,76 @@ def test_a_class_in_few_demonstrations_is_spared_as_the_loop_spares_it(kept):
     tpl = Template.named("paper").with_negation(False)
     every = sorted({o.cls for d in demos for o in d.objects})
     assert robust_candidates(demos, tpl, movable, every, 3, 1) == leave_out_candidates(demos, tpl, movable, every, 3, 1)
+
+
+# --- idle literals: a disjunction's literal that keeps objects only where its target is absent ---
+
+from parcc import Box, Scene, Space  # noqa: E402
+from parcc.infer.candidates import idle_literals, without_idle  # noqa: E402
+from parcc.infer.truth import ObjectTruth  # noqa: E402
+from parcc.logic.ast import Clause, Literal  # noqa: E402
+from parcc.logic.semantics import literal_holds  # noqa: E402
+
+_SPACE = Space(0, 0, 8, 8)
+
+
+@st.composite
+def class_scenes(draw):
+    """1 to 4 scenes of 0 to 4 objects of classes A, B and C on a unit grid (some classes absent)."""
+    out = []
+    for _ in range(draw(st.integers(1, 4))):
+        objs = []
+        for k in range(draw(st.integers(0, 4))):
+            objs.append(Box(f"o{k}", draw(st.sampled_from("ABC")), draw(st.integers(1, 7)) + 0.0,
+                            draw(st.integers(1, 7)) + 0.0, 1.0, 1.0))
+        out.append(Scene(_SPACE, tuple(objs)))
+    return out
+
+
+_LITS = st.builds(Literal, st.sampled_from(["DR", "EC"]), st.sampled_from("NSEW"), st.just("A"),
+                  st.sampled_from("ABC"), st.booleans())
+
+
+def _idle_by_definition(c: Clause, scenes) -> set[Literal]:
+    """Literal by literal, object by object, with the evaluator."""
+    idle = set()
+    for lit in c.literals:
+        used = False
+        for s in scenes:
+            for a in s.objects:
+                if a.cls != lit.related or not literal_holds(lit, a, s):
+                    continue
+                alone = not any(literal_holds(o, a, s) for o in c.literals if o != lit)
+                present = any(b.cls == lit.target and b is not a for b in s.objects)
+                vacuous = not present and (lit.kind == "DR") != lit.negated
+                used |= alone and not vacuous
+        if not used:
+            idle.add(lit)
+    return idle
+
+
+@settings(max_examples=200, deadline=None)
+@given(class_scenes(), st.lists(_LITS, min_size=2, max_size=3, unique=True))
+def test_idle_literals_match_their_definition(scenes, lits):
+    c = Clause(tuple(lits))
+    if not any(o.cls == "A" for s in scenes for o in s.objects):
+        return      # no object of the related class: no truth vector to read
+    assert set(idle_literals(c, ObjectTruth(scenes))) == _idle_by_definition(c, scenes)
+
+
+def test_a_literal_true_only_where_its_target_is_absent_is_idle():
+    # Two screens: on the first, the card sits between two ads (it breaks "north or south of every ad") and
+    # there is no button, so "east of every button" keeps it vacuously; on the second, with a button, one card
+    # is north and one south of the ad.
+    col = lambda *ys: tuple(Box(f"{c}{i}", c, 4.0, y, 6.0, 1.0) for i, (c, y) in enumerate(ys))  # noqa: E731
+    first = Scene(_SPACE, col(("ad", 1.0), ("card", 3.0), ("ad", 5.0)))
+    second = Scene(_SPACE, col(("card", 6.0), ("ad", 4.0), ("button", 2.0), ("card", 0.6)))
+    c = Clause((Literal("DR", "N", "card", "ad"), Literal("DR", "S", "card", "ad"),
+                Literal("DR", "E", "card", "button")))
+    truth = ObjectTruth([first, second])
+    assert idle_literals(c, truth) == (Literal("DR", "E", "card", "button"),)
+    assert without_idle([c, Clause(c.literals[:2])], truth) == [Clause(c.literals[:2])]
+    # With a button beside the card on the first screen, the same literal says where the card went.
+    first = Scene(_SPACE, (*first.objects, Box("b", "button", 0.5, 3.0, 1.0, 1.0)))
+    c2 = Clause(c.literals[:2] + (Literal("DR", "E", "card", "button"),))
+    assert idle_literals(c2, ObjectTruth([first, second])) == ()

@@ -6,7 +6,10 @@ nats per literal); q₀'s places are :mod:`parcc.infer.positions`; the search
 is :mod:`parcc.infer.search`.  Candidates are Algorithm 1's
 (:func:`parcc.infer.conditional.robust_candidates`: from all demonstrations,
 and from all but one from 6 demonstrations on, so that a rule one slip breaks
-is still proposed; whether it is kept is the likelihood's business).
+is still proposed; whether it is kept is the likelihood's business), less
+those with an idle literal (:func:`parcc.infer.candidates.idle_literals`: one
+that keeps objects only where its target is absent says nothing about where
+they went).
 
 Every number the search decides by comes from the model: no thresholds
 beyond the prior's cost, no cap, no set-aside.  The confidence of a clause is
@@ -23,6 +26,7 @@ from dataclasses import dataclass
 
 from ..logic.ast import Clause, Spec
 from ..scene import Scene
+from .candidates import without_idle
 from .conditional import robust_candidates
 from .model import BayesSettings, prior_cost
 from .positions import Layout, estimate_habit, grid_step
@@ -30,6 +34,7 @@ from .progress import checkpoint
 from .result import ScoredClause
 from .search import Hypothesis, Scored, never_touches, search
 from .templates import Template
+from .truth import ObjectTruth
 
 __all__ = ["BayesRun", "infer_bayes"]
 
@@ -87,7 +92,7 @@ def infer_bayes(
     tpl = (template or Template.named("paper")).with_negation(False)
     k = 1 if len(demos) >= 6 else 0
     checkpoint("candidate clauses")
-    cands = robust_candidates(demos, tpl, related, targets, s.max_length, k)
+    cands = without_idle(robust_candidates(demos, tpl, related, targets, s.max_length, k), ObjectTruth(demos))
     fixed = frozenset(o.cls for d in demos for o in d.objects if o.fixed)
     checkpoint("the places each object could have taken")
     step = grid_step(list(demos), s.cells)

@@ -29,7 +29,7 @@ import numpy as np
 from ..logic.ast import Clause, Literal
 from .truth import ObjectTruth, pack_bits
 
-__all__ = ["minimal_covers", "search_candidates", "spared_minimal_covers"]
+__all__ = ["idle_literals", "minimal_covers", "search_candidates", "spared_minimal_covers", "without_idle"]
 
 _ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
 
@@ -298,3 +298,48 @@ def search_candidates(
         if mixes_related and len(by_related) > 1:
             out.extend(_mixed_candidates(truth, lits, max_length, single, same))
     return out
+
+
+def _vacuous(truth: ObjectTruth, lit: Literal) -> np.ndarray:
+    """(n,) bool: the objects of ``lit``'s related class for which it holds only because no target is there.
+
+    ``DR_d(a, B)`` holds and ``EC_d(a, B)`` fails when ``a``'s scene has no B
+    other than ``a`` (SPEC.md §3); so ``DR`` and ``!EC`` are then true whatever
+    the place.
+    """
+    _, scene_of = truth.objects(lit.related)
+    if (lit.kind == "DR") == lit.negated:
+        return np.zeros(scene_of.size, dtype=bool)
+    others = truth.per_scene_count(lit.target)[scene_of] - (1 if lit.target == lit.related else 0)
+    return others <= 0
+
+
+def idle_literals(c: Clause, truth: ObjectTruth) -> tuple[Literal, ...]:
+    """The literals of a disjunction that keep no object as placed except where their target is absent.
+
+    A literal is *used* when some object keeps it, keeps no other literal of
+    the clause, and has a target in its scene: it then says where that object
+    went.  An idle one covers the other literals' exceptions only on the
+    inventories that lack its target (``DR_E(card, button)`` on screens
+    without buttons): the clause then holds because of which scenes lack a
+    class, not because of where anything was put.  Clauses of one literal, or
+    whose literals have several related classes, have none.
+    """
+    groups = c.groups()
+    if len(c) < 2 or len(groups) != 1:
+        return ()
+    vec = [truth.vector(l) for l in c.literals]
+    out = []
+    for i, lit in enumerate(c.literals):
+        others = np.zeros_like(vec[i])
+        for j, v in enumerate(vec):
+            if j != i:
+                others |= v
+        if not (vec[i] & ~others & ~_vacuous(truth, lit)).any():
+            out.append(lit)
+    return tuple(out)
+
+
+def without_idle(clauses: Sequence[Clause], truth: ObjectTruth) -> list[Clause]:
+    """The clauses with no idle literal (:func:`idle_literals`), in order."""
+    return [c for c in clauses if not idle_literals(c, truth)]
