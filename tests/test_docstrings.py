@@ -10,7 +10,7 @@ import pytest
 
 @pytest.mark.parametrize(
     "name", ["parcc.limits", "parcc.io.palette", "parcc.io.render", "parcc.io.notebook", "parcc.plan.grid",
-             "parcc.io.contact"]
+             "parcc.io.contact", "parcc.infer.model", "parcc.infer.alternatives"]
 )
 def test_docstring_examples(name: str) -> None:
     mod = importlib.import_module(name)

@@ -118,8 +118,8 @@ def test_an_object_put_outside_the_box_is_set_aside(fruit):
 
 def test_cli_top_show_implied_and_output(bench_dir, run_cli, tmp_path):
     out_spec = tmp_path / "learned.spec"
-    code, out, err = run_cli("infer", str(bench_dir / "kitting" / "demos.json"), "--top", "3", "--show-implied",
-                             "-o", str(out_spec))
+    code, out, err = run_cli("infer", str(bench_dir / "kitting" / "demos.json"), "--method", "conditional",
+                             "--top", "3", "--show-implied", "-o", str(out_spec))
     assert code == 0, err
     assert "the 3 most confident candidates:" in out and "left out of the shortened view" in out
     assert "proven for: every inventory with" in out
@@ -128,7 +128,8 @@ def test_cli_top_show_implied_and_output(bench_dir, run_cli, tmp_path):
 
 
 def test_cli_json_has_the_spec_shape(bench_dir, run_cli):
-    code, out, err = run_cli("infer", str(bench_dir / "stacking" / "demos.json"), "--format", "json", "--top", "4")
+    code, out, err = run_cli("infer", str(bench_dir / "stacking" / "demos.json"), "--method", "conditional",
+                             "--format", "json", "--top", "4")
     assert code == 0, err
     d = json.loads(out)
     assert {"spec", "clauses", "candidates", "implied", "minimal", "preferences", "top"} <= set(d)

@@ -18,6 +18,7 @@ from ..logic.printer import to_text
 from ..scale.check import corpus_shards
 from ..scale.counts import check_settings, infer_corpus
 from ..scale.engine import dask_client
+from .alternatives import Alternative, most_probable
 from .api import DEFAULT_BUDGET, METHODS, infer
 from .result import InferenceResult
 from .templates import TEMPLATES
@@ -45,7 +46,9 @@ def _add(p: argparse.ArgumentParser) -> None:
                    help=f"refuse templates with more candidate clauses than B (default: {DEFAULT_BUDGET:,})")
     p.add_argument("--format", choices=("text", "json"), default="text")
     p.add_argument("--top", type=int, default=0, metavar="K",
-                   help="also list the K most confident candidate clauses, kept or not, so a person can choose")
+                   help="bayes: also list the K most probable specifications, each as what it adds to or "
+                        "removes from the answer; other methods: the K most confident candidate clauses, kept or "
+                        "not, so a person can choose")
     p.add_argument("--minimal", action="store_true",
                    help="print the shortened view: leave out clauses that the others imply for every inventory "
                         "within a bound (-o still writes every accepted clause)")
@@ -198,7 +201,9 @@ def _print(args: argparse.Namespace, result: InferenceResult) -> None:
         write_text(args.output, to_text(result.spec) + "\n", "the specification")
     if args.format == "json":
         d = result.to_dict()
-        if args.top:
+        if args.top and _probable(result):
+            d["top_specs"] = [_alternative_dict(a) for a in most_probable(result.scored, args.top)]
+        elif args.top:
             d["top"] = [s.to_dict() for s in result.ranked(args.top)]
         out(json.dumps(d, indent=1))
         return
@@ -214,12 +219,37 @@ def _print(args: argparse.Namespace, result: InferenceResult) -> None:
             text += f"\n  {to_text(s.clause)}  <= " + " & ".join(to_text(c) for c in s.implied_by[:4]) + (
                 " & ..." if len(s.implied_by) > 4 else "")
         text += f"\nproven for: {result.settings.minimal_bound}"
-    if args.top:
+    if args.top and _probable(result):
+        text += "\n\n" + _alternatives_text(most_probable(result.scored, args.top))
+    elif args.top:
         top = result.ranked(args.top)
         table = _table(top, conditional=result.settings.method != "paper")[1:]
         text += f"\n\nthe {args.top} most confident candidates:\n" + "\n".join(
             ("* " if s.kept else "  ") + line for s, line in zip(top, table, strict=True))
     out(text)
+
+
+def _probable(result: InferenceResult) -> bool:
+    """Whether the result has a posterior over specifications (the Bayesian method's)."""
+    return result.settings.method == "bayes"
+
+
+def _alternative_dict(a: Alternative) -> dict:
+    return {"probability": a.probability, "answer": a.is_answer, "added": [to_text(c) for c in a.added],
+            "removed": [to_text(c) for c in a.removed], "spec": to_text(a.spec)}
+
+
+def _alternatives_text(alts: list[Alternative]) -> str:
+    lines = [f"the {len(alts)} most probable specifications (posterior, each clause judged given the others):"]
+    for n, a in enumerate(alts, 1):
+        if a.is_answer:
+            what = "the specification above"
+        else:
+            what = "; ".join(x for x in (
+                "with " + ", ".join(to_text(c) for c in a.added) if a.added else "",
+                "without " + ", ".join(to_text(c) for c in a.removed) if a.removed else "") if x)
+        lines.append(f"  {n:2d}. {a.probability:6.3f}  {what}")
+    return "\n".join(lines)
 
 
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
