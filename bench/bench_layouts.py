@@ -7,19 +7,23 @@ a status bar at the top, a toolbar under it (title, icons), a body of cards,
 list items, texts, images, buttons, ads and tabs in a column, and a
 navigation bar at the bottom with a floating button above it on some screens.
 
-Printed, measured in this run: for each method, the whole ``parcc infer``
-process time (start-up included), the number of clauses, and whether the
+Printed, measured in this run: for each method (and the default method with
+``--support 0.95``, the setting docs/inference.md gives for large corpora),
+the whole ``parcc infer`` process time (start-up included), the number of
+clauses, of disjunctions and of three-literal ones, of clauses that some
+screens break (each listed with them in the output), and whether the
 rule every screen keeps by construction, ``EC_S(toolbar, statusbar)`` (the
 toolbar sits directly under the status bar), was learned.
 
 Target (issue #18): the default method within 60 s on 200 screens.
 
-Run: ``python bench/bench_layouts.py [--screens 200] [--methods bayes,paper]``.
+Run: ``python bench/bench_layouts.py [--screens 200] [--methods bayes,bayes@0.95,paper] [--show]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import random as _random
 import subprocess
 import sys
@@ -75,7 +79,9 @@ def screen(rng: _random.Random, k: int) -> Scene:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--screens", type=int, default=200)
-    ap.add_argument("--methods", default="bayes,paper")
+    ap.add_argument("--methods", default="bayes,bayes@0.95,paper",
+                    help="comma-separated; METHOD@S runs it with --support S")
+    ap.add_argument("--show", action="store_true", help="print each method's disjunctions")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     rng = _random.Random(args.seed)
@@ -86,19 +92,29 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "screens.json"
         dump_scenes(scenes, path)
-        for method in [m for m in args.methods.split(",") if m]:
-            cmd = [sys.executable, "-m", "parcc", "infer", str(path), "--method", method]
+        for run in [m for m in args.methods.split(",") if m]:
+            method, _, support = run.partition("@")
+            cmd = [sys.executable, "-m", "parcc", "infer", str(path), "--method", method, "--format", "json"]
+            if support:
+                cmd += ["--support", support]
             t = time.perf_counter()
             out = subprocess.run(cmd, capture_output=True, text=True)
             dt = time.perf_counter() - t
             if out.returncode != 0:
-                print(f"  {method:12s} failed in {dt:.1f} s: {out.stderr.strip()[:300]}")
+                print(f"  {run:12s} failed in {dt:.1f} s: {out.stderr.strip()[:300]}")
                 continue
-            spec = out.stdout.split("\n\n")[0].splitlines()
+            d = json.loads(out.stdout)
+            spec = [c["clause"] for c in d["clauses"]]
             found = [e for e in EXPECTED if e in spec]
-            print(f"  {method:12s} {dt:7.1f} s   {len(spec)} clauses   learned {len(found)} of {len(EXPECTED)} "
+            ors = [c for c in spec if " | " in c]
+            three = [c for c in ors if c.count(" | ") >= 2]
+            broken = sum(1 for c in d["clauses"] if "scene_support" in c)
+            print(f"  {run:12s} {dt:7.1f} s   {len(spec)} clauses ({len(ors)} disjunctions, {len(three)} of 3 "
+                  f"literals; {broken} broken in some screens)   learned {len(found)} of {len(EXPECTED)} "
                   f"built-in rules   target < 60 s (default method)")
-
+            if args.show:
+                for c in ors:
+                    print(f"      {c}")
 
 if __name__ == "__main__":
     main()

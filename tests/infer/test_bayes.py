@@ -236,27 +236,32 @@ def test_one_misplaced_object_does_not_take_a_wall_out_of_the_box_rules(seed):
                                                      "DR_W(A, WallE)"}
 
 
-def _column(north: bool, k: int) -> Scene:
-    """An A above (or below) two Bs, and in the last scene a C east of the A."""
+def _column(north: bool, k: int, c_everywhere: bool = False) -> Scene:
+    """An A above (or below) two Bs, and a C: in the last scene only, east of the A; or in every scene,
+    west of an A below the Bs and at mid-width under one above them (so "east of every C" leaves it half
+    the table)."""
     a_y, b_y = (12.0, 9.0) if north else (3.0, 9.0)     # north of the Bs leaves an A little room
-    objs = [Box("a", "A", 2.0 + k % 3, a_y, 2.0, 2.0), Box("b0", "B", 2.0, b_y, 2.0, 2.0),
-            Box("b1", "B", 6.0, b_y, 2.0, 2.0)]
-    if k == 11:
+    objs = [Box("a", "A", 3.0 + k % 3, a_y, 2.0, 2.0), Box("b0", "B", 3.0, b_y, 2.0, 2.0),
+            Box("b1", "B", 7.0, b_y, 2.0, 2.0)]
+    if c_everywhere:
+        objs.append(Box("c", "C", 6.0 if north else 0.5, 1.0, 1.0, 1.0))
+    elif k == 11:
         objs.append(Box("c", "C", 10.0, 12.0, 1.0, 1.0))
     return Scene(Space(0, 0, 12, 14), tuple(objs))
 
 
-@pytest.mark.parametrize("broken, shrinks", [(2, True), (6, False)])
-def test_a_disjunction_gives_way_to_its_part_when_the_posterior_prefers_it(broken, shrinks):
-    """"A north of the Bs, or east of every C" holds everywhere only because C is absent where the A
-    is south; with two scenes of twelve breaking "A north of the Bs", the stronger rule is likelier
-    (two misplaced As); with six of twelve it is not."""
+@pytest.mark.parametrize("broken, c_everywhere, shrinks", [(2, True, True), (6, True, False), (6, False, True)])
+def test_a_disjunction_gives_way_to_its_part_when_the_posterior_prefers_it(broken, c_everywhere, shrinks):
+    """"A north of the Bs, or east of every C" holds everywhere; two scenes of twelve break "A north of the
+    Bs": the stronger rule is likelier (two misplaced As); six of twelve: it is not, where the C is there to
+    say so.  Where C is absent from every scene the A is south, "east of every C" holds there only for want
+    of a C: it is judged on the one scene with a C, where it adds nothing, and the part wins."""
     from parcc.infer.positions import grid_step
     from parcc.infer.search import _shrink
 
     whole = Clause((Literal("DR", "N", "A", "B"), Literal("DR", "E", "A", "C")))
     part = Clause((Literal("DR", "N", "A", "B"),))
-    demos = [_column(k >= broken, k) for k in range(12)]
+    demos = [_column(k >= broken, k, c_everywhere) for k in range(12)]
     assert all(holds(Spec((whole,)), d) for d in demos) and sum(not holds(Spec((part,)), d) for d in demos) == broken
     step = grid_step(demos, 48)
     layouts = [Layout(d, step) for d in demos]

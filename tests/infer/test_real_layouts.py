@@ -13,6 +13,7 @@ from parcc.errors import UsageError
 from parcc.infer import infer
 from parcc.io import coco_to_scenes
 from parcc.io.contact import prepare_scenes
+from parcc.logic.ast import Clause, Literal
 from parcc.logic.printer import to_text
 from parcc.scene import dump_scenes
 
@@ -118,7 +119,52 @@ def test_support_reports_rules_with_exceptions_and_who_breaks_them(pages, run_cl
     assert rows and all(r["broken_in"] and r["broken_in"][0]["name"].endswith(".jpg") for r in rows)
     code, out, _ = run_cli("infer", str(path), "--method", "paper", "--tolerance", "12", "--support", "0.95")
     assert "broken in #" in out and "--support" in out
-    with pytest.raises(UsageError, match="paper"):
-        infer(demos, support=0.9)
+    with pytest.raises(UsageError, match="bayes and paper"):
+        infer(demos, method="conditional", support=0.9)
     code, _, err = run_cli("infer", str(path), "--support", "1.5")
     assert code == 2 and "(0, 1]" in err
+
+
+def _patched(n: int = 30) -> list[Scene]:
+    """Every A north of every B, but in scenes 0-2, where the A is under the B and, there alone, west of the C."""
+    out = []
+    for k in range(n):
+        a_y, a_x = (2.0, 2.0 + k / 2) if k < 3 else (8.0, 6.0 + k % 3)
+        objs = (Box("b", "B", 5.0, 5.0, 2.0, 2.0), Box("a", "A", a_x, a_y, 2.0, 2.0),
+                Box("c", "C", 5.0 if k < 3 else 1.5, 8.5 - k % 2, 1.0, 1.0))
+        out.append(Scene(Space(0, 0, 10, 10), objs, meta={"file_name": f"s{k}.png"}))
+    return out
+
+
+def test_bayes_support_cuts_a_literal_that_only_covers_exceptions():
+    demos = _patched()
+    exact = infer(demos, method="bayes", progress=False, minimal=False)
+    north = Literal("DR", "N", "A", "B")
+    # exact covers only: "north of every B" comes with a literal that covers scenes 0-2
+    assert any(north in c.literals and len(c) > 1 for c in exact.spec.clauses)
+    assert Clause((north,)) not in exact.spec.clauses
+    r = infer(demos, method="bayes", support=0.9, progress=False, minimal=False)
+    learned = {to_text(c): s for c, s in zip(r.spec.clauses, r.clauses, strict=True)}
+    assert "DR_N(A, B)" in learned and not any(north in c.literals and len(c) > 1 for c in r.spec.clauses)
+    row = learned["DR_N(A, B)"]
+    assert row.scene_share == pytest.approx(0.9) and row.broken_in == ((0, "s0.png"), (1, "s1.png"), (2, "s2.png"))
+    assert r.settings.support == 0.9 and r.settings.noise == pytest.approx(0.1)
+
+
+def test_bayes_support_on_pages_keeps_only_literals_that_more_than_the_exceptions_need(pages, run_cli):
+    scenes, path = pages
+    demos, _ = prepare_scenes(scenes, tolerance="auto")
+    r = infer(demos, method="bayes", support=0.9, progress=False, minimal=False)
+    assert CAPTIONS <= {to_text(c) for c in r.spec.clauses}
+    for s in r.clauses:
+        res = check(s.clause, demos)
+        broken = {sc.index for sc in res.scenes if not sc.holds}
+        assert broken == {i for i, _ in s.broken_in}            # the named demonstrations, and only they
+        with_class = [i for i, d in enumerate(demos) if any(o.cls == s.clause.literals[0].related for o in d.objects)]
+        for lit in s.clause.literals if len(s.clause) > 1 else ():
+            part = Clause(tuple(x for x in s.clause.literals if x != lit))
+            held = sum(1 for sc in check(part, demos).scenes if sc.holds and sc.index in with_class)
+            assert held / len(with_class) < 0.9, (to_text(s.clause), to_text(lit))
+    code, out, err = run_cli("infer", str(path), "--tolerance", "auto", "--support", "0.9")
+    assert code == 0, err
+    assert "broken in #" in out and "audit the demonstrations named" in out

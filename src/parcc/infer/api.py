@@ -155,9 +155,12 @@ def infer(
 
     ``classes`` restricts the search to clauses whose related and target
     classes are among them (the other objects stay in the scenes).
-    ``support`` below 1 (the paper's method) also accepts a clause that holds
-    on at least that share of the demonstrations that have its class, with
-    the demonstrations that break it (:mod:`parcc.infer.support`).
+    ``support`` below 1 accepts, with the paper's method, also a clause that
+    holds on at least that share of the demonstrations that have its class
+    (:mod:`parcc.infer.support`); with the bayes method, a disjunction gives
+    way to a part that holds on that share (its other literals only covered
+    exceptions).  Either way a kept clause lists the demonstrations that
+    break it.
     """
     t0 = time.perf_counter()
     if method not in METHODS:
@@ -200,9 +203,11 @@ def infer(
     checkpoint("starting")
     if not (isinstance(support, (int, float)) and 0 < support <= 1):
         raise UsageError(f"the support must be a share in (0, 1], got {support!r}")
-    if support < 1 and method != "paper":
-        raise UsageError(f"--support is honoured by the paper's method (--method paper); the {method} method "
-                         "already allows for a few broken demonstrations by its own evidence (docs/inference.md)")
+    if support < 1 and method == "conditional":
+        raise UsageError("--support is honoured by the bayes and paper methods; the conditional method already "
+                         "allows for a few broken demonstrations by its own evidence (docs/inference.md)")
+    if method == "bayes":
+        bset = replace(bset, support=support)
     movable, all_classes = classes_of(demos)
     if classes is not None:
         chosen = set(classes)
@@ -328,7 +333,7 @@ def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings) -> InferenceRes
         method="bayes", template=tpl.name, max_length=s.max_length, negation=s.never_touches,
         nonspec=f"no random scenes: q0 on a grid of step {run.step:g} off the fixed objects, "
                 f"{run.habit:.2f} of it on places touching something (estimated)", seed=seed,
-        epsilon=0.0, noise=s.noise, rounds=run.rounds, rechecks=run.dropped,
+        epsilon=0.0, noise=run.noise, rounds=run.rounds, rechecks=run.dropped, support=s.support,
     )
     return InferenceResult(run.spec, tuple(by_clause[c] for c in run.spec.clauses), run.candidates, settings,
                            tuple(run.scored))

@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ..logic.ast import Clause, Spec
 from ..scene import Scene
@@ -32,7 +32,8 @@ from .model import BayesSettings, prior_cost
 from .positions import Layout, estimate_habit, grid_step
 from .progress import checkpoint
 from .result import ScoredClause
-from .search import Hypothesis, Scored, never_touches, search
+from .search import Hypothesis, Scored, never_touches, scene_share, search
+from .support import scene_name
 from .templates import Template
 from .truth import ObjectTruth
 
@@ -51,6 +52,7 @@ class BayesRun:
     step: float
     seconds: float
     habit: float = 0.0       # ρ: q₀'s share of mass on contact places, estimated
+    noise: float = 0.02      # η as used (at least 1 - S with --support S)
 
 
 def _hypotheses(cands: Sequence[Clause], related: Sequence[str], targets: Sequence[str], fixed: frozenset[str],
@@ -89,6 +91,9 @@ def infer_bayes(
     """Run the Bayesian method on the demonstrations."""
     t0 = time.perf_counter()
     s = settings or BayesSettings()
+    if s.support < 1:
+        # rules broken in up to 1 - S of the demonstrations: objects are misplaced at least that often
+        s = replace(s, noise=max(s.noise, 1.0 - s.support))
     tpl = (template or Template.named("paper")).with_negation(False)
     k = 1 if len(demos) >= 6 else 0
     checkpoint("candidate clauses")
@@ -103,9 +108,20 @@ def infer_bayes(
     hyps = _hypotheses(cands, related, targets, fixed, negation, s)
     accepted, last, trace = search(hyps, layouts, fixed, s, lambda c: prior_cost(len(c), s))
     kept = set(accepted)
-    rows = [_row(c, last.get(c), c in kept) for c in sorted(last, key=str)]
+    rows = [_audited(_row(c, last.get(c), c in kept), demos, layouts) for c in sorted(last, key=str)]
     spec = Spec(tuple(sorted(kept, key=str)))
-    return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit)
+    return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit, s.noise)
+
+
+def _audited(row: ScoredClause, demos: Sequence[Scene], layouts: Sequence[Layout]) -> ScoredClause:
+    """A kept clause that some demonstrations break, with its share and those demonstrations (to audit)."""
+    if not row.kept:
+        return row
+    share, broken = scene_share(row.clause, layouts, {})
+    if not broken:
+        return row
+    return replace(row, scene_share=share, broken_demos=len(broken),
+                   broken_in=tuple((i, scene_name(demos, i)) for i in broken))
 
 
 def _row(c: Clause, x: Scored | None, kept: bool) -> ScoredClause:

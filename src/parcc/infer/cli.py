@@ -59,9 +59,10 @@ def _add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--classes", metavar="A,B,...",
                    help="search only clauses about these classes (the other objects stay in the scenes)")
     p.add_argument("--support", type=float, default=1.0, metavar="S",
-                   help="the paper's method: also accept a clause that holds on at least the share S of the "
-                        "demonstrations with its class, listing those that break it (default 1: all; "
-                        "docs/inference.md)")
+                   help="rules with exceptions: a clause may be broken in up to 1 - S of the demonstrations "
+                        "with its class, and each kept clause lists those that break it (bayes: a disjunction "
+                        "gives way to a part that holds on S of them; paper: also accept such clauses; default "
+                        "1: all; 0.95 for corpora of many scenes; docs/inference.md)")
     add_tolerance_arguments(p, "scene units (default: the tolerance in the scenes file)")
     add_engine_arguments(p, "one process", "the paper's method (--method paper) as counts per Parquet shard, added up")
 
@@ -87,8 +88,14 @@ def format_table(result, *, minimal: bool = False) -> str:
             f"{len(result.clauses)} clauses from {result.candidates} candidates "
             f"(violation budget {result.settings.violation_budget} demonstration(s))"
         )
-    if result.settings.support < 1:
-        n = sum(1 for s in result.clauses if s.scene_share is not None)
+    n = sum(1 for s in result.clauses if s.scene_share is not None)
+    if result.settings.method == "bayes" and n:
+        lines.append(f"{n} of them are broken in some demonstrations (their objects read as misplaced): audit the "
+                     "demonstrations named" + (
+                         f"; no disjunction keeps a literal that only the exceptions in up to "
+                         f"{1 - result.settings.support:.2g} of them need (--support)"
+                         if result.settings.support < 1 else ""))
+    elif result.settings.support < 1:
         lines.append(f"{n} of them hold on at least {result.settings.support:g} of the demonstrations with their "
                      "class, not all (--support): audit the demonstrations named")
     if result.settings.tolerance:
@@ -100,6 +107,10 @@ def format_table(result, *, minimal: bool = False) -> str:
     return "\n".join(lines)
 
 
+#: Demonstrations named per clause that breaks in them, in the text table.
+SHOWN = 8
+
+
 def _table(rows_in, *, conditional: bool) -> list[str]:
     head = ("clause", "meaning", "confidence" if conditional else "p", "f", "support")
     rows = [head]
@@ -109,7 +120,8 @@ def _table(rows_in, *, conditional: bool) -> list[str]:
         sup = f"{s.support}" + (f" ({s.violating} break it)" if s.violating else "")
         if s.scene_share is not None:
             sup += f", holds on {s.scene_share:.0%} of demonstrations; broken in " + ", ".join(
-                f"#{i}" + (f" {name}" if name else "") for i, name in s.broken_in)
+                f"#{i}" + (f" {name}" if name else "") for i, name in s.broken_in[:SHOWN]) + (
+                f" and {len(s.broken_in) - SHOWN} more (--format json lists all)" if len(s.broken_in) > SHOWN else "")
         if s.implied_by:
             sup += "  implied"
         rows.append((to_text(s.clause), describe(s.clause), q, f, sup))

@@ -56,6 +56,11 @@ class BayesSettings:
     # Not the model's either: a switch of the search space.  Off, the search
     # considers no "no A touches a B" hypotheses at all (the studio's negation box).
     never_touches: bool = True
+    # The user's, not the model's (--support S): a rule may be broken in up to
+    # a share 1 - S of the demonstrations with its class.  Below 1, a
+    # disjunction gives way to any part of it that still holds on S of them,
+    # and η is at least 1 - S (docs/inference.md, "Rules with exceptions").
+    support: float = 1.0
 
 
 def object_log_ratio(*, m_c: float, m_phi: float, satisfied: bool, noise: float) -> float:

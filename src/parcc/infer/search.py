@@ -14,9 +14,11 @@ Each round scores every hypothesis against φ (:func:`score`), accepts the
 best while its posterior log-odds is positive (with every other passing one
 that shares no movable class with a better one taken: it is judged given
 clauses among its own classes, so what was just taken cannot change it), then scores each accepted
-clause about the same classes against the rest of φ and drops it when the rest
-explains it (its log likelihood ratio given the rest is not positive: the
-rest leaves its objects no place that breaks it).  A hypothesis is judged given only the accepted
+clause about the same classes against the rest of φ and drops it when its
+posterior log-odds given the rest is no longer positive (the rest explains
+its objects, or what evidence is left does not pay its prior; a part of a box
+or "never touches" statement only when the rest leaves its objects no place
+that breaks it).  A hypothesis is judged given only the accepted
 clauses among its own classes and the fixed ones: a rule about oranges and
 the walls must not be explained away by cans that a new inventory may not
 have (SPEC.md §8).
@@ -24,6 +26,7 @@ have (SPEC.md §8).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -36,7 +39,7 @@ from .places import ClassPlaces
 from .positions import Layout
 from .progress import checkpoint
 
-__all__ = ["Hypothesis", "Scored", "score", "search"]
+__all__ = ["Hypothesis", "Scored", "scene_share", "score", "search"]
 
 
 @dataclass(frozen=True)
@@ -232,35 +235,116 @@ def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[
     screen with one ad, beside "north or south of the images").  For each
     accepted clause of two or more literals, each clause with one literal
     fewer is judged against the same rest of φ (the clauses its own classes
-    are judged given); the best replaces it when its posterior log-odds is
-    higher, the objects it breaks then read as misplaced (η).  Longest and
-    first in order first, until none gives way.
+    are judged given), on the demonstrations where the literal left out can
+    say something (:func:`_where_said`); the part whose posterior log-odds
+    gains most over the whole's there replaces it, the objects it breaks then
+    read as misplaced (η).  Longest and first in order first, until none
+    gives way.
     """
     shrunk = 0
+    caches: dict[tuple[int, ...], dict] = {}
     again = True
     while again:
         again = False
         for c in sorted((c for c in accepted if len(c) > 1), key=lambda c: (-len(c), str(c))):
             rest = [o for o in accepted if o != c]
-            best: tuple[Clause, Scored] | None = None
+            if s.support < 1 and _give_way(c, rest, accepted, layouts, fixed, s, cost_of, cache, last):
+                shrunk += 1
+                again = True
+                break
+            best: tuple[Clause, float] | None = None
             for lit in c.literals:
                 sub = Clause(tuple(x for x in c.literals if x != lit))
                 h = Hypothesis((sub,), "clause", cost_of(sub))
-                x = score(h, rest, layouts, fixed, s, cache)
-                whole = score(Hypothesis((c,), "clause", cost_of(c)), _given(rest, h, fixed), layouts, fixed, s,
-                              cache)
-                if x.log_odds > whole.log_odds and (best is None or x.log_odds > best[1].log_odds):
-                    best = (sub, x)
+                where = _where_said(lit, layouts)
+                if not where:
+                    gain = math.inf
+                else:
+                    lays = [layouts[d] for d in where]
+                    sub_cache = cache if len(where) == len(layouts) else caches.setdefault(where, {})
+                    x = score(h, rest, lays, fixed, s, sub_cache)
+                    whole = score(Hypothesis((c,), "clause", cost_of(c)), _given(rest, h, fixed), lays, fixed, s,
+                                  sub_cache)
+                    gain = x.log_odds - whole.log_odds
+                if gain > 0 and (best is None or gain > best[1]):
+                    best = (sub, gain)
             if best is not None:
                 if best[0] in accepted:
                     accepted.remove(c)
                 else:
                     accepted[accepted.index(c)] = best[0]
-                last[best[0]] = best[1]
+                h = Hypothesis((best[0],), "clause", cost_of(best[0]))
+                last[best[0]] = score(h, rest, layouts, fixed, s, cache)
                 shrunk += 1
                 again = True
                 break
     return shrunk
+
+
+def _give_way(c: Clause, rest: list[Clause], accepted: list[Clause], layouts: Sequence[Layout],
+              fixed: frozenset[str], s: BayesSettings, cost_of: Callable[[Clause], float], cache: dict,
+              last: dict[Clause, Scored]) -> bool:
+    """``--support S``: ``c`` gives way to its best part that holds on S of the demonstrations with its class.
+
+    The user has said that a rule may be broken in a share 1 - S of them, so a
+    literal that only covers such exceptions is not part of the rule; the
+    share is counted where the literal has a target (:func:`_where_said`),
+    since where it has none it covers exceptions without saying anything.  The
+    part with the best posterior log-odds against the rest replaces ``c`` when
+    that is positive; when it is not, ``c`` goes too: the rule it patches is
+    not one, and the patch alone says nothing.  False when no part reaches S.
+    """
+    parts = [Clause(tuple(x for x in c.literals if x != lit)) for lit in c.literals
+             if _part_share(c, lit, layouts) >= s.support]
+    if not parts:
+        return False
+    scored = [score(Hypothesis((p,), "clause", cost_of(p)), rest, layouts, fixed, s, cache) for p in parts]
+    x = max(scored, key=lambda x: (x.log_odds, [str(k) for k in x.hypothesis.clauses]))
+    part = x.hypothesis.clauses[0]
+    if x.log_odds <= 0 or part in accepted:
+        accepted.remove(c)
+    else:
+        accepted[accepted.index(c)] = part
+        last[part] = x
+    return True
+
+
+def _part_share(c: Clause, lit: Literal, layouts: Sequence[Layout]) -> float:
+    """The share of the demonstrations with ``c``'s class where ``lit`` is said that keep ``c`` less ``lit``."""
+    cls = c.literals[0].related
+    part = Clause(tuple(x for x in c.literals if x != lit))
+    said = [layouts[d] for d in _where_said(lit, layouts) if len(layouts[d].by_class.get(cls, ()))]
+    if not said:
+        return 1.0
+    return sum(1 for lay in said if len(lay.satisfies(part)) == len(lay.by_class[cls])) / len(said)
+
+
+def scene_share(c: Clause, layouts: Sequence[Layout], cache: dict) -> tuple[float, tuple[int, ...]]:
+    """(share of the demonstrations with ``c``'s related class that keep it, the indices of those that break it)."""
+    key = ("share", c)
+    hit = cache.get(key)
+    if hit is None:
+        cls = c.literals[0].related
+        held = _satisfying(layouts, c, cache)
+        with_class = [d for d, lay in enumerate(layouts) if lay.by_class.get(cls, ()).__len__()]
+        broken = tuple(d for d in with_class if len(held(d)) < len(layouts[d].by_class[cls]))
+        hit = cache[key] = ((1.0 - len(broken) / len(with_class)) if with_class else 1.0, broken)
+    return hit
+
+
+def _where_said(lit: Literal, layouts: Sequence[Layout]) -> tuple[int, ...]:
+    """The demonstrations where ``lit`` is not true of every place for want of a target.
+
+    ``DR_d(a, B)`` and ``!EC_d(a, B)`` hold wherever ``a`` goes when its scene
+    has no B other than ``a`` (SPEC.md §3): there the literal covers the other
+    literals' exceptions without saying where anything went, so whether it
+    belongs to the rule is judged where it has a target.  Other literals are
+    judged on every demonstration.
+    """
+    if (lit.kind == "DR") == lit.negated:
+        return tuple(range(len(layouts)))
+    need = 2 if lit.target == lit.related else 1
+    return tuple(d for d, lay in enumerate(layouts) if lay.by_class.get(lit.target, ()).__len__() >= need)
 
 
 def _score_all(pending: Sequence[Hypothesis], accepted: Sequence[Clause], layouts: Sequence[Layout],
@@ -305,7 +389,8 @@ def _take(scored: Sequence[Scored], fixed: frozenset[str]) -> list[Scored]:
 def _prune(accepted: list[Clause], touched: set[str], single: set[Clause], layouts: Sequence[Layout],
            fixed: frozenset[str], s: BayesSettings, cost_of: Callable[[Clause], float], cache: dict,
            last: dict[Clause, Scored], block: set[Clause]) -> int:
-    """Backward: drop from ``accepted`` what the rest now explains (each judged as one clause); how many went.
+    """Backward: drop from ``accepted`` what the posterior, given the rest, no longer prefers (each judged
+    as one clause); how many went.
 
     A part of a statement of several clauses (``block``: a class's box rules, "never touches") was
     paid for with the statement; it goes only when the rest explains it (no object could break it
@@ -320,9 +405,10 @@ def _prune(accepted: list[Clause], touched: set[str], single: set[Clause], layou
         rest = [o for o in accepted if o != c]
         x = score(Hypothesis((c,), "clause", cost_of(c)), rest, layouts, fixed, s, cache)
         last[c] = x
-        # Explained away: the rest leaves the objects no place that breaks it (or it fits worse
-        # than no rule).  A weak but genuine part of an accepted hypothesis stays: its prior was paid.
-        if x.log_ratio <= 0 and (c not in block or x.violating == 0):
+        # Given the rest, the posterior no longer prefers it (the rest explains its objects, or its
+        # evidence no longer pays its prior).  A weak but genuine part of an accepted statement of
+        # several clauses stays unless the rest explains it away: its prior was paid with the statement.
+        if (x.log_odds <= 0) if c not in block else (x.log_ratio <= 0 and x.violating == 0):
             accepted.remove(c)
             dropped += 1
     return dropped
