@@ -126,3 +126,29 @@ def test_runs_are_padded_to_whole_words_and_start_with_the_own_place():
     bits = cp.literal(lit)
     assert cp.first(bits).tolist() == [bool(lay.own(lit, 0)[0]), bool(lay.own(lit, 1)[0])]
     assert cp.popcount(bits).tolist() == [int(lay.own(lit, 0).sum()), int(lay.own(lit, 1).sum())]
+
+
+@settings(max_examples=120, deadline=None)
+@given(scenes(), st.builds(Literal, st.sampled_from(["DR", "EC"]), st.sampled_from("NSEW"), st.just("A"),
+                           st.sampled_from(["A", "B", "Floor"]), st.booleans()),
+       st.sampled_from([0.0, 0.25]), st.sampled_from([0.5, 1.0]))
+def test_grid_readings_on_the_axes_are_the_relations_at_every_place(scene, lit, tol, step):
+    """Layout.read_grid (per-axis tests, combined) against the vectorised relation at each grid place."""
+    from parcc.geometry import PARCC_VECTOR, Boxes
+
+    scene = Scene(scene.space, scene.objects, tol)
+    lay = Layout(scene, step)
+    for w, h in {(o.width, o.height) for o in scene.objects if not o.fixed}:
+        g = lay.grid(w, h)
+        b = lay.by_class.get(lit.target, np.zeros(0, np.intp))
+        if lit.target == lit.related and b.size:
+            b = b[1:]                              # some object of the class left out, as for its own reading
+        got = lay.read_grid(lit, w, h, b)
+        if b.size == 0:
+            want = np.full(g.xmin.size, lit.kind == "DR")
+        else:
+            tb = lay.boxes.take(b)
+            rel = PARCC_VECTOR[(lit.kind, lit.direction)](Boxes(*(v[:, None] for v in g)),
+                                                          Boxes(*(v[None, :] for v in tb)), lay.t)
+            want = rel.all(axis=1) if lit.kind == "DR" else rel.any(axis=1)
+        assert np.array_equal(got, ~want if lit.negated else want)

@@ -168,3 +168,14 @@ def test_bayes_support_on_pages_keeps_only_literals_that_more_than_the_exception
     code, out, err = run_cli("infer", str(path), "--tolerance", "auto", "--support", "0.9")
     assert code == 0, err
     assert "broken in #" in out and "audit the demonstrations named" in out
+
+
+def test_a_large_corpus_at_full_support_gets_the_advice_of_the_docs(pages, bench_dir):
+    scenes, _ = pages
+    demos, _ = prepare_scenes(scenes, tolerance="auto")
+    note = [n for n in infer(demos, progress=False, minimal=False).settings.notes if "--support 0.95" in n]
+    assert note and note[0].startswith("20 demonstrations have a text")
+    assert not infer(demos, support=0.95, progress=False, minimal=False).settings.notes
+    from parcc import load_scenes
+    fruit = load_scenes(bench_dir / "fruit" / "demos.json")
+    assert not infer(fruit, progress=False, minimal=False).settings.notes       # 8 demonstrations

@@ -16,6 +16,7 @@ Input handling, where SPEC.md leaves a choice:
 from __future__ import annotations
 
 import time
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import replace
 
@@ -334,6 +335,24 @@ def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings) -> InferenceRes
         nonspec=f"no random scenes: q0 on a grid of step {run.step:g} off the fixed objects, "
                 f"{run.habit:.2f} of it on places touching something (estimated)", seed=seed,
         epsilon=0.0, noise=run.noise, rounds=run.rounds, rechecks=run.dropped, support=s.support,
+        notes=_large_corpus_note(demos, s.support),
     )
     return InferenceResult(run.spec, tuple(by_clause[c] for c in run.spec.clauses), run.candidates, settings,
                            tuple(run.scored))
+
+
+#: Demonstrations with a class from which --support 0.95 can allow that class an exception.
+LARGE = 20
+
+
+def _large_corpus_note(demos: Sequence[Scene], support: float) -> tuple[str, ...]:
+    """The advice of docs/inference.md for a corpus where 0.95 could allow exceptions and none are allowed."""
+    if support < 1:
+        return ()
+    counts = Counter(c for d in demos for c in {o.cls for o in d.objects if not o.fixed})
+    cls, most = max(counts.items(), key=lambda kv: (kv[1], kv[0]), default=("", 0))
+    if most < LARGE:
+        return ()
+    return (f"{most} demonstrations have a {cls}: on a corpus this large, --support 0.95 reads a rule's "
+            "exceptions as exceptions instead of patching them with other literals (docs/inference.md, "
+            "\"Rules with exceptions\")",)

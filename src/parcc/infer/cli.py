@@ -90,7 +90,8 @@ def format_table(result, *, minimal: bool = False) -> str:
         )
     n = sum(1 for s in result.clauses if s.scene_share is not None)
     if result.settings.method == "bayes" and n:
-        lines.append(f"{n} of them are broken in some demonstrations (their objects read as misplaced): audit the "
+        lines.append(f"{n} of them {'is' if n == 1 else 'are'} broken in some demonstrations (their objects read as "
+                     "misplaced): audit the "
                      "demonstrations named" + (
                          f"; no disjunction keeps a literal that only the exceptions in up to "
                          f"{1 - result.settings.support:.2g} of them need (--support)"

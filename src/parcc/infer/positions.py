@@ -51,6 +51,22 @@ def grid_step(scenes: list[Scene], cells: int) -> float:
     return max(r, 2 * tol, span / cells)
 
 
+def _dr_all(direction: str, p: Boxes, tb: Boxes, t: float) -> np.ndarray:
+    """(len(p),) ``DR_direction(a, b)`` for every target ``b`` in ``tb``, for ``a`` at each of the places ``p``.
+
+    The same comparisons as :data:`parcc.geometry.PARCC_VECTOR`'s, made once
+    against the extreme target: ``a.ymin >= b.ymax - t`` for all ``b`` is
+    ``a.ymin >= max(b.ymax) - t``.
+    """
+    if direction == "N":
+        return p.ymin >= tb.ymax.max() - t
+    if direction == "S":
+        return p.ymax <= tb.ymin.min() + t
+    if direction == "E":
+        return p.xmin >= tb.xmax.max() - t
+    return p.xmax <= tb.xmin.min() + t
+
+
 class Layout:
     """One demonstration, with the places q₀ gives each movable object."""
 
@@ -72,6 +88,7 @@ class Layout:
         self._contact: dict[int, np.ndarray] = {}
         self._weights: dict[int, np.ndarray] = {}
         self._grids: dict[tuple[float, float], Boxes] = {}
+        self._axes: dict[tuple[float, float], tuple[np.ndarray, ...]] = {}
         self._touch: dict[tuple[float, float], np.ndarray] = {}
         self._own_grid: dict[tuple[Literal, float, float], np.ndarray] = {}
         self.step = step
@@ -97,14 +114,58 @@ class Layout:
         ys = _axis(sp.ymin, sp.ymax, height, self.step)
         gx, gy = np.meshgrid(xs, ys, indexing="ij")
         b = Boxes.from_centres(gx.ravel(), gy.ravel(), np.full(gx.size, width), np.full(gy.size, height))
+        keep = np.arange(gx.size)
         fixed = [j for j in range(self.n) if self.scene.objects[j].fixed]
         if fixed:
             ob = self.boxes.take(np.array(fixed))
             ox = np.minimum(b.xmax[:, None], ob.xmax[None, :]) - np.maximum(b.xmin[:, None], ob.xmin[None, :])
             oy = np.minimum(b.ymax[:, None], ob.ymax[None, :]) - np.maximum(b.ymin[:, None], ob.ymin[None, :])
-            b = b.take(np.flatnonzero(~((ox > self.t) & (oy > self.t)).any(axis=1)))
+            keep = np.flatnonzero(~((ox > self.t) & (oy > self.t)).any(axis=1))
+            b = b.take(keep)
+        # the grid's two axes (the same floats as the places' edges) and which of their pairs are places
+        ax = Boxes.from_centres(xs, np.zeros(xs.size), np.full(xs.size, width), np.zeros(xs.size))
+        ay = Boxes.from_centres(np.zeros(ys.size), ys, np.zeros(ys.size), np.full(ys.size, height))
+        self._axes[key] = (ax.xmin, ax.xmax, ay.ymin, ay.ymax, keep)
         self._grids[key] = b
         return b
+
+    def read_grid(self, lit: Literal, width: float, height: float, b: np.ndarray) -> np.ndarray:
+        """(G-1,) :meth:`_read` of ``lit`` at the grid places of a ``width`` x ``height`` object.
+
+        The places are the pairs of an x and a y position, and each PARCC
+        relation is a test on x alone and a test on y alone, so the reading is
+        made on the two axes and combined: ∀b for DR (one test against the
+        extreme target), ∃b for EC (a boolean product of the per-axis tests
+        over the targets).  The same comparisons of the same floats as
+        :data:`parcc.geometry.PARCC_VECTOR` on the places.
+        """
+        self.grid(width, height)
+        xlo, xhi, ylo, yhi, keep = self._axes[(width, height)]
+        d, t = lit.direction, self.t
+        if b.size == 0:
+            v = np.full(keep.size, lit.kind == "DR")
+        elif lit.kind == "DR":
+            tb = self.boxes.take(b)
+            if d in "NS":
+                on = ylo >= tb.ymax.max() - t if d == "N" else yhi <= tb.ymin.min() + t
+                v = np.broadcast_to(on[None, :], (xlo.size, ylo.size)).ravel()[keep]
+            else:
+                on = xlo >= tb.xmax.max() - t if d == "E" else xhi <= tb.xmin.min() + t
+                v = np.broadcast_to(on[:, None], (xlo.size, ylo.size)).ravel()[keep]
+        else:
+            tb = self.boxes.take(b)
+            over_x = (np.minimum(xhi[:, None], tb.xmax[None, :]) - np.maximum(xlo[:, None], tb.xmin[None, :])) > t
+            over_y = (np.minimum(yhi[:, None], tb.ymax[None, :]) - np.maximum(ylo[:, None], tb.ymin[None, :])) > t
+            if d == "N":
+                xs_ok, ys_ok = over_x, np.abs(ylo[:, None] - tb.ymax[None, :]) <= t
+            elif d == "S":
+                xs_ok, ys_ok = over_x, np.abs(yhi[:, None] - tb.ymin[None, :]) <= t
+            elif d == "E":
+                xs_ok, ys_ok = np.abs(xlo[:, None] - tb.xmax[None, :]) <= t, over_y
+            else:
+                xs_ok, ys_ok = np.abs(xhi[:, None] - tb.xmin[None, :]) <= t, over_y
+            v = (xs_ok @ ys_ok.T).ravel()[keep]       # (x, y): some target passes both tests
+        return ~v if lit.negated else v
 
     def places(self, i: int) -> Boxes:
         """(G,) the boxes of object ``i`` at each of its places; index 0 is where it was put, then :meth:`grid`."""
@@ -199,8 +260,10 @@ class Layout:
         b = self.by_class.get(lit.target, np.zeros(0, np.intp))
         if lit.target == lit.related and b.size:
             # the class is its own target: each object against the others
-            full = [self._read(lit, self.places(int(i)), b[b != i]) for i in idx]
-            return np.array([f[0] for f in full], dtype=bool), [f[1:] for f in full]
+            first = np.array([self._read(lit, self.boxes.take(slice(i, i + 1)), b[b != i])[0] for i in idx.tolist()],
+                             dtype=bool)
+            objs = self.scene.objects
+            return first, [self.read_grid(lit, objs[i].width, objs[i].height, b[b != i]) for i in idx.tolist()]
         first = self._read(lit, self.boxes.take(idx), b)
         rest = []
         for i in idx.tolist():
@@ -208,7 +271,7 @@ class Layout:
             key = (lit, o.width, o.height)
             g = shared.get(key)
             if g is None:
-                g = shared[key] = self._read(lit, self.grid(o.width, o.height), b)
+                g = shared[key] = self.read_grid(lit, o.width, o.height, b)
             rest.append(g)
         return first, rest
 
@@ -217,12 +280,15 @@ class Layout:
         v: np.ndarray
         if b.size == 0:
             v = np.full(p.xmin.shape, lit.kind == "DR")
+        elif lit.kind == "DR":
+            # ∀b: a one-sided test against each b, so against the extreme b (the same floats: x - t is monotone)
+            v = _dr_all(lit.direction, p, self.boxes.take(b), self.t)
         else:
             tb = self.boxes.take(b)
             rel = PARCC_VECTOR[(lit.kind, lit.direction)](
                 Boxes(p.xmin[:, None], p.ymin[:, None], p.xmax[:, None], p.ymax[:, None]),
                 Boxes(tb.xmin[None, :], tb.ymin[None, :], tb.xmax[None, :], tb.ymax[None, :]), self.t)
-            v = np.asarray(rel.all(axis=1) if lit.kind == "DR" else rel.any(axis=1), dtype=bool)
+            v = np.asarray(rel.any(axis=1), dtype=bool)
         return ~v if lit.negated else v
 
     def others(self, lit: Literal, i: int, who: np.ndarray) -> np.ndarray:
