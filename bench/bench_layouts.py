@@ -7,8 +7,9 @@ a status bar at the top, a toolbar under it (title, icons), a body of cards,
 list items, texts, images, buttons, ads and tabs in a column, and a
 navigation bar at the bottom with a floating button above it on some screens.
 
-Printed, measured in this run: for each method (and the default method with
-``--support 0.95``, the setting docs/inference.md gives for large corpora),
+Printed, measured in this run: for each method (the default method as it
+runs, with ``--support 0.95``, its default on a corpus this large, and with
+``--support 1``),
 the whole ``parcc infer`` process time (start-up included), the number of
 clauses, of disjunctions and of three-literal ones, of clauses that some
 screens break (each listed with them in the output), and whether the
@@ -17,7 +18,7 @@ toolbar sits directly under the status bar), was learned.
 
 Target (issue #18): the default method within 60 s on 200 screens.
 
-Run: ``python bench/bench_layouts.py [--screens 200] [--methods bayes,bayes@0.95,paper] [--show]``.
+Run: ``python bench/bench_layouts.py [--screens 200] [--methods bayes,bayes@1,paper] [--show]``.
 """
 
 from __future__ import annotations
@@ -79,7 +80,7 @@ def screen(rng: _random.Random, k: int) -> Scene:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--screens", type=int, default=200)
-    ap.add_argument("--methods", default="bayes,bayes@0.95,paper",
+    ap.add_argument("--methods", default="bayes,bayes@1,paper",
                     help="comma-separated; METHOD@S runs it with --support S")
     ap.add_argument("--show", action="store_true", help="print each method's disjunctions")
     ap.add_argument("--seed", type=int, default=0)

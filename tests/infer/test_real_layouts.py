@@ -170,12 +170,17 @@ def test_bayes_support_on_pages_keeps_only_literals_that_more_than_the_exception
     assert "broken in #" in out and "audit the demonstrations named" in out
 
 
-def test_a_large_corpus_at_full_support_gets_the_advice_of_the_docs(pages, bench_dir):
+def test_a_large_corpus_allows_exceptions_by_default_and_says_so(pages, bench_dir):
     scenes, _ = pages
     demos, _ = prepare_scenes(scenes, tolerance="auto")
-    note = [n for n in infer(demos, progress=False, minimal=False).settings.notes if "--support 0.95" in n]
+    r = infer(demos, progress=False, minimal=False)
+    assert r.settings.support == 0.95 and r.settings.noise == pytest.approx(0.05)
+    note = [n for n in r.settings.notes if "--support 0.95, the default here" in n]
     assert note and note[0].startswith("20 demonstrations have a text")
-    assert not infer(demos, support=0.95, progress=False, minimal=False).settings.notes
+    exact = infer(demos, support=1.0, progress=False, minimal=False)
+    assert exact.settings.support == 1.0 and not exact.settings.notes
+    assert infer(demos, method="paper", progress=False).settings.support == 1.0     # the paper's, exactly
     from parcc import load_scenes
     fruit = load_scenes(bench_dir / "fruit" / "demos.json")
-    assert not infer(fruit, progress=False, minimal=False).settings.notes       # 8 demonstrations
+    small = infer(fruit, progress=False, minimal=False)
+    assert small.settings.support == 1.0 and not small.settings.notes                # 8 demonstrations

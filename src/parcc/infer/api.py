@@ -132,7 +132,7 @@ def infer(
     bayes: BayesSettings | None = None,
     minimal: bool | None = None,
     classes: Sequence[str] | None = None,
-    support: float = 1.0,
+    support: float | None = None,
 ) -> InferenceResult:
     """Infer a specification from demonstrations.
 
@@ -161,7 +161,9 @@ def infer(
     (:mod:`parcc.infer.support`); with the bayes method, a disjunction gives
     way to a part that holds on that share (its other literals only covered
     exceptions).  Either way a kept clause lists the demonstrations that
-    break it.
+    break it.  None (the default) is 1, but 0.95 for the bayes method on a
+    corpus where :data:`LARGE` or more demonstrations have one class (there
+    0.95 first allows a class an exception; a note says so).
     """
     t0 = time.perf_counter()
     if method not in METHODS:
@@ -202,6 +204,9 @@ def infer(
         )
 
     checkpoint("starting")
+    chosen_support = support
+    if support is None:
+        support = LARGE_SUPPORT if method == "bayes" and _largest_class(demos)[1] >= LARGE else 1.0
     if not (isinstance(support, (int, float)) and 0 < support <= 1):
         raise UsageError(f"the support must be a share in (0, 1], got {support!r}")
     if support < 1 and method == "conditional":
@@ -239,11 +244,11 @@ def infer(
             line = StageLine()
             try:
                 with watching(line):
-                    result = _bayes(demos, tpl, movable, classes, seed, bset)
+                    result = _bayes(demos, tpl, movable, classes, seed, bset, chosen_support is None)
             finally:
                 line.close()
         else:
-            result = _bayes(demos, tpl, movable, classes, seed, bset)
+            result = _bayes(demos, tpl, movable, classes, seed, bset, chosen_support is None)
     else:
         result = _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon, progress,
                         support)
@@ -327,7 +332,7 @@ def _conditional(demos, tpl, movable, classes, nonspec, seed, s: ConditionalSett
                            tuple(run.scored), preferences=tuple(run.preferences))
 
 
-def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings) -> InferenceResult:
+def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings, support_by_default: bool) -> InferenceResult:
     run = infer_bayes(demos, movable, classes, settings=s, template=tpl, negation=s.never_touches)
     by_clause = {r.clause: r for r in run.scored}
     settings = InferenceSettings(
@@ -335,24 +340,30 @@ def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings) -> InferenceRes
         nonspec=f"no random scenes: q0 on a grid of step {run.step:g} off the fixed objects, "
                 f"{run.habit:.2f} of it on places touching something (estimated)", seed=seed,
         epsilon=0.0, noise=run.noise, rounds=run.rounds, rechecks=run.dropped, support=s.support,
-        notes=_large_corpus_note(demos, s.support),
+        notes=_large_corpus_note(demos, s.support) if support_by_default else (),
     )
     return InferenceResult(run.spec, tuple(by_clause[c] for c in run.spec.clauses), run.candidates, settings,
                            tuple(run.scored))
 
 
-#: Demonstrations with a class from which --support 0.95 can allow that class an exception.
+#: The share a rule must hold on by default for the bayes method on a large corpus (docs/inference.md).
+LARGE_SUPPORT = 0.95
+#: Demonstrations with one class from which LARGE_SUPPORT first allows that class an exception: 1 / (1 - 0.95).
 LARGE = 20
 
 
-def _large_corpus_note(demos: Sequence[Scene], support: float) -> tuple[str, ...]:
-    """The advice of docs/inference.md for a corpus where 0.95 could allow exceptions and none are allowed."""
-    if support < 1:
-        return ()
+def _largest_class(demos: Sequence[Scene]) -> tuple[str, int]:
+    """The movable class that the most demonstrations have, and how many have it."""
     counts = Counter(c for d in demos for c in {o.cls for o in d.objects if not o.fixed})
-    cls, most = max(counts.items(), key=lambda kv: (kv[1], kv[0]), default=("", 0))
+    return max(counts.items(), key=lambda kv: (kv[1], kv[0]), default=("", 0))
+
+
+def _large_corpus_note(demos: Sequence[Scene], support: float) -> tuple[str, ...]:
+    """What the default support was, on a corpus large enough for it to matter."""
+    cls, most = _largest_class(demos)
     if most < LARGE:
         return ()
-    return (f"{most} demonstrations have a {cls}: on a corpus this large, --support 0.95 reads a rule's "
-            "exceptions as exceptions instead of patching them with other literals (docs/inference.md, "
-            "\"Rules with exceptions\")",)
+    return (f"{most} demonstrations have a {cls}: on a corpus this large a rule may be broken in up to "
+            f"{1 - support:.0%} of the demonstrations with its class (--support {support:g}, the default here), "
+            "read as exceptions and listed, instead of patched with other literals; --support 1 demands every one "
+            "(docs/inference.md, \"Rules with exceptions\")",)

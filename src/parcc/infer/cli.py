@@ -58,11 +58,11 @@ def _add(p: argparse.ArgumentParser) -> None:
                    help="also write the specification (every accepted clause) alone to FILE")
     p.add_argument("--classes", metavar="A,B,...",
                    help="search only clauses about these classes (the other objects stay in the scenes)")
-    p.add_argument("--support", type=float, default=1.0, metavar="S",
+    p.add_argument("--support", type=float, default=None, metavar="S",
                    help="rules with exceptions: a clause may be broken in up to 1 - S of the demonstrations "
                         "with its class, and each kept clause lists those that break it (bayes: a disjunction "
                         "gives way to a part that holds on S of them; paper: also accept such clauses; default "
-                        "1: all; 0.95 for corpora of many scenes; docs/inference.md)")
+                        "1, but 0.95 for bayes when 20 or more demonstrations have one class; docs/inference.md)")
     add_tolerance_arguments(p, "scene units (default: the tolerance in the scenes file)")
     add_engine_arguments(p, "one process", "the paper's method (--method paper) as counts per Parquet shard, added up")
 
@@ -145,10 +145,10 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError("only one input can be read from standard input ('-')")
     if args.engine != "dask" and (args.workers is not None or args.scheduler is not None):
         raise UsageError("--workers and --scheduler are for --engine dask")
-    if not 0 < args.support <= 1:
+    if args.support is not None and not 0 < args.support <= 1:
         raise UsageError(f"--support must be a share in (0, 1], like 0.95, got {args.support:g}")
     if args.engine == "dask":
-        if args.classes or args.support < 1 or args.tolerance is not None or args.normalize:
+        if args.classes or args.support is not None or args.tolerance is not None or args.normalize:
             raise UsageError("--classes, --support, --tolerance and --normalize are for --engine local")
         result = _run_dask(args)
     else:
