@@ -47,7 +47,17 @@ def plain_score(h: Hypothesis, accepted, layouts, fixed, s: BayesSettings) -> tu
             viol += not ok
             total += object_log_ratio(m_c=float(w[phi & own].sum()), m_phi=float(w[phi].sum()), satisfied=ok,
                                       noise=s.noise)
-    return total, sat, viol
+    return total * (0.5 if _converse_pair(h) else 1.0), sat, viol
+
+
+def _converse_pair(h: Hypothesis) -> bool:
+    """A clause of h has a literal about its own class and the same literal facing the other way."""
+    flip = {"N": "S", "S": "N", "E": "W", "W": "E"}
+    for c in h.clauses:
+        own = [l for l in c.literals if l.target == l.related]
+        if any(Literal(l.kind, flip[l.direction], l.related, l.target, l.negated) in own for l in own):
+            return True
+    return False
 
 
 def _layouts(demos, habit: float | None = None):
@@ -152,3 +162,30 @@ def test_grid_readings_on_the_axes_are_the_relations_at_every_place(scene, lit, 
                                                           Boxes(*(v[None, :] for v in tb)), lay.t)
             want = rel.all(axis=1) if lit.kind == "DR" else rel.any(axis=1)
         assert np.array_equal(got, ~want if lit.negated else want)
+
+
+def test_a_relation_that_keeps_a_clause_for_both_its_ends_is_counted_once():
+    """``EC_E(A, A) | EC_W(A, A)``: one contact keeps it for the A on the east and for the one on the
+    west; read object by object, that contact is counted for each, so the clause's evidence is halved.
+    One-sided clauses, and pairs about another class, are not."""
+    from parcc.infer.search import _shared
+    from parcc.logic.parser import parse_clause
+
+    def h(text: str) -> Hypothesis:
+        return Hypothesis((parse_clause(text),), "clause")
+
+    assert _shared(h("EC_E(A, A) | EC_W(A, A)")) == 0.5
+    assert _shared(h("DR_N(A, A) | DR_S(A, A) | EC_N(A, B)")) == 0.5
+    assert _shared(h("EC_N(A, A) | EC_N(A, Floor)")) == 1.0        # a stack: a on b keeps it for a only
+    assert _shared(h("EC_E(A, B) | EC_W(A, B)")) == 1.0            # b is of another class
+    assert _shared(h("EC_E(A, A) | DR_W(A, A)")) == 1.0            # not one relation read both ways
+    pairs = [Scene(Space(0, 0, 8, 8), (Box("floor", "Floor", 4.0, 0.5, 8.0, 1.0, fixed=True),
+                                       Box("a", "A", 2.0 + k, 3.0, 2.0, 1.0), Box("b", "A", 4.0 + k, 3.0, 2.0, 1.0)))
+             for k in range(3)]
+    layouts = _layouts(pairs, 0.0)
+    s = BayesSettings()
+    both = score(h("EC_E(A, A) | EC_W(A, A)"), [], layouts, frozenset({"Floor"}), s, {})
+    east = score(h("EC_E(A, A)"), [], layouts, frozenset({"Floor"}), s, {})
+    total, sat, _ = plain_score(h("EC_E(A, A) | EC_W(A, A)"), [], layouts, frozenset({"Floor"}), s)
+    assert both.satisfied == sat == 6 and both.log_ratio == pytest.approx(total)
+    assert both.log_ratio > 0 and east.violating == 3      # the pair rule has its evidence, halved

@@ -21,6 +21,9 @@ o whose places that keep φ have q₀-mass ``m_φ`` (the share of its places),
 * o breaks φ: 1 (misplaced under both).
 
 A clause that φ already implies for o (``m_c = m_φ``) earns nothing there.
+A clause that one relation between two objects of its class keeps for both
+(``EC_E(A, A) | EC_W(A, A)``) has that relation read from each end: its
+summed evidence is halved (:func:`parcc.infer.search.score`).
 
 The prior charges ``cost`` nats per literal, the same for every clause of one
 length; the posterior log-odds that c belongs to φ is the summed log ratio

@@ -136,10 +136,28 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
         m_c = cp.mass(own, layouts[0].habit)
         judged = np.ones(len(cp), dtype=bool)
     ok = cp.first(own)
-    total = float(log_ratios(m_c[judged], m_phi[judged], ok[judged], s.noise).sum())
+    total = float(log_ratios(m_c[judged], m_phi[judged], ok[judged], s.noise).sum()) * _shared(h)
     sat, viol = int((ok & judged).sum()), int((~ok & judged).sum())
     out = cache[key] = Scored(h, total, total - h.cost, sat, viol)
     return out
+
+
+_OPPOSITE = {"N": "S", "S": "N", "E": "W", "W": "E"}
+
+
+def _shared(h: Hypothesis) -> float:
+    """1/2 for a clause that holds for both objects of a pair by one relation between them, else 1.
+
+    ``EC_E(A, A) | EC_W(A, A)``: a contact between two As keeps the clause
+    for the one on the east (EC_E) and for the one on the west (EC_W).  Read
+    one object at a time, the evidence of that one contact is counted for
+    each of them; drawn as a scene, the pair touches once.
+    """
+    for c in h.clauses:
+        lits = {(l.kind, l.direction, l.negated) for l in c.literals if l.target == l.related}
+        if any((k, _OPPOSITE[d], n) in lits for k, d, n in lits):
+            return 0.5
+    return 1.0
 
 
 def _places(layouts: Sequence[Layout], cls: str, cache: dict) -> ClassPlaces:
