@@ -53,11 +53,8 @@ def plain_score(h: Hypothesis, accepted, layouts, fixed, s: BayesSettings) -> tu
 def _converse_pair(h: Hypothesis) -> bool:
     """A clause of h has a literal about its own class and the same literal facing the other way."""
     flip = {"N": "S", "S": "N", "E": "W", "W": "E"}
-    for c in h.clauses:
-        own = [l for l in c.literals if l.target == l.related]
-        if any(Literal(l.kind, flip[l.direction], l.related, l.target, l.negated) in own for l in own):
-            return True
-    return False
+    own = [l for c in h.clauses for l in c.literals if l.target == l.related]
+    return any(Literal(l.kind, flip[l.direction], l.related, l.target, l.negated) in own for l in own)
 
 
 def _layouts(demos, habit: float | None = None):
@@ -179,6 +176,9 @@ def test_a_relation_that_keeps_a_clause_for_both_its_ends_is_counted_once():
     assert _shared(h("EC_N(A, A) | EC_N(A, Floor)")) == 1.0        # a stack: a on b keeps it for a only
     assert _shared(h("EC_E(A, B) | EC_W(A, B)")) == 1.0            # b is of another class
     assert _shared(h("EC_E(A, A) | DR_W(A, A)")) == 1.0            # not one relation read both ways
+    from parcc.infer.search import never_touches
+    assert _shared(never_touches("A", "A", 3.0)) == 0.5             # "no A touches another A", from both ends
+    assert _shared(never_touches("A", "B", 3.0)) == 1.0
     pairs = [Scene(Space(0, 0, 8, 8), (Box("floor", "Floor", 4.0, 0.5, 8.0, 1.0, fixed=True),
                                        Box("a", "A", 2.0 + k, 3.0, 2.0, 1.0), Box("b", "A", 4.0 + k, 3.0, 2.0, 1.0)))
              for k in range(3)]

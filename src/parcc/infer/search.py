@@ -146,18 +146,18 @@ _OPPOSITE = {"N": "S", "S": "N", "E": "W", "W": "E"}
 
 
 def _shared(h: Hypothesis) -> float:
-    """1/2 for a clause that holds for both objects of a pair by one relation between them, else 1.
+    """1/2 for a hypothesis that one relation between two objects of its class keeps for both, else 1.
 
     ``EC_E(A, A) | EC_W(A, A)``: a contact between two As keeps the clause
     for the one on the east (EC_E) and for the one on the west (EC_W).  Read
     one object at a time, the evidence of that one contact is counted for
-    each of them; drawn as a scene, the pair touches once.
+    each of them; drawn as a scene, the pair touches once.  So too for the
+    clauses of one hypothesis together: "no A touches another A"
+    (``!EC_E(A, A)`` and ``!EC_W(A, A)`` among them) reads each pair that does
+    not touch from both ends.
     """
-    for c in h.clauses:
-        lits = {(l.kind, l.direction, l.negated) for l in c.literals if l.target == l.related}
-        if any((k, _OPPOSITE[d], n) in lits for k, d, n in lits):
-            return 0.5
-    return 1.0
+    lits = {(l.kind, l.direction, l.negated) for c in h.clauses for l in c.literals if l.target == l.related}
+    return 0.5 if any((k, _OPPOSITE[d], n) in lits for k, d, n in lits) else 1.0
 
 
 def _places(layouts: Sequence[Layout], cls: str, cache: dict) -> ClassPlaces:
