@@ -85,3 +85,23 @@ def test_cli_top_lists_clauses_for_the_paper_method(run_cli, bench_dir):
                            "--format", "json")
     d = json.loads(out)
     assert code == 0 and len(d["top"]) == 2 and "top_specs" not in d
+
+
+def test_parts_of_a_statement_stay_with_it():
+    """A kept part of "no A touches a B" whose own log-odds given the rest is below 0 is no decision of its own."""
+    rows = _rows([4.0, -0.4, -6.0], [True, True, False])
+    rows[1] = ScoredClause(rows[1].clause, 0.0, None, 1, 0, True, score=-0.4, threshold=0.0, null="never touches")
+    got = most_probable(rows, 2)
+    assert got[0].is_answer and rows[1].clause in got[0].spec.clauses and rows[1].clause in got[1].spec.clauses
+    assert math.isclose(got[0].probability, _sigmoid(4.0) * _sigmoid(6.0))
+
+
+def test_the_answer_is_the_most_probable_on_the_fruit_example(bench_dir):
+    from parcc import load_scenes
+    from parcc.infer import infer
+
+    r = infer(load_scenes(bench_dir / "fruit" / "demos.json"), progress=False, minimal=False)
+    got = most_probable(r.scored, 3)
+    assert got[0].is_answer and got[0].probability > 0.5 and got[1].probability < got[0].probability
+    stated = {s.clause for s in r.scored if s.kept and s.null in ("box", "never touches")}
+    assert stated and all(stated <= set(a.spec.clauses) for a in got)

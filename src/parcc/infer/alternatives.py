@@ -17,11 +17,13 @@ the next weight, or move its last weight one place on).
 
 The independence is an approximation: each ``z_c`` was judged given the
 rest as accepted, so a pair of flips that interact (two rules that explain
-the same objects) is priced as if they did not.  The method's own answer is
-the most probable one except where it keeps a clause whose log-odds given
-the rest fell below zero (a part of a class's rules about the box, paid for
-with the whole); each alternative is given as what it adds to and removes
-from the method's answer.
+the same objects) is priced as if they did not.  A kept part of a statement
+of several clauses (a class's rules about the box, "no A touches a B") was
+accepted with the statement and is not a decision of its own: it stays in
+every specification listed, and the probabilities are given those
+statements.  The method's own answer is then the most probable one unless it
+keeps a single clause whose log-odds given the rest fell to zero or below;
+each alternative is given as what it adds to and removes from the answer.
 
 >>> from parcc.logic.parser import parse_clause
 >>> from parcc.infer.result import ScoredClause
@@ -43,6 +45,9 @@ from ..logic.ast import Clause, Spec
 from .result import ScoredClause
 
 __all__ = ["Alternative", "most_probable"]
+
+#: Hypothesis kinds (``ScoredClause.null`` for the bayes method) that state several clauses at once.
+STATEMENTS = frozenset({"box", "never touches"})
 
 
 @dataclass(frozen=True)
@@ -89,9 +94,11 @@ def most_probable(scored: Sequence[ScoredClause], k: int) -> list[Alternative]:
     """
     if any(s.score is None or s.threshold is None for s in scored):
         raise ValueError("the K most probable specifications need every candidate's posterior log-odds")
-    z = {s.clause: float(s.score) - float(s.threshold) for s in scored}      # type: ignore[arg-type]
+    stated = {s.clause for s in scored if s.kept and s.null in STATEMENTS}
+    z = {s.clause: float(s.score) - float(s.threshold)      # type: ignore[arg-type]
+         for s in scored if s.clause not in stated}
     answer = {s.clause for s in scored if s.kept}
-    best = {c for c, v in z.items() if v > 0}
+    best = stated | {c for c, v in z.items() if v > 0}
     order = sorted(z, key=lambda c: (abs(z[c]), str(c)))
     log_best = sum(_log_sigmoid(abs(v)) for v in z.values())
     out = []

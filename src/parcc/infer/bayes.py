@@ -108,7 +108,8 @@ def infer_bayes(
     hyps = _hypotheses(cands, related, targets, fixed, negation, s)
     accepted, last, trace = search(hyps, layouts, fixed, s, lambda c: prior_cost(len(c), s))
     kept = set(accepted)
-    rows = [_audited(_row(c, last.get(c), c in kept), demos, layouts) for c in sorted(last, key=str)]
+    rows = [_audited(_row(c, last.get(c), c in kept, trace.stated.get(c)), demos, layouts)
+            for c in sorted(last, key=str)]
     spec = Spec(tuple(sorted(kept, key=str)))
     return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit, s.noise)
 
@@ -124,10 +125,13 @@ def _audited(row: ScoredClause, demos: Sequence[Scene], layouts: Sequence[Layout
                    broken_in=tuple((i, scene_name(demos, i)) for i in broken))
 
 
-def _row(c: Clause, x: Scored | None, kept: bool) -> ScoredClause:
+def _row(c: Clause, x: Scored | None, kept: bool, stated: str | None = None) -> ScoredClause:
+    """The row of one clause; ``null`` is the kind of hypothesis it was accepted with when that stated several
+    clauses ("box", "never touches"), else the kind it was last judged as."""
     if x is None:  # pragma: no cover - every clause the search returns was scored
         return ScoredClause(c, 1.0, None, 0, 0, kept)
     lo = x.log_odds
     p = math.exp(-min(x.log_ratio, 745.0)) if x.log_ratio > 0 else 1.0
     # threshold 0 on the log-odds scale: confidence is the posterior probability itself
-    return ScoredClause(c, p, None, x.satisfied, 0, kept, (), lo, 0.0, x.violating, 0, x.hypothesis.kind)
+    kind = stated if kept and stated else x.hypothesis.kind
+    return ScoredClause(c, p, None, x.satisfied, 0, kept, (), lo, 0.0, x.violating, 0, kind)

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -192,6 +192,8 @@ class SearchTrace:
     rounds: int = 0
     dropped: int = 0
     shrunk: int = 0          # disjunctions that gave way to a part of them
+    # the clauses accepted as parts of a statement of several ("box", "never touches"), and its kind
+    stated: dict[Clause, str] = field(default_factory=dict)
 
 
 #: Hypotheses scored between two checkpoints (a cancelled run stops within a fraction of a second).
@@ -228,6 +230,7 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
                 single.update(new)
             if len(x.hypothesis.clauses) > 1:
                 block.update(new)
+                trace.stated.update((c, x.hypothesis.kind) for c in new)
         done = {x.hypothesis for x in taken}
         acc = set(accepted)
         pending = [h for h in pending if h not in done and not set(h.clauses) <= acc]
