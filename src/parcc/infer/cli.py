@@ -32,7 +32,7 @@ def _add(p: argparse.ArgumentParser) -> None:
                    help=f"inference method (default: {METHODS[0]}; 'paper' is the published method exactly)")
     p.add_argument("--template", choices=tuple(TEMPLATES), default="paper", help="clause template (default: paper)")
     p.add_argument("--max-length", type=int, default=None, metavar="N",
-                   help="longest clause (default: 3 for conditional, 2 for paper)")
+                   help="longest clause (default: 3 for bayes and conditional, 2 for paper)")
     p.add_argument("--negation", action="store_true", help="also consider negated literals")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--nonspec", metavar="FILE", help="non-specification scenes to use as R (nothing random)")
