@@ -248,3 +248,14 @@ def test_windows_line_endings():
     assert parse("DR_N(A,B)\r\nDR_S(A,B)\r\n") == parse("DR_N(A,B)\nDR_S(A,B)\n")
     e = _err("DR_N(A,B)\r\nDR_S(A B)\r\n")
     assert (e.line, e.column, e.source_line) == (2, 8, "DR_S(A B)")
+
+
+@given(literals())
+def test_a_literal_without_a_target_has_the_value_it_says(lit):
+    """Literal.without_target is the evaluator's reading for an object whose scene has no other target."""
+    from parcc import Box, Scene, Space
+    from parcc.logic.semantics import literal_holds
+
+    a = Box("a", lit.related, 5.0, 5.0, 1.0, 1.0)
+    alone = Scene(Space(0, 0, 10, 10), (a,))
+    assert bool(literal_holds(lit, a, alone)) == lit.without_target

@@ -108,17 +108,18 @@ def infer_bayes(
     hyps = _hypotheses(cands, related, targets, fixed, negation, s)
     accepted, last, trace = search(hyps, layouts, fixed, s, lambda c: prior_cost(len(c), s))
     kept = set(accepted)
-    rows = [_audited(_row(c, last.get(c), c in kept, trace.stated.get(c)), demos, layouts)
+    shares: dict = {}
+    rows = [_audited(_row(c, last.get(c), c in kept, trace.stated.get(c)), demos, layouts, shares)
             for c in sorted(last, key=str)]
     spec = Spec(tuple(sorted(kept, key=str)))
     return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit, s.noise)
 
 
-def _audited(row: ScoredClause, demos: Sequence[Scene], layouts: Sequence[Layout]) -> ScoredClause:
+def _audited(row: ScoredClause, demos: Sequence[Scene], layouts: Sequence[Layout], cache: dict) -> ScoredClause:
     """A kept clause that some demonstrations break, with its share and those demonstrations (to audit)."""
     if not row.kept:
         return row
-    share, broken = scene_share(row.clause, layouts, {})
+    share, broken = scene_share(row.clause, layouts, cache)
     if not broken:
         return row
     return replace(row, scene_share=share, broken_demos=len(broken),

@@ -303,12 +303,11 @@ def search_candidates(
 def _vacuous(truth: ObjectTruth, lit: Literal) -> np.ndarray:
     """(n,) bool: the objects of ``lit``'s related class for which it holds only because no target is there.
 
-    ``DR_d(a, B)`` holds and ``EC_d(a, B)`` fails when ``a``'s scene has no B
-    other than ``a`` (SPEC.md §3); so ``DR`` and ``!EC`` are then true whatever
-    the place.
+    ``DR_d(a, B)`` and ``!EC_d(a, B)`` hold wherever ``a`` goes when its scene
+    has no B other than ``a`` (:attr:`Literal.without_target`).
     """
     _, scene_of = truth.objects(lit.related)
-    if (lit.kind == "DR") == lit.negated:
+    if not lit.without_target:
         return np.zeros(scene_of.size, dtype=bool)
     others = truth.per_scene_count(lit.target)[scene_of] - (1 if lit.target == lit.related else 0)
     return others <= 0

@@ -145,13 +145,10 @@ class Layout:
         if b.size == 0:
             v = np.full(keep.size, lit.kind == "DR")
         elif lit.kind == "DR":
-            tb = self.boxes.take(b)
-            if d in "NS":
-                on = ylo >= tb.ymax.max() - t if d == "N" else yhi <= tb.ymin.min() + t
-                v = np.broadcast_to(on[None, :], (xlo.size, ylo.size)).ravel()[keep]
-            else:
-                on = xlo >= tb.xmax.max() - t if d == "E" else xhi <= tb.xmin.min() + t
-                v = np.broadcast_to(on[:, None], (xlo.size, ylo.size)).ravel()[keep]
+            # the x edges along the x axis, the y edges along the y one: _dr_all reads one pair of them
+            on = _dr_all(d, Boxes(xlo, ylo, xhi, yhi), self.boxes.take(b), t)
+            on2 = on[None, :] if d in "NS" else on[:, None]
+            v = np.broadcast_to(on2, (xlo.size, ylo.size)).ravel()[keep]
         else:
             tb = self.boxes.take(b)
             over_x = (np.minimum(xhi[:, None], tb.xmax[None, :]) - np.maximum(xlo[:, None], tb.xmin[None, :])) > t

@@ -332,12 +332,9 @@ def _give_way(c: Clause, rest: list[Clause], accepted: list[Clause], layouts: Se
 
 def _part_share(c: Clause, lit: Literal, layouts: Sequence[Layout]) -> float:
     """The share of the demonstrations with ``c``'s class where ``lit`` is said that keep ``c`` less ``lit``."""
-    cls = c.literals[0].related
     part = Clause(tuple(x for x in c.literals if x != lit))
-    said = [layouts[d] for d in _where_said(lit, layouts) if len(layouts[d].by_class.get(cls, ()))]
-    if not said:
-        return 1.0
-    return sum(1 for lay in said if len(lay.satisfies(part)) == len(lay.by_class[cls])) / len(said)
+    # a list of its own: the cache keys readings by the index of a demonstration in the list
+    return scene_share(part, [layouts[d] for d in _where_said(lit, layouts)], {})[0]
 
 
 def scene_share(c: Clause, layouts: Sequence[Layout], cache: dict) -> tuple[float, tuple[int, ...]]:
@@ -347,7 +344,7 @@ def scene_share(c: Clause, layouts: Sequence[Layout], cache: dict) -> tuple[floa
     if hit is None:
         cls = c.literals[0].related
         held = _satisfying(layouts, c, cache)
-        with_class = [d for d, lay in enumerate(layouts) if lay.by_class.get(cls, ()).__len__()]
+        with_class = [d for d, lay in enumerate(layouts) if len(lay.by_class.get(cls, ()))]
         broken = tuple(d for d in with_class if len(held(d)) < len(layouts[d].by_class[cls]))
         hit = cache[key] = ((1.0 - len(broken) / len(with_class)) if with_class else 1.0, broken)
     return hit
@@ -357,15 +354,15 @@ def _where_said(lit: Literal, layouts: Sequence[Layout]) -> tuple[int, ...]:
     """The demonstrations where ``lit`` is not true of every place for want of a target.
 
     ``DR_d(a, B)`` and ``!EC_d(a, B)`` hold wherever ``a`` goes when its scene
-    has no B other than ``a`` (SPEC.md §3): there the literal covers the other
+    has no B other than ``a`` (:attr:`Literal.without_target`): there the literal covers the other
     literals' exceptions without saying where anything went, so whether it
     belongs to the rule is judged where it has a target.  Other literals are
     judged on every demonstration.
     """
-    if (lit.kind == "DR") == lit.negated:
+    if not lit.without_target:
         return tuple(range(len(layouts)))
     need = 2 if lit.target == lit.related else 1
-    return tuple(d for d, lay in enumerate(layouts) if lay.by_class.get(lit.target, ()).__len__() >= need)
+    return tuple(d for d, lay in enumerate(layouts) if len(lay.by_class.get(lit.target, ())) >= need)
 
 
 def _score_all(pending: Sequence[Hypothesis], accepted: Sequence[Clause], layouts: Sequence[Layout],

@@ -97,6 +97,16 @@ class Literal:
         return Literal(self.kind, self.direction, self.related, self.target) if self.negated else self
 
     @property
+    def without_target(self) -> bool:
+        """The literal's value for an object whose scene has no target object (SPEC.md §3).
+
+        ``DR_d(a, B)`` holds (for all of none), ``EC_d(a, B)`` fails (for some of
+        none); a negation flips it.  Where it is True, the literal holds wherever
+        the object goes.
+        """
+        return (self.kind == "DR") != self.negated
+
+    @property
     def relation(self) -> str:
         """``"DR_N"`` and so on."""
         return f"{self.kind}_{self.direction}"
