@@ -17,8 +17,9 @@ the project's planner).  Two suites:
   cycles through its styles the same way), every number of demonstrations in
   ``--demos`` and every noise kind in ``--noise``.  Development seeds 0–99 are
   for designing methods; report seeds 1000 and up are for docs/fidelity.md.
-  Tidy cases also run ``paper-N2+null``: the paper's method given the same
-  person's unprompted arrangements as its null (``nonspec``).
+  Tidy cases also run ``paper-N2+null`` and ``bayes+null``: the paper's method
+  and the default given the same person's unprompted arrangements as their
+  null (``nonspec``).
 
 Run: ``python bench/bench_fidelity.py [--methods paper-N2,paper-N3,...] [--cases a,b] [--corrupt]
 [--inventories 20] [--split all|dev|heldout|public]``, or
@@ -230,8 +231,9 @@ def run_case(seed: int, style: str, demos: int, noise: str, methods: list[str], 
     truth_plans = [_plan_one(case.truth, inv, 7919 * seed + i, plan_time, effort=effort) for i, inv in enumerate(invs)]
     cache: dict = {}
     runs = [(m, METHODS[m], None) for m in methods]
-    if case.null and "paper-N2" in methods:
-        runs.append(("paper-N2+null", METHODS["paper-N2"], case.null))
+    for m in ("paper-N2", "bayes"):
+        if case.null and m in methods:
+            runs.append((f"{m}+null", METHODS[m], case.null))
     rows = []
     mix = [m for m in case.mixing]
     for name, kw, null in runs:

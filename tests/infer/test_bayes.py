@@ -13,7 +13,7 @@ from parcc import Box, Scene, Space, holds, load_scenes, parse
 from parcc.errors import UsageError
 from parcc.geometry import PARCC_SCALAR
 from parcc.infer import infer
-from parcc.infer.model import BayesSettings, object_log_ratio
+from parcc.infer.model import BayesSettings, habit_log_ratio, object_log_ratio, rule_log_odds
 from parcc.infer.positions import Layout, estimate_habit
 from parcc.infer.progress import Cancelled, Watch, watching
 from parcc.infer.search import Hypothesis, score
@@ -137,7 +137,7 @@ def test_same_input_same_result(fruit):
 
 
 def test_options_the_method_does_not_use_are_refused(fruit):
-    for kw in ({"random": 50}, {"epsilon": 0.1}, {"p_cutoff": 0.01}, {"nonspec": fruit}):
+    for kw in ({"random": 50}, {"epsilon": 0.1}, {"p_cutoff": 0.01}):
         with pytest.raises(UsageError, match="not used by the bayes method"):
             infer(fruit, method="bayes", **kw)
 
@@ -284,3 +284,88 @@ def test_an_object_that_breaks_the_rest_says_nothing_about_a_new_rule():
     assert x.log_ratio == 0.0       # on the floor, lying north of it is implied: nothing to learn
     alone = score(north, [], [lay], frozenset({"Floor"}), BayesSettings(), {})
     assert alone.satisfied == 3
+
+
+# -- the person's unprompted arrangements: habits told from rules ------------------------------------------
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.booleans(), st.floats(0.05, 0.95)), min_size=1, max_size=6),
+       st.floats(0.5, 6.0), st.floats(0.5, 6.0))
+def test_the_habit_likelihood_integrates_the_keeping_rate(rows, a, b):
+    """The beta-binomial of habit_log_ratio against integrating f over its Beta(a, b) numerically."""
+    from scipy import integrate, stats
+
+    keeps = np.array([k for k, _ in rows])
+    m_c = np.array([m for _, m in rows])
+    m_phi = np.ones(len(rows))
+    chance = np.prod(np.where(keeps, m_c, 1 - m_c))      # each object's own place, q₀ restricted to φ: 1
+    def joint(f):
+        # under the habit an object keeps c with chance f, then lands uniformly on c's places (or off them)
+        return stats.beta.pdf(f, a, b) * np.prod(np.where(keeps, f, 1 - f))
+    habit = integrate.quad(joint, 0, 1)[0]
+    assert habit_log_ratio(keeps, m_c, m_phi, a, b) == pytest.approx(math.log(habit / chance), rel=1e-6, abs=1e-6)
+
+
+def test_rule_log_odds_without_a_habit_and_with_one():
+    # The unprompted arrangements rule the habit out: the rule's own log-odds.
+    assert rule_log_odds(10.0, -80.0, 8.0, 3.0)[0] == pytest.approx(7.0)
+    # They show it plainly, and it explains the demonstrations as well as the rule: nothing is left for the rule.
+    odds, habit = rule_log_odds(10.0, 80.0, 10.0, 3.0)
+    assert odds == pytest.approx(-3.0) and habit == pytest.approx(1.0)
+    # The demonstrations keep it far more often than the person does unprompted: a rule after all.
+    assert rule_log_odds(10.0, 80.0, -20.0, 3.0)[0] == pytest.approx(27.0)
+    # Not seen unprompted (P(H | U) small) and no better a fit: were it no rule, chance would explain it.
+    assert rule_log_odds(1.0, -80.0, 1.0, 3.0)[1] < 1e-6
+
+
+def _pairs(rng, n, b_east: bool) -> list[Scene]:
+    """Two As touching side by side and two Bs; the Bs east of every A when ``b_east``, else anywhere free."""
+    out = []
+    space = Space(0, 0, 20, 20)
+    while len(out) < n:
+        x, y = int(rng.integers(1, 7)), int(rng.integers(1, 19))
+        objs = [Box("a0", "A", x, y, 2.0, 2.0), Box("a1", "A", x + 2, y, 2.0, 2.0)]
+        for k in range(2):
+            lo = 12 if b_east else 1
+            bx, by = int(rng.integers(lo, 19)), int(rng.integers(1, 19))
+            objs.append(Box(f"b{k}", "B", bx, by, 2.0, 2.0))
+        s = Scene(space, tuple(objs))
+        boxes = s.objects
+        apart = all(abs(p.x - q.x) >= 2 or abs(p.y - q.y) >= 2 for i, p in enumerate(boxes) for q in boxes[i + 1:])
+        if apart and (b_east or any(q.xmin < 5 for q in boxes[2:])):
+            out.append(s)
+    return out
+
+
+def test_a_habit_the_person_keeps_unprompted_is_a_preference_not_a_rule():
+    rng = np.random.default_rng(3)
+    demos = _pairs(rng, 8, b_east=True)
+    unprompted = _pairs(rng, 6, b_east=False)
+    pair = parse("EC_E(A, A) | EC_W(A, A)").clauses[0]
+    # every A west of every B, or every B east of every A: the same order, either way round
+    orders = set(parse("DR_W(A, B)\nDR_E(B, A)").clauses)
+    plain = infer(demos, progress=False, minimal=False)
+    assert pair in plain.spec.clauses and orders & set(plain.spec.clauses)
+    told = infer(demos, nonspec=unprompted, progress=False, minimal=False)
+    # The As touch unprompted as well: a habit; the Bs lie anywhere unprompted: east of the As is a rule.
+    assert orders & set(told.spec.clauses) and pair not in told.spec.clauses
+    habit = next(p for p in told.preferences if p.clause == pair)
+    assert habit.unprompted == 1.0 and habit.demos == 8 and habit.statement == (pair,)
+    assert "6 unprompted arrangements" in told.settings.nonspec
+    assert told.to_dict()["preferences"][0]["unprompted"] == 1.0
+
+
+def test_the_command_line_lists_habits_apart_from_the_rules(run_cli, tmp_path):
+    from parcc.scene import dump_scenes
+
+    rng = np.random.default_rng(3)
+    dump_scenes(_pairs(rng, 8, b_east=True), tmp_path / "demos.json")
+    dump_scenes(_pairs(rng, 6, b_east=False), tmp_path / "free.json")
+    code, out, err = run_cli("infer", str(tmp_path / "demos.json"), "--nonspec", str(tmp_path / "free.json"))
+    assert code == 0, err
+    spec, habits = out.split("habits, not rules")
+    rules = spec.split("\n\n")[0].splitlines()
+    assert "EC_E(A, A) | EC_W(A, A)" not in rules and {"DR_W(A, B)", "DR_E(B, A)"} & set(rules)
+    assert "EC_E(A, A) | EC_W(A, A)  (8 of 8 demonstrations; 100% of the objects of the unprompted" in habits
+    assert "6 unprompted arrangements" in spec

@@ -208,7 +208,8 @@ def test_cli_bad_input_exit_2(tmp_path, run_cli, bench_dir):
     for args, msg in [
         (("infer", str(d / "demos.json"), "--max-length", "0"), "--max-length"),
         (("infer", str(d / "demos.json"), "--method", "paper", "--nonspec", str(other)), "classes"),
-        (("infer", str(d / "demos.json"), "--nonspec", str(other)), "--method paper or --method conditional"),
+        # the default (bayes) reads them as the person's unprompted arrangements: the same classes, too
+        (("infer", str(d / "demos.json"), "--nonspec", str(other)), "classes ['Pear'] that no demonstration has"),
         (("infer", str(tmp_path / "missing.json")), "no such file"),
     ]:
         code, out, err = run_cli(*args)

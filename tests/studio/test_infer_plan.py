@@ -78,6 +78,20 @@ def test_group_b_uses_earlier_training_scenes(client):
     assert client.post(f"/api/sessions/{a}/infer", json={}, headers=ha).json()["nonspec_source"]["kind"] == "random"
 
 
+def test_bayes_reads_earlier_training_scenes_as_unprompted_arrangements(client):
+    a, ha, _ = new_session(client, "study")
+    _post_all(client, a, ha, EXAMPLES[:4], phase="training")
+    b, hb, _ = new_session(client, "study")
+    _post_all(client, b, hb, EXAMPLES, phase="demonstration")
+    got = client.post(f"/api/sessions/{b}/infer", json={"method": "bayes", "nonspec": "training"}, headers=hb)
+    assert got.status_code == 200, got.text
+    got = got.json()
+    assert got["nonspec_source"] == {"kind": "training", "groups": ["A"], "count": 4}
+    want = infer(scenes_from_json(EXAMPLES), nonspec=scenes_from_json(EXAMPLES[:4]), progress=False).to_dict()
+    assert got["spec"] == want["spec"] and got["preferences"] == want["preferences"]
+    assert "4 unprompted arrangements" in got["settings"]["nonspec"]
+
+
 def test_plan_endpoint(client):
     sid, h, _ = new_session(client)
     inv = dict(EXAMPLES[0])

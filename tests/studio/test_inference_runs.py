@@ -235,11 +235,18 @@ def test_the_bayes_method_is_accepted_and_its_options_act(client):
         assert len({lit.split(", ")[1] for lit in c["clause"].split(" | ")}) == 1, c["clause"]
 
 
-def test_the_bayes_method_refuses_non_specification_scenes(client):
+def test_the_bayes_method_refuses_random_non_specification_scenes(client):
     sid, h = _with_examples(client)
     r = client.post(f"/api/sessions/{sid}/infer", json={"method": "bayes", "nonspec": "random"}, headers=h)
     assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "nonspec"], r.text
-    assert "uses no non-specification scenes" in error_text(r)
+    assert "draws no random scenes" in error_text(r)
+
+
+def test_the_bayes_method_without_training_scenes_says_it_ran_without_them(client):
+    sid, h = _with_examples(client)
+    r = client.post(f"/api/sessions/{sid}/infer", json={"method": "bayes", "nonspec": "training"}, headers=h)
+    assert r.status_code == 200, r.text
+    assert "ran without them" in str(r.json()), r.json()
 
 
 def test_a_bayes_run_shows_its_stages_and_a_cancel_stops_it(client):

@@ -172,8 +172,7 @@ def infer(
     cond = conditional or ConditionalSettings()
     bset = bayes or BayesSettings()
     if method == "bayes":
-        for name, v in (("--p-cutoff", p_cutoff), ("--random", random), ("--epsilon", epsilon),
-                        ("--nonspec", nonspec)):
+        for name, v in (("--p-cutoff", p_cutoff), ("--random", random), ("--epsilon", epsilon)):
             if v is not None:
                 used = "the paper's cut-off: --method paper" if name == "--p-cutoff" else \
                     "for --method paper or --method conditional, which judge clauses against such scenes"
@@ -244,11 +243,11 @@ def infer(
             line = StageLine()
             try:
                 with watching(line):
-                    result = _bayes(demos, tpl, movable, classes, seed, bset, chosen_support is None)
+                    result = _bayes(demos, tpl, movable, classes, seed, bset, chosen_support is None, nonspec)
             finally:
                 line.close()
         else:
-            result = _bayes(demos, tpl, movable, classes, seed, bset, chosen_support is None)
+            result = _bayes(demos, tpl, movable, classes, seed, bset, chosen_support is None, nonspec)
     else:
         result = _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon, progress,
                         support)
@@ -332,18 +331,22 @@ def _conditional(demos, tpl, movable, classes, nonspec, seed, s: ConditionalSett
                            tuple(run.scored), preferences=tuple(run.preferences))
 
 
-def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings, support_by_default: bool) -> InferenceResult:
-    run = infer_bayes(demos, movable, classes, settings=s, template=tpl, negation=s.never_touches)
+def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings, support_by_default: bool,
+           unprompted=None) -> InferenceResult:
+    run = infer_bayes(demos, movable, classes, settings=s, template=tpl, negation=s.never_touches,
+                      unprompted=unprompted)
     by_clause = {r.clause: r for r in run.scored}
+    source = (f"estimated from the {run.unprompted} unprompted arrangements given, against which each rule "
+              "may instead be a habit of the person's" if run.unprompted else "estimated")
     settings = InferenceSettings(
         method="bayes", template=tpl.name, max_length=s.max_length, negation=s.never_touches,
         nonspec=f"no random scenes: q0 on a grid of step {run.step:g} off the fixed objects, "
-                f"{run.habit:.2f} of it on places touching something (estimated)", seed=seed,
+                f"{run.habit:.2f} of it on places touching something ({source})", seed=seed,
         epsilon=0.0, noise=run.noise, rounds=run.rounds, rechecks=run.dropped, support=s.support,
         notes=_large_corpus_note(demos, s.support) if support_by_default else (),
     )
     return InferenceResult(run.spec, tuple(by_clause[c] for c in run.spec.clauses), run.candidates, settings,
-                           tuple(run.scored))
+                           tuple(run.scored), preferences=tuple(run.preferences))
 
 
 #: The share a rule must hold on by default for the bayes method on a large corpus (docs/inference.md).

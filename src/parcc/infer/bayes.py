@@ -22,17 +22,17 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 from ..logic.ast import Clause, Spec
 from ..scene import Scene
 from .candidates import without_idle
 from .conditional import robust_candidates
-from .model import BayesSettings, prior_cost
+from .model import BayesSettings, posterior, prior_cost
 from .positions import Layout, estimate_habit, grid_step
 from .progress import checkpoint
-from .result import ScoredClause
-from .search import Hypothesis, Scored, never_touches, scene_share, search
+from .result import Preference, ScoredClause
+from .search import Hypothesis, Scored, Unprompted, never_touches, scene_share, search
 from .support import scene_name
 from .templates import Template
 from .truth import ObjectTruth
@@ -53,6 +53,8 @@ class BayesRun:
     seconds: float
     habit: float = 0.0       # ρ: q₀'s share of mass on contact places, estimated
     noise: float = 0.02      # η as used (at least 1 - S with --support S)
+    preferences: list[Preference] = field(default_factory=list)   # habits, with unprompted arrangements
+    unprompted: int = 0      # how many unprompted arrangements were given
 
 
 def _hypotheses(cands: Sequence[Clause], related: Sequence[str], targets: Sequence[str], fixed: frozenset[str],
@@ -87,8 +89,17 @@ def infer_bayes(
     settings: BayesSettings | None = None,
     template: Template | None = None,
     negation: bool = True,
+    unprompted: Sequence[Scene] | None = None,
 ) -> BayesRun:
-    """Run the Bayesian method on the demonstrations."""
+    """Run the Bayesian method on the demonstrations.
+
+    ``unprompted``: the person's arrangements of the same classes made with no
+    rules to keep (the study's training demonstrations; ``--nonspec``).  q₀'s
+    contact habit ρ is then estimated from them, and each hypothesis may also
+    be a habit of the person's (:func:`parcc.infer.model.rule_log_odds`): a
+    clause they keep unprompted as often as in the demonstrations is reported
+    as a preference, not a rule.
+    """
     t0 = time.perf_counter()
     s = settings or BayesSettings()
     if s.support < 1:
@@ -102,17 +113,38 @@ def infer_bayes(
     checkpoint("the places each object could have taken")
     step = grid_step(list(demos), s.cells)
     layouts = [Layout(d, step) for d in demos]
-    habit = estimate_habit(layouts)
-    for lay in layouts:
+    null = Unprompted([Layout(d, step) for d in unprompted]) if unprompted else None
+    habit = estimate_habit(list(null.layouts) if null else layouts)
+    for lay in layouts + list(null.layouts if null else []):
         lay.habit = habit
     hyps = _hypotheses(cands, related, targets, fixed, negation, s)
-    accepted, last, trace = search(hyps, layouts, fixed, s, lambda c: prior_cost(len(c), s))
+    accepted, last, trace = search(hyps, layouts, fixed, s, lambda c: prior_cost(len(c), s), null=null)
     kept = set(accepted)
     shares: dict = {}
     rows = [_audited(_row(c, last.get(c), c in kept, trace.stated.get(c)), demos, layouts, shares)
             for c in sorted(last, key=str)]
     spec = Spec(tuple(sorted(kept, key=str)))
-    return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit, s.noise)
+    prefs = _habits(last, kept, trace, layouts) if null else []
+    return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit, s.noise,
+                    prefs, len(unprompted or ()))
+
+
+def _habits(last: dict[Clause, Scored], kept: set[Clause], trace, layouts: Sequence[Layout]) -> list[Preference]:
+    """The clauses left out as the person's habits: they would pay their prior as rules against chance, and
+    a habit explains them better (P(habit) > 1/2); the share of the unprompted arrangements' objects keeping them."""
+    out: list[Preference] = []
+    seen: set[Hypothesis] = set()
+    for c, x in sorted(last.items(), key=lambda kv: str(kv[0])):
+        h = x.hypothesis
+        if c in kept or h in seen or x.habit is None or x.habit <= 0.5 or x.log_ratio - h.cost <= 0:
+            continue
+        seen.add(h)
+        k, n = x.unprompted or (0, 0)
+        for part in h.clauses:
+            _, broken = scene_share(part, layouts, {})
+            out.append(Preference(part, len(layouts) - len(broken), len(layouts), round(x.log_ratio - h.cost, 3),
+                                  unprompted=k / n if n else 0.0, statement=h.clauses))
+    return out
 
 
 def _audited(row: ScoredClause, demos: Sequence[Scene], layouts: Sequence[Layout], cache: dict) -> ScoredClause:
@@ -133,6 +165,20 @@ def _row(c: Clause, x: Scored | None, kept: bool, stated: str | None = None) -> 
         return ScoredClause(c, 1.0, None, 0, 0, kept)
     lo = x.log_odds
     p = math.exp(-min(x.log_ratio, 745.0)) if x.log_ratio > 0 else 1.0
-    # threshold 0 on the log-odds scale: confidence is the posterior probability itself
     kind = stated if kept and stated else x.hypothesis.kind
-    return ScoredClause(c, p, None, x.satisfied, 0, kept, (), lo, 0.0, x.violating, 0, kind)
+    return ScoredClause(c, p, None, x.satisfied, 0, kept, (), lo, 0.0, x.violating, 0, kind,
+                        holds=holds_probability(lo, x.chance))
+
+
+def holds_probability(log_odds: float, chance: float) -> float:
+    """P(a clause holds on arrangements like the demonstrations'): it is a rule (posterior σ(log-odds)), or it
+    is not and every object keeps it anyway where q₀ puts it and φ holds (``exp(chance)``; 1 where φ implies it).
+
+    The confidence the result reports: "holds" is what a user (and the benchmark's calibration) asks about;
+    a clause that the accepted rules imply has no evidence of its own as a rule, yet holds.
+
+    >>> holds_probability(0.0, -math.inf), holds_probability(-50.0, 0.0)
+    (0.5, 1.0)
+    """
+    r = posterior(log_odds)
+    return r + (1.0 - r) * math.exp(chance)

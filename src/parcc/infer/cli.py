@@ -35,7 +35,9 @@ def _add(p: argparse.ArgumentParser) -> None:
                    help="longest clause (default: 3 for bayes and conditional, 2 for paper)")
     p.add_argument("--negation", action="store_true", help="also consider negated literals")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--nonspec", metavar="FILE", help="non-specification scenes to use as R (nothing random)")
+    g.add_argument("--nonspec", metavar="FILE",
+                   help="non-specification scenes to use as R (nothing random); for bayes, the person's own "
+                        "arrangements made with no rules: their habits are told apart from rules")
     g.add_argument("--random", type=int, default=None, metavar="K",
                    help="sample K random scenes as R (default: 100 for paper, 300 for conditional)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random scenes (default: 0)")
@@ -65,6 +67,29 @@ def _add(p: argparse.ArgumentParser) -> None:
                         "1, but 0.95 for bayes when 20 or more demonstrations have one class; docs/inference.md)")
     add_tolerance_arguments(p, "scene units (default: the tolerance in the scenes file)")
     add_engine_arguments(p, "one process", "the paper's method (--method paper) as counts per Parquet shard, added up")
+
+
+def _preferences_text(prefs) -> str:
+    """The soft preferences: habits the unprompted arrangements show (bayes), or near-rules (conditional)."""
+    habits = [p for p in prefs if p.unprompted is not None]
+    near = [p for p in prefs if p.unprompted is None]
+    text = ""
+    if habits:
+        text += ("\n\nhabits, not rules (kept unprompted too, so the demonstrations cannot tell them from a rule; "
+                 "not part of the specification):")
+        said: set = set()
+        for p in habits:
+            if p.statement in said:
+                continue
+            said.add(p.statement)
+            # a statement of several clauses ("no A touches a B") once, as judged
+            text += (f"\n  {' & '.join(to_text(c) for c in p.statement or (p.clause,))}  ({p.demos} of {p.of} "
+                     f"demonstrations; {p.unprompted:.0%} of the objects of the unprompted arrangements)")
+    if near:
+        text += "\n\nsoft preferences (most demonstrations, not all; not part of the specification):"
+        for p in near:
+            text += f"\n  {to_text(p.clause)}  ({p.demos} of {p.of} demonstrations)"
+    return text
 
 
 def format_table(result, *, minimal: bool = False) -> str:
@@ -221,10 +246,7 @@ def _print(args: argparse.Namespace, result: InferenceResult) -> None:
         out(json.dumps(d, indent=1))
         return
     text = format_table(result, minimal=args.minimal)
-    if result.preferences:
-        text += "\n\nsoft preferences (most demonstrations, not all; not part of the specification):"
-        for p in result.preferences:
-            text += f"\n  {to_text(p.clause)}  ({p.demos} of {p.of} demonstrations)"
+    text += _preferences_text(result.preferences)
     if args.show_implied:
         imp = result.implied
         text += f"\n\nimplied by the others ({len(imp)}), left out of the shortened view:"

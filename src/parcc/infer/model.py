@@ -25,6 +25,15 @@ A clause that one relation between two objects of its class keeps for both
 (``EC_E(A, A) | EC_W(A, A)``) has that relation read from each end: its
 summed evidence is halved (:func:`parcc.infer.search.score`).
 
+With the person's unprompted arrangements (made with no rules to keep: the
+study's training demonstrations), c may instead be a *habit*: kept at a rate
+f of the person's own, read from those arrangements (f ~ Beta(1/2, 1/2)
+before them).  A rule and a habit each have the prior of a statement of
+their length; the posterior log-odds that c is a rule is then
+:func:`rule_log_odds`, and a clause that the person keeps unprompted as often
+as in the demonstrations earns nothing as a rule: it is reported as a
+preference.
+
 The prior charges ``cost`` nats per literal, the same for every clause of one
 length; the posterior log-odds that c belongs to φ is the summed log ratio
 minus that cost.  (A prior that expects one rule among the N clauses alike,
@@ -44,7 +53,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["BayesSettings", "log_ratios", "object_log_ratio", "prior_cost", "posterior"]
+__all__ = ["BayesSettings", "habit_log_ratio", "log_ratios", "object_log_ratio", "prior_cost", "posterior",
+           "rule_log_odds"]
 
 
 @dataclass(frozen=True)
@@ -98,3 +108,53 @@ def posterior(log_odds: float) -> float:
     """The posterior probability from posterior log-odds."""
     z = max(min(log_odds, 50.0), -50.0)
     return 1.0 / (1.0 + math.exp(-z))
+
+
+def habit_log_ratio(keeps: np.ndarray, m_c: np.ndarray, m_phi: np.ndarray, a: float, b: float) -> float:
+    """log P(objects | c is a habit) / P(objects | chance), the habit's keeping rate f ~ Beta(a, b).
+
+    Under a habit an object keeps c with chance f, wherever in c's places
+    (q₀ restricted to them); under chance it keeps c with chance m_c / m_φ.
+    The place terms are those of the size principle; f integrated out gives
+    the beta-binomial's ``betaln(a + K, b + N - K) - betaln(a, b)`` for K of
+    N objects keeping c.  Noise-free: f already allows for exceptions.
+
+    Four objects keep a clause that leaves half their places; f unknown
+    (Jeffreys): 4 log 2 + log(1/2 · 3/2 · 5/2 · 7/2 / 4!)
+
+    >>> round(habit_log_ratio(np.array([True] * 4), np.full(4, 0.5), np.ones(4), 0.5, 0.5), 3)
+    1.476
+    """
+    k, n = int(keeps.sum()), int(keeps.size)
+    with np.errstate(divide="ignore"):
+        place = np.where(keeps, np.log(m_phi / np.maximum(m_c, 1e-300)),
+                         np.log(m_phi / np.maximum(m_phi - m_c, 1e-300)))
+    return float(_betaln(a + k, b + n - k) - _betaln(a, b) + place.sum())
+
+
+def _betaln(a: float, b: float) -> float:
+    """log B(a, b) (the core install has no SciPy)."""
+    return math.lgamma(a) + math.lgamma(b) - math.lgamma(a + b)
+
+
+def rule_log_odds(rule: float, habit_before: float, habit_after: float, cost: float) -> tuple[float, float]:
+    """(posterior log-odds that c is a rule, P(c is a habit | all, not a rule)), given the person's
+    unprompted arrangements.
+
+    ``rule`` is the demonstrations' log ratio for the rule against chance,
+    ``habit_before`` the unprompted arrangements' for a habit against chance
+    (f ~ Beta(1/2, 1/2)), ``habit_after`` the demonstrations' for the habit
+    given them (f's posterior).  Rule and habit each have the prior odds
+    ``exp(-cost)`` of a statement of their length.  The unprompted
+    arrangements say nothing about a rule, so P(R | D, U) / P(not R | D, U)
+    = exp(rule - cost) / (P(H | U) exp(habit_after) + P(not H | U)): a clause
+    the person keeps unprompted as often as in the demonstrations earns
+    nothing as a rule.
+
+    >>> round(rule_log_odds(10.0, -50.0, 5.0, 3.0)[0], 3)      # no habit: the rule's own log-odds
+    7.0
+    """
+    log_h = -np.logaddexp(0.0, -(habit_before - cost))          # log P(H | U)
+    log_not_h = -np.logaddexp(0.0, habit_before - cost)         # log P(not H | U)
+    log_rest = float(np.logaddexp(log_h + habit_after, log_not_h))
+    return rule - cost - log_rest, float(np.exp(log_h + habit_after - log_rest))

@@ -52,10 +52,13 @@ class ScoredClause:
     implied_by: tuple[Clause, ...] = ()
     scene_share: float | None = None     # --support: share of the demonstrations with the class that hold it
     broken_in: tuple[tuple[int, str | None], ...] = ()   # --support: (index, file name) of those that break it
+    holds: float | None = None           # bayes: P(it holds), as a rule or where the rules leave it (confidence)
 
     @property
     def confidence(self) -> float | None:
-        """The logistic of score − threshold, in (0, 1); None for the paper's method."""
+        """The logistic of score − threshold, in (0, 1) (bayes: :attr:`holds`); None for the paper's method."""
+        if self.holds is not None:
+            return self.holds
         if self.score is None or self.threshold is None:
             return None
         z = self.score - self.threshold
@@ -83,16 +86,25 @@ class ScoredClause:
 
 @dataclass(frozen=True, slots=True)
 class Preference:
-    """A clause most demonstrations follow but some do not: a soft preference."""
+    """A soft preference: a clause most demonstrations follow but some do not (conditional), or one the person
+    keeps unprompted as well, a habit rather than a rule (bayes with unprompted arrangements)."""
 
     clause: Clause
     demos: int        # demonstrations that satisfy it
     of: int           # demonstrations in all
     score: float
+    # bayes with the person's unprompted arrangements: the share of their objects that keep it (a habit),
+    # and every clause of the statement it was judged in ("no A touches a B": four clauses; else itself)
+    unprompted: float | None = None
+    statement: tuple[Clause, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
-        return {"clause": to_text(self.clause), "english": describe(self.clause), "demos": self.demos,
-                "of": self.of, "support": self.demos / self.of, "score": self.score}
+        d = {"clause": to_text(self.clause), "english": describe(self.clause), "demos": self.demos,
+             "of": self.of, "support": self.demos / self.of, "score": self.score}
+        if self.unprompted is not None:
+            d["unprompted"] = self.unprompted
+            d["statement"] = [to_text(c) for c in self.statement]
+        return d
 
 
 @dataclass(frozen=True, slots=True)

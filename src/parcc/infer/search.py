@@ -34,12 +34,12 @@ from functools import cached_property
 import numpy as np
 
 from ..logic.ast import Clause, Literal
-from .model import BayesSettings, log_ratios
+from .model import BayesSettings, habit_log_ratio, log_ratios, rule_log_odds
 from .places import ClassPlaces
 from .positions import Layout
 from .progress import checkpoint
 
-__all__ = ["Hypothesis", "Scored", "scene_share", "score", "search"]
+__all__ = ["Hypothesis", "Scored", "Unprompted", "scene_share", "score", "search"]
 
 
 @dataclass(frozen=True)
@@ -79,6 +79,10 @@ class Scored:
     log_odds: float         # minus the prior's cost
     satisfied: int          # objects that keep it
     violating: int          # objects that break it (and keep φ)
+    # log P(every object judged would keep it by chance, placed by q₀ where φ holds): ≤ 0, 0 when φ implies it
+    chance: float = 0.0
+    habit: float | None = None                  # P(a habit of the person's | everything), with unprompted ones
+    unprompted: tuple[int, int] | None = None   # (keep it, keep φ): objects of the unprompted arrangements
 
 
 def _targets(c: Clause) -> set[str]:
@@ -108,18 +112,42 @@ def _bearing(h: Hypothesis, fixed: frozenset[str]) -> Callable[[Clause], bool]:
 
 
 def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], fixed: frozenset[str],
-          s: BayesSettings, cache: dict) -> Scored:
+          s: BayesSettings, cache: dict, null: Unprompted | None = None) -> Scored:
     """The posterior log-odds that ``h`` belongs to φ, given the accepted clauses among its classes.
 
     Every object of the related class at once (:class:`ClassPlaces`): its places
     keeping φ (``phi``) and keeping h as well, q₀'s masses of both, and the
-    log ratio of :func:`object_log_ratio` per object, summed.
+    log ratio of :func:`object_log_ratio` per object, summed.  With the
+    person's unprompted arrangements (``null``), h may instead be a habit of
+    theirs (:func:`parcc.infer.model.rule_log_odds`).
     """
     given = _given(accepted, h, fixed)
     key = ("score", h, given)
     hit = cache.get(key)
     if hit is not None:
         return hit
+    m_c, m_phi, ok, judged = _masses(h, given, layouts, cache)
+    shared = _shared(h)
+    total = float(log_ratios(m_c[judged], m_phi[judged], ok[judged], s.noise).sum()) * shared
+    sat, viol = int((ok & judged).sum()), int((~ok & judged).sum())
+    with np.errstate(divide="ignore"):
+        chance = float(np.log(m_c[judged] / m_phi[judged]).sum()) * shared
+    if null is None:
+        out = cache[key] = Scored(h, total, total - h.cost, sat, viol, chance=chance)
+        return out
+    # unprompted, the person kept no rules: how often they keep h is read from every object, φ or not
+    n_c, n_phi, n_ok, n_judged = _masses(h, (), null.layouts, null.cache)
+    k, n = int((n_ok & n_judged).sum()), int(n_judged.sum())
+    before = habit_log_ratio(n_ok[n_judged], n_c[n_judged], n_phi[n_judged], 0.5, 0.5) * shared
+    after = habit_log_ratio(ok[judged], m_c[judged], m_phi[judged], 0.5 + k, 0.5 + n - k) * shared
+    odds, habit = rule_log_odds(total, before, after, h.cost)
+    out = cache[key] = Scored(h, total, odds, sat, viol, habit=habit, unprompted=(k, n), chance=chance)
+    return out
+
+
+def _masses(h: Hypothesis, given: Sequence[Clause], layouts: Sequence[Layout],
+            cache: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(m_c, m_φ, keeps h as placed, judged: keeps φ as placed) for every object of h's related class."""
     cp = _places(layouts, h.related, cache)
     own = cp.clause(h.clauses[0])
     for c in h.clauses[1:]:
@@ -135,11 +163,15 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
         m_phi = np.ones(len(cp))            # q₀'s weights sum to one
         m_c = cp.mass(own, layouts[0].habit)
         judged = np.ones(len(cp), dtype=bool)
-    ok = cp.first(own)
-    total = float(log_ratios(m_c[judged], m_phi[judged], ok[judged], s.noise).sum()) * _shared(h)
-    sat, viol = int((ok & judged).sum()), int((~ok & judged).sum())
-    out = cache[key] = Scored(h, total, total - h.cost, sat, viol)
-    return out
+    return m_c, m_phi, cp.first(own), judged
+
+
+@dataclass
+class Unprompted:
+    """The person's arrangements made with no rules to keep (``--nonspec`` for bayes), laid out as the demos."""
+
+    layouts: Sequence[Layout]
+    cache: dict = field(default_factory=dict)
 
 
 _OPPOSITE = {"N": "S", "S": "N", "E": "W", "W": "E"}
@@ -202,8 +234,12 @@ CHECK_EVERY = 16
 
 def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: frozenset[str],
            s: BayesSettings, cost_of: Callable[[Clause], float],
-           max_rounds: int = 200) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace]:
-    """Grow and prune φ; returns (accepted clauses, the last score of every clause, trace)."""
+           max_rounds: int = 200,
+           null: Unprompted | None = None) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace]:
+    """Grow and prune φ; returns (accepted clauses, the last score of every clause, trace).
+
+    ``null``: the person's unprompted arrangements, against which every hypothesis may be a habit.
+    """
     cache: dict = {}
     accepted: list[Clause] = []
     last: dict[Clause, Scored] = {}
@@ -214,7 +250,7 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
     changed: set[Clause] | None = None  # the clauses accepted or dropped last round
     while pending and trace.rounds < max_rounds:
         trace.rounds += 1
-        scored = _score_all(pending, accepted, layouts, fixed, s, cache, trace.rounds, current, changed)
+        scored = _score_all(pending, accepted, layouts, fixed, s, cache, trace.rounds, current, changed, null)
         for x in scored:
             for c in x.hypothesis.clauses:
                 last[c] = x
@@ -235,19 +271,20 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
         acc = set(accepted)
         pending = [h for h in pending if h not in done and not set(h.clauses) <= acc]
         touched = {c for x in taken for c in x.hypothesis.classes - fixed}
-        trace.dropped += _prune(accepted, touched, single, layouts, fixed, s, cost_of, cache, last, block)
+        trace.dropped += _prune(accepted, touched, single, layouts, fixed, s, cost_of, cache, last, block, null)
         changed = before ^ set(accepted)
     before = set(accepted)
-    trace.shrunk = _shrink(accepted, layouts, fixed, s, cost_of, cache, last)
+    trace.shrunk = _shrink(accepted, layouts, fixed, s, cost_of, cache, last, null)
     if trace.shrunk:
         # what a stronger rule now explains (a longer clause that contains it, say) goes as in a round
         touched = {k for c in before ^ set(accepted) for k in c.classes - fixed}
-        trace.dropped += _prune(accepted, touched, set(), layouts, fixed, s, cost_of, cache, last, block)
+        trace.dropped += _prune(accepted, touched, set(), layouts, fixed, s, cost_of, cache, last, block, null)
     return accepted, last, trace
 
 
 def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[str], s: BayesSettings,
-            cost_of: Callable[[Clause], float], cache: dict, last: dict[Clause, Scored]) -> int:
+            cost_of: Callable[[Clause], float], cache: dict, last: dict[Clause, Scored],
+            null: Unprompted | None = None) -> int:
     """A disjunction gives way to a part of it when the posterior prefers the stronger rule; how many did.
 
     Candidates are the minimal clauses that the demonstrations keep, so a
@@ -269,7 +306,7 @@ def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[
         again = False
         for c in sorted((c for c in accepted if len(c) > 1), key=lambda c: (-len(c), str(c))):
             rest = [o for o in accepted if o != c]
-            if s.support < 1 and _give_way(c, rest, accepted, layouts, fixed, s, cost_of, cache, last):
+            if s.support < 1 and _give_way(c, rest, accepted, layouts, fixed, s, cost_of, cache, last, null):
                 shrunk += 1
                 again = True
                 break
@@ -283,9 +320,9 @@ def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[
                 else:
                     lays = [layouts[d] for d in where]
                     sub_cache = cache if len(where) == len(layouts) else caches.setdefault(where, {})
-                    x = score(h, rest, lays, fixed, s, sub_cache)
+                    x = score(h, rest, lays, fixed, s, sub_cache, null)
                     whole = score(Hypothesis((c,), "clause", cost_of(c)), _given(rest, h, fixed), lays, fixed, s,
-                                  sub_cache)
+                                  sub_cache, null)
                     gain = x.log_odds - whole.log_odds
                 if gain > 0 and (best is None or gain > best[1]):
                     best = (sub, gain)
@@ -295,7 +332,7 @@ def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[
                 else:
                     accepted[accepted.index(c)] = best[0]
                 h = Hypothesis((best[0],), "clause", cost_of(best[0]))
-                last[best[0]] = score(h, rest, layouts, fixed, s, cache)
+                last[best[0]] = score(h, rest, layouts, fixed, s, cache, null)
                 shrunk += 1
                 again = True
                 break
@@ -304,7 +341,7 @@ def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[
 
 def _give_way(c: Clause, rest: list[Clause], accepted: list[Clause], layouts: Sequence[Layout],
               fixed: frozenset[str], s: BayesSettings, cost_of: Callable[[Clause], float], cache: dict,
-              last: dict[Clause, Scored]) -> bool:
+              last: dict[Clause, Scored], null: Unprompted | None = None) -> bool:
     """``--support S``: ``c`` gives way to its best part that holds on S of the demonstrations with its class.
 
     The user has said that a rule may be broken in a share 1 - S of them, so a
@@ -319,7 +356,7 @@ def _give_way(c: Clause, rest: list[Clause], accepted: list[Clause], layouts: Se
              if _part_share(c, lit, layouts) >= s.support]
     if not parts:
         return False
-    scored = [score(Hypothesis((p,), "clause", cost_of(p)), rest, layouts, fixed, s, cache) for p in parts]
+    scored = [score(Hypothesis((p,), "clause", cost_of(p)), rest, layouts, fixed, s, cache, null) for p in parts]
     x = max(scored, key=lambda x: (x.log_odds, [str(k) for k in x.hypothesis.clauses]))
     part = x.hypothesis.clauses[0]
     if x.log_odds <= 0 or part in accepted:
@@ -367,7 +404,8 @@ def _where_said(lit: Literal, layouts: Sequence[Layout]) -> tuple[int, ...]:
 
 def _score_all(pending: Sequence[Hypothesis], accepted: Sequence[Clause], layouts: Sequence[Layout],
                fixed: frozenset[str], s: BayesSettings, cache: dict, round_no: int,
-               current: dict[Hypothesis, Scored], changed: set[Clause] | None) -> list[Scored]:
+               current: dict[Hypothesis, Scored], changed: set[Clause] | None,
+               null: Unprompted | None = None) -> list[Scored]:
     """Every pending hypothesis scored against φ, with a checkpoint every :data:`CHECK_EVERY` of them.
 
     A hypothesis's score depends on φ only through the clauses it is judged
@@ -381,7 +419,7 @@ def _score_all(pending: Sequence[Hypothesis], accepted: Sequence[Clause], layout
         if n % CHECK_EVERY == 0:
             checkpoint(stage, n, len(pending))
         if changed is None or h not in current or any(map(_bearing(h, fixed), changed)):
-            current[h] = score(h, accepted, layouts, fixed, s, cache)
+            current[h] = score(h, accepted, layouts, fixed, s, cache, null)
         out.append(current[h])
     return out
 
@@ -406,7 +444,7 @@ def _take(scored: Sequence[Scored], fixed: frozenset[str]) -> list[Scored]:
 
 def _prune(accepted: list[Clause], touched: set[str], single: set[Clause], layouts: Sequence[Layout],
            fixed: frozenset[str], s: BayesSettings, cost_of: Callable[[Clause], float], cache: dict,
-           last: dict[Clause, Scored], block: set[Clause]) -> int:
+           last: dict[Clause, Scored], block: set[Clause], null: Unprompted | None = None) -> int:
     """Backward: drop from ``accepted`` what the posterior, given the rest, no longer prefers (each judged
     as one clause); how many went.
 
@@ -421,7 +459,7 @@ def _prune(accepted: list[Clause], touched: set[str], single: set[Clause], layou
         if not ((c.classes - fixed) & touched) or c in single:
             continue
         rest = [o for o in accepted if o != c]
-        x = score(Hypothesis((c,), "clause", cost_of(c)), rest, layouts, fixed, s, cache)
+        x = score(Hypothesis((c,), "clause", cost_of(c)), rest, layouts, fixed, s, cache, null)
         last[c] = x
         # Given the rest, the posterior no longer prefers it (the rest explains its objects, or its
         # evidence no longer pays its prior).  A weak but genuine part of an accepted statement of

@@ -593,10 +593,10 @@ def _bayes_settings(kw: dict[str, Any], cfg: StudioConfig, options: InferIn | No
     leaves them unset gets the bayes method's own (3, and its "never touches"
     rules on); ``negation`` becomes ``BayesSettings.never_touches``.
     """
-    if want != "auto":
-        raise StudyError(f"nonspec: {want!r}; the bayes method uses no non-specification scenes "
-                         "(choose method 'conditional' or 'paper' for them, or leave nonspec 'auto')",
-                         loc=("body", "nonspec"))
+    if want == "random":
+        raise StudyError("nonspec: 'random'; the bayes method draws no random scenes: leave nonspec 'auto', or "
+                         "choose 'training' (people's training arrangements, made with no rules, tell habits from "
+                         "rules), or method 'conditional' or 'paper' for random ones", loc=("body", "nonspec"))
     for key in ("random", "epsilon", "p_cutoff"):
         kw.pop(key, None)
     if cfg.inference.get("method") != "bayes":
@@ -607,6 +607,17 @@ def _bayes_settings(kw: dict[str, Any], cfg: StudioConfig, options: InferIn | No
     if negation is not None:
         kw["bayes"] = BayesSettings(never_touches=bool(negation))
     return None, {"kind": "none", "note": "the bayes method draws no non-specification scenes"}
+
+
+def _bayes_unprompted(db: Database, cfg: StudioConfig, session: Session, want: str,
+                      source: dict[str, Any]) -> tuple[list[Scene] | None, dict[str, Any]]:
+    """``nonspec: 'training'`` with bayes: people's training arrangements as their unprompted ones (q₀, habits)."""
+    if want != "training":
+        return None, source
+    scenes, found = _nonspec(db, cfg, session, "training", 0)
+    if scenes is None:
+        return None, {"kind": "none", "note": "no earlier training scenes: the bayes method ran without them"}
+    return scenes, found
 
 
 def _run_inference(
@@ -625,6 +636,7 @@ def _run_inference(
     want = options.nonspec if options is not None else "auto"
     if kw["method"] == "bayes":
         nonspec, source = _bayes_settings(kw, cfg, options, want)
+        nonspec, source = _bayes_unprompted(db, cfg, session, want, source)
     else:
         nonspec, source = _nonspec(db, cfg, session, want, int(kw.get("random", 100)))
     if kw["method"] != "paper":
