@@ -188,6 +188,33 @@ def test_contact_places_agree_with_the_evaluator(scene, data):
         assert contact[g] == touching
 
 
+@settings(max_examples=40, deadline=None)
+@given(st.floats(0.6, 4.4), st.floats(1.1, 4.0), st.sampled_from([0.05, 0.15]))
+def test_every_face_has_a_place_against_it_on_a_coarse_grid(x, y, tol):
+    # A box off the grid (a jittered scene, a page's floats) and a grid step far coarser than the tolerance:
+    # the other object still has places resting on it and against each of its sides, as the evaluator reads them.
+    b = Box("b", "B", x, y, 1.0, 1.0)
+    a = Box("a", "A", 5.0, 5.5, 1.0, 1.0)
+    scene = Scene(SPACE, (b, a), tolerance=tol)
+    lay = Layout(scene, 1.5)
+    p = lay.places(1)
+    for d in "NSEW":
+        moved = [a.moved((p.xmin[g] + p.xmax[g]) / 2, (p.ymin[g] + p.ymax[g]) / 2) for g in range(1, lay.count(1))]
+        room = {"N": b.ymax + 1 <= 6, "S": b.ymin - 1 >= 0, "E": b.xmax + 1 <= 6, "W": b.xmin - 1 >= 0}[d]
+        assert not room or any(PARCC_SCALAR[("EC", d)](m, b, tol) for m in moved), d
+
+
+def test_contact_with_fixed_objects_is_read_as_the_evaluator_does():
+    scene = Scene(SPACE, (Box("floor", "Floor", 3.0, 0.5, 6.0, 1.0, fixed=True), Box("a", "A", 2.5, 1.5, 1.0, 1.0),
+                          Box("b", "B", 4.5, 3.5, 1.0, 1.0)))
+    lay = Layout(scene, 1.0)
+    p, c = lay.places(1), lay.contact_fixed(1)
+    for g in range(lay.count(1)):
+        moved = scene.objects[1].moved((p.xmin[g] + p.xmax[g]) / 2, (p.ymin[g] + p.ymax[g]) / 2)
+        assert c[g] == any(PARCC_SCALAR[("EC", d)](moved, scene.objects[0], scene.tolerance) for d in "NSEW")
+    assert c.sum() < lay.contact(1).sum()          # touching b counts as contact, not as contact with a fixed one
+
+
 def test_q0_weights_put_the_habit_on_contact_places():
     scene = Scene(SPACE, (Box("floor", "Floor", 3.0, 0.5, 6.0, 1.0, fixed=True), Box("a", "A", 2.5, 1.5, 1.0, 1.0)))
     lay = Layout(scene, 1.0)

@@ -41,7 +41,9 @@ def plain_score(h: Hypothesis, accepted, layouts, fixed, s: BayesSettings) -> tu
             own = np.ones(lay.count(i), dtype=bool)
             for c in h.clauses:
                 own &= lay.clause_own(c, i)
-            w = lay.weights(i)
+            # a rule placing the class among fixed objects alone: the habit of touching fixed objects
+            w = lay.weights(i, fixed_only=all(l.target in fixed and not l.negated for c in h.clauses
+                                              for l in c.literals))
             ok = bool(own[0])
             sat += ok
             viol += not ok
@@ -61,8 +63,9 @@ def _layouts(demos, habit: float | None = None):
     step = grid_step(list(demos), 48)
     layouts = [Layout(d, step) for d in demos]
     rho = estimate_habit(layouts) if habit is None else habit
+    rho_fixed = estimate_habit(layouts, fixed_only=True) if habit is None else habit
     for lay in layouts:
-        lay.habit = rho
+        lay.habit, lay.habit_fixed = rho, rho_fixed
     return layouts
 
 

@@ -114,9 +114,10 @@ def infer_bayes(
     step = grid_step(list(demos), s.cells)
     layouts = [Layout(d, step) for d in demos]
     null = Unprompted([Layout(d, step) for d in unprompted]) if unprompted else None
-    habit = estimate_habit(list(null.layouts) if null else layouts)
+    source = list(null.layouts) if null else layouts
+    habit, habit_fixed = estimate_habit(source), estimate_habit(source, fixed_only=True)
     for lay in layouts + list(null.layouts if null else []):
-        lay.habit = habit
+        lay.habit, lay.habit_fixed = habit, habit_fixed
     hyps = _hypotheses(cands, related, targets, fixed, negation, s)
     accepted, last, trace = search(hyps, layouts, fixed, s, lambda c: prior_cost(len(c), s), null=null)
     kept = set(accepted)

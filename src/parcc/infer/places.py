@@ -51,6 +51,8 @@ class ClassPlaces:
         self.contact = self.pack(lambda d, i: layouts[d].contact(i))
         self.valid = self.pack(lambda d, i: np.ones(layouts[d].count(i), dtype=bool))   # every real place
         self.n_contact = self.popcount(self.contact).astype(float)
+        self.contact_fixed = self.pack(lambda d, i: layouts[d].contact_fixed(i))
+        self.n_contact_fixed = self.popcount(self.contact_fixed).astype(float)
 
     def __len__(self) -> int:
         return len(self.objects)
@@ -77,15 +79,17 @@ class ClassPlaces:
         # the first byte of the run, whatever the machine's byte order: packbits put place 0 in its bit 0
         return (bits.view(np.uint8)[self.start * 8] & 1).astype(bool)
 
-    def mass(self, bits: np.ndarray, habit: float) -> np.ndarray:
-        """(objects,) q₀'s mass of the places set in ``bits``, per object (module docstring)."""
+    def mass(self, bits: np.ndarray, habit: float, fixed_only: bool = False) -> np.ndarray:
+        """(objects,) q₀'s mass of the places set in ``bits``, per object (module docstring); ``fixed_only``:
+        the habit's places are those touching a fixed object."""
         uniform = self.popcount(bits) / self.G
         if habit <= 0:
             return uniform
-        touching = self.popcount(bits & self.contact)
+        contact, n = (self.contact_fixed, self.n_contact_fixed) if fixed_only else (self.contact, self.n_contact)
+        touching = self.popcount(bits & contact)
         with np.errstate(divide="ignore", invalid="ignore"):
-            mixed = (1.0 - habit) * uniform + habit * touching / self.n_contact
-        return np.where(self.n_contact > 0, mixed, uniform)
+            mixed = (1.0 - habit) * uniform + habit * touching / n
+        return np.where(n > 0, mixed, uniform)
 
     def literal(self, lit: Literal) -> np.ndarray:
         """The per-object reading of ``lit`` at every place of every object (packed; kept)."""

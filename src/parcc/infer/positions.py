@@ -93,6 +93,7 @@ class Layout:
         self._own_grid: dict[tuple[Literal, float, float], np.ndarray] = {}
         self.step = step
         self.habit = 0.0      # ρ: q₀'s share of mass on places touching something (set by the caller)
+        self.habit_fixed = 0.0  # the same for places touching a fixed object (rules about fixed objects alone)
 
     # -- places -------------------------------------------------------------------
 
@@ -110,8 +111,9 @@ class Layout:
         if hit is not None:
             return hit
         sp = self.scene.space
-        xs = _axis(sp.xmin, sp.xmax, width, self.step)
-        ys = _axis(sp.ymin, sp.ymax, height, self.step)
+        bx = self.boxes
+        xs = _with_faces(_axis(sp.xmin, sp.xmax, width, self.step), bx.xmin, bx.xmax, width, sp.xmin, sp.xmax)
+        ys = _with_faces(_axis(sp.ymin, sp.ymax, height, self.step), bx.ymin, bx.ymax, height, sp.ymin, sp.ymax)
         gx, gy = np.meshgrid(xs, ys, indexing="ij")
         b = Boxes.from_centres(gx.ravel(), gy.ravel(), np.full(gx.size, width), np.full(gy.size, height))
         keep = np.arange(gx.size)
@@ -195,6 +197,18 @@ class Layout:
         hit = self._contact[i] = np.concatenate([[first], touch[:, others].any(axis=1)])
         return hit
 
+    def contact_fixed(self, i: int) -> np.ndarray:
+        """(G,) whether object ``i`` at each of its places touches a fixed object (EC, any side)."""
+        key = -1 - i
+        hit = self._contact.get(key)
+        if hit is not None:
+            return hit
+        fixed = np.array([j for j in range(self.n) if self.scene.objects[j].fixed and j != i], dtype=np.intp)
+        out: np.ndarray = (np.asarray(self._touching(self.places(i), self.boxes.take(fixed)).any(axis=1))
+                           if fixed.size else np.zeros(self.count(i), dtype=bool))
+        self._contact[key] = out
+        return out
+
     def _touching(self, places: Boxes, objs: Boxes) -> np.ndarray:
         a = Boxes(*(v[:, None] for v in places))
         b = Boxes(*(v[None, :] for v in objs))
@@ -203,19 +217,22 @@ class Layout:
             out |= np.asarray(PARCC_VECTOR[("EC", d)](a, b, self.t), dtype=bool)
         return out
 
-    def weights(self, i: int) -> np.ndarray:
-        """(G,) q₀'s probability of each place of object ``i``: uniform, with ``habit`` of it on contact places."""
-        hit = self._weights.get(i)
+    def weights(self, i: int, fixed_only: bool = False) -> np.ndarray:
+        """(G,) q₀'s probability of each place of object ``i``: uniform, with ``habit`` of it on contact places
+        (``fixed_only``: ``habit_fixed`` on the places touching a fixed object)."""
+        key = -1 - i if fixed_only else i
+        hit = self._weights.get(key)
         if hit is not None:
             return hit
         G = self.count(i)
         w = np.full(G, 1.0 / G)
-        if self.habit > 0:
-            c = self.contact(i)
+        rho = self.habit_fixed if fixed_only else self.habit
+        if rho > 0:
+            c = self.contact_fixed(i) if fixed_only else self.contact(i)
             n = int(c.sum())
             if n:
-                w = (1.0 - self.habit) * w + self.habit * c / n
-        self._weights[i] = w
+                w = (1.0 - rho) * w + rho * c / n
+        self._weights[key] = w
         return w
 
 
@@ -385,7 +402,21 @@ def _axis(lo: float, hi: float, extent: float, step: float) -> np.ndarray:
     return first + step * np.arange(k + 1)
 
 
-def estimate_habit(layouts: list[Layout]) -> float:
+def _with_faces(axis: np.ndarray, lo: np.ndarray, hi: np.ndarray, extent: float, start: float,
+                stop: float) -> np.ndarray:
+    """The axis's centres and those where an object of ``extent`` meets a face of some object (sorted, unique).
+
+    A contact is a band of width 2·tolerance around a face; a regular grid
+    coarser than that falls between the bands of objects placed off it (a
+    jittered scene, a page's floats), and q₀ would have no place on top of a
+    book for the next book.  Face-aligned centres give every face its row.
+    """
+    faces = np.concatenate([hi + extent / 2, lo - extent / 2])
+    faces = faces[(faces >= start + extent / 2) & (faces <= stop - extent / 2)]
+    return np.unique(np.concatenate([axis, faces]))
+
+
+def estimate_habit(layouts: list[Layout], fixed_only: bool = False) -> float:
     """ρ, q₀'s share of mass on contact places, by maximum likelihood over every movable object as placed.
 
     Under q₀ alone an object lands on a contact place with chance
@@ -396,7 +427,7 @@ def estimate_habit(layouts: list[Layout]) -> float:
     rows: list[tuple[int, int, bool]] = []
     for lay in layouts:
         for i in lay.movable:
-            c = lay.contact(i)
+            c = lay.contact_fixed(i) if fixed_only else lay.contact(i)
             rows.append((lay.count(i), int(c.sum()), bool(c[0])))
     if not rows:
         return 0.0

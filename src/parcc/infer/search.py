@@ -126,7 +126,7 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
     hit = cache.get(key)
     if hit is not None:
         return hit
-    m_c, m_phi, ok, judged = _masses(h, given, layouts, cache)
+    m_c, m_phi, ok, judged = _masses(h, given, layouts, fixed, cache)
     shared = _shared(h)
     total = float(log_ratios(m_c[judged], m_phi[judged], ok[judged], s.noise).sum()) * shared
     sat, viol = int((ok & judged).sum()), int((~ok & judged).sum())
@@ -136,7 +136,7 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
         out = cache[key] = Scored(h, total, total - h.cost, sat, viol, chance=chance)
         return out
     # unprompted, the person kept no rules: how often they keep h is read from every object, φ or not
-    n_c, n_phi, n_ok, n_judged = _masses(h, (), null.layouts, null.cache)
+    n_c, n_phi, n_ok, n_judged = _masses(h, (), null.layouts, fixed, null.cache)
     k, n = int((n_ok & n_judged).sum()), int(n_judged.sum())
     before = habit_log_ratio(n_ok[n_judged], n_c[n_judged], n_phi[n_judged], 0.5, 0.5) * shared
     after = habit_log_ratio(ok[judged], m_c[judged], m_phi[judged], 0.5 + k, 0.5 + n - k) * shared
@@ -145,23 +145,27 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
     return out
 
 
-def _masses(h: Hypothesis, given: Sequence[Clause], layouts: Sequence[Layout],
+def _masses(h: Hypothesis, given: Sequence[Clause], layouts: Sequence[Layout], fixed: frozenset[str],
             cache: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(m_c, m_φ, keeps h as placed, judged: keeps φ as placed) for every object of h's related class."""
     cp = _places(layouts, h.related, cache)
     own = cp.clause(h.clauses[0])
     for c in h.clauses[1:]:
         own = own & cp.clause(c)
+    # A rule about fixed objects alone is judged with the habit of touching fixed objects: held where
+    # they are, the other movable objects would pull the mass to wherever the person piled them.
+    about_fixed = all(_targets(c) <= fixed and not any(l.negated for l in c.literals) for c in h.clauses)
+    rho = layouts[0].habit_fixed if about_fixed else layouts[0].habit
     if given:
         phi = cp.holds(given[0], _satisfying(layouts, given[0], cache))
         for c in given[1:]:
             phi = phi & cp.holds(c, _satisfying(layouts, c, cache))
-        m_phi = cp.mass(phi, layouts[0].habit)
-        m_c = cp.mass(phi & own, layouts[0].habit)
+        m_phi = cp.mass(phi, rho, about_fixed)
+        m_c = cp.mass(phi & own, rho, about_fixed)
         judged = cp.first(phi)              # misplaced under φ already: no evidence either way
     else:
         m_phi = np.ones(len(cp))            # q₀'s weights sum to one
-        m_c = cp.mass(own, layouts[0].habit)
+        m_c = cp.mass(own, rho, about_fixed)
         judged = np.ones(len(cp), dtype=bool)
     return m_c, m_phi, cp.first(own), judged
 
