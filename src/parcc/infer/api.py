@@ -139,7 +139,9 @@ def infer(
     ``method="bayes"`` (the default, :mod:`parcc.infer.bayes`, settings
     ``bayes=BayesSettings(...)``) inverts one generative model of
     demonstrations and draws no random scenes: it refuses ``random``,
-    ``epsilon``, ``p_cutoff`` and ``nonspec``; ``max_length`` defaults to 3.
+    ``epsilon`` and ``p_cutoff``, and reads ``nonspec`` as the person's
+    arrangements made with no rules to keep (q₀'s contact habit, and habits
+    told from rules: ``result.preferences``); ``max_length`` defaults to 3.
     ``method="conditional"`` (:mod:`parcc.infer.conditional`, the default
     before it) judges clauses against planned and random scenes.
     ``method="paper"`` is SPEC.md §6 exactly: Algorithm 1 over the template's

@@ -13,8 +13,9 @@ they went).
 
 Every number the search decides by comes from the model: no thresholds
 beyond the prior's cost, no cap, no set-aside.  The confidence of a clause is
-its posterior probability, the logistic of its posterior log-odds when last
-judged.
+the posterior probability that it holds (:func:`holds_probability`): the
+logistic of its posterior log-odds when last judged, or, if it is no rule,
+the chance that its objects keep it anyway.
 """
 
 from __future__ import annotations
