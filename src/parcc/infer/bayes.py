@@ -113,8 +113,8 @@ def infer_bayes(
     fixed = frozenset(o.cls for d in demos for o in d.objects if o.fixed)
     checkpoint("the places each object could have taken")
     step = grid_step(list(demos), s.cells)
-    layouts = [Layout(d, step) for d in demos]
-    null = Unprompted([Layout(d, step) for d in unprompted]) if unprompted else None
+    layouts = [Layout(d, step, s.cells) for d in demos]
+    null = Unprompted([Layout(d, step, s.cells) for d in unprompted]) if unprompted else None
     source = list(null.layouts) if null else layouts
     habit, habit_fixed = estimate_habit(source), estimate_habit(source, fixed_only=True)
     for lay in layouts + list(null.layouts if null else []):

@@ -70,7 +70,7 @@ def _dr_all(direction: str, p: Boxes, tb: Boxes, t: float) -> np.ndarray:
 class Layout:
     """One demonstration, with the places q₀ gives each movable object."""
 
-    def __init__(self, scene: Scene, step: float):
+    def __init__(self, scene: Scene, step: float, cells: int = 48):
         self.scene = scene
         objs = scene.objects
         self.n = len(objs)
@@ -90,8 +90,10 @@ class Layout:
         self._grids: dict[tuple[float, float], Boxes] = {}
         self._axes: dict[tuple[float, float], tuple[np.ndarray, ...]] = {}
         self._touch: dict[tuple[float, float], np.ndarray] = {}
+        self._touch_fixed: dict[tuple[str, float, float], np.ndarray] = {}
         self._own_grid: dict[tuple[Literal, float, float], np.ndarray] = {}
         self.step = step
+        self.cells = cells    # the most face-aligned centres an axis gets (beyond them, the grid alone)
         self.habit = 0.0      # ρ: q₀'s share of mass on places touching something (set by the caller)
         self.habit_fixed = 0.0  # the same for places touching a fixed object (rules about fixed objects alone)
 
@@ -112,8 +114,10 @@ class Layout:
             return hit
         sp = self.scene.space
         bx = self.boxes
-        xs = _with_faces(_axis(sp.xmin, sp.xmax, width, self.step), bx.xmin, bx.xmax, width, sp.xmin, sp.xmax)
-        ys = _with_faces(_axis(sp.ymin, sp.ymax, height, self.step), bx.ymin, bx.ymax, height, sp.ymin, sp.ymax)
+        xs = _with_faces(_axis(sp.xmin, sp.xmax, width, self.step), bx.xmin, bx.xmax, width, sp.xmin, sp.xmax,
+                         self.cells)
+        ys = _with_faces(_axis(sp.ymin, sp.ymax, height, self.step), bx.ymin, bx.ymax, height, sp.ymin, sp.ymax,
+                         self.cells)
         gx, gy = np.meshgrid(xs, ys, indexing="ij")
         b = Boxes.from_centres(gx.ravel(), gy.ravel(), np.full(gx.size, width), np.full(gy.size, height))
         keep = np.arange(gx.size)
@@ -204,8 +208,17 @@ class Layout:
         if hit is not None:
             return hit
         fixed = np.array([j for j in range(self.n) if self.scene.objects[j].fixed and j != i], dtype=np.intp)
-        out: np.ndarray = (np.asarray(self._touching(self.places(i), self.boxes.take(fixed)).any(axis=1))
-                           if fixed.size else np.zeros(self.count(i), dtype=bool))
+        if not fixed.size:
+            out = np.zeros(self.count(i), dtype=bool)
+        else:
+            o = self.scene.objects[i]
+            size = ("fixed", o.width, o.height)     # the grid part, shared by the objects of one size
+            grid = self._touch_fixed.get(size)
+            if grid is None:
+                grid = self._touch_fixed[size] = np.asarray(
+                    self._touching(self.grid(o.width, o.height), self.boxes.take(fixed)).any(axis=1))
+            first = self._touching(self.boxes.take(slice(i, i + 1)), self.boxes.take(fixed))[0].any()
+            out = np.concatenate([[first], grid])
         self._contact[key] = out
         return out
 
@@ -403,17 +416,20 @@ def _axis(lo: float, hi: float, extent: float, step: float) -> np.ndarray:
 
 
 def _with_faces(axis: np.ndarray, lo: np.ndarray, hi: np.ndarray, extent: float, start: float,
-                stop: float) -> np.ndarray:
+                stop: float, most: int) -> np.ndarray:
     """The axis's centres and those where an object of ``extent`` meets a face of some object (sorted, unique).
 
     A contact is a band of width 2·tolerance around a face; a regular grid
     coarser than that falls between the bands of objects placed off it (a
     jittered scene, a page's floats), and q₀ would have no place on top of a
-    book for the next book.  Face-aligned centres give every face its row.
+    book for the next book.  Face-aligned centres give every face its row,
+    unless there are more than ``most`` of them off the grid: then the axis
+    stays as it is (a cost bound: q₀'s places grow with the square).
     """
     faces = np.concatenate([hi + extent / 2, lo - extent / 2])
     faces = faces[(faces >= start + extent / 2) & (faces <= stop - extent / 2)]
-    return np.unique(np.concatenate([axis, faces]))
+    out = np.unique(np.concatenate([axis, faces]))
+    return axis if out.size - axis.size > most else out
 
 
 def estimate_habit(layouts: list[Layout], fixed_only: bool = False) -> float:
