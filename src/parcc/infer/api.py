@@ -343,7 +343,8 @@ def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings, support_by_defa
     settings = InferenceSettings(
         method="bayes", template=tpl.name, max_length=s.max_length, negation=s.never_touches,
         nonspec=f"no random scenes: q0 on a grid of step {run.step:g} off the fixed objects, "
-                f"{run.habit:.2f} of it on places touching something ({source})", seed=seed,
+                f"{run.habit:.2f} of it on places touching something ({source}; "
+                f"{run.habit_fixed:.2f} on places touching a fixed object, for rules about fixed objects)", seed=seed,
         epsilon=0.0, noise=run.noise, rounds=run.rounds, rechecks=run.dropped, support=s.support,
         notes=_large_corpus_note(demos, s.support) if support_by_default else (),
     )

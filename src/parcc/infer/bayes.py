@@ -56,6 +56,7 @@ class BayesRun:
     noise: float = 0.02      # η as used (at least 1 - S with --support S)
     preferences: list[Preference] = field(default_factory=list)   # habits, with unprompted arrangements
     unprompted: int = 0      # how many unprompted arrangements were given
+    habit_fixed: float = 0.0  # ρ_f: the same on places touching a fixed object (rules about fixed objects alone)
 
 
 def _hypotheses(cands: Sequence[Clause], related: Sequence[str], targets: Sequence[str], fixed: frozenset[str],
@@ -126,12 +127,12 @@ def infer_bayes(
     rows = [_audited(_row(c, last.get(c), c in kept, trace.stated.get(c)), demos, layouts, shares)
             for c in sorted(last, key=str)]
     spec = Spec(tuple(sorted(kept, key=str)))
-    prefs = _habits(last, kept, trace, layouts) if null else []
+    prefs = _habits(last, kept, layouts) if null else []
     return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit, s.noise,
-                    prefs, len(unprompted or ()))
+                    prefs, len(unprompted or ()), habit_fixed)
 
 
-def _habits(last: dict[Clause, Scored], kept: set[Clause], trace, layouts: Sequence[Layout]) -> list[Preference]:
+def _habits(last: dict[Clause, Scored], kept: set[Clause], layouts: Sequence[Layout]) -> list[Preference]:
     """The clauses left out as the person's habits: they would pay their prior as rules against chance, and
     a habit explains them better (P(habit) > 1/2); the share of the unprompted arrangements' objects keeping them."""
     out: list[Preference] = []
