@@ -396,3 +396,19 @@ def test_the_command_line_lists_habits_apart_from_the_rules(run_cli, tmp_path):
     assert "EC_E(A, A) | EC_W(A, A)" not in rules and {"DR_W(A, B)", "DR_E(B, A)"} & set(rules)
     assert "EC_E(A, A) | EC_W(A, A)  (8 of 8 demonstrations; 100% of the objects of the unprompted" in habits
     assert "6 unprompted arrangements" in spec
+
+
+def test_the_confidence_is_the_probability_that_a_clause_holds(fruit):
+    from parcc.infer.bayes import holds_probability
+    from parcc.infer.model import posterior
+
+    assert holds_probability(0.0, -math.inf) == pytest.approx(0.5)       # an even rule that nothing else keeps
+    assert holds_probability(-50.0, 0.0) == pytest.approx(1.0)            # no rule, but the rules imply it
+    assert holds_probability(-3.0, math.log(0.5)) == pytest.approx(posterior(-3.0) + (1 - posterior(-3.0)) * 0.5)
+    r = infer(fruit, method="bayes", minimal=False)
+    for s in r.scored:
+        # at least the posterior that it is a rule; more where its objects keep it anyway
+        assert s.confidence is not None and posterior(s.score) - 1e-12 <= s.confidence <= 1.0
+    # a clause the accepted rules imply for every object earns nothing as a rule, yet holds
+    implied = [s for s in r.scored if not s.kept and s.p == 1.0 and s.support > 0 and s.violating == 0]
+    assert implied and all(s.confidence == pytest.approx(1.0) for s in implied)
