@@ -134,9 +134,11 @@ def infer_bayes(
 
 def _habits(last: dict[Clause, Scored], kept: set[Clause], layouts: Sequence[Layout]) -> list[Preference]:
     """The clauses left out as the person's habits: they would pay their prior as rules against chance, and
-    a habit explains them better (P(habit) > 1/2); the share of the unprompted arrangements' objects keeping them."""
+    were they no rule, a habit explains them better than chance (P(habit | not a rule) > 1/2); with the share
+    of the unprompted arrangements' objects keeping them."""
     out: list[Preference] = []
     seen: set[Hypothesis] = set()
+    shares: dict = {}
     for c, x in sorted(last.items(), key=lambda kv: str(kv[0])):
         h = x.hypothesis
         if c in kept or h in seen or x.habit is None or x.habit <= 0.5 or x.log_ratio - h.cost <= 0:
@@ -144,7 +146,7 @@ def _habits(last: dict[Clause, Scored], kept: set[Clause], layouts: Sequence[Lay
         seen.add(h)
         k, n = x.unprompted or (0, 0)
         for part in h.clauses:
-            _, broken = scene_share(part, layouts, {})
+            _, broken = scene_share(part, layouts, shares)
             out.append(Preference(part, len(layouts) - len(broken), len(layouts), round(x.log_ratio - h.cost, 3),
                                   unprompted=k / n if n else 0.0, statement=h.clauses))
     return out

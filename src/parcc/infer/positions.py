@@ -86,11 +86,11 @@ class Layout:
         self._pairs: dict[tuple[str, str, str, str], np.ndarray] = {}
         self._own: dict[tuple[Literal, int], np.ndarray] = {}
         self._contact: dict[int, np.ndarray] = {}
-        self._weights: dict[int, np.ndarray] = {}
+        self._contact_fixed: dict[int, np.ndarray] = {}
+        self._weights: dict[tuple[int, bool], np.ndarray] = {}
         self._grids: dict[tuple[float, float], Boxes] = {}
         self._axes: dict[tuple[float, float], tuple[np.ndarray, ...]] = {}
         self._touch: dict[tuple[float, float], np.ndarray] = {}
-        self._touch_fixed: dict[tuple[str, float, float], np.ndarray] = {}
         self._own_grid: dict[tuple[Literal, float, float], np.ndarray] = {}
         self.step = step
         self.cells = cells    # the most face-aligned centres an axis gets (beyond them, the grid alone)
@@ -187,40 +187,28 @@ class Layout:
     def contact(self, i: int) -> np.ndarray:
         """(G,) whether object ``i`` at each of its places touches another object (EC, any side)."""
         hit = self._contact.get(i)
-        if hit is not None:
-            return hit
+        if hit is None:
+            hit = self._contact[i] = self._touches(i, np.arange(self.n) != i)
+        return hit
+
+    def contact_fixed(self, i: int) -> np.ndarray:
+        """(G,) whether object ``i`` at each of its places touches a fixed object (EC, any side)."""
+        hit = self._contact_fixed.get(i)
+        if hit is None:
+            fixed = np.array([o.fixed for o in self.scene.objects]) & (np.arange(self.n) != i)
+            hit = self._contact_fixed[i] = self._touches(i, fixed)
+        return hit
+
+    def _touches(self, i: int, among: np.ndarray) -> np.ndarray:
+        """(G,) object ``i`` at each of its places touches one of the objects ``among`` (a mask, not ``i``)."""
         o = self.scene.objects[i]
         key = (o.width, o.height)
         touch = self._touch.get(key)
         if touch is None:
             # (G-1, n): each grid place of this size against every object as placed
-            g = self.grid(o.width, o.height)
-            touch = self._touch[key] = self._touching(g, self.boxes)
-        others = np.arange(self.n) != i
-        first = self._touching(self.boxes.take(slice(i, i + 1)), self.boxes.take(others))[0].any()
-        hit = self._contact[i] = np.concatenate([[first], touch[:, others].any(axis=1)])
-        return hit
-
-    def contact_fixed(self, i: int) -> np.ndarray:
-        """(G,) whether object ``i`` at each of its places touches a fixed object (EC, any side)."""
-        key = -1 - i
-        hit = self._contact.get(key)
-        if hit is not None:
-            return hit
-        fixed = np.array([j for j in range(self.n) if self.scene.objects[j].fixed and j != i], dtype=np.intp)
-        if not fixed.size:
-            out = np.zeros(self.count(i), dtype=bool)
-        else:
-            o = self.scene.objects[i]
-            size = ("fixed", o.width, o.height)     # the grid part, shared by the objects of one size
-            grid = self._touch_fixed.get(size)
-            if grid is None:
-                grid = self._touch_fixed[size] = np.asarray(
-                    self._touching(self.grid(o.width, o.height), self.boxes.take(fixed)).any(axis=1))
-            first = self._touching(self.boxes.take(slice(i, i + 1)), self.boxes.take(fixed))[0].any()
-            out = np.concatenate([[first], grid])
-        self._contact[key] = out
-        return out
+            touch = self._touch[key] = self._touching(self.grid(o.width, o.height), self.boxes)
+        first = self._touching(self.boxes.take(slice(i, i + 1)), self.boxes.take(among))[0].any()
+        return np.concatenate([[first], touch[:, among].any(axis=1)])
 
     def _touching(self, places: Boxes, objs: Boxes) -> np.ndarray:
         a = Boxes(*(v[:, None] for v in places))
@@ -233,7 +221,7 @@ class Layout:
     def weights(self, i: int, fixed_only: bool = False) -> np.ndarray:
         """(G,) q₀'s probability of each place of object ``i``: uniform, with ``habit`` of it on contact places
         (``fixed_only``: ``habit_fixed`` on the places touching a fixed object)."""
-        key = -1 - i if fixed_only else i
+        key = (i, fixed_only)
         hit = self._weights.get(key)
         if hit is not None:
             return hit

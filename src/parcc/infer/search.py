@@ -81,7 +81,8 @@ class Scored:
     violating: int          # objects that break it (and keep φ)
     # log P(every object judged would keep it by chance, placed by q₀ where φ holds): ≤ 0, 0 when φ implies it
     chance: float = 0.0
-    habit: float | None = None                  # P(a habit of the person's | everything), with unprompted ones
+    # with unprompted arrangements: P(a habit of the person's | everything, not a rule), against chance
+    habit: float | None = None
     unprompted: tuple[int, int] | None = None   # (keep it, keep φ): objects of the unprompted arrangements
 
 

@@ -585,7 +585,8 @@ def _nonspec(
 
 def _bayes_settings(kw: dict[str, Any], cfg: StudioConfig, options: InferIn | None,
                     want: str) -> tuple[None, dict[str, Any]]:
-    """Turn ``kw`` into the bayes method's settings, in place; it uses no non-specification scenes.
+    """Turn ``kw`` into the bayes method's settings, in place; it draws no random scenes (the training
+    arrangements it may read are :func:`_bayes_unprompted`'s).
 
     The scene settings of the other methods go (the library refuses them).
     The config's ``max_length`` and ``negation`` are its method's (the paper's
