@@ -262,3 +262,47 @@ def test_workbench_infer_and_plan(page, live, tmp_path):
     page.wait_for_selector("#plan-out svg.scene")
     shot(page, "07-workbench")
     assert page.errors == []
+
+
+def test_workbench_reads_the_persons_unprompted_arrangements_as_habits(page, live, tmp_path):
+    import json
+
+    from parcc.infer import infer
+    from parcc.scene import scenes_from_json
+
+    from .test_infer_plan import EXAMPLES  # (skips without infer/plan)
+
+    page.goto(live.url + "/workbench")
+    page.wait_for_selector(".editor-svg g.obj")
+    assert page.is_disabled("#use-unprompted")          # nothing to read yet
+    free = tmp_path / "free.json"
+    free.write_text(json.dumps({"scenes": EXAMPLES[:4]}))
+    page.select_option("#save-phase", "unprompted")
+    page.set_input_files("#upload", str(free))
+    page.wait_for_selector("#demo-count:has-text('0 demonstrations stored, 4 unprompted arrangements')")
+    assert page.locator("figcaption:has-text('unprompted: no rules')").count() == 4
+    demos = tmp_path / "demos.json"
+    demos.write_text(json.dumps({"scenes": EXAMPLES}))
+    page.select_option("#save-phase", "demonstration")
+    page.set_input_files("#upload", str(demos))
+    page.wait_for_selector("#demo-count:has-text('8 demonstrations stored, 4 unprompted arrangements')")
+    page.check("#use-unprompted")
+    with page.expect_response(lambda r: r.url.endswith("/infer")) as resp:
+        page.click("#infer")
+    assert resp.value.request.post_data_json["nonspec"] == "mine"
+    page.wait_for_selector("#spec-out")
+    assert page.locator("#infer-out:has-text('your 4 unprompted arrangements read as your habits')").count() == 1
+    want = infer(scenes_from_json(EXAMPLES), nonspec=scenes_from_json(EXAMPLES[:4]), progress=False)
+    assert page.inner_text("#spec-out").strip() == (str(want.spec).strip() or "(empty: no rule was found)")
+    items = page.locator("#habits-out li")
+    assert want.preferences and items.count() == len(want.preferences)
+    assert "of the objects of your unprompted arrangements" in items.first.inner_text()
+    shot(page, "08-workbench-habits")
+    # unticked, the same demonstrations give rules where the habits were
+    page.uncheck("#use-unprompted")
+    with page.expect_response(lambda r: r.url.endswith("/infer")) as resp:
+        page.click("#infer")
+    assert "nonspec" not in resp.value.request.post_data_json
+    page.wait_for_selector("#infer-out:has-text('no non-specification scenes')")
+    assert page.locator("#habits-out").count() == 0
+    assert page.errors == []

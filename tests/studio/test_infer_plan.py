@@ -92,6 +92,30 @@ def test_bayes_reads_earlier_training_scenes_as_unprompted_arrangements(client):
     assert "4 unprompted arrangements" in got["settings"]["nonspec"]
 
 
+def test_a_sessions_own_unprompted_arrangements_are_read_as_its_habits(client):
+    """``nonspec: 'mine'``: the session's phase-'unprompted' arrangements, as the library's ``nonspec=``."""
+    sid, h, _ = new_session(client)
+    _post_all(client, sid, h, EXAMPLES)
+    r = client.post(f"/api/sessions/{sid}/infer", json={"method": "bayes", "nonspec": "mine"}, headers=h)
+    assert r.status_code == 409 and "no arrangements of phase 'unprompted'" in error_text(r)
+    assert r.json()["detail"][0]["loc"] == ["body", "nonspec"]
+    _post_all(client, sid, h, EXAMPLES[:4], phase="unprompted")
+    got = client.post(f"/api/sessions/{sid}/infer", json={"method": "bayes", "nonspec": "mine"}, headers=h)
+    assert got.status_code == 200, got.text
+    got = got.json()
+    assert got["nonspec_source"] == {"kind": "mine", "phase": "unprompted", "count": 4}
+    assert len(got["demonstrations"]) == 8          # the unprompted ones are not demonstrations
+    want = infer(scenes_from_json(EXAMPLES), nonspec=scenes_from_json(EXAMPLES[:4]), progress=False).to_dict()
+    assert got["spec"] == want["spec"] and got["preferences"] == want["preferences"]
+    # arrangements that keep every rule, given as unprompted: the rules look like habits
+    assert got["preferences"] and all("unprompted" in p for p in got["preferences"])
+    # the other methods read them as their non-specification scenes
+    paper = client.post(f"/api/sessions/{sid}/infer", json={"method": "paper", "nonspec": "mine"}, headers=h).json()
+    want = infer(scenes_from_json(EXAMPLES), method="paper", max_length=2,
+                 nonspec=scenes_from_json(EXAMPLES[:4])).to_dict()
+    assert paper["spec"] == want["spec"] and paper["nonspec_source"]["kind"] == "mine"
+
+
 def test_plan_endpoint(client):
     sid, h, _ = new_session(client)
     inv = dict(EXAMPLES[0])

@@ -234,10 +234,11 @@ class InferIn(BaseModel):
     max_length: Annotated[int, Field(ge=1, le=4), BeforeValidator(_whole)] | None = None
     negation: bool | None = None
     seed: Annotated[int, Field(ge=0, le=SEED_MAX), BeforeValidator(_whole)] | None = None
-    nonspec: Literal["auto", "random", "training"] = Field(
+    nonspec: Literal["auto", "random", "training", "mine"] = Field(
         default="auto",
         description="non-specification scenes: 'auto' follows the session's group "
-        "(Group B: earlier participants' training scenes)",
+        "(Group B: earlier participants' training scenes); 'mine': this session's own arrangements made with "
+        "no rules to keep (demonstrations of phase 'unprompted'), read by bayes as the person's habits",
     )
 
 

@@ -569,6 +569,8 @@ def _nonspec(
     db: Database, cfg: StudioConfig, session: Session, want: str, random_count: int
 ) -> tuple[list[Scene] | None, dict[str, Any]]:
     """The non-specification scenes ℛ (``None``: random ones) and where they came from."""
+    if want == "mine":
+        return _own_unprompted(db, session)
     if want == "auto":
         later_group = session.group is not None and session.group != cfg.study.groups[0]
         want = "training" if later_group and cfg.study.group_b_nonspec == "training" else "random"
@@ -581,6 +583,20 @@ def _nonspec(
             return [Scene.from_dict(d) for d in found], {"kind": "training", "groups": others, "count": len(found)}
         source["note"] = "no earlier training scenes: random non-specification scenes were used"
     return None, source
+
+
+#: The phase of a session's own arrangements made with no rules to keep (``nonspec: 'mine'``).
+UNPROMPTED = "unprompted"
+
+
+def _own_unprompted(db: Database, session: Session) -> tuple[list[Scene], dict[str, Any]]:
+    """``nonspec: 'mine'``: this session's demonstrations of phase ``unprompted`` (409 when it has none)."""
+    rows = db.demonstrations(session.id, UNPROMPTED)
+    if not rows:
+        raise OutOfOrder(f"nonspec 'mine': this session has no arrangements of phase {UNPROMPTED!r} yet (store "
+                         f"the ones made with no rules to keep under that phase, or choose another nonspec)",
+                         loc=("body", "nonspec"))
+    return [Scene.from_dict(r["scene"]) for r in rows], {"kind": "mine", "phase": UNPROMPTED, "count": len(rows)}
 
 
 def _bayes_settings(kw: dict[str, Any], cfg: StudioConfig, options: InferIn | None,
@@ -612,7 +628,10 @@ def _bayes_settings(kw: dict[str, Any], cfg: StudioConfig, options: InferIn | No
 
 def _bayes_unprompted(db: Database, cfg: StudioConfig, session: Session, want: str,
                       source: dict[str, Any]) -> tuple[list[Scene] | None, dict[str, Any]]:
-    """``nonspec: 'training'`` with bayes: people's training arrangements as their unprompted ones (q₀, habits)."""
+    """``nonspec: 'training'`` with bayes: people's training arrangements as their unprompted ones (q₀, habits);
+    ``'mine'``: the session's own (:func:`_own_unprompted`)."""
+    if want == "mine":
+        return _own_unprompted(db, session)
     if want != "training":
         return None, source
     scenes, found = _nonspec(db, cfg, session, "training", 0)

@@ -9,6 +9,26 @@ let api = new Api();
 let cfg = null;
 let editor = null;
 
+function sourceText(src) {
+  if (src.kind === "none") return "no non-specification scenes";
+  if (src.kind === "mine") return `your ${src.count} unprompted arrangement${src.count === 1 ? "" : "s"} read as your habits`;
+  return `non-specification scenes: ${src.kind}`;
+}
+
+// The clauses kept out of the specification as preferences: habits the person also keeps unprompted
+// (bayes), or rules most demonstrations follow but not all (conditional).
+function habits(prefs) {
+  if (!prefs.length) return [];
+  const habit = prefs.some((p) => p.unprompted !== undefined);
+  return [h("h3", { text: habit ? "Habits, not rules" : "Preferences, not rules" }),
+    h("p", { text: habit
+      ? "You keep these in your unprompted arrangements as often as in the demonstrations: they are not in the specification."
+      : "Most demonstrations follow these, but not all: they are not in the specification." }),
+    h("ul", { id: "habits-out" }, ...prefs.map((p) => h("li", {}, h("code", { text: p.clause }),
+      ` ${p.english}: ${p.demos} of ${p.of} demonstrations`
+      + (p.unprompted !== undefined ? `; ${Math.round(100 * p.unprompted)}% of the objects of your unprompted arrangements` : "") + ".")))];
+}
+
 function msg(where, text, cls = "") {
   where.replaceChildren(h("p", { class: cls, text }));
 }
@@ -34,14 +54,24 @@ function inventoryScene() {
   return scene;
 }
 
+// Arrangements made with no rules to keep: the person's habits (the study's training step), which
+// inference can read beside the demonstrations (nonspec "mine").
+const UNPROMPTED = "unprompted";
+let unpromptedCount = 0;
+let onUnprompted = () => {};
+
 async function refreshDemos(list, count) {
   const demos = await api.call("GET", api.s("/demonstrations"));
   list.replaceChildren();
-  count.textContent = `${demos.length} demonstration${demos.length === 1 ? "" : "s"} stored`;
+  const n = demos.filter((d) => d.phase !== UNPROMPTED).length;
+  unpromptedCount = demos.length - n;
+  count.textContent = `${n} demonstration${n === 1 ? "" : "s"} stored`
+    + (unpromptedCount ? `, ${unpromptedCount} unprompted arrangement${unpromptedCount === 1 ? "" : "s"}` : "");
+  onUnprompted();
   for (const d of demos) {
     const fig = h("figure", {});
     drawScene(fig, d.scene, cfg.environment, { label: `demonstration ${d.id}`, width: 140 });
-    fig.append(h("figcaption", { text: `#${d.id} (${d.phase})` }));
+    fig.append(h("figcaption", { text: `#${d.id} (${d.phase === UNPROMPTED ? "unprompted: no rules" : d.phase})` }));
     list.append(fig);
   }
   return demos;
@@ -61,7 +91,12 @@ async function start() {
     return [c, inp];
   });
   const newBtn = h("button", { type: "button", id: "new-arrangement" }, "New arrangement");
-  const saveBtn = h("button", { type: "button", id: "save", class: "done", hidden: true }, "Save demonstration");
+  const saveBtn = h("button", { type: "button", id: "save", class: "done", hidden: true }, "Save");
+  // What the next saved or uploaded arrangement is: a demonstration of the rules, or how the person
+  // arranges the objects with no rules to keep.
+  const savePhase = h("select", { id: "save-phase", "aria-label": "save arrangements as" },
+    h("option", { value: "demonstration", selected: true }, "demonstrations (they keep the rules)"),
+    h("option", { value: UNPROMPTED }, "unprompted arrangements (no rules to keep: my habits)"));
   const holder = h("div", { class: "editor-holder" });
   const demoMsg = h("div", { "aria-live": "polite" });
   const list = h("div", { class: "scene-grid", id: "demo-list" });
@@ -74,7 +109,7 @@ async function start() {
   });
   saveBtn.addEventListener("click", async () => {
     try {
-      await api.call("POST", api.s("/demonstrations"), { phase: "demonstration", scene: editor.toScene() });
+      await api.call("POST", api.s("/demonstrations"), { phase: savePhase.value, scene: editor.toScene() });
       msg(demoMsg, "Saved.");
       await refreshDemos(list, count);
       editor.setInventory(editor.counts);
@@ -89,7 +124,7 @@ async function start() {
     const scenes = Array.isArray(data) ? data : data && Array.isArray(data.scenes) ? data.scenes : [data];
     let ok = 0;
     for (let i = 0; i < scenes.length; i++) {
-      try { await api.call("POST", api.s("/demonstrations"), { phase: "demonstration", scene: scenes[i] }); ok++; } catch (e) {
+      try { await api.call("POST", api.s("/demonstrations"), { phase: savePhase.value, scene: scenes[i] }); ok++; } catch (e) {
         msg(demoMsg, `${f.name}, scene ${i}: ${errorText(e)} (${ok} stored before it)`, "error");
         await refreshDemos(list, count);
         return;
@@ -121,6 +156,13 @@ async function start() {
   onlyPaper(method.value);
   method.addEventListener("change", () => { maxLen.value = String(lengthFor(method.value)); negation.checked = negationFor(method.value); onlyPaper(method.value); });
   const negation = h("input", { type: "checkbox", id: "negation", checked: negationFor(method.value) });
+  const useUnprompted = h("input", { type: "checkbox", id: "use-unprompted", disabled: true });
+  const unpromptedLabel = h("label", { for: "use-unprompted", text: " read my unprompted arrangements (none stored) " });
+  onUnprompted = () => {
+    useUnprompted.disabled = unpromptedCount === 0;
+    if (useUnprompted.disabled) useUnprompted.checked = false;
+    unpromptedLabel.textContent = ` read my unprompted arrangements (${unpromptedCount || "none"} stored: habits, not rules) `;
+  };
   const inferBtn = h("button", { type: "button", id: "infer" }, "Infer the specification");
   const inferOut = h("div", { id: "infer-out", "aria-live": "polite" });
   const specText = h("textarea", { id: "plan-spec", rows: 6, cols: 60, spellcheck: "false", "aria-label": "specification to plan from" });
@@ -158,15 +200,15 @@ async function start() {
     running(true);
     msg(inferOut, "Inferring…");
     try {
-      const r = await api.call("POST", api.s("/infer"), { method: method.value, max_length: Number(maxLen.value), template: template.value, negation: negation.checked });
+      const r = await api.call("POST", api.s("/infer"), { method: method.value, max_length: Number(maxLen.value), template: template.value, negation: negation.checked, ...(useUnprompted.checked ? { nonspec: "mine" } : {}) });
       const scored = r.clauses.some((c) => c.confidence !== undefined);
       const table = h("table", { class: "clauses" }, h("tr", {}, h("th", { text: "clause" }), h("th", { text: scored ? "confidence" : "p" }), h("th", { text: "f" })));
       for (const c of r.clauses) table.append(h("tr", {}, h("td", { text: c.clause }), h("td", { text: scored ? Number(c.confidence).toFixed(3) : Number(c.p).toPrecision(3) }), h("td", { text: c.f === null ? "-" : Number(c.f).toFixed(3) })));
       inferOut.replaceChildren(
-        h("p", { text: `${r.clauses.length} clauses kept of ${r.candidates} candidates (${r.nonspec_source.kind === "none" ? "no non-specification scenes" : `non-specification scenes: ${r.nonspec_source.kind}`}).` }),
+        h("p", { text: `${r.clauses.length} clauses kept of ${r.candidates} candidates (${sourceText(r.nonspec_source)}).` }),
         h("pre", { id: "spec-out", text: r.spec || "(empty: no rule was found)" }),
         h("ol", { id: "english-out" }, ...r.english.map((t) => h("li", { text: t }))),
-        table);
+        ...(r.clauses.length ? [table] : []), ...habits(r.preferences || []));
       specText.value = r.spec;
     } catch (e) {
       const cancelled = e instanceof ApiError && e.detail && e.detail[0] && e.detail[0].type === "cancelled";
@@ -205,17 +247,19 @@ async function start() {
   const dlScenes = h("button", { type: "button", id: "download-scenes" }, "Download the demonstrations as a scenes file");
   dlScenes.addEventListener("click", async () => {
     const demos = await api.call("GET", api.s("/demonstrations"));
-    download(`parcc-demonstrations-${api.session.id}.json`, { scenes: demos.map((d) => d.scene) });
+    download(`parcc-demonstrations-${api.session.id}.json`, { scenes: demos.filter((d) => d.phase !== UNPROMPTED).map((d) => d.scene) });
   });
 
   main.replaceChildren(
     h("h1", { text: "parcc workbench" }),
     h("section", { class: "panel" }, h("h2", { text: "Demonstrations" }),
       h("p", {}, ...countInputs.flatMap(([c, inp]) => [h("label", { for: inp.id, text: ` ${classLabel(env, c)} ` }), inp]), " ", newBtn),
-      holder, saveBtn, h("p", {}, h("label", { for: "upload", text: "Or upload a scenes file: " }), file), demoMsg, count, list),
+      holder, h("p", {}, h("label", { for: "save-phase", text: "Save or upload as " }), savePhase, " ", saveBtn),
+      h("p", {}, h("label", { for: "upload", text: "Or upload a scenes file: " }), file), demoMsg, count, list),
     h("section", { class: "panel" }, h("h2", { text: "Inference" }),
       h("p", {}, h("label", { for: "method", text: "method " }), method, h("label", { for: "max-length", text: " max clause length " }), maxLen, h("label", { for: "template", text: " template " }), template,
-        " ", negation, h("label", { for: "negation", text: " negated rules (\"never …\") " }), inferBtn, " ", cancelBtn), inferProgress, inferOut),
+        " ", negation, h("label", { for: "negation", text: " negated rules (\"never …\") " }),
+        " ", useUnprompted, unpromptedLabel, inferBtn, " ", cancelBtn), inferProgress, inferOut),
     h("section", { class: "panel" }, h("h2", { text: "Planning" }), h("p", { text: "The specification to follow (edit it freely):" }), specText,
       h("p", {}, h("label", { for: "plan-count", text: "arrangements " }), planCount, " ", planBtn), planOut),
     h("section", { class: "panel" }, h("h2", { text: "Download" }), dlAll, " ", dlScenes));
