@@ -412,3 +412,19 @@ def test_the_confidence_is_the_probability_that_a_clause_holds(fruit):
     # a clause the accepted rules imply for every object earns nothing as a rule, yet holds
     implied = [s for s in r.scored if not s.kept and s.p == 1.0 and s.support > 0 and s.violating == 0]
     assert implied and all(s.confidence == pytest.approx(1.0) for s in implied)
+
+
+def test_each_part_of_a_statement_has_its_own_confidence(fruit):
+    """A "never touches" statement judged as four clauses: when it is no rule, each part holds or not on its own.
+
+    The apples rest on the floor of the box (``EC_N(Apple, WallS)`` for some), so "no apple touches the south
+    wall" is no rule; of its parts, "no apple touches it from below" is what the box rules (``DR_N(Apple,
+    WallS)``: every apple above the south wall) already say, and holds wherever they do.
+    """
+    r = infer(fruit, method="bayes", minimal=False)
+    assert parse("DR_N(Apple, WallS)").clauses[0] in r.spec.clauses
+    by = {str(s.clause): s for s in r.scored}
+    below, on = by["!EC_S(Apple, WallS)"], by["!EC_N(Apple, WallS)"]
+    assert not below.kept and not on.kept and below.null == on.null == "never touches"
+    assert below.score == on.score                      # judged together, as one statement
+    assert below.confidence == pytest.approx(1.0) and on.confidence < 0.1

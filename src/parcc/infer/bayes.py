@@ -33,7 +33,7 @@ from .model import BayesSettings, posterior, prior_cost
 from .positions import Layout, estimate_habit, grid_step
 from .progress import checkpoint
 from .result import Preference, ScoredClause
-from .search import Hypothesis, Scored, Unprompted, never_touches, scene_share, search
+from .search import Hypothesis, Scored, Unprompted, never_touches, part_chance, scene_share, search
 from .support import scene_name
 from .templates import Template
 from .truth import ObjectTruth
@@ -121,10 +121,12 @@ def infer_bayes(
     for lay in layouts + list(null.layouts if null else []):
         lay.habit, lay.habit_fixed = habit, habit_fixed
     hyps = _hypotheses(cands, related, targets, fixed, negation, s)
-    accepted, last, trace = search(hyps, layouts, fixed, s, lambda c: prior_cost(len(c), s), null=null)
+    cache: dict = {}
+    accepted, last, trace = search(hyps, layouts, fixed, s, lambda c: prior_cost(len(c), s), null=null, cache=cache)
     kept = set(accepted)
     shares: dict = {}
-    rows = [_audited(_row(c, last.get(c), c in kept, trace.stated.get(c)), demos, layouts, shares)
+    rows = [_audited(_row(c, last[c], c in kept, trace.stated.get(c),
+                          part_chance(c, last[c], accepted, layouts, fixed, s, cache)), demos, layouts, shares)
             for c in sorted(last, key=str)]
     spec = Spec(tuple(sorted(kept, key=str)))
     prefs = _habits(last, kept, layouts) if null else []
@@ -163,16 +165,15 @@ def _audited(row: ScoredClause, demos: Sequence[Scene], layouts: Sequence[Layout
                    broken_in=tuple((i, scene_name(demos, i)) for i in broken))
 
 
-def _row(c: Clause, x: Scored | None, kept: bool, stated: str | None = None) -> ScoredClause:
+def _row(c: Clause, x: Scored, kept: bool, stated: str | None, chance: float) -> ScoredClause:
     """The row of one clause; ``null`` is the kind of hypothesis it was accepted with when that stated several
-    clauses ("box", "never touches"), else the kind it was last judged as."""
-    if x is None:  # pragma: no cover - every clause the search returns was scored
-        return ScoredClause(c, 1.0, None, 0, 0, kept)
+    clauses ("box", "never touches"), else the kind it was last judged as; ``chance``: its own
+    (:func:`parcc.infer.search.part_chance`)."""
     lo = x.log_odds
     p = math.exp(-min(x.log_ratio, 745.0)) if x.log_ratio > 0 else 1.0
     kind = stated if kept and stated else x.hypothesis.kind
     return ScoredClause(c, p, None, x.satisfied, 0, kept, (), lo, 0.0, x.violating, 0, kind,
-                        holds=holds_probability(lo, x.chance))
+                        holds=holds_probability(lo, chance))
 
 
 def holds_probability(log_odds: float, chance: float) -> float:

@@ -39,7 +39,7 @@ from .places import ClassPlaces
 from .positions import Layout
 from .progress import checkpoint
 
-__all__ = ["Hypothesis", "Scored", "Unprompted", "scene_share", "score", "search"]
+__all__ = ["Hypothesis", "Scored", "Unprompted", "part_chance", "scene_share", "score", "search"]
 
 
 @dataclass(frozen=True)
@@ -240,12 +240,14 @@ CHECK_EVERY = 16
 def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: frozenset[str],
            s: BayesSettings, cost_of: Callable[[Clause], float],
            max_rounds: int = 200,
-           null: Unprompted | None = None) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace]:
+           null: Unprompted | None = None,
+           cache: dict | None = None) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace]:
     """Grow and prune φ; returns (accepted clauses, the last score of every clause, trace).
 
     ``null``: the person's unprompted arrangements, against which every hypothesis may be a habit.
+    ``cache``: the scores and readings kept (the caller may go on with it: :func:`part_chance`).
     """
-    cache: dict = {}
+    cache = {} if cache is None else cache
     accepted: list[Clause] = []
     last: dict[Clause, Scored] = {}
     pending = list(hypotheses)
@@ -285,6 +287,22 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
         touched = {k for c in before ^ set(accepted) for k in c.classes - fixed}
         trace.dropped += _prune(accepted, touched, set(), layouts, fixed, s, cost_of, cache, last, block, null)
     return accepted, last, trace
+
+
+def part_chance(c: Clause, x: Scored, accepted: Sequence[Clause], layouts: Sequence[Layout], fixed: frozenset[str],
+                s: BayesSettings, cache: dict) -> float:
+    """log P(every object keeps ``c`` by chance, placed by q₀ where φ holds), for ``c`` judged last as ``x``.
+
+    ``x.chance`` is that of ``x``'s whole hypothesis; a part of a statement of
+    several clauses ("no A touches a B": four) has its own, given the accepted
+    clauses but itself: three parts of "never touches the south wall" that the
+    box rules imply hold whatever becomes of the fourth.
+    """
+    h = x.hypothesis
+    if len(h.clauses) == 1:
+        return x.chance
+    rest = [o for o in accepted if o != c]
+    return score(Hypothesis((c,), "clause", 0.0), rest, layouts, fixed, s, cache).chance
 
 
 def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[str], s: BayesSettings,
