@@ -91,6 +91,8 @@ class Layout:
         self._grids: dict[tuple[float, float], Boxes] = {}
         self._axes: dict[tuple[float, float], tuple[np.ndarray, ...]] = {}
         self._touch: dict[tuple[float, float], np.ndarray] = {}
+        self._touch_placed: np.ndarray | None = None
+        self._touch_counts: dict[tuple[float, float, bytes], np.ndarray] = {}
         self._own_grid: dict[tuple[Literal, float, float], np.ndarray] = {}
         self.step = step
         self.cells = cells    # the most face-aligned centres an axis gets (beyond them, the grid alone)
@@ -188,29 +190,60 @@ class Layout:
         """(G,) whether object ``i`` at each of its places touches another object (EC, any side)."""
         hit = self._contact.get(i)
         if hit is None:
-            hit = self._contact[i] = self._touches(i, np.arange(self.n) != i)
+            hit = self._contact[i] = self._touches(i, np.ones(self.n, dtype=bool))
         return hit
 
     def contact_fixed(self, i: int) -> np.ndarray:
         """(G,) whether object ``i`` at each of its places touches a fixed object (EC, any side)."""
         hit = self._contact_fixed.get(i)
         if hit is None:
-            fixed = np.array([o.fixed for o in self.scene.objects]) & (np.arange(self.n) != i)
-            hit = self._contact_fixed[i] = self._touches(i, fixed)
+            hit = self._contact_fixed[i] = self._touches(i, np.array([o.fixed for o in self.scene.objects]))
         return hit
 
     def _touches(self, i: int, among: np.ndarray) -> np.ndarray:
-        """(G,) object ``i`` at each of its places touches one of the objects ``among`` (a mask, not ``i``)."""
+        """(G,) object ``i`` at each of its places touches one of the objects ``among`` (a mask) other than ``i``.
+
+        At the grid places: how many of ``among`` each place touches (counted
+        once per object size and mask), less ``i`` itself where it is one of
+        them and touched.
+        """
         o = self.scene.objects[i]
-        key = (o.width, o.height)
-        touch = self._touch.get(key)
-        if touch is None:
-            # (G-1, n): each grid place of this size against every object as placed
-            touch = self._touch[key] = self._touching(self.grid(o.width, o.height), self.boxes)
-        first = self._touching(self.boxes.take(slice(i, i + 1)), self.boxes.take(among))[0].any()
-        return np.concatenate([[first], touch[:, among].any(axis=1)])
+        touch = self._touch_grid(o.width, o.height)
+        key = (o.width, o.height, among.tobytes())
+        counts = self._touch_counts.get(key)
+        if counts is None:
+            counts = self._touch_counts[key] = touch[:, among].sum(axis=1)
+        rest = counts - (touch[:, i] & among[i]) > 0
+        if self._touch_placed is None:
+            self._touch_placed = self._touching(self.boxes, self.boxes)      # (n, n): every object as placed
+        others = among & (np.arange(self.n) != i)
+        return np.concatenate([[self._touch_placed[i, others].any()], rest])
+
+    def _touch_grid(self, width: float, height: float) -> np.ndarray:
+        """(G-1, n) whether a ``width`` x ``height`` object at each grid place touches each object (EC, any side).
+
+        Read on the grid's two axes, as :meth:`read_grid` does: touching is a
+        side's x-test and y-test, the overlap across that side and the face
+        within tolerance along it, so the (places, objects) matrix is two
+        products of per-axis tables; the same comparisons of the same floats
+        as :meth:`_touching` on the places.
+        """
+        key = (width, height)
+        hit = self._touch.get(key)
+        if hit is None:
+            self.grid(width, height)
+            xlo, xhi, ylo, yhi, keep = self._axes[key]
+            bx, t = self.boxes, self.t
+            over_x = (np.minimum(xhi[:, None], bx.xmax) - np.maximum(xlo[:, None], bx.xmin)) > t
+            over_y = (np.minimum(yhi[:, None], bx.ymax) - np.maximum(ylo[:, None], bx.ymin)) > t
+            face_x = (np.abs(xlo[:, None] - bx.xmax) <= t) | (np.abs(xhi[:, None] - bx.xmin) <= t)   # E or W
+            face_y = (np.abs(ylo[:, None] - bx.ymax) <= t) | (np.abs(yhi[:, None] - bx.ymin) <= t)   # N or S
+            gx, gy = np.divmod(keep, ylo.size)
+            hit = self._touch[key] = (over_x[gx] & face_y[gy]) | (face_x[gx] & over_y[gy])
+        return hit
 
     def _touching(self, places: Boxes, objs: Boxes) -> np.ndarray:
+        """(len(places), len(objs)) whether each place touches each object (EC, any side)."""
         a = Boxes(*(v[:, None] for v in places))
         b = Boxes(*(v[None, :] for v in objs))
         out = np.zeros((places.xmin.shape[0], objs.xmin.shape[0]), dtype=bool)
