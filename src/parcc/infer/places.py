@@ -10,20 +10,42 @@ an OR of packed rows and q₀'s masses are popcounts per run:
     m(bits) = (1-ρ) · |bits| / G + ρ · |bits ∧ contact| / n     (n > 0; |bits| / G otherwise)
 
 with G the object's places and n the ones touching another object (the
-weights of :meth:`Layout.weights`, summed).  Rows are made from the Layouts'
-own readings, so both give the same answers.
+weights of :meth:`Layout.weights`, summed).
+
+A literal is read for every place of every object at once, on the places'
+two axes (:meth:`Layout.axes`): each place is a pair of an x entry and a y
+entry (an object's own place is one more pair, its own box's), and each PARCC
+relation is a test on x alone and a test on y alone (:func:`axis_test`).
+The tests are made per entry and target (for DR, against every target; for
+EC, as bitmasks over the targets) and each bit of the packed rows reads its
+pair's: the same comparisons of the same floats as :meth:`Layout.own` and
+:meth:`Layout.others_hold`, which read one object at a time (the reference,
+tests/infer/test_places.py).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from ..geometry import PARCC_VECTOR, Boxes
 from ..logic.ast import Clause, Literal
 from .positions import Layout
 
-__all__ = ["ClassPlaces"]
+__all__ = ["ClassPlaces", "axis_test"]
+
+
+@dataclass(frozen=True)
+class _Axis:
+    """One axis of every object's places: entries (an extent along the axis, of one object) and each bit's entry."""
+
+    lo: np.ndarray       # (E,) the entries' low edges
+    hi: np.ndarray       # (E,) and high edges
+    owner: np.ndarray    # (E,) the object each belongs to (its index in ClassPlaces.objects)
+    at: np.ndarray       # (bits,) the entry of each bit of the packed rows (padding: its object's own place)
 
 
 class ClassPlaces:
@@ -39,15 +61,9 @@ class ClassPlaces:
         self.start = (np.cumsum(words) - words).astype(np.intp)                      # first word of each run
         self.n_words = int(words.sum())
         self.G = counts.astype(float)
-        # the objects of each demonstration that has some: (d, their indices in it, their positions here)
-        runs: dict[int, list[int]] = {}
-        for k, (d, _) in enumerate(self.objects):
-            runs.setdefault(d, []).append(k)
-        self._runs: list[tuple[int, np.ndarray, np.ndarray]] = [
-            (d, np.array([self.objects[k][1] for k in ks], dtype=np.intp), np.array(ks, dtype=np.intp))
-            for d, ks in runs.items()]
         self._lits: dict[Literal, np.ndarray] = {}
         self._held: dict[Clause, np.ndarray] = {}
+        self._target_tables: dict[str, tuple[Boxes, np.ndarray, np.ndarray]] = {}
         self.contact = self.pack(lambda d, i: layouts[d].contact(i))
         self.valid = self.pack(lambda d, i: np.ones(layouts[d].count(i), dtype=bool))   # every real place
         self.n_contact = self.popcount(self.contact).astype(float)
@@ -97,14 +113,7 @@ class ClassPlaces:
         if hit is None and lit.negated:
             hit = self._lits[lit] = ~self.literal(lit.positive) & self.valid
         if hit is None:
-            buf = np.zeros(self.n_words * 64, dtype=bool)
-            for d, idx, ks in self._runs:
-                first, rest = self.layouts[d].own_parts(lit, idx, {})
-                at = self.start[ks] * 64
-                buf[at] = first
-                for s, g in zip(at.tolist(), rest, strict=True):
-                    buf[s + 1:s + 1 + g.size] = g
-            hit = self._lits[lit] = _words(buf)
+            hit = self._lits[lit] = self._read(lit)
         return hit
 
     def clause(self, c: Clause) -> np.ndarray:
@@ -129,9 +138,271 @@ class ClassPlaces:
             if c.literals[0].related == self.cls:
                 bits = self.clause(c)     # an object that breaks it as placed is misplaced under φ
             if any(lit.target == self.cls for lit in c.literals):
-                bits = bits & self.pack(lambda d, i: self.layouts[d].others_hold(c, i, satisfying(d)))
+                bits = bits & self._others_keep(c, satisfying)
             hit = self._held[c] = bits
         return hit
+
+
+    # -- reading on the axes ----------------------------------------------------------
+
+    @cached_property
+    def _boxes(self) -> tuple[Boxes, np.ndarray]:
+        """Every demonstration's boxes end to end, and where each demonstration's begin (an object's global id)."""
+        boxes = [lay.boxes for lay in self.layouts]
+        offset = np.cumsum([0] + [lay.n for lay in self.layouts])
+        return Boxes(*(np.concatenate([getattr(b, f) for b in boxes]) if boxes else np.zeros(0)
+                       for f in ("xmin", "ymin", "xmax", "ymax"))), offset
+
+    @cached_property
+    def _t(self) -> np.ndarray:
+        """(objects,) the tolerance of each object's demonstration."""
+        return np.array([self.layouts[d].t for d, _ in self.objects], dtype=float)
+
+    @cached_property
+    def _axes(self) -> tuple[_Axis, _Axis]:
+        """The x and y axes of every object's places: its own place (its box's edges), then its size's grid axes."""
+        n_bits = self.n_words * 64
+        at_x, at_y = np.zeros(n_bits, dtype=np.intp), np.zeros(n_bits, dtype=np.intp)
+        xs: list[tuple[np.ndarray, np.ndarray]] = []       # each object's x entries: (lows, highs)
+        ys: list[tuple[np.ndarray, np.ndarray]] = []
+        ex = ey = 0                                          # the first entry of the object's
+        for k, (d, i) in enumerate(self.objects):
+            lay = self.layouts[d]
+            o, b = lay.scene.objects[i], lay.boxes
+            xlo, xhi, ylo, yhi, keep = lay.axes(o.width, o.height)
+            xs.append((np.concatenate([b.xmin[i:i + 1], xlo]), np.concatenate([b.xmax[i:i + 1], xhi])))
+            ys.append((np.concatenate([b.ymin[i:i + 1], ylo]), np.concatenate([b.ymax[i:i + 1], yhi])))
+            s0, s1 = int(self.start[k]) * 64, int(self.start[k] + self.words[k]) * 64
+            at_x[s0:s1], at_y[s0:s1] = ex, ey                  # the own place, and the run's padding
+            gx, gy = np.divmod(keep, ylo.size)                 # grid place -> its pair of axis positions
+            at_x[s0 + 1:s0 + 1 + keep.size] = ex + 1 + gx
+            at_y[s0 + 1:s0 + 1 + keep.size] = ey + 1 + gy
+            ex, ey = ex + 1 + xlo.size, ey + 1 + ylo.size
+        return _axis(xs, at_x), _axis(ys, at_y)
+
+    def _targets(self, cls: str) -> tuple[Boxes, np.ndarray, np.ndarray]:
+        """:meth:`_table` of the objects of class ``cls`` (kept)."""
+        hit = self._target_tables.get(cls)
+        if hit is None:
+            hit = self._target_tables[cls] = self._table(
+                lambda d: self.layouts[d].by_class.get(cls, np.zeros(0, np.intp)))
+        return hit
+
+    def _table(self, of_demo: Callable[[int], np.ndarray]) -> tuple[Boxes, np.ndarray, np.ndarray]:
+        """(objects, M): for each object, the objects ``of_demo(d)`` of its demonstration other than itself, as
+        M columns: their boxes, their global ids (:attr:`_boxes`), and which columns are real (in no order)."""
+        boxes, offset = self._boxes
+        ids_of = {d: offset[d] + np.asarray(of_demo(d), dtype=np.intp) for d, _ in self._demos}
+        m = max((v.size for v in ids_of.values()), default=0)
+        ids = np.zeros((len(self.objects), m), dtype=np.intp)
+        real = np.zeros((len(self.objects), m), dtype=bool)
+        for d, rows in self._demos:
+            v = ids_of[d]
+            ids[rows, :v.size] = v
+            real[rows, :v.size] = True
+        me = np.array([offset[d] + i for d, i in self.objects], dtype=np.intp)
+        real &= ids != me[:, None]
+        return boxes.take(ids), ids, real
+
+    @cached_property
+    def _demos(self) -> list[tuple[int, slice]]:
+        """Each demonstration that has objects of the class, and theirs (consecutive)."""
+        out: list[tuple[int, slice]] = []
+        for k, (d, _) in enumerate(self.objects):
+            if out and out[-1][0] == d:
+                out[-1] = (d, slice(out[-1][1].start, k + 1))
+            else:
+                out.append((d, slice(k, k + 1)))
+        return out
+
+    @cached_property
+    def _shared(self) -> _Shared:
+        """The objects of one demonstration and size share their grid places, so their readings of a literal about
+        another class differ only where each was put: the first of each such group stands for it (:class:`_Shared`)."""
+        ax, ay = self._axes
+        first: dict[tuple[int, float, float], int] = {}
+        where: dict[int, int] = {}                  # a group's first object -> its first word among theirs
+        runs: list[np.ndarray] = []
+        word_of = np.zeros(self.n_words, dtype=np.intp)
+        n = 0
+        for k, (d, i) in enumerate(self.objects):
+            o = self.layouts[d].scene.objects[i]
+            r = first.setdefault((d, o.width, o.height), k)
+            s0, w = int(self.start[k]), int(self.words[k])
+            if r == k:
+                where[k], n = n, n + w
+                runs.append(np.arange(s0 * 64, (s0 + w) * 64))
+            word_of[s0:s0 + w] = where[r] + np.arange(w)
+        bits = np.concatenate(runs) if runs else np.zeros(0, dtype=np.intp)
+        own = self.start * 64
+        x, own_x = _entries_at(ax, ax.at[bits], ax.at[own])
+        y, own_y = _entries_at(ay, ay.at[bits], ay.at[own])
+        return _Shared(x, y, word_of, own_x, own_y)
+
+    def _read(self, lit: Literal) -> np.ndarray:
+        """The per-object reading of the positive ``lit`` (its related class this one) at every place, packed.
+
+        Tested per entry of each axis against each target of its object (the
+        objects of the target class but itself, :func:`axis_test`), then read
+        at each place's pair of entries (:func:`_at_pairs`).  Against another
+        class, the grid is read once per group of objects that share it
+        (:attr:`_shared`), and each object's own place on its own.
+        """
+        if lit.target == self.cls:
+            ax, ay = self._axes
+            return _words(_at_pairs(self._entry_tests(lit, ax, ay), ax.at, ay.at)) & self.valid
+        g = self._shared
+        tests = self._entry_tests(lit, g.x, g.y)
+        words = _words(_at_pairs(tests, g.x.at, g.y.at))[g.word_of]
+        first = words.view(np.uint8)[self.start * 8]     # place 0 is bit 0 of the run's first byte (packbits)
+        words.view(np.uint8)[self.start * 8] = (first & 0xFE) | _at_pairs(tests, g.own_x, g.own_y)
+        return words & self.valid
+
+    def _entry_tests(self, lit: Literal, ax: _Axis, ay: _Axis) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The x and y tests of the positive ``lit`` at the entries of ``ax`` and ``ay`` against their objects'
+        targets.
+
+        DR (every target): one axis's (E,) bool, passing against every
+        target, and None for the other (free); EC (some target): each axis's
+        bitmask over the targets (:func:`_bitmask`), the x one of real
+        targets only.
+        """
+        tb, _, real = self._targets(lit.target)
+        px = axis_test(lit.kind, lit.direction, "x", ax.lo[:, None], ax.hi[:, None], tb.xmin[ax.owner],
+                       tb.xmax[ax.owner], self._t[ax.owner, None])
+        py = axis_test(lit.kind, lit.direction, "y", ay.lo[:, None], ay.hi[:, None], tb.ymin[ay.owner],
+                       tb.ymax[ay.owner], self._t[ay.owner, None])
+        if lit.kind == "DR":
+            if px is not None:
+                return (px | ~real[ax.owner]).all(axis=1), None
+            assert py is not None
+            return None, (py | ~real[ay.owner]).all(axis=1)
+        assert px is not None and py is not None
+        return _bitmask(px & real[ax.owner]), _bitmask(py)
+
+    def _others_keep(self, c: Clause, satisfying: Callable[[int], np.ndarray]) -> np.ndarray:
+        """Packed: with each object at each of its places, the other objects of its demonstration that keep ``c``
+        as placed (``satisfying(d)``) all still keep it (:meth:`Layout.others_hold`, for every object at once).
+
+        For each of them ``a``, a literal whose target class is another is
+        read as placed; one about this class reads ``a`` against the other
+        targets as placed and against the moved object at its place, a test
+        on each axis (DR: ``base ∧ rel``, EC: ``base ∨ rel`` =
+        ``(base ∨ rel_x) ∧ (base ∨ rel_y)``).  Those readings are bitmasks
+        over the ``a``s per entry, and each bit ORs its literals' and asks
+        that every ``a`` be covered.
+        """
+        who, wid, real = self._table(satisfying)
+        ax, ay = self._axes
+        need = real.copy()            # (objects, P): the a's still to keep c, given the literals read as placed
+        terms: list[tuple[np.ndarray | None, np.ndarray | None, bool]] = []
+        for lit in c.literals:
+            base = self._placed(lit, who, wid)
+            if lit.target != self.cls:
+                need &= base if lit.negated else ~base
+                continue
+            rel_x = axis_test(lit.kind, lit.direction, "x", who.xmin[ax.owner], who.xmax[ax.owner],
+                              ax.lo[:, None], ax.hi[:, None], self._t[ax.owner, None])
+            rel_y = axis_test(lit.kind, lit.direction, "y", who.ymin[ay.owner], who.ymax[ay.owner],
+                              ay.lo[:, None], ay.hi[:, None], self._t[ay.owner, None])
+            if lit.kind == "DR":      # base ∧ rel, rel a test on one axis
+                if rel_x is not None:
+                    rel_x = rel_x & base[ax.owner]
+                else:
+                    rel_y = rel_y & base[ay.owner]
+            else:
+                rel_x, rel_y = rel_x | base[ax.owner], rel_y | base[ay.owner]
+            terms.append((None if rel_x is None else _bitmask(rel_x), None if rel_y is None else _bitmask(rel_y),
+                          lit.negated))
+        need_x = _bitmask(need[ax.owner])
+        ok = np.ones(ax.at.size, dtype=bool)
+        for w in range(need_x.shape[0]):
+            kept = np.zeros(ax.at.size, dtype=np.uint64)
+            for mx, my, negated in terms:
+                v = mx[w][ax.at] if mx is not None else None
+                if my is not None:
+                    v = my[w][ay.at] if v is None else v & my[w][ay.at]
+                kept |= ~v if negated else v
+            ok &= (need_x[w][ax.at] & ~kept) == 0
+        return _words(ok) & self.valid
+
+    def _placed(self, lit: Literal, who: Boxes, wid: np.ndarray) -> np.ndarray:
+        """(objects, P) ``lit`` for each of ``who`` as placed, against its targets other than itself and the
+        object of the row (:meth:`Layout.others`' ``base``)."""
+        tb, tid, real = self._targets(lit.target)
+        rel = PARCC_VECTOR[(lit.kind, lit.direction)](Boxes(*(v[:, :, None] for v in who)),
+                                                      Boxes(*(v[:, None, :] for v in tb)), self._t[:, None, None])
+        real = real[:, None, :] & (wid[:, :, None] != tid[:, None, :])
+        return (rel | ~real).all(axis=2) if lit.kind == "DR" else (rel & real).any(axis=2)
+
+
+def axis_test(kind: str, direction: str, axis: str, a_lo: np.ndarray, a_hi: np.ndarray, b_lo: np.ndarray,
+              b_hi: np.ndarray, t: np.ndarray | float) -> np.ndarray | None:
+    """The part on one axis of ``kind_direction(a, b)``, from the boxes' extents along it (arrays broadcast).
+
+    :data:`parcc.geometry.PARCC_VECTOR`'s comparisons, split: along the
+    direction's axis (y for N and S, x for E and W) the face test, across it
+    the overlap for EC and nothing (None) for DR.  The relation is the AND of
+    the two parts.
+    """
+    along = "y" if direction in "NS" else "x"
+    if axis != along:
+        return None if kind == "DR" else (np.minimum(a_hi, b_hi) - np.maximum(a_lo, b_lo)) > t
+    if kind == "DR":
+        return a_lo >= b_hi - t if direction in "NE" else a_hi <= b_lo + t
+    return np.abs(a_lo - b_hi) <= t if direction in "NE" else np.abs(a_hi - b_lo) <= t
+
+
+@dataclass(frozen=True)
+class _Shared:
+    """Entries enough to read a literal about another class: the grid runs of the first object of each group
+    sharing one (their bits' entries in ``x.at`` and ``y.at``), then every object's own place."""
+
+    x: _Axis
+    y: _Axis
+    word_of: np.ndarray   # (words,) each object's words among the packed runs of ``x.at``
+    own_x: np.ndarray     # (objects,) the entries of each object's own place
+    own_y: np.ndarray
+
+
+def _entries_at(axis: _Axis, at: np.ndarray, own: np.ndarray) -> tuple[_Axis, np.ndarray]:
+    """``axis`` with only the entries that ``at`` and ``own`` name, and those two renumbered (at, own)."""
+    used, renumbered = np.unique(np.concatenate([at, own]), return_inverse=True)
+    sub = _Axis(axis.lo[used], axis.hi[used], axis.owner[used], renumbered[:at.size])
+    return sub, renumbered[at.size:]
+
+
+def _axis(entries: list[tuple[np.ndarray, np.ndarray]], at: np.ndarray) -> _Axis:
+    """An :class:`_Axis` from each object's (lows, highs) entries, in object order."""
+    if not entries:
+        return _Axis(np.zeros(0), np.zeros(0), np.zeros(0, dtype=np.intp), at)
+    owner = np.repeat(np.arange(len(entries), dtype=np.intp), [lo.size for lo, _ in entries])
+    return _Axis(np.concatenate([lo for lo, _ in entries]), np.concatenate([hi for _, hi in entries]), owner, at)
+
+
+def _bitmask(b: np.ndarray) -> np.ndarray:
+    """(E, M) bool as (W, E) uint64: column m in bit m % 64 of word m // 64 (at least one word)."""
+    e, m = b.shape
+    out = np.zeros((max(1, -(-m // 64)), e), dtype=np.uint64)
+    for w in range(out.shape[0]):
+        cols = b[:, 64 * w:64 * (w + 1)]
+        # distinct powers of two: their sum is their OR
+        out[w] = cols.astype(np.uint64) @ (np.uint64(1) << np.arange(cols.shape[1], dtype=np.uint64))
+    return out
+
+
+def _at_pairs(tests: tuple[np.ndarray | None, np.ndarray | None], at_x: np.ndarray, at_y: np.ndarray) -> np.ndarray:
+    """(len(at_x),) a literal's reading at the places given as pairs of entries, from :meth:`ClassPlaces._entry_tests`:
+    a DR axis's test at its entry, or whether the EC bitmasks of the x entry and the y entry share a target."""
+    x, y = tests
+    if y is None:
+        return np.take(x, at_x)
+    if x is None:
+        return np.take(y, at_y)
+    out = np.zeros(at_x.size, dtype=bool)
+    for w in range(x.shape[0]):
+        out |= (np.take(x[w], at_x) & np.take(y[w], at_y)) != 0
+    return out
 
 
 def _words(buf: np.ndarray) -> np.ndarray:

@@ -137,6 +137,15 @@ class Layout:
         self._grids[key] = b
         return b
 
+    def axes(self, width: float, height: float) -> tuple[np.ndarray, ...]:
+        """The grid's two axes for a ``width`` x ``height`` object: (x lows, x highs, y lows, y highs, keep).
+
+        The edges are the same floats as the places'; ``keep`` (G-1,) is each
+        grid place's index ``ix * len(y lows) + iy`` among the axes' pairs.
+        """
+        self.grid(width, height)
+        return self._axes[(width, height)]
+
     def read_grid(self, lit: Literal, width: float, height: float, b: np.ndarray) -> np.ndarray:
         """(G-1,) :meth:`_read` of ``lit`` at the grid places of a ``width`` x ``height`` object.
 
@@ -147,8 +156,7 @@ class Layout:
         over the targets).  The same comparisons of the same floats as
         :data:`parcc.geometry.PARCC_VECTOR` on the places.
         """
-        self.grid(width, height)
-        xlo, xhi, ylo, yhi, keep = self._axes[(width, height)]
+        xlo, xhi, ylo, yhi, keep = self.axes(width, height)
         d, t = lit.direction, self.t
         if b.size == 0:
             v = np.full(keep.size, lit.kind == "DR")
@@ -231,8 +239,7 @@ class Layout:
         key = (width, height)
         hit = self._touch.get(key)
         if hit is None:
-            self.grid(width, height)
-            xlo, xhi, ylo, yhi, keep = self._axes[key]
+            xlo, xhi, ylo, yhi, keep = self.axes(width, height)
             bx, t = self.boxes, self.t
             over_x = (np.minimum(xhi[:, None], bx.xmax) - np.maximum(xlo[:, None], bx.xmin)) > t
             over_y = (np.minimum(yhi[:, None], bx.ymax) - np.maximum(ylo[:, None], bx.ymin)) > t
