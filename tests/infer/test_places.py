@@ -192,3 +192,94 @@ def test_a_relation_that_keeps_a_clause_for_both_its_ends_is_counted_once():
     total, sat, _ = plain_score(h("EC_E(A, A) | EC_W(A, A)"), [], layouts, frozenset({"Floor"}), s)
     assert both.satisfied == sat == 6 and both.log_ratio == pytest.approx(total)
     assert both.log_ratio > 0 and east.violating == 3      # the pair rule has its evidence, halved
+
+
+def _plain_rows(cp: ClassPlaces, read) -> np.ndarray:
+    """``read(d, i)`` for every object of ``cp``, packed as ClassPlaces packs its rows (the per-object reading)."""
+    buf = np.zeros(cp.n_words * 64, dtype=bool)
+    for k, (d, i) in enumerate(cp.objects):
+        v = read(d, i)
+        s = int(cp.start[k]) * 64
+        buf[s:s + v.size] = v
+    return np.packbits(buf, bitorder="little").view(np.uint64)
+
+
+def _check_axes_readings(layouts, lits, clauses):
+    """Every literal and clause read on the axes for all objects at once against Layout's one object at a time."""
+    for cls in sorted({c for lay in layouts for c in lay.by_class if not lay.scene.objects[lay.by_class[c][0]].fixed}):
+        cp = ClassPlaces(layouts, cls)
+        for lit in lits:
+            lit = Literal(lit.kind, lit.direction, cls, lit.target, lit.negated)
+            want = _plain_rows(cp, lambda d, i, lit=lit: layouts[d].own(lit, i))
+            assert np.array_equal(cp.literal(lit), want), lit
+        for c in clauses:
+            held = {d: lay.satisfies(c) for d, lay in enumerate(layouts)}
+            plain = Layout.clause_holds if c.literals[0].related == cls else Layout.others_hold
+            want = _plain_rows(cp, lambda d, i, c=c, held=held, plain=plain: plain(layouts[d], c, i, held[d]))
+            assert np.array_equal(cp.holds(c, held.__getitem__), want), (c, cls)
+
+
+@st.composite
+def mixed_scenes(draw):
+    """Scenes with objects of several sizes per class, off the half-unit grid at times, and a tolerance."""
+    objs = [Box("floor", "Floor", 4.0, 0.5, 8.0, 1.0, fixed=True), Box("post", "Post", 7.5, 4.0, 1.0, 2.0, fixed=True)]
+    for k in range(draw(st.integers(1, 7))):
+        w, hgt = draw(st.sampled_from([(1.0, 1.0), (2.0, 1.0), (1.0, 3.0), (1.5, 0.5)]))
+        x = draw(st.integers(int(2 * w), int(16 - 2 * w))) / 4
+        y = draw(st.integers(4 + int(2 * hgt), int(32 - 2 * hgt))) / 4
+        objs.append(Box(f"o{k}", draw(st.sampled_from(["A", "B"])), x, y, w, hgt))
+    return Scene(Space(0, 0, 8, 8), tuple(objs), draw(st.sampled_from([0.0, 0.05, 0.25])))
+
+
+ANY_LITERAL = st.builds(Literal, st.sampled_from(["DR", "EC"]), st.sampled_from("NSEW"), st.just("A"),
+                        st.sampled_from(["A", "B", "Floor", "Post"]), st.booleans())
+ANY_CLAUSE = st.lists(st.builds(Literal, st.sampled_from(["DR", "EC"]), st.sampled_from("NSEW"),
+                                st.sampled_from(["A", "B"]), st.sampled_from(["A", "B", "Floor"]), st.booleans()),
+                      min_size=1, max_size=3)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(mixed_scenes(), min_size=1, max_size=4), st.lists(ANY_LITERAL, min_size=1, max_size=4),
+       st.lists(ANY_CLAUSE, max_size=3), st.sampled_from([0.5, 1.0]))
+def test_readings_on_the_axes_are_the_per_object_readings(demos, lits, clauses, step):
+    """ClassPlaces reads every object at once (shared grids, bitmasks over targets); Layout one at a time."""
+    layouts = [Layout(d, step) for d in demos]
+    clauses = [Clause(tuple(Literal(l.kind, l.direction, c[0].related, l.target, l.negated) for l in c))
+               for c in clauses]
+    _check_axes_readings(layouts, lits, clauses)
+
+
+def test_readings_on_the_axes_with_more_than_64_targets():
+    """Bitmasks of more than one word: 70 As and 66 Bs in a row, touching, in two demonstrations."""
+    rng = random.Random(3)
+    demos = []
+    for shift in (0.0, 0.5):
+        objs = [Box("floor", "Floor", 40.0, 0.5, 80.0, 1.0, fixed=True)]
+        objs += [Box(f"a{k}", "A", 0.5 + k + shift, 1.5, 1.0, 1.0) for k in range(70)]
+        objs += [Box(f"b{k}", "B", 0.5 + k, 2.5 + rng.choice([0.0, 0.5]), 1.0, 1.0) for k in range(66)]
+        demos.append(Scene(Space(0, 0, 80, 6), tuple(objs)))
+    layouts = [Layout(d, 1.0, cells=16) for d in demos]
+    lits = [Literal(k, d, "A", t) for k in ("DR", "EC") for d in "NSEW" for t in ("A", "B")]
+    clauses = [Clause((Literal("EC", "N", "B", "A"),)),
+               Clause((Literal("EC", "E", "A", "A"), Literal("EC", "W", "A", "A"))),
+               Clause((Literal("DR", "N", "B", "A"), Literal("EC", "S", "B", "B", True)))]
+    _check_axes_readings(layouts, lits, clauses)
+
+
+@pytest.mark.parametrize("seed", [0, 5, 11])
+def test_contact_on_the_axes_is_the_relation_at_every_place(seed):
+    """Layout.contact / contact_fixed (per-axis tables, counted per size) against EC on every side at every place."""
+    from parcc.geometry import PARCC_VECTOR, Boxes
+
+    case = generate_case(seed, style=("tidy", "jittered", "projection")[seed % 3], demos=4)
+    for lay in _layouts(case.demos, 0.0):
+        fixed = np.array([o.fixed for o in lay.scene.objects])
+        for i in lay.movable:
+            p = lay.places(i)
+            rel = np.zeros((p.xmin.size, lay.n), dtype=bool)
+            for d in "NSEW":
+                rel |= PARCC_VECTOR[("EC", d)](Boxes(*(v[:, None] for v in p)), Boxes(*(v[None, :] for v in lay.boxes)),
+                                               lay.t)
+            others = np.arange(lay.n) != i
+            assert np.array_equal(lay.contact(i), rel[:, others].any(axis=1))
+            assert np.array_equal(lay.contact_fixed(i), rel[:, others & fixed].any(axis=1))

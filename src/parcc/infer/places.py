@@ -319,11 +319,9 @@ class ClassPlaces:
         for w in range(need_x.shape[0]):
             kept = np.zeros(ax.at.size, dtype=np.uint64)
             for mx, my, negated in terms:
-                v = mx[w][ax.at] if mx is not None else None
-                if my is not None:
-                    v = my[w][ay.at] if v is None else v & my[w][ay.at]
+                v = _both(None if mx is None else mx[w], None if my is None else my[w], ax.at, ay.at)
                 kept |= ~v if negated else v
-            ok &= (need_x[w][ax.at] & ~kept) == 0
+            ok &= (np.take(need_x[w], ax.at) & ~kept) == 0
         return _words(ok) & self.valid
 
     def _placed(self, lit: Literal, who: Boxes, wid: np.ndarray) -> np.ndarray:
@@ -395,14 +393,22 @@ def _at_pairs(tests: tuple[np.ndarray | None, np.ndarray | None], at_x: np.ndarr
     """(len(at_x),) a literal's reading at the places given as pairs of entries, from :meth:`ClassPlaces._entry_tests`:
     a DR axis's test at its entry, or whether the EC bitmasks of the x entry and the y entry share a target."""
     x, y = tests
-    if y is None:
-        return np.take(x, at_x)
-    if x is None:
-        return np.take(y, at_y)
+    if x is None or y is None:
+        return _both(x, y, at_x, at_y)
     out = np.zeros(at_x.size, dtype=bool)
     for w in range(x.shape[0]):
-        out |= (np.take(x[w], at_x) & np.take(y[w], at_y)) != 0
+        out |= _both(x[w], y[w], at_x, at_y) != 0
     return out
+
+
+def _both(x: np.ndarray | None, y: np.ndarray | None, at_x: np.ndarray, at_y: np.ndarray) -> np.ndarray:
+    """``x[at_x] & y[at_y]``, a side that is None being no condition (not both)."""
+    if x is None:
+        assert y is not None
+        return np.take(y, at_y)
+    if y is None:
+        return np.take(x, at_x)
+    return np.take(x, at_x) & np.take(y, at_y)
 
 
 def _words(buf: np.ndarray) -> np.ndarray:
