@@ -34,19 +34,21 @@ __all__ = ["Layout", "estimate_habit", "grid_step"]
 
 
 def grid_step(scenes: list[Scene], cells: int) -> float:
-    """q₀'s grid step: the data's resolution or twice the tolerance, whichever is coarser, within ``cells``."""
-    values: list[Fraction] = []
-    exact = True
-    for s in scenes:
-        for o in s.objects:
-            for v in (o.xmin, o.ymin, o.width, o.height):
-                f = as_fraction(v)
-                if f is None:
-                    exact = False
-                else:
-                    values.append(f)
+    """q₀'s grid step: the data's resolution or twice the tolerance, whichever is coarser, within ``cells``.
+
+    The resolution is the greatest common divisor of the edges and extents
+    as rationals (each distinct value once: the divisor does not depend on
+    order or repetition), none when some value is not one.
+    """
+    values: list[Fraction] | None = []
+    for v in {v for s in scenes for o in s.objects for v in (o.xmin, o.ymin, o.width, o.height)}:
+        f = as_fraction(v)
+        if f is None:
+            values = None
+            break
+        values.append(f)
     span = max(max(s.space.width, s.space.height) for s in scenes)
-    r = float(gcd_of(values) or Fraction(1)) if exact else 0.0
+    r = float(gcd_of(values) or Fraction(1)) if values is not None else 0.0
     tol = max(s.tolerance for s in scenes)
     return max(r, 2 * tol, span / cells)
 
