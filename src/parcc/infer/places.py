@@ -38,7 +38,7 @@ from .positions import Layout
 __all__ = ["ClassPlaces", "axis_test"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)     # a cache key by identity
 class _Axis:
     """One axis of every object's places: entries (an extent along the axis, of one object) and each bit's entry."""
 
@@ -64,6 +64,8 @@ class ClassPlaces:
         self._lits: dict[Literal, np.ndarray] = {}
         self._held: dict[Clause, np.ndarray] = {}
         self._target_tables: dict[str, tuple[Boxes, np.ndarray, np.ndarray]] = {}
+        self._bounds: dict[tuple[str, str], np.ndarray] = {}
+        self._faced: dict[tuple[str, _Axis], tuple[np.ndarray, ...]] = {}
         self.contact = self.pack(lambda d, i: layouts[d].contact(i))
         self.valid = self.pack(lambda d, i: np.ones(layouts[d].count(i), dtype=bool))   # every real place
         self.n_contact = self.popcount(self.contact).astype(float)
@@ -262,23 +264,55 @@ class ClassPlaces:
         """The x and y tests of the positive ``lit`` at the entries of ``ax`` and ``ay`` against their objects'
         targets.
 
-        DR (every target): one axis's (E,) bool, passing against every
-        target, and None for the other (free); EC (some target): each axis's
-        bitmask over the targets (:func:`_bitmask`), the x one of real
-        targets only.
+        DR (every target): one axis's (E,) bool, against the extreme target
+        (:meth:`_extreme`), and None for the other (free); EC (some target):
+        each axis's bitmask over the targets (:func:`_bitmask`), the x one of
+        real targets only.
         """
-        tb, _, real = self._targets(lit.target)
-        px = axis_test(lit.kind, lit.direction, "x", ax.lo[:, None], ax.hi[:, None], tb.xmin[ax.owner],
-                       tb.xmax[ax.owner], self._t[ax.owner, None])
-        py = axis_test(lit.kind, lit.direction, "y", ay.lo[:, None], ay.hi[:, None], tb.ymin[ay.owner],
-                       tb.ymax[ay.owner], self._t[ay.owner, None])
         if lit.kind == "DR":
-            if px is not None:
-                return (px | ~real[ax.owner]).all(axis=1), None
-            assert py is not None
-            return None, (py | ~real[ay.owner]).all(axis=1)
+            bound = self._extreme(lit.target, lit.direction)
+            axis = ay if lit.direction in "NS" else ax
+            if lit.direction in "NE":
+                return _dr_pair(axis.lo >= bound[axis.owner], lit.direction)
+            return _dr_pair(axis.hi <= bound[axis.owner], lit.direction)
+        x_lo, x_hi, x_t, x_real = self._facing(lit.target, ax, "x")
+        y_lo, y_hi, y_t, _ = self._facing(lit.target, ay, "y")
+        px = axis_test("EC", lit.direction, "x", ax.lo[:, None], ax.hi[:, None], x_lo, x_hi, x_t)
+        py = axis_test("EC", lit.direction, "y", ay.lo[:, None], ay.hi[:, None], y_lo, y_hi, y_t)
         assert px is not None and py is not None
-        return _bitmask(px & real[ax.owner]), _bitmask(py)
+        return _bitmask(px & x_real), _bitmask(py)
+
+    def _extreme(self, cls: str, direction: str) -> np.ndarray:
+        """(objects,) the bound each object's edge must pass for ``DR_direction`` of every target of class ``cls``
+        (±inf where there is none): ``max(ymax) - t`` for N, ``min(ymin) + t`` for S, and so on.
+
+        Against every target is against the extreme one: ``a >= b - t`` for
+        all b is ``a >= max(b) - t``, the same floats (``x - t`` is monotone),
+        as :func:`parcc.infer.positions._dr_all` reads it.
+        """
+        key = (cls, direction)
+        hit = self._bounds.get(key)
+        if hit is None:
+            tb, _, real = self._targets(cls)
+            if direction in "NE":
+                edge = tb.ymax if direction == "N" else tb.xmax
+                hit = np.where(real, edge, -np.inf).max(axis=1, initial=-np.inf) - self._t
+            else:
+                edge = tb.ymin if direction == "S" else tb.xmin
+                hit = np.where(real, edge, np.inf).min(axis=1, initial=np.inf) + self._t
+            self._bounds[key] = hit
+        return hit
+
+    def _facing(self, cls: str, axis: _Axis, name: str) -> tuple[np.ndarray, ...]:
+        """(E, M) at each entry of ``axis`` (``name`` "x" or "y"), its object's targets of class ``cls``: their low
+        and high edges along it, the tolerance, and which are real (kept)."""
+        key = (cls, axis)
+        hit = self._faced.get(key)
+        if hit is None:
+            tb, _, real = self._targets(cls)
+            lo, hi = (tb.xmin, tb.xmax) if name == "x" else (tb.ymin, tb.ymax)
+            hit = self._faced[key] = (lo[axis.owner], hi[axis.owner], self._t[axis.owner, None], real[axis.owner])
+        return hit
 
     def _others_keep(self, c: Clause, satisfying: Callable[[int], np.ndarray]) -> np.ndarray:
         """Packed: with each object at each of its places, the other objects of its demonstration that keep ``c``
@@ -317,7 +351,7 @@ class ClassPlaces:
         need_x = _bitmask(need[ax.owner])
         ok = np.ones(ax.at.size, dtype=bool)
         for w in range(need_x.shape[0]):
-            kept = np.zeros(ax.at.size, dtype=np.uint64)
+            kept = np.zeros(ax.at.size, dtype=need_x.dtype)
             for mx, my, negated in terms:
                 v = _both(None if mx is None else mx[w], None if my is None else my[w], ax.at, ay.at)
                 kept |= ~v if negated else v
@@ -378,14 +412,22 @@ def _axis(entries: list[tuple[np.ndarray, np.ndarray]], at: np.ndarray) -> _Axis
     return _Axis(np.concatenate([lo for lo, _ in entries]), np.concatenate([hi for _, hi in entries]), owner, at)
 
 
+def _dr_pair(test: np.ndarray, direction: str) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """A DR test on the direction's axis as an (x, y) pair of :meth:`ClassPlaces._entry_tests`."""
+    return (None, test) if direction in "NS" else (test, None)
+
+
 def _bitmask(b: np.ndarray) -> np.ndarray:
-    """(E, M) bool as (W, E) uint64: column m in bit m % 64 of word m // 64 (at least one word)."""
+    """(E, M) bool as (W, E) unsigned words: column m in bit m % n of word m // n, n the narrowest of 8, 16, 32
+    and 64 bits that holds every column in one word, else 64 (at least one word)."""
     e, m = b.shape
-    out = np.zeros((max(1, -(-m // 64)), e), dtype=np.uint64)
+    n, dtype = next(((n, t) for n, t in ((8, np.uint8), (16, np.uint16), (32, np.uint32)) if m <= n), (64, np.uint64))
+    out = np.zeros((max(1, -(-m // n)), e), dtype=dtype)
     for w in range(out.shape[0]):
-        cols = b[:, 64 * w:64 * (w + 1)]
+        cols = b[:, n * w:n * (w + 1)]
         # distinct powers of two: their sum is their OR
-        out[w] = cols.astype(np.uint64) @ (np.uint64(1) << np.arange(cols.shape[1], dtype=np.uint64))
+        powers = np.left_shift(np.ones(cols.shape[1], dtype=dtype), np.arange(cols.shape[1], dtype=dtype))
+        out[w] = cols.astype(dtype) @ powers
     return out
 
 

@@ -40,15 +40,16 @@ def grid_step(scenes: list[Scene], cells: int) -> float:
     as rationals (each distinct value once: the divisor does not depend on
     order or repetition), none when some value is not one.
     """
-    values: list[Fraction] | None = []
+    values: list[Fraction] = []
+    exact = True
     for v in {v for s in scenes for o in s.objects for v in (o.xmin, o.ymin, o.width, o.height)}:
         f = as_fraction(v)
         if f is None:
-            values = None
+            exact = False
             break
         values.append(f)
     span = max(max(s.space.width, s.space.height) for s in scenes)
-    r = float(gcd_of(values) or Fraction(1)) if values is not None else 0.0
+    r = float(gcd_of(values) or Fraction(1)) if exact else 0.0
     tol = max(s.tolerance for s in scenes)
     return max(r, 2 * tol, span / cells)
 
@@ -86,7 +87,9 @@ class Layout:
         self.movable = [i for i, o in enumerate(objs) if not o.fixed]
         self._places: dict[int, Boxes] = {}
         self._pairs: dict[tuple[str, str, str, str], np.ndarray] = {}
+        self._all: dict[tuple[str, str], np.ndarray] = {}
         self._own: dict[tuple[Literal, int], np.ndarray] = {}
+        self._as_placed: dict[Literal, np.ndarray] = {}
         self._contact: dict[int, np.ndarray] = {}
         self._contact_fixed: dict[int, np.ndarray] = {}
         self._weights: dict[tuple[int, bool], np.ndarray] = {}
@@ -122,19 +125,20 @@ class Layout:
                          self.cells)
         ys = _with_faces(_axis(sp.ymin, sp.ymax, height, self.step), bx.ymin, bx.ymax, height, sp.ymin, sp.ymax,
                          self.cells)
-        gx, gy = np.meshgrid(xs, ys, indexing="ij")
-        b = Boxes.from_centres(gx.ravel(), gy.ravel(), np.full(gx.size, width), np.full(gy.size, height))
-        keep = np.arange(gx.size)
-        fixed = [j for j in range(self.n) if self.scene.objects[j].fixed]
-        if fixed:
-            ob = self.boxes.take(np.array(fixed))
-            ox = np.minimum(b.xmax[:, None], ob.xmax[None, :]) - np.maximum(b.xmin[:, None], ob.xmin[None, :])
-            oy = np.minimum(b.ymax[:, None], ob.ymax[None, :]) - np.maximum(b.ymin[:, None], ob.ymin[None, :])
-            keep = np.flatnonzero(~((ox > self.t) & (oy > self.t)).any(axis=1))
-            b = b.take(keep)
         # the grid's two axes (the same floats as the places' edges) and which of their pairs are places
         ax = Boxes.from_centres(xs, np.zeros(xs.size), np.full(xs.size, width), np.zeros(xs.size))
         ay = Boxes.from_centres(np.zeros(ys.size), ys, np.zeros(ys.size), np.full(ys.size, height))
+        blocked = np.zeros((xs.size, ys.size), dtype=bool)
+        fixed = np.array([o.fixed for o in self.scene.objects], dtype=bool)
+        if fixed.any():
+            # a place overlaps a fixed object where its x extent and its y extent both do: per axis, then paired
+            ob, t = self.boxes.take(np.flatnonzero(fixed)), self.t
+            ox = (np.minimum(ax.xmax[:, None], ob.xmax[None, :]) - np.maximum(ax.xmin[:, None], ob.xmin[None, :])) > t
+            oy = (np.minimum(ay.ymax[:, None], ob.ymax[None, :]) - np.maximum(ay.ymin[:, None], ob.ymin[None, :])) > t
+            blocked = ox @ oy.T
+        keep = np.flatnonzero(~blocked.ravel())
+        kx, ky = np.divmod(keep, ys.size)
+        b = Boxes(ax.xmin[kx], ay.ymin[ky], ax.xmax[kx], ay.ymax[ky])
         self._axes[key] = (ax.xmin, ax.xmax, ay.ymin, ay.ymax, keep)
         self._grids[key] = b
         return b
@@ -288,10 +292,18 @@ class Layout:
         if hit is None:
             a = self.by_class.get(related, np.zeros(0, np.intp))
             b = self.by_class.get(target, np.zeros(0, np.intp))
-            ba, bb = self.boxes.take(a), self.boxes.take(b)
-            rel = PARCC_VECTOR[(kind, direction)](
-                Boxes(*(v[:, None] for v in ba)), Boxes(*(v[None, :] for v in bb)), self.t)
-            hit = self._pairs[key] = np.asarray(rel, dtype=bool) & (a[:, None] != b[None, :])
+            hit = self._pairs[key] = self._all_pairs(kind, direction)[a[:, None], b[None, :]]
+        return hit
+
+    def _all_pairs(self, kind: str, direction: str) -> np.ndarray:
+        """(n, n) the relation between every two objects as placed, False on the diagonal (kept)."""
+        key = (kind, direction)
+        hit = self._all.get(key)
+        if hit is None:
+            bx = self.boxes
+            rel = PARCC_VECTOR[(kind, direction)](Boxes(*(v[:, None] for v in bx)), Boxes(*(v[None, :] for v in bx)),
+                                                  self.t)
+            hit = self._all[key] = np.asarray(rel, dtype=bool) & ~np.eye(self.n, dtype=bool)
         return hit
 
     def own(self, lit: Literal, i: int) -> np.ndarray:
@@ -422,8 +434,16 @@ class Layout:
         a = self.by_class.get(c.literals[0].related, np.zeros(0, np.intp))
         if a.size == 0:
             return a
-        keep = np.zeros(a.size, dtype=bool)
-        for lit in c.literals:
+        keep = self.placed(c.literals[0])
+        for lit in c.literals[1:]:
+            keep = keep | self.placed(lit)
+        return a[keep]
+
+    def placed(self, lit: Literal) -> np.ndarray:
+        """(n_A,) the per-object reading of ``lit`` for each object of its related class as placed (kept)."""
+        hit = self._as_placed.get(lit)
+        if hit is None:
+            a = self.by_class.get(lit.related, np.zeros(0, np.intp))
             b = self.by_class.get(lit.target, np.zeros(0, np.intp))
             w: np.ndarray
             if b.size == 0:
@@ -432,8 +452,8 @@ class Layout:
                 pair = self._pair(lit.kind, lit.direction, lit.related, lit.target)
                 same = a[:, None] == b[None, :]
                 w = np.asarray((pair | same).all(axis=1) if lit.kind == "DR" else pair.any(axis=1), dtype=bool)
-            keep |= ~w if lit.negated else w
-        return a[keep]
+            hit = self._as_placed[lit] = ~w if lit.negated else w
+        return hit
 
 
 def _axis(lo: float, hi: float, extent: float, step: float) -> np.ndarray:
