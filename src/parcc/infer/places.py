@@ -165,22 +165,31 @@ class ClassPlaces:
         """The x and y axes of every object's places: its own place (its box's edges), then its size's grid axes."""
         n_bits = self.n_words * 64
         at_x, at_y = np.zeros(n_bits, dtype=np.intp), np.zeros(n_bits, dtype=np.intp)
-        xs: list[tuple[np.ndarray, np.ndarray]] = []       # each object's x entries: (lows, highs)
-        ys: list[tuple[np.ndarray, np.ndarray]] = []
-        ex = ey = 0                                          # the first entry of the object's
+        parts: list[list[np.ndarray]] = [[], [], [], []]      # x lows, x highs, y lows, y highs, object by object
+        sizes: list[tuple[int, int]] = []                     # each object's number of x and y entries
+        grids: dict[tuple[int, float, float], tuple[np.ndarray, ...]] = {}
+        ex = ey = 0                                           # the object's first entries
         for k, (d, i) in enumerate(self.objects):
             lay = self.layouts[d]
             o, b = lay.scene.objects[i], lay.boxes
-            xlo, xhi, ylo, yhi, keep = lay.axes(o.width, o.height)
-            xs.append((np.concatenate([b.xmin[i:i + 1], xlo]), np.concatenate([b.xmax[i:i + 1], xhi])))
-            ys.append((np.concatenate([b.ymin[i:i + 1], ylo]), np.concatenate([b.ymax[i:i + 1], yhi])))
+            key = (d, o.width, o.height)
+            g = grids.get(key)
+            if g is None:
+                xlo, xhi, ylo, yhi, keep = lay.axes(o.width, o.height)
+                gx, gy = np.divmod(keep, ylo.size)            # grid place -> its pair of axis positions
+                g = grids[key] = (xlo, xhi, ylo, yhi, 1 + gx, 1 + gy)
+            xlo, xhi, ylo, yhi, gx, gy = g
+            for out, own, axis in zip(parts, (b.xmin, b.xmax, b.ymin, b.ymax), (xlo, xhi, ylo, yhi), strict=True):
+                out += [own[i:i + 1], axis]
             s0, s1 = int(self.start[k]) * 64, int(self.start[k] + self.words[k]) * 64
-            at_x[s0:s1], at_y[s0:s1] = ex, ey                  # the own place, and the run's padding
-            gx, gy = np.divmod(keep, ylo.size)                 # grid place -> its pair of axis positions
-            at_x[s0 + 1:s0 + 1 + keep.size] = ex + 1 + gx
-            at_y[s0 + 1:s0 + 1 + keep.size] = ey + 1 + gy
+            at_x[s0:s1], at_y[s0:s1] = ex, ey                   # the own place, and the run's padding
+            at_x[s0 + 1:s0 + 1 + gx.size] = ex + gx
+            at_y[s0 + 1:s0 + 1 + gy.size] = ey + gy
+            sizes.append((1 + xlo.size, 1 + ylo.size))
             ex, ey = ex + 1 + xlo.size, ey + 1 + ylo.size
-        return _axis(xs, at_x), _axis(ys, at_y)
+        n_x = np.array([n for n, _ in sizes], dtype=np.intp)
+        n_y = np.array([n for _, n in sizes], dtype=np.intp)
+        return _axis(parts[0], parts[1], n_x, at_x), _axis(parts[2], parts[3], n_y, at_y)
 
     def _targets(self, cls: str) -> tuple[Boxes, np.ndarray, np.ndarray]:
         """:meth:`_table` of the objects of class ``cls`` (kept)."""
@@ -202,9 +211,14 @@ class ClassPlaces:
             v = ids_of[d]
             ids[rows, :v.size] = v
             real[rows, :v.size] = True
-        me = np.array([offset[d] + i for d, i in self.objects], dtype=np.intp)
-        real &= ids != me[:, None]
+        real &= ids != self._ids[:, None]
         return boxes.take(ids), ids, real
+
+    @cached_property
+    def _ids(self) -> np.ndarray:
+        """(objects,) each object's global id (:attr:`_boxes`)."""
+        offset = self._boxes[1]
+        return np.array([offset[d] + i for d, i in self.objects], dtype=np.intp)
 
     @cached_property
     def _demos(self) -> list[tuple[int, slice]]:
@@ -399,17 +413,19 @@ class _Shared:
 
 def _entries_at(axis: _Axis, at: np.ndarray, own: np.ndarray) -> tuple[_Axis, np.ndarray]:
     """``axis`` with only the entries that ``at`` and ``own`` name, and those two renumbered (at, own)."""
-    used, renumbered = np.unique(np.concatenate([at, own]), return_inverse=True)
-    sub = _Axis(axis.lo[used], axis.hi[used], axis.owner[used], renumbered[:at.size])
-    return sub, renumbered[at.size:]
+    used = np.zeros(axis.lo.size, dtype=bool)
+    used[at] = True
+    used[own] = True
+    renumbered = np.cumsum(used) - 1
+    return _Axis(axis.lo[used], axis.hi[used], axis.owner[used], renumbered[at]), renumbered[own]
 
 
-def _axis(entries: list[tuple[np.ndarray, np.ndarray]], at: np.ndarray) -> _Axis:
-    """An :class:`_Axis` from each object's (lows, highs) entries, in object order."""
-    if not entries:
-        return _Axis(np.zeros(0), np.zeros(0), np.zeros(0, dtype=np.intp), at)
-    owner = np.repeat(np.arange(len(entries), dtype=np.intp), [lo.size for lo, _ in entries])
-    return _Axis(np.concatenate([lo for lo, _ in entries]), np.concatenate([hi for _, hi in entries]), owner, at)
+def _axis(lows: list[np.ndarray], highs: list[np.ndarray], counts: np.ndarray, at: np.ndarray) -> _Axis:
+    """An :class:`_Axis` from its entries' edges, in pieces, and how many entries each object has, in order."""
+    owner = np.repeat(np.arange(counts.size, dtype=np.intp), counts)
+    if not lows:
+        return _Axis(np.zeros(0), np.zeros(0), owner, at)
+    return _Axis(np.concatenate(lows), np.concatenate(highs), owner, at)
 
 
 def _dr_pair(test: np.ndarray, direction: str) -> tuple[np.ndarray | None, np.ndarray | None]:

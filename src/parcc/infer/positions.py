@@ -85,6 +85,7 @@ class Layout:
             groups.setdefault(c, []).append(i)
         self.by_class: dict[str, np.ndarray] = {c: np.array(v, dtype=np.intp) for c, v in groups.items()}
         self.movable = [i for i, o in enumerate(objs) if not o.fixed]
+        self._fixed = np.array([o.fixed for o in objs], dtype=bool)
         self._places: dict[int, Boxes] = {}
         self._pairs: dict[tuple[str, str, str, str], np.ndarray] = {}
         self._all: dict[tuple[str, str], np.ndarray] = {}
@@ -97,7 +98,7 @@ class Layout:
         self._axes: dict[tuple[float, float], tuple[np.ndarray, ...]] = {}
         self._touch: dict[tuple[float, float], np.ndarray] = {}
         self._touch_placed: np.ndarray | None = None
-        self._touch_counts: dict[tuple[float, float, bytes], np.ndarray] = {}
+        self._touch_counts: dict[tuple[float, float, bool], np.ndarray] = {}
         self._own_grid: dict[tuple[Literal, float, float], np.ndarray] = {}
         self.step = step
         self.cells = cells    # the most face-aligned centres an axis gets (beyond them, the grid alone)
@@ -129,7 +130,7 @@ class Layout:
         ax = Boxes.from_centres(xs, np.zeros(xs.size), np.full(xs.size, width), np.zeros(xs.size))
         ay = Boxes.from_centres(np.zeros(ys.size), ys, np.zeros(ys.size), np.full(ys.size, height))
         blocked = np.zeros((xs.size, ys.size), dtype=bool)
-        fixed = np.array([o.fixed for o in self.scene.objects], dtype=bool)
+        fixed = self._fixed
         if fixed.any():
             # a place overlaps a fixed object where its x extent and its y extent both do: per axis, then paired
             ob, t = self.boxes.take(np.flatnonzero(fixed)), self.t
@@ -197,41 +198,44 @@ class Layout:
         return hit
 
     def count(self, i: int) -> int:
-        """How many places object ``i`` has under q₀."""
-        return int(self.places(i).xmin.shape[0])
+        """How many places object ``i`` has under q₀ (where it was put, and its size's grid)."""
+        o = self.scene.objects[i]
+        return 1 + int(self.grid(o.width, o.height).xmin.shape[0])
 
     def contact(self, i: int) -> np.ndarray:
         """(G,) whether object ``i`` at each of its places touches another object (EC, any side)."""
         hit = self._contact.get(i)
         if hit is None:
-            hit = self._contact[i] = self._touches(i, np.ones(self.n, dtype=bool))
+            hit = self._contact[i] = self._touches(i, fixed_only=False)
         return hit
 
     def contact_fixed(self, i: int) -> np.ndarray:
         """(G,) whether object ``i`` at each of its places touches a fixed object (EC, any side)."""
         hit = self._contact_fixed.get(i)
         if hit is None:
-            hit = self._contact_fixed[i] = self._touches(i, np.array([o.fixed for o in self.scene.objects]))
+            hit = self._contact_fixed[i] = self._touches(i, fixed_only=True)
         return hit
 
-    def _touches(self, i: int, among: np.ndarray) -> np.ndarray:
-        """(G,) object ``i`` at each of its places touches one of the objects ``among`` (a mask) other than ``i``.
+    def _touches(self, i: int, fixed_only: bool) -> np.ndarray:
+        """(G,) object ``i`` at each of its places touches another object (``fixed_only``: a fixed one).
 
-        At the grid places: how many of ``among`` each place touches (counted
-        once per object size and mask), less ``i`` itself where it is one of
+        At the grid places: how many of those objects each place touches
+        (counted once per object size), less ``i`` itself where it is one of
         them and touched.
         """
         o = self.scene.objects[i]
         touch = self._touch_grid(o.width, o.height)
-        key = (o.width, o.height, among.tobytes())
+        key = (o.width, o.height, fixed_only)
         counts = self._touch_counts.get(key)
         if counts is None:
-            counts = self._touch_counts[key] = touch[:, among].sum(axis=1)
-        rest = counts - (touch[:, i] & among[i]) > 0
+            counts = self._touch_counts[key] = (touch[:, self._fixed] if fixed_only else touch).sum(axis=1)
+        rest = counts - touch[:, i] > 0 if self._fixed[i] or not fixed_only else counts > 0
         if self._touch_placed is None:
-            self._touch_placed = self._touching(self.boxes, self.boxes)      # (n, n): every object as placed
-        others = among & (np.arange(self.n) != i)
-        return np.concatenate([[self._touch_placed[i, others].any()], rest])
+            # (n, n): every object as placed against every other
+            self._touch_placed = self._touching(self.boxes, self.boxes) & ~np.eye(self.n, dtype=bool)
+        placed = self._touch_placed[i]
+        first = placed[self._fixed].any() if fixed_only else placed.any()
+        return np.concatenate([[first], rest])
 
     def _touch_grid(self, width: float, height: float) -> np.ndarray:
         """(G-1, n) whether a ``width`` x ``height`` object at each grid place touches each object (EC, any side).
