@@ -195,24 +195,38 @@ class ClassPlaces:
         """:meth:`_table` of the objects of class ``cls`` (kept)."""
         hit = self._target_tables.get(cls)
         if hit is None:
-            hit = self._target_tables[cls] = self._table(
-                lambda d: self.layouts[d].by_class.get(cls, np.zeros(0, np.intp)))
+            classes, _ = self._everyone
+            hit = self._target_tables[cls] = self._table(np.flatnonzero(classes == cls))
         return hit
 
-    def _table(self, of_demo: Callable[[int], np.ndarray]) -> tuple[Boxes, np.ndarray, np.ndarray]:
-        """(objects, M): for each object, the objects ``of_demo(d)`` of its demonstration other than itself, as
-        M columns: their boxes, their global ids (:attr:`_boxes`), and which columns are real (in no order)."""
-        boxes, offset = self._boxes
-        ids_of = {d: offset[d] + np.asarray(of_demo(d), dtype=np.intp) for d, _ in self._demos}
-        m = max((v.size for v in ids_of.values()), default=0)
-        ids = np.zeros((len(self.objects), m), dtype=np.intp)
-        real = np.zeros((len(self.objects), m), dtype=bool)
-        for d, rows in self._demos:
-            v = ids_of[d]
-            ids[rows, :v.size] = v
-            real[rows, :v.size] = True
-        real &= ids != self._ids[:, None]
-        return boxes.take(ids), ids, real
+    def _table(self, ids: np.ndarray) -> tuple[Boxes, np.ndarray, np.ndarray]:
+        """(objects, M): for each object, the objects ``ids`` (global ids, ascending) of its demonstration other
+        than itself, as M columns: their boxes, their global ids (:attr:`_boxes`), and which columns are real."""
+        boxes, _ = self._boxes
+        _, demo_of = self._everyone
+        counts = np.bincount(demo_of[ids], minlength=len(self.layouts))
+        first = np.cumsum(counts) - counts                   # each demonstration's first in ``ids``
+        mine = self._object_demos
+        m = int(counts[mine].max(initial=0))
+        col = np.arange(m)
+        real = col[None, :] < counts[mine][:, None]
+        table = ids[np.minimum(first[mine][:, None] + col[None, :], max(ids.size - 1, 0))] if ids.size else \
+            np.zeros(real.shape, dtype=np.intp)
+        table = np.where(real, table, 0)
+        real &= table != self._ids[:, None]
+        return boxes.take(table), table, real
+
+    @cached_property
+    def _everyone(self) -> tuple[np.ndarray, np.ndarray]:
+        """(every object of every demonstration,) its class and its demonstration, by global id."""
+        classes = np.array([c for lay in self.layouts for c in lay.cls], dtype=object)
+        demos = np.repeat(np.arange(len(self.layouts), dtype=np.intp), [lay.n for lay in self.layouts])
+        return classes, demos
+
+    @cached_property
+    def _object_demos(self) -> np.ndarray:
+        """(objects,) each object's demonstration."""
+        return np.array([d for d, _ in self.objects], dtype=np.intp)
 
     @cached_property
     def _ids(self) -> np.ndarray:
@@ -340,7 +354,9 @@ class ClassPlaces:
         over the ``a``s per entry, and each bit ORs its literals' and asks
         that every ``a`` be covered.
         """
-        who, wid, real = self._table(satisfying)
+        offset = self._boxes[1]
+        keeping = [offset[d] + np.asarray(satisfying(d), dtype=np.intp) for d, _ in self._demos]
+        who, wid, real = self._table(np.sort(np.concatenate(keeping)) if keeping else np.zeros(0, dtype=np.intp))
         ax, ay = self._axes
         need = real.copy()            # (objects, P): the a's still to keep c, given the literals read as placed
         terms: list[tuple[np.ndarray | None, np.ndarray | None, bool]] = []
