@@ -66,6 +66,7 @@ class ClassPlaces:
         self._target_tables: dict[str, tuple[Boxes, np.ndarray, np.ndarray]] = {}
         self._bounds: dict[tuple[str, str], np.ndarray] = {}
         self._faced: dict[tuple[str, _Axis], tuple[np.ndarray, ...]] = {}
+        self._overlaps: dict[tuple[str, _Axis], np.ndarray] = {}
         self.contact = self.pack(lambda d, i: layouts[d].contact(i))
         self.valid = self.pack(lambda d, i: np.ones(layouts[d].count(i), dtype=bool))   # every real place
         self.n_contact = self.popcount(self.contact).astype(float)
@@ -303,12 +304,25 @@ class ClassPlaces:
             if lit.direction in "NE":
                 return _dr_pair(axis.lo >= bound[axis.owner], lit.direction)
             return _dr_pair(axis.hi <= bound[axis.owner], lit.direction)
-        x_lo, x_hi, x_t, x_real = self._facing(lit.target, ax, "x")
-        y_lo, y_hi, y_t, _ = self._facing(lit.target, ay, "y")
-        px = axis_test("EC", lit.direction, "x", ax.lo[:, None], ax.hi[:, None], x_lo, x_hi, x_t)
-        py = axis_test("EC", lit.direction, "y", ay.lo[:, None], ay.hi[:, None], y_lo, y_hi, y_t)
-        assert px is not None and py is not None
-        return _bitmask(px & x_real), _bitmask(py)
+        across, along = ("x", "y") if lit.direction in "NS" else ("y", "x")
+        axis = ay if along == "y" else ax
+        b_lo, b_hi, t, _ = self._facing(lit.target, axis, along)
+        face = axis_test("EC", lit.direction, along, axis.lo[:, None], axis.hi[:, None], b_lo, b_hi, t)
+        assert face is not None
+        over = self._overlap(lit.target, ax if across == "x" else ay, across)
+        return (over, _bitmask(face)) if across == "x" else (_bitmask(face), over)
+
+    def _overlap(self, cls: str, axis: _Axis, name: str) -> np.ndarray:
+        """The bitmask over each entry's real targets of class ``cls`` that it overlaps along ``axis`` by more
+        than the tolerance: the part of EC across its direction, the same for both faces (kept)."""
+        key = (cls, axis)
+        hit = self._overlaps.get(key)
+        if hit is None:
+            b_lo, b_hi, t, real = self._facing(cls, axis, name)
+            over = axis_test("EC", "N" if name == "x" else "E", name, axis.lo[:, None], axis.hi[:, None], b_lo, b_hi, t)
+            assert over is not None
+            hit = self._overlaps[key] = _bitmask(over & real)
+        return hit
 
     def _extreme(self, cls: str, direction: str) -> np.ndarray:
         """(objects,) the bound each object's edge must pass for ``DR_direction`` of every target of class ``cls``
@@ -465,13 +479,25 @@ def _bitmask(b: np.ndarray) -> np.ndarray:
 
 def _at_pairs(tests: tuple[np.ndarray | None, np.ndarray | None], at_x: np.ndarray, at_y: np.ndarray) -> np.ndarray:
     """(len(at_x),) a literal's reading at the places given as pairs of entries, from :meth:`ClassPlaces._entry_tests`:
-    a DR axis's test at its entry, or whether the EC bitmasks of the x entry and the y entry share a target."""
+    a DR axis's test at its entry, or whether the EC bitmasks of the x entry and the y entry share a target.
+
+    For EC, only the places whose entry on the sparser axis has some target
+    are read (a face within tolerance of a target's is rare).
+    """
     x, y = tests
     if x is None or y is None:
         return _both(x, y, at_x, at_y)
-    out = np.zeros(at_x.size, dtype=bool)
+    if at_x.size < 4096:
+        maybe = np.arange(at_x.size)
+    else:
+        some_x, some_y = (x != 0).any(axis=0), (y != 0).any(axis=0)
+        maybe = np.flatnonzero(np.take(some_x, at_x) if some_x.mean() <= some_y.mean() else np.take(some_y, at_y))
+    sub_x, sub_y = at_x[maybe], at_y[maybe]
+    hit = np.zeros(maybe.size, dtype=bool)
     for w in range(x.shape[0]):
-        out |= _both(x[w], y[w], at_x, at_y) != 0
+        hit |= _both(x[w], y[w], sub_x, sub_y) != 0
+    out = np.zeros(at_x.size, dtype=bool)
+    out[maybe] = hit
     return out
 
 
