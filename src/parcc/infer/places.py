@@ -16,11 +16,13 @@ A literal is read for every place of every object at once, on the places'
 two axes (:meth:`Layout.axes`): each place is a pair of an x entry and a y
 entry (an object's own place is one more pair, its own box's), and each PARCC
 relation is a test on x alone and a test on y alone (:func:`axis_test`).
-The tests are made per entry and target (for DR, against every target; for
-EC, as bitmasks over the targets) and each bit of the packed rows reads its
-pair's: the same comparisons of the same floats as :meth:`Layout.own` and
-:meth:`Layout.others_hold`, which read one object at a time (the reference,
-tests/infer/test_places.py).
+The tests are made per entry (for DR, against the extreme target; for EC,
+as bitmasks over the targets) and each bit of the packed rows reads its
+pair's.  The objects of one demonstration and size share their grid, so a
+literal about another class is read once per such group and each object's
+own place apart.  The same comparisons of the same floats as
+:meth:`Layout.own` and :meth:`Layout.others_hold`, which read one object at a
+time (the reference, tests/infer/test_places.py).
 """
 
 from __future__ import annotations
@@ -144,7 +146,6 @@ class ClassPlaces:
                 bits = bits & self._others_keep(c, satisfying)
             hit = self._held[c] = bits
         return hit
-
 
     # -- reading on the axes ----------------------------------------------------------
 
@@ -295,8 +296,9 @@ class ClassPlaces:
 
         DR (every target): one axis's (E,) bool, against the extreme target
         (:meth:`_extreme`), and None for the other (free); EC (some target):
-        each axis's bitmask over the targets (:func:`_bitmask`), the x one of
-        real targets only.
+        each axis's bitmask over the targets (:func:`_bitmask`), the face
+        test along the direction and the overlap across it (:meth:`_overlap`,
+        of real targets only).
         """
         if lit.kind == "DR":
             bound = self._extreme(lit.target, lit.direction)
