@@ -67,7 +67,7 @@ class ClassPlaces:
         self._held: dict[Clause, np.ndarray] = {}
         self._target_tables: dict[str, tuple[Boxes, np.ndarray, np.ndarray]] = {}
         self._bounds: dict[tuple[str, str], np.ndarray] = {}
-        self._faced: dict[tuple[str, _Axis], tuple[np.ndarray, ...]] = {}
+        self._tolerances: dict[_Axis, np.ndarray] = {}
         self._overlaps: dict[tuple[str, _Axis], np.ndarray] = {}
         self.contact = self.pack(lambda d, i: layouts[d].contact(i))
         self.valid = self.pack(lambda d, i: np.ones(layouts[d].count(i), dtype=bool))   # every real place
@@ -166,7 +166,8 @@ class ClassPlaces:
     def _axes(self) -> tuple[_Axis, _Axis]:
         """The x and y axes of every object's places: its own place (its box's edges), then its size's grid axes."""
         n_bits = self.n_words * 64
-        at_x, at_y = np.zeros(n_bits, dtype=np.intp), np.zeros(n_bits, dtype=np.intp)
+        # 32-bit entries: a bit's pair of entries is the largest thing kept per place
+        at_x, at_y = np.zeros(n_bits, dtype=np.int32), np.zeros(n_bits, dtype=np.int32)
         parts: list[list[np.ndarray]] = [[], [], [], []]      # x lows, x highs, y lows, y highs, object by object
         sizes: list[tuple[int, int]] = []                     # each object's number of x and y entries
         grids: dict[tuple[int, float, float], tuple[np.ndarray, ...]] = {}
@@ -308,23 +309,13 @@ class ClassPlaces:
             return _dr_pair(axis.hi <= bound[axis.owner], lit.direction)
         across, along = ("x", "y") if lit.direction in "NS" else ("y", "x")
         axis = ay if along == "y" else ax
-        b_lo, b_hi, t, _ = self._facing(lit.target, axis, along)
-        face = axis_test("EC", lit.direction, along, axis.lo[:, None], axis.hi[:, None], b_lo, b_hi, t)
+        tb, _, _ = self._targets(lit.target)
+        # the face test reads the targets' facing edge alone (ymax for N, ymin for S, ...)
+        edge = {"N": tb.ymax, "S": tb.ymin, "E": tb.xmax, "W": tb.xmin}[lit.direction][axis.owner]
+        face = axis_test("EC", lit.direction, along, axis.lo[:, None], axis.hi[:, None], edge, edge, self._t_at(axis))
         assert face is not None
         over = self._overlap(lit.target, ax if across == "x" else ay, across)
         return (over, _bitmask(face)) if across == "x" else (_bitmask(face), over)
-
-    def _overlap(self, cls: str, axis: _Axis, name: str) -> np.ndarray:
-        """The bitmask over each entry's real targets of class ``cls`` that it overlaps along ``axis`` by more
-        than the tolerance: the part of EC across its direction, the same for both faces (kept)."""
-        key = (cls, axis)
-        hit = self._overlaps.get(key)
-        if hit is None:
-            b_lo, b_hi, t, real = self._facing(cls, axis, name)
-            over = axis_test("EC", "N" if name == "x" else "E", name, axis.lo[:, None], axis.hi[:, None], b_lo, b_hi, t)
-            assert over is not None
-            hit = self._overlaps[key] = _bitmask(over & real)
-        return hit
 
     def _extreme(self, cls: str, direction: str) -> np.ndarray:
         """(objects,) the bound each object's edge must pass for ``DR_direction`` of every target of class ``cls``
@@ -347,15 +338,25 @@ class ClassPlaces:
             self._bounds[key] = hit
         return hit
 
-    def _facing(self, cls: str, axis: _Axis, name: str) -> tuple[np.ndarray, ...]:
-        """(E, M) at each entry of ``axis`` (``name`` "x" or "y"), its object's targets of class ``cls``: their low
-        and high edges along it, the tolerance, and which are real (kept)."""
+    def _overlap(self, cls: str, axis: _Axis, name: str) -> np.ndarray:
+        """The bitmask over each entry's real targets of class ``cls`` that it overlaps along ``axis`` by more
+        than the tolerance: the part of EC across its direction, the same for both faces (kept)."""
         key = (cls, axis)
-        hit = self._faced.get(key)
+        hit = self._overlaps.get(key)
         if hit is None:
             tb, _, real = self._targets(cls)
             lo, hi = (tb.xmin, tb.xmax) if name == "x" else (tb.ymin, tb.ymax)
-            hit = self._faced[key] = (lo[axis.owner], hi[axis.owner], self._t[axis.owner, None], real[axis.owner])
+            over = axis_test("EC", "N" if name == "x" else "E", name, axis.lo[:, None], axis.hi[:, None],
+                             lo[axis.owner], hi[axis.owner], self._t_at(axis))
+            assert over is not None
+            hit = self._overlaps[key] = _bitmask(over & real[axis.owner])
+        return hit
+
+    def _t_at(self, axis: _Axis) -> np.ndarray:
+        """(E, 1) the tolerance at each entry of ``axis`` (kept)."""
+        hit = self._tolerances.get(axis)
+        if hit is None:
+            hit = self._tolerances[axis] = self._t[axis.owner, None]
         return hit
 
     def _others_keep(self, c: Clause, satisfying: Callable[[int], np.ndarray]) -> np.ndarray:
@@ -382,9 +383,9 @@ class ClassPlaces:
                 need &= base if lit.negated else ~base
                 continue
             rel_x = axis_test(lit.kind, lit.direction, "x", who.xmin[ax.owner], who.xmax[ax.owner],
-                              ax.lo[:, None], ax.hi[:, None], self._t[ax.owner, None])
+                              ax.lo[:, None], ax.hi[:, None], self._t_at(ax))
             rel_y = axis_test(lit.kind, lit.direction, "y", who.ymin[ay.owner], who.ymax[ay.owner],
-                              ay.lo[:, None], ay.hi[:, None], self._t[ay.owner, None])
+                              ay.lo[:, None], ay.hi[:, None], self._t_at(ay))
             if lit.kind == "DR":      # base ∧ rel, rel a test on one axis
                 if rel_x is not None:
                     rel_x = rel_x & base[ax.owner]
