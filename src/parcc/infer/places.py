@@ -10,20 +10,44 @@ an OR of packed rows and q₀'s masses are popcounts per run:
     m(bits) = (1-ρ) · |bits| / G + ρ · |bits ∧ contact| / n     (n > 0; |bits| / G otherwise)
 
 with G the object's places and n the ones touching another object (the
-weights of :meth:`Layout.weights`, summed).  Rows are made from the Layouts'
-own readings, so both give the same answers.
+weights of :meth:`Layout.weights`, summed).
+
+A literal is read for every place of every object at once, on the places'
+two axes (:meth:`Layout.axes`): each place is a pair of an x entry and a y
+entry (an object's own place is one more pair, its own box's), and each PARCC
+relation is a test on x alone and a test on y alone (:func:`axis_test`).
+The tests are made per entry (for DR, against the extreme target; for EC,
+as bitmasks over the targets) and each bit of the packed rows reads its
+pair's.  The objects of one demonstration and size share their grid, so a
+literal about another class is read once per such group and each object's
+own place apart.  The same comparisons of the same floats as
+:meth:`Layout.own` and :meth:`Layout.others_hold`, which read one object at a
+time (the reference, tests/infer/test_places.py).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from ..geometry import PARCC_VECTOR, Boxes
 from ..logic.ast import Clause, Literal
 from .positions import Layout
 
-__all__ = ["ClassPlaces"]
+__all__ = ["ClassPlaces", "axis_test"]
+
+
+@dataclass(frozen=True, eq=False)     # a cache key by identity
+class _Axis:
+    """One axis of every object's places: entries (an extent along the axis, of one object) and each bit's entry."""
+
+    lo: np.ndarray       # (E,) the entries' low edges
+    hi: np.ndarray       # (E,) and high edges
+    owner: np.ndarray    # (E,) the object each belongs to (its index in ClassPlaces.objects)
+    at: np.ndarray       # (bits,) the entry of each bit of the packed rows (padding: its object's own place)
 
 
 class ClassPlaces:
@@ -39,15 +63,12 @@ class ClassPlaces:
         self.start = (np.cumsum(words) - words).astype(np.intp)                      # first word of each run
         self.n_words = int(words.sum())
         self.G = counts.astype(float)
-        # the objects of each demonstration that has some: (d, their indices in it, their positions here)
-        runs: dict[int, list[int]] = {}
-        for k, (d, _) in enumerate(self.objects):
-            runs.setdefault(d, []).append(k)
-        self._runs: list[tuple[int, np.ndarray, np.ndarray]] = [
-            (d, np.array([self.objects[k][1] for k in ks], dtype=np.intp), np.array(ks, dtype=np.intp))
-            for d, ks in runs.items()]
         self._lits: dict[Literal, np.ndarray] = {}
         self._held: dict[Clause, np.ndarray] = {}
+        self._target_tables: dict[str, tuple[Boxes, np.ndarray, np.ndarray]] = {}
+        self._bounds: dict[tuple[str, str], np.ndarray] = {}
+        self._tolerances: dict[_Axis, np.ndarray] = {}
+        self._overlaps: dict[tuple[str, _Axis], np.ndarray] = {}
         self.contact = self.pack(lambda d, i: layouts[d].contact(i))
         self.valid = self.pack(lambda d, i: np.ones(layouts[d].count(i), dtype=bool))   # every real place
         self.n_contact = self.popcount(self.contact).astype(float)
@@ -97,14 +118,7 @@ class ClassPlaces:
         if hit is None and lit.negated:
             hit = self._lits[lit] = ~self.literal(lit.positive) & self.valid
         if hit is None:
-            buf = np.zeros(self.n_words * 64, dtype=bool)
-            for d, idx, ks in self._runs:
-                first, rest = self.layouts[d].own_parts(lit, idx, {})
-                at = self.start[ks] * 64
-                buf[at] = first
-                for s, g in zip(at.tolist(), rest, strict=True):
-                    buf[s + 1:s + 1 + g.size] = g
-            hit = self._lits[lit] = _words(buf)
+            hit = self._lits[lit] = self._read(lit)
         return hit
 
     def clause(self, c: Clause) -> np.ndarray:
@@ -129,9 +143,375 @@ class ClassPlaces:
             if c.literals[0].related == self.cls:
                 bits = self.clause(c)     # an object that breaks it as placed is misplaced under φ
             if any(lit.target == self.cls for lit in c.literals):
-                bits = bits & self.pack(lambda d, i: self.layouts[d].others_hold(c, i, satisfying(d)))
+                bits = bits & self._others_keep(c, satisfying)
             hit = self._held[c] = bits
         return hit
+
+    # -- reading on the axes ----------------------------------------------------------
+
+    @cached_property
+    def _boxes(self) -> tuple[Boxes, np.ndarray]:
+        """Every demonstration's boxes end to end, and where each demonstration's begin (an object's global id)."""
+        boxes = [lay.boxes for lay in self.layouts]
+        offset = np.cumsum([0] + [lay.n for lay in self.layouts])
+        return Boxes(*(np.concatenate([getattr(b, f) for b in boxes]) if boxes else np.zeros(0)
+                       for f in ("xmin", "ymin", "xmax", "ymax"))), offset
+
+    @cached_property
+    def _t(self) -> np.ndarray:
+        """(objects,) the tolerance of each object's demonstration."""
+        return np.array([self.layouts[d].t for d, _ in self.objects], dtype=float)
+
+    @cached_property
+    def _axes(self) -> tuple[_Axis, _Axis]:
+        """The x and y axes of every object's places: its own place (its box's edges), then its size's grid axes."""
+        n_bits = self.n_words * 64
+        # 32-bit entries: a bit's pair of entries is the largest thing kept per place
+        at_x, at_y = np.zeros(n_bits, dtype=np.int32), np.zeros(n_bits, dtype=np.int32)
+        parts: list[list[np.ndarray]] = [[], [], [], []]      # x lows, x highs, y lows, y highs, object by object
+        sizes: list[tuple[int, int]] = []                     # each object's number of x and y entries
+        grids: dict[tuple[int, float, float], tuple[np.ndarray, ...]] = {}
+        ex = ey = 0                                           # the object's first entries
+        for k, (d, i) in enumerate(self.objects):
+            lay = self.layouts[d]
+            o, b = lay.scene.objects[i], lay.boxes
+            key = (d, o.width, o.height)
+            g = grids.get(key)
+            if g is None:
+                xlo, xhi, ylo, yhi, keep = lay.axes(o.width, o.height)
+                gx, gy = np.divmod(keep, ylo.size)            # grid place -> its pair of axis positions
+                g = grids[key] = (xlo, xhi, ylo, yhi, 1 + gx, 1 + gy)
+            xlo, xhi, ylo, yhi, gx, gy = g
+            for out, own, axis in zip(parts, (b.xmin, b.xmax, b.ymin, b.ymax), (xlo, xhi, ylo, yhi), strict=True):
+                out += [own[i:i + 1], axis]
+            s0, s1 = int(self.start[k]) * 64, int(self.start[k] + self.words[k]) * 64
+            at_x[s0:s1], at_y[s0:s1] = ex, ey                   # the own place, and the run's padding
+            at_x[s0 + 1:s0 + 1 + gx.size] = ex + gx
+            at_y[s0 + 1:s0 + 1 + gy.size] = ey + gy
+            sizes.append((1 + xlo.size, 1 + ylo.size))
+            ex, ey = ex + 1 + xlo.size, ey + 1 + ylo.size
+        n_x = np.array([n for n, _ in sizes], dtype=np.intp)
+        n_y = np.array([n for _, n in sizes], dtype=np.intp)
+        return _axis(parts[0], parts[1], n_x, at_x), _axis(parts[2], parts[3], n_y, at_y)
+
+    def _targets(self, cls: str) -> tuple[Boxes, np.ndarray, np.ndarray]:
+        """:meth:`_table` of the objects of class ``cls`` (kept)."""
+        hit = self._target_tables.get(cls)
+        if hit is None:
+            classes, _ = self._everyone
+            hit = self._target_tables[cls] = self._table(np.flatnonzero(classes == cls))
+        return hit
+
+    def _table(self, ids: np.ndarray) -> tuple[Boxes, np.ndarray, np.ndarray]:
+        """(objects, M): for each object, the objects ``ids`` (global ids, ascending) of its demonstration other
+        than itself, as M columns: their boxes, their global ids (:attr:`_boxes`), and which columns are real."""
+        boxes, _ = self._boxes
+        _, demo_of = self._everyone
+        counts = np.bincount(demo_of[ids], minlength=len(self.layouts))
+        first = np.cumsum(counts) - counts                   # each demonstration's first in ``ids``
+        mine = self._object_demos
+        m = int(counts[mine].max(initial=0))
+        col = np.arange(m)
+        real = col[None, :] < counts[mine][:, None]
+        table = ids[np.minimum(first[mine][:, None] + col[None, :], max(ids.size - 1, 0))] if ids.size else \
+            np.zeros(real.shape, dtype=np.intp)
+        table = np.where(real, table, 0)
+        real &= table != self._ids[:, None]
+        return boxes.take(table), table, real
+
+    @cached_property
+    def _everyone(self) -> tuple[np.ndarray, np.ndarray]:
+        """(every object of every demonstration,) its class and its demonstration, by global id."""
+        classes = np.array([c for lay in self.layouts for c in lay.cls], dtype=object)
+        demos = np.repeat(np.arange(len(self.layouts), dtype=np.intp), [lay.n for lay in self.layouts])
+        return classes, demos
+
+    @cached_property
+    def _object_demos(self) -> np.ndarray:
+        """(objects,) each object's demonstration."""
+        return np.array([d for d, _ in self.objects], dtype=np.intp)
+
+    @cached_property
+    def _ids(self) -> np.ndarray:
+        """(objects,) each object's global id (:attr:`_boxes`)."""
+        offset = self._boxes[1]
+        return np.array([offset[d] + i for d, i in self.objects], dtype=np.intp)
+
+    @cached_property
+    def _demos(self) -> list[tuple[int, slice]]:
+        """Each demonstration that has objects of the class, and theirs (consecutive)."""
+        out: list[tuple[int, slice]] = []
+        for k, (d, _) in enumerate(self.objects):
+            if out and out[-1][0] == d:
+                out[-1] = (d, slice(out[-1][1].start, k + 1))
+            else:
+                out.append((d, slice(k, k + 1)))
+        return out
+
+    @cached_property
+    def _shared(self) -> _Shared:
+        """The objects of one demonstration and size share their grid places, so their readings of a literal about
+        another class differ only where each was put: the first of each such group stands for it (:class:`_Shared`)."""
+        ax, ay = self._axes
+        first: dict[tuple[int, float, float], int] = {}
+        where: dict[int, int] = {}                  # a group's first object -> its first word among theirs
+        runs: list[np.ndarray] = []
+        word_of = np.zeros(self.n_words, dtype=np.intp)
+        n = 0
+        for k, (d, i) in enumerate(self.objects):
+            o = self.layouts[d].scene.objects[i]
+            r = first.setdefault((d, o.width, o.height), k)
+            s0, w = int(self.start[k]), int(self.words[k])
+            if r == k:
+                where[k], n = n, n + w
+                runs.append(np.arange(s0 * 64, (s0 + w) * 64))
+            word_of[s0:s0 + w] = where[r] + np.arange(w)
+        bits = np.concatenate(runs) if runs else np.zeros(0, dtype=np.intp)
+        own = self.start * 64
+        x, own_x = _entries_at(ax, ax.at[bits], ax.at[own])
+        y, own_y = _entries_at(ay, ay.at[bits], ay.at[own])
+        return _Shared(x, y, word_of, own_x, own_y)
+
+    def _read(self, lit: Literal) -> np.ndarray:
+        """The per-object reading of the positive ``lit`` (its related class this one) at every place, packed.
+
+        Tested per entry of each axis against each target of its object (the
+        objects of the target class but itself, :func:`axis_test`), then read
+        at each place's pair of entries (:func:`_at_pairs`).  Against another
+        class, the grid is read once per group of objects that share it
+        (:attr:`_shared`), and each object's own place on its own.
+        """
+        if lit.target == self.cls:
+            ax, ay = self._axes
+            return _words(_at_pairs(self._entry_tests(lit, ax, ay), ax.at, ay.at)) & self.valid
+        g = self._shared
+        tests = self._entry_tests(lit, g.x, g.y)
+        words = _words(_at_pairs(tests, g.x.at, g.y.at))[g.word_of]
+        first = words.view(np.uint8)[self.start * 8]     # place 0 is bit 0 of the run's first byte (packbits)
+        words.view(np.uint8)[self.start * 8] = (first & 0xFE) | _at_pairs(tests, g.own_x, g.own_y)
+        return words & self.valid
+
+    def _entry_tests(self, lit: Literal, ax: _Axis, ay: _Axis) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The x and y tests of the positive ``lit`` at the entries of ``ax`` and ``ay`` against their objects'
+        targets.
+
+        DR (every target): one axis's (E,) bool, against the extreme target
+        (:meth:`_extreme`), and None for the other (free); EC (some target):
+        each axis's bitmask over the targets (:func:`_bitmask`), the face
+        test along the direction and the overlap across it (:meth:`_overlap`,
+        of real targets only).
+        """
+        if lit.kind == "DR":
+            bound = self._extreme(lit.target, lit.direction)
+            axis = ay if lit.direction in "NS" else ax
+            if lit.direction in "NE":
+                return _dr_pair(axis.lo >= bound[axis.owner], lit.direction)
+            return _dr_pair(axis.hi <= bound[axis.owner], lit.direction)
+        across, along = ("x", "y") if lit.direction in "NS" else ("y", "x")
+        axis = ay if along == "y" else ax
+        tb, _, _ = self._targets(lit.target)
+        # the face test reads the targets' facing edge alone (ymax for N, ymin for S, ...)
+        edge = {"N": tb.ymax, "S": tb.ymin, "E": tb.xmax, "W": tb.xmin}[lit.direction][axis.owner]
+        face = axis_test("EC", lit.direction, along, axis.lo[:, None], axis.hi[:, None], edge, edge, self._t_at(axis))
+        assert face is not None
+        over = self._overlap(lit.target, ax if across == "x" else ay, across)
+        return (over, _bitmask(face)) if across == "x" else (_bitmask(face), over)
+
+    def _extreme(self, cls: str, direction: str) -> np.ndarray:
+        """(objects,) the bound each object's edge must pass for ``DR_direction`` of every target of class ``cls``
+        (±inf where there is none): ``max(ymax) - t`` for N, ``min(ymin) + t`` for S, and so on.
+
+        Against every target is against the extreme one: ``a >= b - t`` for
+        all b is ``a >= max(b) - t``, the same floats (``x - t`` is monotone),
+        as :func:`parcc.infer.positions._dr_all` reads it.
+        """
+        key = (cls, direction)
+        hit = self._bounds.get(key)
+        if hit is None:
+            tb, _, real = self._targets(cls)
+            if direction in "NE":
+                edge = tb.ymax if direction == "N" else tb.xmax
+                hit = np.where(real, edge, -np.inf).max(axis=1, initial=-np.inf) - self._t
+            else:
+                edge = tb.ymin if direction == "S" else tb.xmin
+                hit = np.where(real, edge, np.inf).min(axis=1, initial=np.inf) + self._t
+            self._bounds[key] = hit
+        return hit
+
+    def _overlap(self, cls: str, axis: _Axis, name: str) -> np.ndarray:
+        """The bitmask over each entry's real targets of class ``cls`` that it overlaps along ``axis`` by more
+        than the tolerance: the part of EC across its direction, the same for both faces (kept)."""
+        key = (cls, axis)
+        hit = self._overlaps.get(key)
+        if hit is None:
+            tb, _, real = self._targets(cls)
+            lo, hi = (tb.xmin, tb.xmax) if name == "x" else (tb.ymin, tb.ymax)
+            over = axis_test("EC", "N" if name == "x" else "E", name, axis.lo[:, None], axis.hi[:, None],
+                             lo[axis.owner], hi[axis.owner], self._t_at(axis))
+            assert over is not None
+            hit = self._overlaps[key] = _bitmask(over & real[axis.owner])
+        return hit
+
+    def _t_at(self, axis: _Axis) -> np.ndarray:
+        """(E, 1) the tolerance at each entry of ``axis`` (kept)."""
+        hit = self._tolerances.get(axis)
+        if hit is None:
+            hit = self._tolerances[axis] = self._t[axis.owner, None]
+        return hit
+
+    def _others_keep(self, c: Clause, satisfying: Callable[[int], np.ndarray]) -> np.ndarray:
+        """Packed: with each object at each of its places, the other objects of its demonstration that keep ``c``
+        as placed (``satisfying(d)``) all still keep it (:meth:`Layout.others_hold`, for every object at once).
+
+        For each of them ``a``, a literal whose target class is another is
+        read as placed; one about this class reads ``a`` against the other
+        targets as placed and against the moved object at its place, a test
+        on each axis (DR: ``base ∧ rel``, EC: ``base ∨ rel`` =
+        ``(base ∨ rel_x) ∧ (base ∨ rel_y)``).  Those readings are bitmasks
+        over the ``a``s per entry, and each bit ORs its literals' and asks
+        that every ``a`` be covered.
+        """
+        offset = self._boxes[1]
+        keeping = [offset[d] + np.asarray(satisfying(d), dtype=np.intp) for d, _ in self._demos]
+        who, wid, real = self._table(np.sort(np.concatenate(keeping)) if keeping else np.zeros(0, dtype=np.intp))
+        ax, ay = self._axes
+        need = real.copy()            # (objects, P): the a's still to keep c, given the literals read as placed
+        terms: list[tuple[np.ndarray | None, np.ndarray | None, bool]] = []
+        for lit in c.literals:
+            base = self._placed(lit, who, wid)
+            if lit.target != self.cls:
+                need &= base if lit.negated else ~base
+                continue
+            rel_x = axis_test(lit.kind, lit.direction, "x", who.xmin[ax.owner], who.xmax[ax.owner],
+                              ax.lo[:, None], ax.hi[:, None], self._t_at(ax))
+            rel_y = axis_test(lit.kind, lit.direction, "y", who.ymin[ay.owner], who.ymax[ay.owner],
+                              ay.lo[:, None], ay.hi[:, None], self._t_at(ay))
+            if lit.kind == "DR":      # base ∧ rel, rel a test on one axis
+                if rel_x is not None:
+                    rel_x = rel_x & base[ax.owner]
+                else:
+                    rel_y = rel_y & base[ay.owner]
+            else:
+                rel_x, rel_y = rel_x | base[ax.owner], rel_y | base[ay.owner]
+            terms.append((None if rel_x is None else _bitmask(rel_x), None if rel_y is None else _bitmask(rel_y),
+                          lit.negated))
+        need_x = _bitmask(need[ax.owner])
+        ok = np.ones(ax.at.size, dtype=bool)
+        for w in range(need_x.shape[0]):
+            kept = np.zeros(ax.at.size, dtype=need_x.dtype)
+            for mx, my, negated in terms:
+                v = _both(None if mx is None else mx[w], None if my is None else my[w], ax.at, ay.at)
+                kept |= ~v if negated else v
+            ok &= (np.take(need_x[w], ax.at) & ~kept) == 0
+        return _words(ok) & self.valid
+
+    def _placed(self, lit: Literal, who: Boxes, wid: np.ndarray) -> np.ndarray:
+        """(objects, P) ``lit`` for each of ``who`` as placed, against its targets other than itself and the
+        object of the row (:meth:`Layout.others`' ``base``)."""
+        tb, tid, real = self._targets(lit.target)
+        rel = PARCC_VECTOR[(lit.kind, lit.direction)](Boxes(*(v[:, :, None] for v in who)),
+                                                      Boxes(*(v[:, None, :] for v in tb)), self._t[:, None, None])
+        real = real[:, None, :] & (wid[:, :, None] != tid[:, None, :])
+        return (rel | ~real).all(axis=2) if lit.kind == "DR" else (rel & real).any(axis=2)
+
+
+def axis_test(kind: str, direction: str, axis: str, a_lo: np.ndarray, a_hi: np.ndarray, b_lo: np.ndarray,
+              b_hi: np.ndarray, t: np.ndarray | float) -> np.ndarray | None:
+    """The part on one axis of ``kind_direction(a, b)``, from the boxes' extents along it (arrays broadcast).
+
+    :data:`parcc.geometry.PARCC_VECTOR`'s comparisons, split: along the
+    direction's axis (y for N and S, x for E and W) the face test, across it
+    the overlap for EC and nothing (None) for DR.  The relation is the AND of
+    the two parts.
+    """
+    along = "y" if direction in "NS" else "x"
+    if axis != along:
+        return None if kind == "DR" else (np.minimum(a_hi, b_hi) - np.maximum(a_lo, b_lo)) > t
+    if kind == "DR":
+        return a_lo >= b_hi - t if direction in "NE" else a_hi <= b_lo + t
+    return np.abs(a_lo - b_hi) <= t if direction in "NE" else np.abs(a_hi - b_lo) <= t
+
+
+@dataclass(frozen=True)
+class _Shared:
+    """Entries enough to read a literal about another class: the grid runs of the first object of each group
+    sharing one (their bits' entries in ``x.at`` and ``y.at``), then every object's own place."""
+
+    x: _Axis
+    y: _Axis
+    word_of: np.ndarray   # (words,) each object's words among the packed runs of ``x.at``
+    own_x: np.ndarray     # (objects,) the entries of each object's own place
+    own_y: np.ndarray
+
+
+def _entries_at(axis: _Axis, at: np.ndarray, own: np.ndarray) -> tuple[_Axis, np.ndarray]:
+    """``axis`` with only the entries that ``at`` and ``own`` name, and those two renumbered (at, own)."""
+    used = np.zeros(axis.lo.size, dtype=bool)
+    used[at] = True
+    used[own] = True
+    renumbered = np.cumsum(used) - 1
+    return _Axis(axis.lo[used], axis.hi[used], axis.owner[used], renumbered[at]), renumbered[own]
+
+
+def _axis(lows: list[np.ndarray], highs: list[np.ndarray], counts: np.ndarray, at: np.ndarray) -> _Axis:
+    """An :class:`_Axis` from its entries' edges, in pieces, and how many entries each object has, in order."""
+    owner = np.repeat(np.arange(counts.size, dtype=np.intp), counts)
+    if not lows:
+        return _Axis(np.zeros(0), np.zeros(0), owner, at)
+    return _Axis(np.concatenate(lows), np.concatenate(highs), owner, at)
+
+
+def _dr_pair(test: np.ndarray, direction: str) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """A DR test on the direction's axis as an (x, y) pair of :meth:`ClassPlaces._entry_tests`."""
+    return (None, test) if direction in "NS" else (test, None)
+
+
+def _bitmask(b: np.ndarray) -> np.ndarray:
+    """(E, M) bool as (W, E) unsigned words: column m in bit m % n of word m // n, n the narrowest of 8, 16, 32
+    and 64 bits that holds every column in one word, else 64 (at least one word)."""
+    e, m = b.shape
+    n, dtype = next(((n, t) for n, t in ((8, np.uint8), (16, np.uint16), (32, np.uint32)) if m <= n), (64, np.uint64))
+    out = np.zeros((max(1, -(-m // n)), e), dtype=dtype)
+    for w in range(out.shape[0]):
+        cols = b[:, n * w:n * (w + 1)]
+        # distinct powers of two: their sum is their OR
+        powers = np.left_shift(np.ones(cols.shape[1], dtype=dtype), np.arange(cols.shape[1], dtype=dtype))
+        out[w] = cols.astype(dtype) @ powers
+    return out
+
+
+def _at_pairs(tests: tuple[np.ndarray | None, np.ndarray | None], at_x: np.ndarray, at_y: np.ndarray) -> np.ndarray:
+    """(len(at_x),) a literal's reading at the places given as pairs of entries, from :meth:`ClassPlaces._entry_tests`:
+    a DR axis's test at its entry, or whether the EC bitmasks of the x entry and the y entry share a target.
+
+    For EC, only the places whose entry on the sparser axis has some target
+    are read (a face within tolerance of a target's is rare).
+    """
+    x, y = tests
+    if x is None or y is None:
+        return _both(x, y, at_x, at_y)
+    if at_x.size < 4096:
+        maybe = np.arange(at_x.size)
+    else:
+        some_x, some_y = (x != 0).any(axis=0), (y != 0).any(axis=0)
+        maybe = np.flatnonzero(np.take(some_x, at_x) if some_x.mean() <= some_y.mean() else np.take(some_y, at_y))
+    sub_x, sub_y = at_x[maybe], at_y[maybe]
+    hit = np.zeros(maybe.size, dtype=bool)
+    for w in range(x.shape[0]):
+        hit |= _both(x[w], y[w], sub_x, sub_y) != 0
+    out = np.zeros(at_x.size, dtype=bool)
+    out[maybe] = hit
+    return out
+
+
+def _both(x: np.ndarray | None, y: np.ndarray | None, at_x: np.ndarray, at_y: np.ndarray) -> np.ndarray:
+    """``x[at_x] & y[at_y]``, a side that is None being no condition (not both)."""
+    if x is None:
+        assert y is not None
+        return np.take(y, at_y)
+    if y is None:
+        return np.take(x, at_x)
+    return np.take(x, at_x) & np.take(y, at_y)
 
 
 def _words(buf: np.ndarray) -> np.ndarray:

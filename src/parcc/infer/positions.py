@@ -34,17 +34,20 @@ __all__ = ["Layout", "estimate_habit", "grid_step"]
 
 
 def grid_step(scenes: list[Scene], cells: int) -> float:
-    """q₀'s grid step: the data's resolution or twice the tolerance, whichever is coarser, within ``cells``."""
+    """q₀'s grid step: the data's resolution or twice the tolerance, whichever is coarser, within ``cells``.
+
+    The resolution is the greatest common divisor of the edges and extents
+    as rationals (each distinct value once: the divisor does not depend on
+    order or repetition), none when some value is not one.
+    """
     values: list[Fraction] = []
     exact = True
-    for s in scenes:
-        for o in s.objects:
-            for v in (o.xmin, o.ymin, o.width, o.height):
-                f = as_fraction(v)
-                if f is None:
-                    exact = False
-                else:
-                    values.append(f)
+    for v in {v for s in scenes for o in s.objects for v in (o.xmin, o.ymin, o.width, o.height)}:
+        f = as_fraction(v)
+        if f is None:
+            exact = False
+            break
+        values.append(f)
     span = max(max(s.space.width, s.space.height) for s in scenes)
     r = float(gcd_of(values) or Fraction(1)) if exact else 0.0
     tol = max(s.tolerance for s in scenes)
@@ -82,15 +85,20 @@ class Layout:
             groups.setdefault(c, []).append(i)
         self.by_class: dict[str, np.ndarray] = {c: np.array(v, dtype=np.intp) for c, v in groups.items()}
         self.movable = [i for i, o in enumerate(objs) if not o.fixed]
+        self._fixed = np.array([o.fixed for o in objs], dtype=bool)
         self._places: dict[int, Boxes] = {}
         self._pairs: dict[tuple[str, str, str, str], np.ndarray] = {}
+        self._all: dict[tuple[str, str], np.ndarray] = {}
         self._own: dict[tuple[Literal, int], np.ndarray] = {}
+        self._as_placed: dict[Literal, np.ndarray] = {}
         self._contact: dict[int, np.ndarray] = {}
         self._contact_fixed: dict[int, np.ndarray] = {}
         self._weights: dict[tuple[int, bool], np.ndarray] = {}
         self._grids: dict[tuple[float, float], Boxes] = {}
         self._axes: dict[tuple[float, float], tuple[np.ndarray, ...]] = {}
         self._touch: dict[tuple[float, float], np.ndarray] = {}
+        self._touch_placed: np.ndarray | None = None
+        self._touch_counts: dict[tuple[float, float, bool], np.ndarray] = {}
         self._own_grid: dict[tuple[Literal, float, float], np.ndarray] = {}
         self.step = step
         self.cells = cells    # the most face-aligned centres an axis gets (beyond them, the grid alone)
@@ -118,22 +126,32 @@ class Layout:
                          self.cells)
         ys = _with_faces(_axis(sp.ymin, sp.ymax, height, self.step), bx.ymin, bx.ymax, height, sp.ymin, sp.ymax,
                          self.cells)
-        gx, gy = np.meshgrid(xs, ys, indexing="ij")
-        b = Boxes.from_centres(gx.ravel(), gy.ravel(), np.full(gx.size, width), np.full(gy.size, height))
-        keep = np.arange(gx.size)
-        fixed = [j for j in range(self.n) if self.scene.objects[j].fixed]
-        if fixed:
-            ob = self.boxes.take(np.array(fixed))
-            ox = np.minimum(b.xmax[:, None], ob.xmax[None, :]) - np.maximum(b.xmin[:, None], ob.xmin[None, :])
-            oy = np.minimum(b.ymax[:, None], ob.ymax[None, :]) - np.maximum(b.ymin[:, None], ob.ymin[None, :])
-            keep = np.flatnonzero(~((ox > self.t) & (oy > self.t)).any(axis=1))
-            b = b.take(keep)
         # the grid's two axes (the same floats as the places' edges) and which of their pairs are places
         ax = Boxes.from_centres(xs, np.zeros(xs.size), np.full(xs.size, width), np.zeros(xs.size))
         ay = Boxes.from_centres(np.zeros(ys.size), ys, np.zeros(ys.size), np.full(ys.size, height))
+        blocked = np.zeros((xs.size, ys.size), dtype=bool)
+        fixed = self._fixed
+        if fixed.any():
+            # a place overlaps a fixed object where its x extent and its y extent both do: per axis, then paired
+            ob, t = self.boxes.take(np.flatnonzero(fixed)), self.t
+            ox = (np.minimum(ax.xmax[:, None], ob.xmax[None, :]) - np.maximum(ax.xmin[:, None], ob.xmin[None, :])) > t
+            oy = (np.minimum(ay.ymax[:, None], ob.ymax[None, :]) - np.maximum(ay.ymin[:, None], ob.ymin[None, :])) > t
+            blocked = ox @ oy.T
+        keep = np.flatnonzero(~blocked.ravel())
+        kx, ky = np.divmod(keep, ys.size)
+        b = Boxes(ax.xmin[kx], ay.ymin[ky], ax.xmax[kx], ay.ymax[ky])
         self._axes[key] = (ax.xmin, ax.xmax, ay.ymin, ay.ymax, keep)
         self._grids[key] = b
         return b
+
+    def axes(self, width: float, height: float) -> tuple[np.ndarray, ...]:
+        """The grid's two axes for a ``width`` x ``height`` object: (x lows, x highs, y lows, y highs, keep).
+
+        The edges are the same floats as the places'; ``keep`` (G-1,) is each
+        grid place's index ``ix * len(y lows) + iy`` among the axes' pairs.
+        """
+        self.grid(width, height)
+        return self._axes[(width, height)]
 
     def read_grid(self, lit: Literal, width: float, height: float, b: np.ndarray) -> np.ndarray:
         """(G-1,) :meth:`_read` of ``lit`` at the grid places of a ``width`` x ``height`` object.
@@ -145,8 +163,7 @@ class Layout:
         over the targets).  The same comparisons of the same floats as
         :data:`parcc.geometry.PARCC_VECTOR` on the places.
         """
-        self.grid(width, height)
-        xlo, xhi, ylo, yhi, keep = self._axes[(width, height)]
+        xlo, xhi, ylo, yhi, keep = self.axes(width, height)
         d, t = lit.direction, self.t
         if b.size == 0:
             v = np.full(keep.size, lit.kind == "DR")
@@ -181,36 +198,69 @@ class Layout:
         return hit
 
     def count(self, i: int) -> int:
-        """How many places object ``i`` has under q₀."""
-        return int(self.places(i).xmin.shape[0])
+        """How many places object ``i`` has under q₀ (where it was put, and its size's grid)."""
+        o = self.scene.objects[i]
+        return 1 + int(self.grid(o.width, o.height).xmin.shape[0])
 
     def contact(self, i: int) -> np.ndarray:
         """(G,) whether object ``i`` at each of its places touches another object (EC, any side)."""
         hit = self._contact.get(i)
         if hit is None:
-            hit = self._contact[i] = self._touches(i, np.arange(self.n) != i)
+            hit = self._contact[i] = self._touches(i, fixed_only=False)
         return hit
 
     def contact_fixed(self, i: int) -> np.ndarray:
         """(G,) whether object ``i`` at each of its places touches a fixed object (EC, any side)."""
         hit = self._contact_fixed.get(i)
         if hit is None:
-            fixed = np.array([o.fixed for o in self.scene.objects]) & (np.arange(self.n) != i)
-            hit = self._contact_fixed[i] = self._touches(i, fixed)
+            hit = self._contact_fixed[i] = self._touches(i, fixed_only=True)
         return hit
 
-    def _touches(self, i: int, among: np.ndarray) -> np.ndarray:
-        """(G,) object ``i`` at each of its places touches one of the objects ``among`` (a mask, not ``i``)."""
+    def _touches(self, i: int, fixed_only: bool) -> np.ndarray:
+        """(G,) object ``i`` at each of its places touches another object (``fixed_only``: a fixed one).
+
+        At the grid places: how many of those objects each place touches
+        (counted once per object size), less ``i`` itself where it is one of
+        them and touched.
+        """
         o = self.scene.objects[i]
-        key = (o.width, o.height)
-        touch = self._touch.get(key)
-        if touch is None:
-            # (G-1, n): each grid place of this size against every object as placed
-            touch = self._touch[key] = self._touching(self.grid(o.width, o.height), self.boxes)
-        first = self._touching(self.boxes.take(slice(i, i + 1)), self.boxes.take(among))[0].any()
-        return np.concatenate([[first], touch[:, among].any(axis=1)])
+        touch = self._touch_grid(o.width, o.height)
+        key = (o.width, o.height, fixed_only)
+        counts = self._touch_counts.get(key)
+        if counts is None:
+            counts = self._touch_counts[key] = (touch[:, self._fixed] if fixed_only else touch).sum(axis=1)
+        rest = counts - touch[:, i] > 0 if self._fixed[i] or not fixed_only else counts > 0
+        if self._touch_placed is None:
+            # (n, n): every object as placed against every other
+            self._touch_placed = self._touching(self.boxes, self.boxes) & ~np.eye(self.n, dtype=bool)
+        placed = self._touch_placed[i]
+        first = placed[self._fixed].any() if fixed_only else placed.any()
+        return np.concatenate([[first], rest])
+
+    def _touch_grid(self, width: float, height: float) -> np.ndarray:
+        """(G-1, n) whether a ``width`` x ``height`` object at each grid place touches each object (EC, any side).
+
+        Read on the grid's two axes, as :meth:`read_grid` does: touching is a
+        side's x-test and y-test, the overlap across that side and the face
+        within tolerance along it, so the (places, objects) matrix is two
+        products of per-axis tables; the same comparisons of the same floats
+        as :meth:`_touching` on the places.
+        """
+        key = (width, height)
+        hit = self._touch.get(key)
+        if hit is None:
+            xlo, xhi, ylo, yhi, keep = self.axes(width, height)
+            bx, t = self.boxes, self.t
+            over_x = (np.minimum(xhi[:, None], bx.xmax) - np.maximum(xlo[:, None], bx.xmin)) > t
+            over_y = (np.minimum(yhi[:, None], bx.ymax) - np.maximum(ylo[:, None], bx.ymin)) > t
+            face_x = (np.abs(xlo[:, None] - bx.xmax) <= t) | (np.abs(xhi[:, None] - bx.xmin) <= t)   # E or W
+            face_y = (np.abs(ylo[:, None] - bx.ymax) <= t) | (np.abs(yhi[:, None] - bx.ymin) <= t)   # N or S
+            gx, gy = np.divmod(keep, ylo.size)
+            hit = self._touch[key] = (over_x[gx] & face_y[gy]) | (face_x[gx] & over_y[gy])
+        return hit
 
     def _touching(self, places: Boxes, objs: Boxes) -> np.ndarray:
+        """(len(places), len(objs)) whether each place touches each object (EC, any side)."""
         a = Boxes(*(v[:, None] for v in places))
         b = Boxes(*(v[None, :] for v in objs))
         out = np.zeros((places.xmin.shape[0], objs.xmin.shape[0]), dtype=bool)
@@ -246,10 +296,18 @@ class Layout:
         if hit is None:
             a = self.by_class.get(related, np.zeros(0, np.intp))
             b = self.by_class.get(target, np.zeros(0, np.intp))
-            ba, bb = self.boxes.take(a), self.boxes.take(b)
-            rel = PARCC_VECTOR[(kind, direction)](
-                Boxes(*(v[:, None] for v in ba)), Boxes(*(v[None, :] for v in bb)), self.t)
-            hit = self._pairs[key] = np.asarray(rel, dtype=bool) & (a[:, None] != b[None, :])
+            hit = self._pairs[key] = self._all_pairs(kind, direction)[a[:, None], b[None, :]]
+        return hit
+
+    def _all_pairs(self, kind: str, direction: str) -> np.ndarray:
+        """(n, n) the relation between every two objects as placed, False on the diagonal (kept)."""
+        key = (kind, direction)
+        hit = self._all.get(key)
+        if hit is None:
+            bx = self.boxes
+            rel = PARCC_VECTOR[(kind, direction)](Boxes(*(v[:, None] for v in bx)), Boxes(*(v[None, :] for v in bx)),
+                                                  self.t)
+            hit = self._all[key] = np.asarray(rel, dtype=bool) & ~np.eye(self.n, dtype=bool)
         return hit
 
     def own(self, lit: Literal, i: int) -> np.ndarray:
@@ -380,8 +438,16 @@ class Layout:
         a = self.by_class.get(c.literals[0].related, np.zeros(0, np.intp))
         if a.size == 0:
             return a
-        keep = np.zeros(a.size, dtype=bool)
-        for lit in c.literals:
+        keep = self.placed(c.literals[0])
+        for lit in c.literals[1:]:
+            keep = keep | self.placed(lit)
+        return a[keep]
+
+    def placed(self, lit: Literal) -> np.ndarray:
+        """(n_A,) the per-object reading of ``lit`` for each object of its related class as placed (kept)."""
+        hit = self._as_placed.get(lit)
+        if hit is None:
+            a = self.by_class.get(lit.related, np.zeros(0, np.intp))
             b = self.by_class.get(lit.target, np.zeros(0, np.intp))
             w: np.ndarray
             if b.size == 0:
@@ -390,8 +456,8 @@ class Layout:
                 pair = self._pair(lit.kind, lit.direction, lit.related, lit.target)
                 same = a[:, None] == b[None, :]
                 w = np.asarray((pair | same).all(axis=1) if lit.kind == "DR" else pair.any(axis=1), dtype=bool)
-            keep |= ~w if lit.negated else w
-        return a[keep]
+            hit = self._as_placed[lit] = ~w if lit.negated else w
+        return hit
 
 
 def _axis(lo: float, hi: float, extent: float, step: float) -> np.ndarray:
