@@ -131,8 +131,7 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
     shared = _shared(h)
     total = float(log_ratios(m_c[judged], m_phi[judged], ok[judged], s.noise).sum()) * shared
     sat, viol = int((ok & judged).sum()), int((~ok & judged).sum())
-    with np.errstate(divide="ignore"):
-        chance = float(np.log(m_c[judged] / m_phi[judged]).sum()) * shared
+    chance = _chance(m_c, m_phi, judged) * shared
     if null is None:
         out = cache[key] = Scored(h, total, total - h.cost, sat, viol, chance=chance)
         return out
@@ -158,17 +157,34 @@ def _masses(h: Hypothesis, given: Sequence[Clause], layouts: Sequence[Layout], f
     about_fixed = all(_targets(c) <= fixed and not any(l.negated for l in c.literals) for c in h.clauses)
     rho = layouts[0].habit_fixed if about_fixed else layouts[0].habit
     if given:
-        phi = cp.holds(given[0], _satisfying(layouts, given[0], cache))
-        for c in given[1:]:
-            phi = phi & cp.holds(c, _satisfying(layouts, c, cache))
-        m_phi = cp.mass(phi, rho, about_fixed)
+        phi, m_phi, judged = _phi(cp, given, layouts, rho, about_fixed, cache)
         m_c = cp.mass(phi & own, rho, about_fixed)
-        judged = cp.first(phi)              # misplaced under φ already: no evidence either way
     else:
         m_phi = np.ones(len(cp))            # q₀'s weights sum to one
         m_c = cp.mass(own, rho, about_fixed)
         judged = np.ones(len(cp), dtype=bool)
     return m_c, m_phi, cp.first(own), judged
+
+
+def _chance(m_c: np.ndarray, m_phi: np.ndarray, judged: np.ndarray) -> float:
+    """log P(every object judged keeps the hypothesis by chance, placed by q₀ where φ holds)."""
+    with np.errstate(divide="ignore"):
+        return float(np.log(m_c[judged] / m_phi[judged]).sum())
+
+
+def _phi(cp: ClassPlaces, given: tuple[Clause, ...], layouts: Sequence[Layout], rho: float, about_fixed: bool,
+         cache: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(where φ holds, q₀'s mass of it, judged: keeps φ as placed) for the objects of ``cp``, φ the clauses
+    ``given`` (kept: the hypotheses about one class are judged given the same few sets of clauses)."""
+    key = ("phi", cp.cls, given, rho, about_fixed)
+    hit = cache.get(key)
+    if hit is None:
+        phi = cp.holds(given[0], _satisfying(layouts, given[0], cache))
+        for c in given[1:]:
+            phi = phi & cp.holds(c, _satisfying(layouts, c, cache))
+        # an object that breaks φ as placed is misplaced under φ already: no evidence either way
+        hit = cache[key] = (phi, cp.mass(phi, rho, about_fixed), cp.first(phi))
+    return hit
 
 
 @dataclass
@@ -301,8 +317,14 @@ def part_chance(c: Clause, x: Scored, accepted: Sequence[Clause], layouts: Seque
     h = x.hypothesis
     if len(h.clauses) == 1:
         return x.chance
-    rest = [o for o in accepted if o != c]
-    return score(Hypothesis((c,), "clause", 0.0), rest, layouts, fixed, s, cache).chance
+    key = ("given", h, len(accepted))      # called once the search is over: accepted no longer changes
+    given = cache.get(key)
+    if given is None:
+        # the parts have the statement's classes: they are judged given what it is judged given
+        given = cache[key] = _given(accepted, h, fixed)
+    part = Hypothesis((c,), "clause", 0.0)
+    m_c, m_phi, _, judged = _masses(part, tuple(o for o in given if o != c), layouts, fixed, cache)
+    return _chance(m_c, m_phi, judged) * _shared(part)
 
 
 def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[str], s: BayesSettings,
