@@ -172,11 +172,11 @@ def _chance(m_c: np.ndarray, m_phi: np.ndarray, judged: np.ndarray) -> float:
         return float(np.log(m_c[judged] / m_phi[judged]).sum())
 
 
-def _phi(cp: ClassPlaces, given: tuple[Clause, ...], layouts: Sequence[Layout], rho: float, about_fixed: bool,
+def _phi(cp: ClassPlaces, given: Sequence[Clause], layouts: Sequence[Layout], rho: float, about_fixed: bool,
          cache: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(where φ holds, q₀'s mass of it, judged: keeps φ as placed) for the objects of ``cp``, φ the clauses
     ``given`` (kept: the hypotheses about one class are judged given the same few sets of clauses)."""
-    key = ("phi", cp.cls, given, rho, about_fixed)
+    key = ("phi", cp.cls, tuple(given), rho, about_fixed)
     hit = cache.get(key)
     if hit is None:
         phi = cp.holds(given[0], _satisfying(layouts, given[0], cache))
