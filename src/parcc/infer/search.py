@@ -503,7 +503,7 @@ def _prune(accepted: list[Clause], touched: set[str], single: set[Clause], layou
             checkpoint()
         if not ((c.classes - fixed) & touched) or c in single:
             continue
-        rest = [o for o in accepted if o != c]
+        rest = [o for o in accepted if o is not c]      # c is one of them (no duplicates)
         x = score(Hypothesis((c,), "clause", cost_of(c)), rest, layouts, fixed, s, cache, null)
         last[c] = x
         # Given the rest, the posterior no longer prefers it (the rest explains its objects, or its
