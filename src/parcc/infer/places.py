@@ -35,9 +35,9 @@ import numpy as np
 
 from ..geometry import PARCC_VECTOR, Boxes
 from ..logic.ast import Clause, Literal
-from .positions import Layout
+from .positions import Layout, axis_test
 
-__all__ = ["ClassPlaces", "axis_test"]
+__all__ = ["ClassPlaces"]
 
 
 @dataclass(frozen=True, eq=False)     # a cache key by identity
@@ -413,23 +413,6 @@ class ClassPlaces:
                                                       Boxes(*(v[:, None, :] for v in tb)), self._t[:, None, None])
         real = real[:, None, :] & (wid[:, :, None] != tid[:, None, :])
         return (rel | ~real).all(axis=2) if lit.kind == "DR" else (rel & real).any(axis=2)
-
-
-def axis_test(kind: str, direction: str, axis: str, a_lo: np.ndarray, a_hi: np.ndarray, b_lo: np.ndarray,
-              b_hi: np.ndarray, t: np.ndarray | float) -> np.ndarray | None:
-    """The part on one axis of ``kind_direction(a, b)``, from the boxes' extents along it (arrays broadcast).
-
-    :data:`parcc.geometry.PARCC_VECTOR`'s comparisons, split: along the
-    direction's axis (y for N and S, x for E and W) the face test, across it
-    the overlap for EC and nothing (None) for DR.  The relation is the AND of
-    the two parts.
-    """
-    along = "y" if direction in "NS" else "x"
-    if axis != along:
-        return None if kind == "DR" else (np.minimum(a_hi, b_hi) - np.maximum(a_lo, b_lo)) > t
-    if kind == "DR":
-        return a_lo >= b_hi - t if direction in "NE" else a_hi <= b_lo + t
-    return np.abs(a_lo - b_hi) <= t if direction in "NE" else np.abs(a_hi - b_lo) <= t
 
 
 @dataclass(frozen=True)

@@ -11,11 +11,13 @@ puts ρ of its mass evenly on the places where the object touches another.
 The object's own position is always one of its places, so a demonstration
 never has probability zero.
 
-:class:`Layout` holds one demonstration as arrays and answers, for object
-``i`` moved to each of its places at once, the per-object reading of a
-literal (SPEC.md §3) for ``i`` itself and for the objects that have ``i`` as a
-target.  Everything is NumPy over the places of one object: no Python loop
-over positions.
+:class:`Layout` holds one demonstration as arrays: its grids, q₀'s weights
+and contacts, and, for object ``i`` moved to each of its places at once, the
+per-object reading of a literal (SPEC.md §3) for ``i`` itself and for the
+objects that have ``i`` as a target (:meth:`Layout.own`,
+:meth:`Layout.others_hold`).  The search reads those for every object of a
+class at once (:class:`parcc.infer.places.ClassPlaces`); the per-object
+readings here are the plain path that the tests hold it to.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from ..logic.ast import Clause, Literal
 from ..plan.grid import as_fraction, gcd_of
 from ..scene import Scene
 
-__all__ = ["Layout", "estimate_habit", "grid_step"]
+__all__ = ["Layout", "axis_test", "estimate_habit", "grid_step"]
 
 
 def grid_step(scenes: list[Scene], cells: int) -> float:
@@ -70,6 +72,23 @@ def _dr_all(direction: str, p: Boxes, tb: Boxes, t: float) -> np.ndarray:
     return p.xmax <= tb.xmin.min() + t
 
 
+def axis_test(kind: str, direction: str, axis: str, a_lo: np.ndarray, a_hi: np.ndarray, b_lo: np.ndarray,
+              b_hi: np.ndarray, t: np.ndarray | float) -> np.ndarray | None:
+    """The part on one axis of ``kind_direction(a, b)``, from the boxes' extents along it (arrays broadcast).
+
+    :data:`parcc.geometry.PARCC_VECTOR`'s comparisons, split: along the
+    direction's axis (y for N and S, x for E and W) the face test, across it
+    the overlap for EC and nothing (None) for DR.  The relation is the AND of
+    the two parts.
+    """
+    along = "y" if direction in "NS" else "x"
+    if axis != along:
+        return None if kind == "DR" else (np.minimum(a_hi, b_hi) - np.maximum(a_lo, b_lo)) > t
+    if kind == "DR":
+        return a_lo >= b_hi - t if direction in "NE" else a_hi <= b_lo + t
+    return np.abs(a_lo - b_hi) <= t if direction in "NE" else np.abs(a_hi - b_lo) <= t
+
+
 class Layout:
     """One demonstration, with the places q₀ gives each movable object."""
 
@@ -99,7 +118,6 @@ class Layout:
         self._touch: dict[tuple[float, float], np.ndarray] = {}
         self._touch_placed: np.ndarray | None = None
         self._touch_counts: dict[tuple[float, float, bool], np.ndarray] = {}
-        self._own_grid: dict[tuple[Literal, float, float], np.ndarray] = {}
         self.step = step
         self.cells = cells    # the most face-aligned centres an axis gets (beyond them, the grid alone)
         self.habit = 0.0      # ρ: q₀'s share of mass on places touching something (set by the caller)
@@ -251,10 +269,16 @@ class Layout:
         if hit is None:
             xlo, xhi, ylo, yhi, keep = self.axes(width, height)
             bx, t = self.boxes, self.t
-            over_x = (np.minimum(xhi[:, None], bx.xmax) - np.maximum(xlo[:, None], bx.xmin)) > t
-            over_y = (np.minimum(yhi[:, None], bx.ymax) - np.maximum(ylo[:, None], bx.ymin)) > t
-            face_x = (np.abs(xlo[:, None] - bx.xmax) <= t) | (np.abs(xhi[:, None] - bx.xmin) <= t)   # E or W
-            face_y = (np.abs(ylo[:, None] - bx.ymax) <= t) | (np.abs(yhi[:, None] - bx.ymin) <= t)   # N or S
+            extents = {"x": (xlo[:, None], xhi[:, None], bx.xmin, bx.xmax),
+                       "y": (ylo[:, None], yhi[:, None], bx.ymin, bx.ymax)}
+
+            def ec(direction: str, axis: str) -> np.ndarray:
+                v = axis_test("EC", direction, axis, *extents[axis], t)
+                assert v is not None       # EC has a test on both axes
+                return v
+
+            over_x, over_y = ec("N", "x"), ec("E", "y")
+            face_x, face_y = ec("E", "x") | ec("W", "x"), ec("N", "y") | ec("S", "y")
             gx, gy = np.divmod(keep, ylo.size)
             hit = self._touch[key] = (over_x[gx] & face_y[gy]) | (face_x[gx] & over_y[gy])
         return hit
@@ -313,40 +337,19 @@ class Layout:
     def own(self, lit: Literal, i: int) -> np.ndarray:
         """(G,) the per-object reading of ``lit`` for object ``i`` at each of its places (kept).
 
-        The search reads all of a class's objects at once (:meth:`own_parts`,
-        through :class:`parcc.infer.places.ClassPlaces`); this is the same
-        reading for one object.
+        The plain reading, one object at a time: the search reads every object
+        of a class at once (:class:`parcc.infer.places.ClassPlaces`), and the
+        tests hold the two equal.
         """
         key = (lit, i)
         hit = self._own.get(key)
         if hit is None:
-            first, rest = self.own_parts(lit, np.array([i], dtype=np.intp), self._own_grid)
-            hit = self._own[key] = np.concatenate([first, rest[0]])
-        return hit
-
-    def own_parts(self, lit: Literal, idx: np.ndarray, shared: dict) -> tuple[np.ndarray, list[np.ndarray]]:
-        """The per-object reading of ``lit`` for objects ``idx`` of its related class: (k,) where each was put,
-        and for each its (G-1,) grid places (:meth:`own` is the two end to end).
-
-        ``shared`` keeps the grid part that objects of one size share when none of them is a target.
-        """
-        b = self.by_class.get(lit.target, np.zeros(0, np.intp))
-        if lit.target == lit.related and b.size:
-            # the class is its own target: each object against the others
-            first = np.array([self._read(lit, self.boxes.take(slice(i, i + 1)), b[b != i])[0] for i in idx.tolist()],
-                             dtype=bool)
-            objs = self.scene.objects
-            return first, [self.read_grid(lit, objs[i].width, objs[i].height, b[b != i]) for i in idx.tolist()]
-        first = self._read(lit, self.boxes.take(idx), b)
-        rest = []
-        for i in idx.tolist():
+            b = self.by_class.get(lit.target, np.zeros(0, np.intp))
+            b = b[b != i]                   # against the other objects of the target class
             o = self.scene.objects[i]
-            key = (lit, o.width, o.height)
-            g = shared.get(key)
-            if g is None:
-                g = shared[key] = self.read_grid(lit, o.width, o.height, b)
-            rest.append(g)
-        return first, rest
+            first = self._read(lit, self.boxes.take(slice(i, i + 1)), b)
+            hit = self._own[key] = np.concatenate([first, self.read_grid(lit, o.width, o.height, b)])
+        return hit
 
     def _read(self, lit: Literal, p: Boxes, b: np.ndarray) -> np.ndarray:
         """(len(p),) the per-object reading of ``lit`` at places ``p`` against the targets ``b``."""
