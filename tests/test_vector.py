@@ -117,3 +117,24 @@ def test_check_without_explanations():
     assert [s.holds for s in r.scenes] == [False, True]
     assert all(s.violations == () for s in r.scenes)
     assert parcc.check(f, [S0, S1]).scenes[0].violations[0].objects == ("a2",)
+
+
+@settings(max_examples=40)
+@given(scene_lists(CLASSES, min_size=1, max_size=3, max_objects=6), specs(CLASSES, max_clauses=5), st.data())
+def test_moved_variants_read_as_the_scenes_with_the_object_moved(ss, f, data):
+    """SceneBatch.moved (one scene, one object at many corners) against the reference on each moved scene."""
+    batch = SceneBatch(ss)
+    s = data.draw(st.integers(0, len(ss) - 1))
+    if not ss[s].objects:
+        return
+    i = data.draw(st.integers(0, len(ss[s].objects) - 1))
+    obj = ss[s].objects[i]
+    col = int(np.flatnonzero(batch.block(obj.cls).index[s] == i)[0])
+    # corners on a half-unit grid, so that contact (edges meeting exactly) comes up often
+    corners = data.draw(st.lists(st.tuples(st.integers(-2, 24), st.integers(-2, 24)), min_size=1, max_size=8))
+    xs = np.array([a / 2 for a, _ in corners])
+    ys = np.array([b / 2 for _, b in corners])
+    got = compile_formula(f)(batch.moved(s, obj.cls, col, xs, ys)).tolist()
+    moved = [ss[s].with_objects([o.moved(x + o.width / 2, y + o.height / 2) if k == i else o
+                                 for k, o in enumerate(ss[s].objects)]) for x, y in zip(xs, ys, strict=True)]
+    assert got == [semantics.holds(f, m) for m in moved]

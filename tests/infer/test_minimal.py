@@ -264,4 +264,54 @@ def test_a_spent_budget_keeps_the_clauses_it_did_not_try():
     whole = parse("EC_N(A, Floor)\nDR_N(A, Floor)")
     short = shorten(whole, [_demo()], total_time=0.0)
     assert _texts(short.spec) == _texts(whole)
-    assert short.solves == 0 and [to_text(c) for c in short.untried] == ["DR_N(A, Floor)", "EC_N(A, Floor)"]
+    assert short.solves == 0 and [to_text(c) for c in short.untried] == ["DR_N(A, Floor)"]
+    assert short.witnessed == 1           # EC_N(A, Floor) breaks with an A moved up: no solver needed
+    alone = shorten(whole, [_demo()], total_time=0.0, witnesses=False)
+    assert [to_text(c) for c in alone.untried] == ["DR_N(A, Floor)", "EC_N(A, Floor)"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.lists(_LIT, min_size=1, max_size=2), min_size=1, max_size=4), st.lists(_LIT, min_size=1, max_size=2),
+       st.integers(0, 3))
+def test_every_witness_is_a_scene_of_the_bound_that_keeps_the_rest_and_breaks_the_clause(rest_lits, c_lits, shift):
+    """A witness found by moving one object is a real counterexample (the reference evaluator says so), and the
+    solver, asked on its own, never proves the clause implied."""
+    from parcc.infer.minimal import _can_break
+    from parcc.infer.witness import Witnesses
+
+    demos = [_demo(2, 1).with_objects(list(_demo(2, 1).objects) + [Box("c0", "C", 5.0, 8.0 - shift, 1.0, 1.0)]),
+             _demo(1, 1)]
+    b = bound_of(demos)
+    rest = tuple(Clause(tuple(x)) for x in rest_lits if len({l.related for l in x}) == 1)
+    c = Clause(tuple(l for l in c_lits if l.related == c_lits[0].related))
+    w = Witnesses(demos, [*rest, c], set(b.counts), (float(b.margin[0]), float(b.margin[1]))).find(c, rest)
+    if w is None:
+        return
+    scene = w.scene(demos)
+    assert holds(Spec(rest), scene) and not holds(c, scene)
+    # the demonstration, some movable objects perhaps left out, and at most one moved: a scene of the bound
+    demo = demos[w.demo]
+    moved = [o for o in scene.objects if o not in demo.objects]
+    assert len(moved) <= 1 and all(not o.fixed and o.cls in b.counts for o in moved)
+    assert {o.id for o in scene.objects} <= {o.id for o in demo.objects}
+    assert all(o in scene.objects for o in demo.objects if o.fixed)
+    assert all(_can_break(Spec(rest), c, b, lay, 2.0)[0] is not False for lay in b.layouts)
+
+
+def test_witnesses_leave_the_view_as_the_solver_alone_makes_it(fruit_learned):
+    demos, r = fruit_learned
+    fast, slow = shorten(r.spec, demos), shorten(r.spec, demos, witnesses=False)
+    assert fast.spec == slow.spec and fast.implied == slow.implied
+    assert fast.witnessed > 0 and fast.solves < slow.solves
+
+
+def test_a_clause_breaks_by_moving_an_object_of_its_target_class():
+    """Every A lies north of every B, and the As are held to the floor: moving an A cannot break it, moving a B can."""
+    from parcc.infer.witness import Witnesses
+
+    demo = _demo(2, 1)
+    c = parse("DR_N(B, A)").clauses[0]
+    rest = parse("EC_N(A, Floor)").clauses
+    w = Witnesses([demo], [*rest, c], {"A", "B"}, (10.0, 10.0)).find(c, rest)
+    assert w is not None and w.object == "b0"
+    assert holds(Spec(rest), w.scene([demo])) and not holds(c, w.scene([demo]))

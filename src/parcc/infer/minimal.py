@@ -54,6 +54,7 @@ from ..plan.encode import Encoding
 from ..plan.grid import Grid, as_fraction, gcd_of
 from ..scene import Box, Scene
 from .progress import checkpoint
+from .witness import Witnesses
 
 __all__ = ["Bound", "Shortened", "bound_of", "can_break", "shorten", "MAX_OPTIONAL", "TOTAL_TIME"]
 
@@ -96,6 +97,7 @@ class Shortened:
     undecided: tuple[Clause, ...] = field(default=())   # kept because the solver reached its limit
     untried: tuple[Clause, ...] = field(default=())     # kept because the solves or their time ran out first
     seconds: float = 0.0                                # deterministic solver time, all proofs together
+    witnessed: int = 0                                  # kept with a witness found without the solver
 
 
 def _converse(c: Clause) -> Clause | None:
@@ -230,16 +232,16 @@ def _component(c: Clause, rest: list[Clause], movable: set[str]) -> list[Clause]
     them; one about a fixed class is always linked).
     """
     mine = set(c.classes) & movable
-    todo = list(rest)
+    linked = [False] * len(rest)
+    own = [set(o.classes) for o in rest]
     grew = True
     while grew:
         grew = False
-        for o in list(todo):
-            if set(o.classes) & mine or o.literals[0].related not in movable:
-                mine |= set(o.classes) & movable
-                todo.remove(o)
-                grew = True
-    return [o for o in rest if o not in todo]
+        for k, o in enumerate(rest):
+            if not linked[k] and (own[k] & mine or o.literals[0].related not in movable):
+                mine |= own[k] & movable
+                linked[k] = grew = True
+    return [o for o, keep in zip(rest, linked, strict=True) if keep]
 
 
 def shorten(
@@ -250,12 +252,16 @@ def shorten(
     max_solves: int = 200,
     threads: int = 2,
     total_time: float = TOTAL_TIME,
+    witnesses: bool = True,
 ) -> Shortened:
     """The shortened view of ``spec`` for the inventories that ``demos`` stand for (:func:`bound_of`).
 
     Each proof may take ``time_limit`` deterministic solver seconds, all of
     them together ``total_time`` and ``max_solves`` solves; a clause not tried
-    within those stays in the view (``untried``).
+    within those stays in the view (``untried``).  ``witnesses``: look for a
+    scene that breaks a clause by moving one object of a demonstration
+    (:mod:`parcc.infer.witness`) before asking the solver; the view is the
+    same either way, found faster.
     """
     bound = bound_of(demos)
     clauses = list(spec.clauses)
@@ -279,11 +285,17 @@ def shorten(
     spent = 0.0
     undecided: list[Clause] = []
     untried: list[Clause] = []
+    witnessed = 0
     if bound.step is not None:
+        found = (Witnesses(demos, clauses, set(bound.counts), (float(bound.margin[0]), float(bound.margin[1]))).find
+                 if witnesses else (lambda c, rest: None))
         with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
             for c in sorted(list(clauses), key=lambda c: (-len(c), str(c))):
                 rest = _component(c, [o for o in clauses if o != c], set(bound.counts))
                 if not rest:
+                    continue
+                if found(c, rest) is not None:     # a scene of the bound breaks it: kept, no solve
+                    witnessed += 1
                     continue
                 if solves + len(bound.layouts) > max_solves or spent >= total_time:
                     untried.append(c)
@@ -304,4 +316,4 @@ def shorten(
     kept = set(final)
     # Name reasons that are in the shortened view.
     why = {c: (r if all(x in kept for x in r) else final) for c, r in why.items()}
-    return Shortened(Spec(final), why, bound, solves, tuple(undecided), tuple(untried), spent)
+    return Shortened(Spec(final), why, bound, solves, tuple(undecided), tuple(untried), spent, witnessed)

@@ -84,6 +84,29 @@ class SceneBatch:
     def __len__(self) -> int:
         return len(self.scenes)
 
+    def moved(self, s: int, cls: str, col: int, xmin: NDArray[np.float64], ymin: NDArray[np.float64]) -> "SceneBatch":
+        """K variants of scene ``s``: in variant k the ``col``-th object of class ``cls`` has its lower-left
+        corner at ``(xmin[k], ymin[k])``, every other object is where it is in scene ``s``.
+
+        The variants' ``scenes`` are scene ``s`` itself: the same objects and
+        ids (for explanations), not their moved positions.
+        """
+        k = len(xmin)
+        out = SceneBatch.__new__(SceneBatch)
+        out.scenes = [self.scenes[s]] * k
+        out.tolerance = np.full(k, self.tolerance[s])
+        out.blocks = {}
+        for name, b in self.blocks.items():
+            edges = np.repeat(np.stack(b.boxes)[:, s:s + 1, :], k, axis=1)        # (4, K, m)
+            if name == cls:
+                w, h = edges[2, 0, col] - edges[0, 0, col], edges[3, 0, col] - edges[1, 0, col]
+                edges[0, :, col], edges[1, :, col] = xmin, ymin
+                edges[2, :, col], edges[3, :, col] = xmin + w, ymin + h
+            out.blocks[name] = ClassBlock(Boxes(*edges), np.repeat(b.valid[s:s + 1], k, axis=0),
+                                          np.repeat(b.index[s:s + 1], k, axis=0))
+        out._cache = {}
+        return out
+
     def block(self, cls: str) -> ClassBlock:
         """The block of a class; an empty block (width 0) if no scene has one."""
         b = self.blocks.get(cls)
