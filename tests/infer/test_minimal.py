@@ -315,3 +315,25 @@ def test_a_clause_breaks_by_moving_an_object_of_its_target_class():
     w = Witnesses([demo], [*rest, c], {"A", "B"}, (10.0, 10.0)).find(c, rest)
     assert w is not None and w.object == "b0"
     assert holds(Spec(rest), w.scene([demo])) and not holds(c, w.scene([demo]))
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.lists(_LIT, min_size=1, max_size=2), min_size=2, max_size=5), st.data())
+def test_one_model_for_every_question_answers_as_a_model_per_question(all_lits, data):
+    """A Prover holds every clause of a view behind its switch; the clauses a question leaves out constrain
+    nothing, so its answers are those of a model made for that question alone."""
+    from parcc.infer.minimal import Prover, Provers
+
+    demo = _demo(2, 1).with_objects(list(_demo(2, 1).objects) + [Box("c0", "C", 5.0, 8.0, 1.0, 1.0)])
+    b = bound_of([demo])
+    clauses = list(dict.fromkeys(Clause(tuple(x)) for x in all_lits if len({l.related for l in x}) == 1))
+    if len(clauses) < 2:
+        return
+    shared = Provers(clauses, b, b.layouts[0])
+    for c in clauses:
+        rest = data.draw(st.lists(st.sampled_from([o for o in clauses if o != c]), unique=True))
+        alone = Prover((*rest, c), b, b.layouts[0], set(b.counts))
+        got, _ = shared.can_break(rest, c, 2.0)
+        want, _ = alone.solve(rest, c, 2.0)
+        if got is not None and want is not None:
+            assert got == want, (to_text(Spec(tuple(rest))), to_text(c))

@@ -50,13 +50,13 @@ from ortools.sat.python import cp_model
 
 from ..geometry import OPPOSITE
 from ..logic.ast import Clause, Literal, Spec
-from ..plan.encode import Encoding
+from ..plan.encode import Encoding, Lit
 from ..plan.grid import Grid, as_fraction, gcd_of
 from ..scene import Box, Scene
 from .progress import checkpoint
 from .witness import Witnesses
 
-__all__ = ["Bound", "Shortened", "bound_of", "can_break", "shorten", "MAX_OPTIONAL", "TOTAL_TIME"]
+__all__ = ["Bound", "Prover", "Provers", "Shortened", "bound_of", "can_break", "shorten", "MAX_OPTIONAL", "TOTAL_TIME"]
 
 #: Most optional objects one proof may hold; beyond it a model would take minutes and gigabytes per clause.
 MAX_OPTIONAL = 200
@@ -173,53 +173,100 @@ def can_break(rest: Spec, c: Clause, bound: Bound, layout: Scene, time_limit: fl
 
 
 def _can_break(rest: Spec, c: Clause, bound: Bound, layout: Scene, time_limit: float) -> tuple[bool | None, float]:
-    """:func:`can_break` and the deterministic time the solver took.
-
-    A scene with objects of ``c``'s own classes only is tried first: it is
-    one of the bound's (the others' objects left out), so a witness there is
-    a witness, found on a model a fraction of the size; without one, the
-    whole bound decides.
-    """
-    assert bound.step is not None
-    classes = set(c.classes) | {k for o in rest.clauses for k in o.classes}
-    spent = 0.0
-    if (classes - set(c.classes)) & set(bound.counts):
-        found, spent = _solve_break(rest, c, bound, layout, time_limit, set(c.classes))
-        if found is True:
-            return True, spent
-    found, more = _solve_break(rest, c, bound, layout, time_limit, classes)
-    return found, spent + more
+    """:func:`can_break` and the deterministic time the solver took (:meth:`Provers.can_break`)."""
+    return Provers((*rest.clauses, c), bound, layout).can_break(rest.clauses, c, time_limit)
 
 
 def _solve_break(rest: Spec, c: Clause, bound: Bound, layout: Scene, time_limit: float,
                  classes: set[str]) -> tuple[bool | None, float]:
     """Whether a scene of the bound with objects of ``classes`` only keeps ``rest`` and breaks ``c``."""
-    assert bound.step is not None
-    scene, optional = _universe(bound, layout, classes)
-    enc = Encoding(scene, optional, Grid(bound.step), optional=optional, overlap=True,
-                   margin=max(bound.margin))
-    # At most the bound's count of each class is there, whatever the sizes.
-    for cls in sorted(classes & set(bound.counts)):
-        pres = [it.present for it in enc.by_class[cls] if it.movable]
-        if len(pres) > bound.counts[cls]:
-            enc.model.add(sum(pres) <= bound.counts[cls])
-    enc.enforce(rest)
-    lit = enc.truth(c)
-    if isinstance(lit, bool):
-        return not lit, 0.0
-    enc.model.add_bool_or([enc.negate(lit)])
-    solver = cp_model.CpSolver()
-    # Deterministic time, not wall-clock: the same input gives the same answer on any machine.
-    solver.parameters.max_deterministic_time = max(time_limit, 1e-3)
-    solver.parameters.max_time_in_seconds = 60.0
-    solver.parameters.num_workers = 1
-    code = solver.solve(enc.model)
-    spent = solver.deterministic_time
-    if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        return True, spent
-    if code == cp_model.INFEASIBLE:
-        return False, spent
-    return None, spent
+    return Prover((*rest.clauses, c), bound, layout, classes).solve(rest.clauses, c, time_limit)
+
+
+class Provers:
+    """The :class:`Prover` of each set of classes a question needs, on one fixed layout, made when first asked."""
+
+    def __init__(self, clauses: Sequence[Clause], bound: Bound, layout: Scene):
+        self.clauses, self.bound, self.layout = tuple(clauses), bound, layout
+        self.movable = set(bound.counts)
+        self._made: dict[frozenset[str], Prover] = {}
+
+    def can_break(self, rest: Sequence[Clause], c: Clause, time_limit: float) -> tuple[bool | None, float]:
+        """Whether a scene of the bound keeps ``rest`` and breaks ``c``, and the deterministic time it took.
+
+        A scene with objects of ``c``'s own classes only is tried first: it
+        is one of the bound's (the others' objects left out), so a witness
+        there is a witness, found on a model a fraction of the size; without
+        one, the whole bound decides.
+        """
+        classes = set(c.classes) | {k for o in rest for k in o.classes}
+        spent = 0.0
+        if (classes - set(c.classes)) & self.movable:
+            found, spent = self._prover(set(c.classes)).solve(rest, c, time_limit)
+            if found is True:
+                return True, spent
+        found, more = self._prover(classes).solve(rest, c, time_limit)
+        return found, spent + more
+
+    def _prover(self, classes: set[str]) -> Prover:
+        key = frozenset(classes & self.movable)
+        made = self._made.get(key)
+        if made is None:
+            made = self._made[key] = Prover(self.clauses, self.bound, self.layout, set(key))
+        return made
+
+
+class Prover:
+    """One CP-SAT model of a bound's scenes with objects of ``classes`` only, on one fixed layout, for every
+    clause of ``clauses`` at once.
+
+    Every object of the bound of those classes is optional.  Each clause o
+    is enforced only under a switch s_o, and has a boolean t_o equivalent to
+    it.  A question "does some scene keep R and break c?" is a copy of the
+    model with s_o true for every o of R and t_c false: the model of R and ¬c
+    over the same objects, built once in Python for all the questions that
+    need these classes instead of once per question.
+    """
+
+    def __init__(self, clauses: Sequence[Clause], bound: Bound, layout: Scene, classes: set[str]):
+        assert bound.step is not None
+        scene, optional = _universe(bound, layout, classes)
+        enc = self.enc = Encoding(scene, optional, Grid(bound.step), optional=optional, overlap=True,
+                                  margin=max(bound.margin))
+        # At most the bound's count of each class is there, whatever the sizes.
+        for cls in sorted(classes & set(bound.counts)):
+            pres = [it.present for it in enc.by_class[cls] if it.movable]
+            if len(pres) > bound.counts[cls]:
+                enc.model.add(sum(pres) <= bound.counts[cls])
+        self.switch: dict[Clause, cp_model.IntVar] = {}
+        self.truth: dict[Clause, Lit] = {}
+        for o in dict.fromkeys(clauses):
+            self.switch[o] = enc.model.new_bool_var(f"keep[{o}]")
+            enc.enforce(o, when=self.switch[o])
+            self.truth[o] = enc.truth(o)
+
+    def solve(self, rest: Sequence[Clause], c: Clause, time_limit: float) -> tuple[bool | None, float]:
+        """Whether a scene of the model's keeps ``rest`` and breaks ``c``, and the deterministic time it took."""
+        lit = self.truth[c]
+        if isinstance(lit, bool):
+            return not lit, 0.0
+        model = self.enc.model.clone()
+        model.add_bool_and([self.switch[o] for o in rest] + [self.enc.negate(lit)])
+        solver = cp_model.CpSolver()
+        # Deterministic time, not wall-clock: the same input gives the same answer on any machine.
+        solver.parameters.max_deterministic_time = max(time_limit, 1e-3)
+        solver.parameters.max_time_in_seconds = 60.0
+        solver.parameters.num_workers = 1
+        # These models are small and mostly decided by propagation: presolve took two thirds of each call
+        # (the public cases' views: the same answers, a third of the time).
+        solver.parameters.cp_model_presolve = False
+        code = solver.solve(model)
+        spent = solver.deterministic_time
+        if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            return True, spent
+        if code == cp_model.INFEASIBLE:
+            return False, spent
+        return None, spent
 
 
 def _component(c: Clause, rest: list[Clause], movable: set[str]) -> list[Clause]:
@@ -289,6 +336,7 @@ def shorten(
     if bound.step is not None:
         found = (Witnesses(demos, clauses, set(bound.counts), (float(bound.margin[0]), float(bound.margin[1]))).find
                  if witnesses else (lambda c, rest: None))
+        provers: list[Provers] | None = None
         with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
             for c in sorted(list(clauses), key=lambda c: (-len(c), str(c))):
                 rest = _component(c, [o for o in clauses if o != c], set(bound.counts))
@@ -301,8 +349,9 @@ def shorten(
                     untried.append(c)
                     continue
                 checkpoint("the shortened view", solves, max_solves)
-                rest_spec = Spec(tuple(rest))
-                jobs = [pool.submit(_can_break, rest_spec, c, bound, lay, time_limit) for lay in bound.layouts]
+                if provers is None:      # at the first clause that needs the solver
+                    provers = [Provers(clauses, bound, lay) for lay in bound.layouts]
+                jobs = [pool.submit(pr.can_break, rest, c, time_limit) for pr in provers]
                 got = [j.result() for j in jobs]
                 answers = [a for a, _ in got]
                 spent += sum(t for _, t in got)

@@ -36,8 +36,11 @@ __all__ = ["Witness", "Witnesses", "CANDIDATES"]
 
 #: Most candidate corners tried per object: a seeded sample of the edge corners, and as many uniform places.
 CANDIDATES = 1024
-#: Most demonstrations tried per clause (in order; the first ones that keep the rest).
-DEMOS = 4
+#: Most demonstrations tried per clause (the first ones that keep the rest), and objects of each class moved in
+#: each: on the public cases, generate_case(0-11) and bench_infer's 12-class case, 259 of the 268 witnesses came
+#: at the first object moved; a clause that has none (the rest implies it) costs every try before the solver.
+DEMOS = 2
+OBJECTS = 2
 
 
 @dataclass(frozen=True)
@@ -125,7 +128,7 @@ class Witnesses:
         for s in scenes:
             for m in movers:
                 near = [r for r in rest if any(m in (lit.related, lit.target) for lit in r.literals)]
-                for col in np.flatnonzero(batch.block(m).valid[s]):
+                for col in np.flatnonzero(batch.block(m).valid[s])[:OBJECTS]:
                     hit = self._move(batch, int(s), m, int(col), c, near)
                     if hit is not None:
                         return Witness(demos[s], classes, *hit)
