@@ -283,3 +283,23 @@ def test_contact_on_the_axes_is_the_relation_at_every_place(seed):
             others = np.arange(lay.n) != i
             assert np.array_equal(lay.contact(i), rel[:, others].any(axis=1))
             assert np.array_equal(lay.contact_fixed(i), rel[:, others & fixed].any(axis=1))
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(mixed_scenes(), min_size=1, max_size=3), st.sampled_from([0.5, 1.0]))
+def test_contacts_of_a_size_at_once_are_the_per_object_contacts(demos, step):
+    """Layout.contacts (counts on the axes, every object of a size at once) against contact / contact_fixed one
+    object at a time, fixed objects too; and ClassPlaces' packed contact rows against the per-object ones."""
+    layouts, plain = [Layout(d, step) for d in demos], [Layout(d, step) for d in demos]
+    for lay, ref in zip(layouts, plain, strict=True):
+        every = np.arange(lay.n, dtype=np.intp)
+        for pos in lay.sizes(every):
+            ids = every[pos]
+            for fixed_only in (False, True):
+                want = [ref.contact_fixed(i) if fixed_only else ref.contact(i) for i in ids.tolist()]
+                assert np.array_equal(lay.contacts(ids, fixed_only), np.array(want)), (ids, fixed_only)
+    for cls in sorted({o.cls for d in demos for o in d.objects if not o.fixed}):
+        cp = ClassPlaces(layouts, cls)
+        assert np.array_equal(cp.contact, _plain_rows(cp, lambda d, i: plain[d].contact(i)))
+        assert np.array_equal(cp.contact_fixed, _plain_rows(cp, lambda d, i: plain[d].contact_fixed(i)))
+        assert np.array_equal(cp.valid, _plain_rows(cp, lambda d, i: np.ones(plain[d].count(i), dtype=bool)))

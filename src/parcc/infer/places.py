@@ -56,9 +56,17 @@ class ClassPlaces:
     def __init__(self, layouts: Sequence[Layout], cls: str):
         self.layouts = layouts
         self.cls = cls
-        self.objects: list[tuple[int, int]] = [
-            (d, int(i)) for d, lay in enumerate(layouts) for i in lay.by_class.get(cls, np.zeros(0, np.intp))]
-        counts = np.array([layouts[d].count(i) for d, i in self.objects], dtype=np.int64)
+        members = [lay.by_class.get(cls, np.zeros(0, np.intp)) for lay in layouts]
+        self.objects: list[tuple[int, int]] = [(d, int(i)) for d, m in enumerate(members) for i in m]
+        # (demonstration, places in ``objects``, indices in the demonstration): the objects of one size there
+        self.groups: list[tuple[int, np.ndarray, np.ndarray]] = []
+        counts = np.zeros(len(self.objects), dtype=np.int64)
+        first = 0
+        for d, m in enumerate(members):
+            for pos in layouts[d].sizes(m):
+                self.groups.append((d, first + pos, m[pos]))
+                counts[first + pos] = layouts[d].count(int(m[pos[0]]))
+            first += m.size
         words = self.words = -(-counts // 64)
         self.start = (np.cumsum(words) - words).astype(np.intp)                      # first word of each run
         self.n_words = int(words.sum())
@@ -69,22 +77,26 @@ class ClassPlaces:
         self._bounds: dict[tuple[str, str], np.ndarray] = {}
         self._tolerances: dict[_Axis, np.ndarray] = {}
         self._overlaps: dict[tuple[str, _Axis], np.ndarray] = {}
-        self.contact = self.pack(lambda d, i: layouts[d].contact(i))
-        self.valid = self.pack(lambda d, i: np.ones(layouts[d].count(i), dtype=bool))   # every real place
+        self.contact = self.pack(lambda lay, ids: lay.contacts(ids))
+        self.valid = self.pack(lambda lay, ids: np.ones((ids.size, lay.count(int(ids[0]))), dtype=bool))  # real places
         self.n_contact = self.popcount(self.contact).astype(float)
-        self.contact_fixed = self.pack(lambda d, i: layouts[d].contact_fixed(i))
+        self.contact_fixed = self.pack(lambda lay, ids: lay.contacts(ids, fixed_only=True))
         self.n_contact_fixed = self.popcount(self.contact_fixed).astype(float)
 
     def __len__(self) -> int:
         return len(self.objects)
 
-    def pack(self, read: Callable[[int, int], np.ndarray]) -> np.ndarray:
-        """(words,) uint64: ``read(d, i)`` (G_i,) bool for every object, each run padded to whole words."""
+    def pack(self, read: Callable[[Layout, np.ndarray], np.ndarray]) -> np.ndarray:
+        """(words,) uint64: ``read(layout, ids)`` (len(ids), G) bool for each group of objects of one
+        demonstration and size (:attr:`groups`), each object's run padded to whole words."""
         buf = np.zeros(self.n_words * 64, dtype=bool)
-        for k, (d, i) in enumerate(self.objects):
-            v = read(d, i)
-            s = int(self.start[k]) * 64
-            buf[s:s + v.size] = v
+        for d, ks, ids in self.groups:
+            rows = read(self.layouts[d], ids)
+            s0, w = int(self.start[ks[0]]) * 64, int(self.words[ks[0]]) * 64
+            if ks[-1] - ks[0] + 1 == ks.size:      # consecutive runs of one length: one block
+                buf[s0:s0 + ks.size * w].reshape(ks.size, w)[:, :rows.shape[1]] = rows
+            else:
+                buf[(self.start[ks] * 64)[:, None] + np.arange(rows.shape[1])] = rows
         return _words(buf)
 
     def popcount(self, bits: np.ndarray) -> np.ndarray:

@@ -23,6 +23,7 @@ readings here are the plain path that the tests hold it to.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from fractions import Fraction
 
 import numpy as np
@@ -116,8 +117,10 @@ class Layout:
         self._grids: dict[tuple[float, float], Boxes] = {}
         self._axes: dict[tuple[float, float], tuple[np.ndarray, ...]] = {}
         self._touch: dict[tuple[float, float], np.ndarray] = {}
+        self._touch_ax: dict[tuple[float, float], tuple[np.ndarray, ...]] = {}
+        self._size_contacts: dict[tuple[float, float, bool], tuple[np.ndarray, np.ndarray]] = {}
         self._touch_placed: np.ndarray | None = None
-        self._touch_counts: dict[tuple[float, float, bool], np.ndarray] = {}
+        self._touch_counts: dict[tuple, np.ndarray] = {}
         self.step = step
         self.cells = cells    # the most face-aligned centres an axis gets (beyond them, the grid alone)
         self.habit = 0.0      # ρ: q₀'s share of mass on places touching something (set by the caller)
@@ -248,24 +251,83 @@ class Layout:
         if counts is None:
             counts = self._touch_counts[key] = (touch[:, self._fixed] if fixed_only else touch).sum(axis=1)
         rest = counts - touch[:, i] > 0 if self._fixed[i] or not fixed_only else counts > 0
-        if self._touch_placed is None:
-            # (n, n): every object as placed against every other
-            self._touch_placed = self._touching(self.boxes, self.boxes) & ~np.eye(self.n, dtype=bool)
-        placed = self._touch_placed[i]
+        placed = self._placed_touch()[i]
         first = placed[self._fixed].any() if fixed_only else placed.any()
         return np.concatenate([[first], rest])
 
-    def _touch_grid(self, width: float, height: float) -> np.ndarray:
-        """(G-1, n) whether a ``width`` x ``height`` object at each grid place touches each object (EC, any side).
+    def contacts(self, ids: np.ndarray, fixed_only: bool = False) -> np.ndarray:
+        """(len(ids), G) :meth:`contact` (``fixed_only``: :meth:`contact_fixed`) of the objects ``ids`` at once,
+        all of one size.
 
-        Read on the grid's two axes, as :meth:`read_grid` does: touching is a
-        side's x-test and y-test, the overlap across that side and the face
-        within tolerance along it, so the (places, objects) matrix is two
-        products of per-axis tables; the same comparisons of the same floats
-        as :meth:`_touching` on the places.
+        The same tests as :meth:`_touches`, without its (places, objects)
+        table: the count of objects each grid place touches is made on the
+        axes (:meth:`_touch_counts_on_axes`), and the table's columns only for
+        ``ids``.
         """
+        o = self.scene.objects[int(ids[0])]
+        key = (o.width, o.height, fixed_only)
+        hit = self._size_contacts.get(key)
+        if hit is None:
+            # every object of the size at once, read once whichever of them is asked for
+            same = np.array([i for i, b in enumerate(self.scene.objects) if (b.width, b.height) == key[:2]],
+                            dtype=np.intp)
+            hit = self._size_contacts[key] = (same, self._contacts_of(same, o.width, o.height, fixed_only))
+        same, rows = hit
+        return rows[np.searchsorted(same, ids)]
+
+    def _contacts_of(self, ids: np.ndarray, width: float, height: float, fixed_only: bool) -> np.ndarray:
+        """(len(ids), G) :meth:`contacts` of objects ``ids`` of a ``width`` x ``height`` size, read."""
+        over_x, face_x, over_y, face_y = (v.T[ids] for v in self._touch_axes(width, height)[:4])
+        counts = self._touch_counts_on_axes(width, height, fixed_only)
+        # (k, x entries, y entries) each of ids touched at each pair of entries, then at the grid places
+        mine = (over_x[:, :, None] & face_y[:, None, :]) | (face_x[:, :, None] & over_y[:, None, :])
+        mine = np.take(mine.reshape(ids.size, -1), self.axes(width, height)[4], axis=1)
+        placed = self._placed_touch()[ids]
+        first = (placed[:, self._fixed] if fixed_only else placed).any(axis=1)
+        counted = self._fixed[ids] | (not fixed_only)      # the object itself is among the objects counted
+        rest = counts[None, :] - (mine & counted[:, None]) > 0
+        return np.concatenate([first[:, None], rest], axis=1)
+
+    def sizes(self, ids: Sequence[int] | np.ndarray) -> list[np.ndarray]:
+        """Positions in ``ids`` (objects of this demonstration) grouped by their objects' size, sizes in order of
+        first appearance, positions ascending."""
+        groups: dict[tuple[float, float], list[int]] = {}
+        for k, i in enumerate(ids):
+            o = self.scene.objects[i]
+            groups.setdefault((o.width, o.height), []).append(k)
+        return [np.array(v, dtype=np.intp) for v in groups.values()]
+
+    def _touch_counts_on_axes(self, width: float, height: float, fixed_only: bool) -> np.ndarray:
+        """(G-1,) how many objects (``fixed_only``: fixed ones) a ``width`` x ``height`` object at each grid place
+        touches, summed on the axes (kept).
+
+        Touching b is ``over_x ∧ face_y ∨ face_x ∧ over_y`` at the place's pair
+        of entries, so the count over b is ``over_x·face_yᵀ + face_x·over_yᵀ
+        - (over_x ∧ face_x)·(face_y ∧ over_y)ᵀ``: products of 0/1 tables,
+        whole numbers far below 2⁵³ (exact).
+        """
+        key = (width, height, fixed_only, "axes")
+        hit = self._touch_counts.get(key)
+        if hit is None:
+            over_x, face_x, over_y, face_y, _, _ = self._touch_axes(width, height)
+            cols = self._fixed if fixed_only else slice(None)
+            ox, fx, oy, fy = (v[:, cols].astype(float) for v in (over_x, face_x, over_y, face_y))
+            counts = ox @ fy.T + fx @ oy.T - (ox * fx) @ (oy * fy).T          # (x entries, y entries)
+            hit = self._touch_counts[key] = np.rint(counts).astype(np.int64).ravel()[self.axes(width, height)[4]]
+        return hit
+
+    def _placed_touch(self) -> np.ndarray:
+        """(n, n) every object as placed touching every other (kept)."""
+        if self._touch_placed is None:
+            self._touch_placed = self._touching(self.boxes, self.boxes) & ~np.eye(self.n, dtype=bool)
+        return self._touch_placed
+
+    def _touch_axes(self, width: float, height: float) -> tuple[np.ndarray, ...]:
+        """A ``width`` x ``height`` object's touching, on its grid's two axes, against each object: (overlap along
+        x, a face within tolerance along x, the same along y), each (entries, n), and each grid place's pair of
+        entries (kept)."""
         key = (width, height)
-        hit = self._touch.get(key)
+        hit = self._touch_ax.get(key)
         if hit is None:
             xlo, xhi, ylo, yhi, keep = self.axes(width, height)
             bx, t = self.boxes, self.t
@@ -279,7 +341,22 @@ class Layout:
 
             over_x, over_y = ec("N", "x"), ec("E", "y")
             face_x, face_y = ec("E", "x") | ec("W", "x"), ec("N", "y") | ec("S", "y")
-            gx, gy = np.divmod(keep, ylo.size)
+            hit = self._touch_ax[key] = (over_x, face_x, over_y, face_y, *np.divmod(keep, ylo.size))
+        return hit
+
+    def _touch_grid(self, width: float, height: float) -> np.ndarray:
+        """(G-1, n) whether a ``width`` x ``height`` object at each grid place touches each object (EC, any side).
+
+        Read on the grid's two axes, as :meth:`read_grid` does: touching is a
+        side's x-test and y-test, the overlap across that side and the face
+        within tolerance along it, so the (places, objects) matrix is two
+        products of per-axis tables; the same comparisons of the same floats
+        as :meth:`_touching` on the places.
+        """
+        key = (width, height)
+        hit = self._touch.get(key)
+        if hit is None:
+            over_x, face_x, over_y, face_y, gx, gy = self._touch_axes(width, height)
             hit = self._touch[key] = (over_x[gx] & face_y[gy]) | (face_x[gx] & over_y[gy])
         return hit
 
@@ -497,16 +574,19 @@ def estimate_habit(layouts: list[Layout], fixed_only: bool = False) -> float:
     ``(1-ρ)/G`` (not); ρ is the grid value in [0, 0.99] that makes the placed
     objects likeliest.
     """
-    rows: list[tuple[int, int, bool]] = []
+    parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     for lay in layouts:
-        for i in lay.movable:
-            c = lay.contact_fixed(i) if fixed_only else lay.contact(i)
-            rows.append((lay.count(i), int(c.sum()), bool(c[0])))
-    if not rows:
+        # every object's places, contact places and contact as placed, read a size at a time (Layout.contacts)
+        places, touching, placed = np.zeros(lay.n), np.zeros(lay.n), np.zeros(lay.n, dtype=bool)
+        movable = np.array(lay.movable, dtype=np.intp)
+        for pos in lay.sizes(lay.movable):
+            ids = movable[pos]
+            c = lay.contacts(ids, fixed_only)
+            places[ids], touching[ids], placed[ids] = c.shape[1], c.sum(axis=1), c[:, 0]
+        parts.append((places[lay.movable], touching[lay.movable], placed[lay.movable]))
+    if not any(p[0].size for p in parts):
         return 0.0
-    G = np.array([r[0] for r in rows], dtype=float)
-    n = np.array([r[1] for r in rows], dtype=float)
-    hit = np.array([r[2] for r in rows], dtype=bool)
+    G, n, hit = (np.concatenate([p[k] for p in parts]) for k in range(3))
     rho = np.linspace(0.0, 0.99, 100)[:, None]
     with np.errstate(divide="ignore"):
         per = np.where(hit & (n > 0), np.log((1 - rho) / G + rho / np.maximum(n, 1)),
