@@ -32,7 +32,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from functools import singledispatch
-from typing import Callable, ClassVar, Iterable, Iterator, Sequence, Union
+from typing import Any, Callable, ClassVar, Iterable, Iterator, Sequence, Union
 
 from ..errors import UsageError
 from ..geometry import DIRECTIONS, KINDS
@@ -75,6 +75,8 @@ class Literal:
     related: str
     target: str
     negated: bool = False
+    # The hash, made once: literals are dictionary keys in inference's inner loops.
+    _hash: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -87,6 +89,14 @@ class Literal:
             if name in _RESERVED or _RELATION_RE.match(name):
                 # The grammar reserves these words, so the literal could not be printed and read back.
                 raise UsageError(f"{name!r} is a reserved word and cannot be a class name in a formula")
+        object.__setattr__(self, "_hash", hash((self.kind, self.direction, self.related, self.target, self.negated)))
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    def __reduce__(self) -> tuple[type, tuple[Any, ...]]:
+        # built anew when unpickled: a string's hash differs between processes
+        return (Literal, (self.kind, self.direction, self.related, self.target, self.negated))
 
     def __invert__(self) -> "Literal":
         return Literal(self.kind, self.direction, self.related, self.target, not self.negated)
@@ -134,8 +144,9 @@ class Clause:
     """
 
     literals: tuple[Literal, ...]
-    # Every class the clause mentions, made once: inference asks for it in its inner loops.
+    # Every class the clause mentions, and the hash, made once: inference asks for them in its inner loops.
     _classes: frozenset[str] = field(init=False, repr=False, compare=False)
+    _hash: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         lits = tuple(self.literals)
@@ -147,6 +158,14 @@ class Clause:
         # Canonical order, no repeats: clauses that mean the same compare equal.
         object.__setattr__(self, "literals", tuple(sorted(set(lits), key=Literal.sort_key)))
         object.__setattr__(self, "_classes", frozenset(c for l in lits for c in (l.related, l.target)))
+        object.__setattr__(self, "_hash", hash((self.literals,)))
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    def __reduce__(self) -> tuple[type, tuple[Any, ...]]:
+        # built anew when unpickled: a string's hash differs between processes
+        return (Clause, (self.literals,))
 
     @property
     def related_classes(self) -> tuple[str, ...]:
