@@ -394,10 +394,13 @@ class ClassPlaces:
             if lit.target != self.cls:
                 need &= base if lit.negated else ~base
                 continue
-            rel_x = axis_test(lit.kind, lit.direction, "x", who.xmin[ax.owner], who.xmax[ax.owner],
-                              ax.lo[:, None], ax.hi[:, None], self._t_at(ax))
-            rel_y = axis_test(lit.kind, lit.direction, "y", who.ymin[ay.owner], who.ymax[ay.owner],
-                              ay.lo[:, None], ay.hi[:, None], self._t_at(ay))
+            free = "x" if lit.direction in "NS" else "y"     # DR has no test across its direction
+            rel_x = None if lit.kind == "DR" and free == "x" else axis_test(
+                lit.kind, lit.direction, "x", who.xmin[ax.owner], who.xmax[ax.owner], ax.lo[:, None], ax.hi[:, None],
+                self._t_at(ax))
+            rel_y = None if lit.kind == "DR" and free == "y" else axis_test(
+                lit.kind, lit.direction, "y", who.ymin[ay.owner], who.ymax[ay.owner], ay.lo[:, None], ay.hi[:, None],
+                self._t_at(ay))
             if lit.kind == "DR":      # base ∧ rel, rel a test on one axis
                 if rel_x is not None:
                     rel_x = rel_x & base[ax.owner]
@@ -407,6 +410,12 @@ class ClassPlaces:
                 rel_x, rel_y = rel_x | base[ax.owner], rel_y | base[ay.owner]
             terms.append((None if rel_x is None else _bitmask(rel_x), None if rel_y is None else _bitmask(rel_y),
                           lit.negated))
+        one = {"x" if my is None else "y" if mx is None else "both" for mx, my, _ in terms}
+        if one in ({"x"}, {"y"}):
+            # every test on one axis (DR about this class): each bit reads its entry on that axis, so read per entry
+            axis = ax if one == {"x"} else ay
+            on_axis = [(mx if one == {"x"} else my, negated) for mx, my, negated in terms]
+            return _words(np.take(_all_kept(on_axis, need[axis.owner]), axis.at)) & self.valid
         need_x = _bitmask(need[ax.owner])
         ok = np.ones(ax.at.size, dtype=bool)
         for w in range(need_x.shape[0]):
@@ -459,6 +468,20 @@ def _axis(lows: list[np.ndarray], highs: list[np.ndarray], counts: np.ndarray, a
 def _dr_pair(test: np.ndarray, direction: str) -> tuple[np.ndarray | None, np.ndarray | None]:
     """A DR test on the direction's axis as an (x, y) pair of :meth:`ClassPlaces._entry_tests`."""
     return (None, test) if direction in "NS" else (test, None)
+
+
+def _all_kept(terms: list[tuple[np.ndarray | None, bool]], need: np.ndarray) -> np.ndarray:
+    """(E,) whether at each entry every ``a`` that ``need`` (E, P) names is kept by some term, each a bitmask
+    over the ``a``s per entry ((W, E), :func:`_bitmask`), maybe negated (:meth:`ClassPlaces._others_keep`)."""
+    need_e = _bitmask(need)
+    ok = np.ones(need.shape[0], dtype=bool)
+    for w in range(need_e.shape[0]):
+        kept = np.zeros(need.shape[0], dtype=need_e.dtype)
+        for m, negated in terms:
+            assert m is not None
+            kept |= ~m[w] if negated else m[w]
+        ok &= (need_e[w] & ~kept) == 0
+    return ok
 
 
 def _bitmask(b: np.ndarray) -> np.ndarray:
