@@ -303,3 +303,22 @@ def test_contacts_of_a_size_at_once_are_the_per_object_contacts(demos, step):
         assert np.array_equal(cp.contact, _plain_rows(cp, lambda d, i: plain[d].contact(i)))
         assert np.array_equal(cp.contact_fixed, _plain_rows(cp, lambda d, i: plain[d].contact_fixed(i)))
         assert np.array_equal(cp.valid, _plain_rows(cp, lambda d, i: np.ones(plain[d].count(i), dtype=bool)))
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(mixed_scenes(), min_size=1, max_size=4), st.lists(ANY_CLAUSE, min_size=1, max_size=4),
+       st.sampled_from([0.5, 1.0]))
+def test_objects_keeping_a_clause_as_placed_packed_and_plain(demos, clauses, step):
+    """The search reads which objects keep a clause as placed off the packed own places (when its cache holds
+    the class's ClassPlaces), every demonstration at once; Layout.satisfies one demonstration at a time."""
+    from parcc.infer.search import _places, _satisfying
+
+    layouts = [Layout(d, step) for d in demos]
+    cache: dict = {}
+    for c in clauses:
+        c = Clause(tuple(Literal(l.kind, l.direction, c[0].related, l.target, l.negated) for l in c))
+        _places(layouts, c.literals[0].related, cache)
+        packed = _satisfying(layouts, c, cache)
+        for d, lay in enumerate(layouts):
+            assert np.array_equal(packed(d), lay.satisfies(c)), (c, d)
+            assert packed(d).dtype == lay.satisfies(c).dtype

@@ -124,23 +124,24 @@ def infer_bayes(
     cache: dict = {}
     accepted, last, trace = search(hyps, layouts, fixed, s, lambda c: prior_cost(len(c), s), null=null, cache=cache)
     kept = set(accepted)
-    shares: dict = {}
+    # the search's cache: its packed readings give each demonstration's objects that keep a clause at once
     rows = [_audited(_row(c, last[c], c in kept, trace.stated.get(c),
-                          part_chance(c, last[c], accepted, layouts, fixed, s, cache)), demos, layouts, shares)
+                          part_chance(c, last[c], accepted, layouts, fixed, s, cache)), demos, layouts, cache)
             for c in sorted(last, key=str)]
     spec = Spec(tuple(sorted(kept, key=str)))
-    prefs = _habits(last, kept, layouts) if null else []
+    prefs = _habits(last, kept, layouts, cache) if null else []
     return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit, s.noise,
                     prefs, len(unprompted or ()), habit_fixed)
 
 
-def _habits(last: dict[Clause, Scored], kept: set[Clause], layouts: Sequence[Layout]) -> list[Preference]:
+def _habits(last: dict[Clause, Scored], kept: set[Clause], layouts: Sequence[Layout],
+            shares: dict) -> list[Preference]:
     """The clauses left out as the person's habits: they would pay their prior as rules against chance, and
     were they no rule, a habit explains them better than chance (P(habit | not a rule) > 1/2); with the share
-    of the unprompted arrangements' objects keeping them."""
+    of the unprompted arrangements' objects keeping them; ``shares``: where the scene shares are kept (the
+    search's cache)."""
     out: list[Preference] = []
     seen: set[Hypothesis] = set()
-    shares: dict = {}
     for c, x in sorted(last.items(), key=lambda kv: str(kv[0])):
         h = x.hypothesis
         if c in kept or h in seen or x.habit is None or x.habit <= 0.5 or x.log_ratio - h.cost <= 0:

@@ -250,7 +250,7 @@ class ClassPlaces:
         return np.array([offset[d] + i for d, i in self.objects], dtype=np.intp)
 
     @cached_property
-    def _demos(self) -> list[tuple[int, slice]]:
+    def demos(self) -> list[tuple[int, slice]]:
         """Each demonstration that has objects of the class, and theirs (consecutive)."""
         out: list[tuple[int, slice]] = []
         for k, (d, _) in enumerate(self.objects):
@@ -384,7 +384,7 @@ class ClassPlaces:
         that every ``a`` be covered.
         """
         offset = self._boxes[1]
-        keeping = [offset[d] + np.asarray(satisfying(d), dtype=np.intp) for d, _ in self._demos]
+        keeping = [offset[d] + np.asarray(satisfying(d), dtype=np.intp) for d, _ in self.demos]
         who, wid, real = self._table(np.sort(np.concatenate(keeping)) if keeping else np.zeros(0, dtype=np.intp))
         ax, ay = self._axes
         need = real.copy()            # (objects, P): the a's still to keep c, given the literals read as placed

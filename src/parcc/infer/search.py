@@ -222,7 +222,16 @@ def _places(layouts: Sequence[Layout], cls: str, cache: dict) -> ClassPlaces:
 
 
 def _satisfying(layouts: Sequence[Layout], c: Clause, cache: dict) -> Callable[[int], np.ndarray]:
-    """``d`` -> the objects of demonstration ``d`` that keep ``c`` as placed (kept in ``cache``)."""
+    """``d`` -> the objects of demonstration ``d`` that keep ``c`` as placed (kept in ``cache``).
+
+    Where ``cache`` holds the packed readings of ``c``'s class (the search's), every demonstration's at once:
+    the bits of the objects' own places (:meth:`ClassPlaces.first`), the same comparisons of the same floats
+    as :meth:`Layout.satisfies`, which reads one demonstration at a time.
+    """
+    cp = cache.get(("places", c.literals[0].related))
+    if cp is not None:
+        return _satisfying_packed(cp, c, cache)
+
     def get(d: int) -> np.ndarray:
         key = ("held", d, c)
         hit = cache.get(key)
@@ -230,6 +239,17 @@ def _satisfying(layouts: Sequence[Layout], c: Clause, cache: dict) -> Callable[[
             hit = cache[key] = layouts[d].satisfies(c)
         return hit
     return get
+
+
+def _satisfying_packed(cp: ClassPlaces, c: Clause, cache: dict) -> Callable[[int], np.ndarray]:
+    """:func:`_satisfying` from the packed readings ``cp`` of ``c``'s class."""
+    key = ("held packed", c)
+    held = cache.get(key)
+    if held is None:
+        keeps = cp.first(cp.clause(c))
+        held = cache[key] = {d: cp.layouts[d].by_class[cp.cls][keeps[part]] for d, part in cp.demos}
+    none = np.zeros(0, np.intp)
+    return lambda d: held.get(d, none)
 
 
 def never_touches(related: str, target: str, cost: float) -> Hypothesis:
