@@ -56,9 +56,17 @@ class ClassPlaces:
     def __init__(self, layouts: Sequence[Layout], cls: str):
         self.layouts = layouts
         self.cls = cls
-        self.objects: list[tuple[int, int]] = [
-            (d, int(i)) for d, lay in enumerate(layouts) for i in lay.by_class.get(cls, np.zeros(0, np.intp))]
-        counts = np.array([layouts[d].count(i) for d, i in self.objects], dtype=np.int64)
+        members = [lay.by_class.get(cls, np.zeros(0, np.intp)) for lay in layouts]
+        self.objects: list[tuple[int, int]] = [(d, int(i)) for d, m in enumerate(members) for i in m]
+        # (demonstration, places in ``objects``, indices in the demonstration): the objects of one size there
+        self.groups: list[tuple[int, np.ndarray, np.ndarray]] = []
+        counts = np.zeros(len(self.objects), dtype=np.int64)
+        first = 0
+        for d, m in enumerate(members):
+            for pos in layouts[d].sizes(m):
+                self.groups.append((d, first + pos, m[pos]))
+                counts[first + pos] = layouts[d].count(int(m[pos[0]]))
+            first += m.size
         words = self.words = -(-counts // 64)
         self.start = (np.cumsum(words) - words).astype(np.intp)                      # first word of each run
         self.n_words = int(words.sum())
@@ -69,22 +77,26 @@ class ClassPlaces:
         self._bounds: dict[tuple[str, str], np.ndarray] = {}
         self._tolerances: dict[_Axis, np.ndarray] = {}
         self._overlaps: dict[tuple[str, _Axis], np.ndarray] = {}
-        self.contact = self.pack(lambda d, i: layouts[d].contact(i))
-        self.valid = self.pack(lambda d, i: np.ones(layouts[d].count(i), dtype=bool))   # every real place
+        self.contact = self.pack(lambda lay, ids: lay.contacts(ids))
+        self.valid = self.pack(lambda lay, ids: np.ones((ids.size, lay.count(int(ids[0]))), dtype=bool))  # real places
         self.n_contact = self.popcount(self.contact).astype(float)
-        self.contact_fixed = self.pack(lambda d, i: layouts[d].contact_fixed(i))
+        self.contact_fixed = self.pack(lambda lay, ids: lay.contacts(ids, fixed_only=True))
         self.n_contact_fixed = self.popcount(self.contact_fixed).astype(float)
 
     def __len__(self) -> int:
         return len(self.objects)
 
-    def pack(self, read: Callable[[int, int], np.ndarray]) -> np.ndarray:
-        """(words,) uint64: ``read(d, i)`` (G_i,) bool for every object, each run padded to whole words."""
+    def pack(self, read: Callable[[Layout, np.ndarray], np.ndarray]) -> np.ndarray:
+        """(words,) uint64: ``read(layout, ids)`` (len(ids), G) bool for each group of objects of one
+        demonstration and size (:attr:`groups`), each object's run padded to whole words."""
         buf = np.zeros(self.n_words * 64, dtype=bool)
-        for k, (d, i) in enumerate(self.objects):
-            v = read(d, i)
-            s = int(self.start[k]) * 64
-            buf[s:s + v.size] = v
+        for d, ks, ids in self.groups:
+            rows = read(self.layouts[d], ids)
+            s0, w = int(self.start[ks[0]]) * 64, int(self.words[ks[0]]) * 64
+            if ks[-1] - ks[0] + 1 == ks.size:      # consecutive runs of one length: one block
+                buf[s0:s0 + ks.size * w].reshape(ks.size, w)[:, :rows.shape[1]] = rows
+            else:
+                buf[(self.start[ks] * 64)[:, None] + np.arange(rows.shape[1])] = rows
         return _words(buf)
 
     def popcount(self, bits: np.ndarray) -> np.ndarray:
@@ -238,7 +250,7 @@ class ClassPlaces:
         return np.array([offset[d] + i for d, i in self.objects], dtype=np.intp)
 
     @cached_property
-    def _demos(self) -> list[tuple[int, slice]]:
+    def demos(self) -> list[tuple[int, slice]]:
         """Each demonstration that has objects of the class, and theirs (consecutive)."""
         out: list[tuple[int, slice]] = []
         for k, (d, _) in enumerate(self.objects):
@@ -372,7 +384,7 @@ class ClassPlaces:
         that every ``a`` be covered.
         """
         offset = self._boxes[1]
-        keeping = [offset[d] + np.asarray(satisfying(d), dtype=np.intp) for d, _ in self._demos]
+        keeping = [offset[d] + np.asarray(satisfying(d), dtype=np.intp) for d, _ in self.demos]
         who, wid, real = self._table(np.sort(np.concatenate(keeping)) if keeping else np.zeros(0, dtype=np.intp))
         ax, ay = self._axes
         need = real.copy()            # (objects, P): the a's still to keep c, given the literals read as placed
@@ -382,10 +394,13 @@ class ClassPlaces:
             if lit.target != self.cls:
                 need &= base if lit.negated else ~base
                 continue
-            rel_x = axis_test(lit.kind, lit.direction, "x", who.xmin[ax.owner], who.xmax[ax.owner],
-                              ax.lo[:, None], ax.hi[:, None], self._t_at(ax))
-            rel_y = axis_test(lit.kind, lit.direction, "y", who.ymin[ay.owner], who.ymax[ay.owner],
-                              ay.lo[:, None], ay.hi[:, None], self._t_at(ay))
+            free = "x" if lit.direction in "NS" else "y"     # DR has no test across its direction
+            rel_x = None if lit.kind == "DR" and free == "x" else axis_test(
+                lit.kind, lit.direction, "x", who.xmin[ax.owner], who.xmax[ax.owner], ax.lo[:, None], ax.hi[:, None],
+                self._t_at(ax))
+            rel_y = None if lit.kind == "DR" and free == "y" else axis_test(
+                lit.kind, lit.direction, "y", who.ymin[ay.owner], who.ymax[ay.owner], ay.lo[:, None], ay.hi[:, None],
+                self._t_at(ay))
             if lit.kind == "DR":      # base ∧ rel, rel a test on one axis
                 if rel_x is not None:
                     rel_x = rel_x & base[ax.owner]
@@ -395,6 +410,12 @@ class ClassPlaces:
                 rel_x, rel_y = rel_x | base[ax.owner], rel_y | base[ay.owner]
             terms.append((None if rel_x is None else _bitmask(rel_x), None if rel_y is None else _bitmask(rel_y),
                           lit.negated))
+        one = {"x" if my is None else "y" if mx is None else "both" for mx, my, _ in terms}
+        if one in ({"x"}, {"y"}):
+            # every test on one axis (DR about this class): each bit reads its entry on that axis, so read per entry
+            axis = ax if one == {"x"} else ay
+            on_axis = [(mx if one == {"x"} else my, negated) for mx, my, negated in terms]
+            return _words(np.take(_all_kept(on_axis, need[axis.owner]), axis.at)) & self.valid
         need_x = _bitmask(need[ax.owner])
         ok = np.ones(ax.at.size, dtype=bool)
         for w in range(need_x.shape[0]):
@@ -447,6 +468,20 @@ def _axis(lows: list[np.ndarray], highs: list[np.ndarray], counts: np.ndarray, a
 def _dr_pair(test: np.ndarray, direction: str) -> tuple[np.ndarray | None, np.ndarray | None]:
     """A DR test on the direction's axis as an (x, y) pair of :meth:`ClassPlaces._entry_tests`."""
     return (None, test) if direction in "NS" else (test, None)
+
+
+def _all_kept(terms: list[tuple[np.ndarray | None, bool]], need: np.ndarray) -> np.ndarray:
+    """(E,) whether at each entry every ``a`` that ``need`` (E, P) names is kept by some term, each a bitmask
+    over the ``a``s per entry ((W, E), :func:`_bitmask`), maybe negated (:meth:`ClassPlaces._others_keep`)."""
+    need_e = _bitmask(need)
+    ok = np.ones(need.shape[0], dtype=bool)
+    for w in range(need_e.shape[0]):
+        kept = np.zeros(need.shape[0], dtype=need_e.dtype)
+        for m, negated in terms:
+            assert m is not None
+            kept |= ~m[w] if negated else m[w]
+        ok &= (need_e[w] & ~kept) == 0
+    return ok
 
 
 def _bitmask(b: np.ndarray) -> np.ndarray:
