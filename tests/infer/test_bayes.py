@@ -428,3 +428,18 @@ def test_each_part_of_a_statement_has_its_own_confidence(fruit):
     assert not below.kept and not on.kept and below.null == on.null == "never touches"
     assert below.score == on.score                      # judged together, as one statement
     assert below.confidence == pytest.approx(1.0) and on.confidence < 0.1
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_an_accepted_rule_reports_the_judgement_it_was_kept_on(seed):
+    """A hypothesis scored again once its clause is accepted is judged given itself (evidence 0); that
+    score is no posterior of the rule and must not replace the one it was accepted with. Seed 0's
+    "every can lies south of the south wall" was reported at confidence 0.047 before (σ(-3))."""
+    from parcc.fidelity.generate import generate_case
+
+    r = infer(generate_case(seed).demos, progress=False, minimal=False)
+    kept = [s for s in r.scored if s.kept]
+    assert kept and all(s.score > 0 for s in kept), [(to_text(s.clause), s.score) for s in kept if s.score <= 0]
+    if seed == 0:
+        can = next(s for s in kept if to_text(s.clause) == "DR_S(Can, WallS)")
+        assert can.confidence > 0.99

@@ -294,9 +294,11 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
     while pending and trace.rounds < max_rounds:
         trace.rounds += 1
         scored = _score_all(pending, accepted, layouts, fixed, s, cache, trace.rounds, current, changed, null)
+        held = set(accepted)
         for x in scored:
             for c in x.hypothesis.clauses:
-                last[c] = x
+                if c not in held:       # an accepted clause judged given itself says nothing: keep its own
+                    last[c] = x
         taken = _take(scored, fixed)
         if not taken:
             break
@@ -525,11 +527,14 @@ def _prune(accepted: list[Clause], touched: set[str], single: set[Clause], layou
             continue
         rest = [o for o in accepted if o is not c]      # c is one of them (no duplicates)
         x = score(Hypothesis((c,), "clause", cost_of(c)), rest, layouts, fixed, s, cache, null)
-        last[c] = x
         # Given the rest, the posterior no longer prefers it (the rest explains its objects, or its
         # evidence no longer pays its prior).  A weak but genuine part of an accepted statement of
-        # several clauses stays unless the rest explains it away: its prior was paid with the statement.
+        # several clauses stays unless the rest explains it away: its prior was paid with the statement,
+        # and it keeps the statement's judgement (a rule with it or not at all), not its own alone.
         if (x.log_odds <= 0) if c not in block else (x.log_ratio <= 0 and x.violating == 0):
             accepted.remove(c)
             dropped += 1
+            last[c] = x
+        elif c not in block:
+            last[c] = x
     return dropped
