@@ -271,22 +271,29 @@ class Layout:
             # every object of the size at once, read once whichever of them is asked for
             same = np.array([i for i, b in enumerate(self.scene.objects) if (b.width, b.height) == key[:2]],
                             dtype=np.intp)
-            hit = self._size_contacts[key] = (same, self._contacts_of(same, o.width, o.height, fixed_only))
+            # both kinds at once: q₀'s habit and the fixed-contact habit each ask for every movable object's
+            for only, rows in zip((False, True), self._contacts_of(same, o.width, o.height), strict=True):
+                self._size_contacts[(o.width, o.height, only)] = (same, rows)
+            hit = self._size_contacts[key]
         same, rows = hit
         return rows[np.searchsorted(same, ids)]
 
-    def _contacts_of(self, ids: np.ndarray, width: float, height: float, fixed_only: bool) -> np.ndarray:
-        """(len(ids), G) :meth:`contacts` of objects ``ids`` of a ``width`` x ``height`` size, read."""
+    def _contacts_of(self, ids: np.ndarray, width: float, height: float) -> tuple[np.ndarray, np.ndarray]:
+        """(len(ids), G) :meth:`contacts` of objects ``ids`` of a ``width`` x ``height`` size, read: touching any
+        object, and touching a fixed one (one table of where each of ``ids`` is touched serves both)."""
         over_x, face_x, over_y, face_y = (v.T[ids] for v in self._touch_axes(width, height)[:4])
-        counts = self._touch_counts_on_axes(width, height, fixed_only)
         # (k, x entries, y entries) each of ids touched at each pair of entries, then at the grid places
         mine = (over_x[:, :, None] & face_y[:, None, :]) | (face_x[:, :, None] & over_y[:, None, :])
         mine = np.take(mine.reshape(ids.size, -1), self.axes(width, height)[4], axis=1)
         placed = self._placed_touch()[ids]
-        first = (placed[:, self._fixed] if fixed_only else placed).any(axis=1)
-        counted = self._fixed[ids] | (not fixed_only)      # the object itself is among the objects counted
-        rest = counts[None, :] - (mine & counted[:, None]) > 0
-        return np.concatenate([first[:, None], rest], axis=1)
+        out = []
+        for fixed_only in (False, True):
+            counts = self._touch_counts_on_axes(width, height, fixed_only)
+            first = (placed[:, self._fixed] if fixed_only else placed).any(axis=1)
+            counted = self._fixed[ids] | (not fixed_only)      # the object itself is among the objects counted
+            rest = counts[None, :] - (mine & counted[:, None]) > 0
+            out.append(np.concatenate([first[:, None], rest], axis=1))
+        return out[0], out[1]
 
     def sizes(self, ids: Sequence[int] | np.ndarray) -> list[np.ndarray]:
         """Positions in ``ids`` (objects of this demonstration) grouped by their objects' size, sizes in order of
