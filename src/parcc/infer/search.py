@@ -105,24 +105,76 @@ def _given(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> 
 
 def _bearing(h: Hypothesis, fixed: frozenset[str]) -> Callable[[Clause], bool]:
     """Whether an accepted clause is among those ``h`` is judged given (:func:`_given`)."""
+    return _bears(_bearing_key(h, fixed), fixed)
+
+
+def _bearing_key(h: Hypothesis, fixed: frozenset[str]) -> tuple[str, str | frozenset[str]]:
+    """What decides which accepted clauses ``h`` is judged given: a rule about the box, its related class;
+    any other, the classes it may mention (its own and the fixed ones)."""
     if all(_targets(x) <= fixed for x in h.clauses):
-        related = h.related
-        return lambda c: c.literals[0].related == related and _targets(c) <= fixed
-    allowed = h.classes | fixed
-    return lambda c: c.classes <= allowed
+        return ("box", h.related)
+    return ("classes", h.classes | fixed)
+
+
+def _bears(key: tuple[str, str | frozenset[str]], fixed: frozenset[str]) -> Callable[[Clause], bool]:
+    """:func:`_bearing` from its :func:`_bearing_key`."""
+    kind, what = key
+    if kind == "box":
+        return lambda c: c.literals[0].related == what and _targets(c) <= fixed
+    assert isinstance(what, frozenset)
+    return lambda c: c.classes <= what
+
+
+class _Givens:
+    """:func:`_given` for many hypotheses and one state of φ: those alike in :func:`_bearing_key` (a round
+    scores hundreds of hypotheses about a few sets of classes) are judged given the same clauses, found once.
+
+    ``changed``: the clauses accepted or dropped last round, and :meth:`touched` whether one bears on ``h``;
+    ``keys``: each hypothesis's :func:`_bearing_key`, kept from round to round.
+    """
+
+    def __init__(self, accepted: Sequence[Clause], fixed: frozenset[str], changed: set[Clause] | None,
+                 keys: dict[Hypothesis, tuple[str, str | frozenset[str]]]):
+        self.accepted, self.fixed, self.changed, self.keys = accepted, fixed, changed, keys
+        self._given: dict[tuple[str, str | frozenset[str]], tuple[Clause, ...]] = {}
+        self._touched: dict[tuple[str, str | frozenset[str]], bool] = {}
+
+    def _key(self, h: Hypothesis) -> tuple[str, str | frozenset[str]]:
+        key = self.keys.get(h)
+        if key is None:
+            key = self.keys[h] = _bearing_key(h, self.fixed)
+        return key
+
+    def of(self, h: Hypothesis) -> tuple[Clause, ...]:
+        """The accepted clauses ``h`` is judged given."""
+        key = self._key(h)
+        hit = self._given.get(key)
+        if hit is None:
+            bears = _bears(key, self.fixed)
+            hit = self._given[key] = tuple(c for c in self.accepted if bears(c))
+        return hit
+
+    def touched(self, h: Hypothesis) -> bool:
+        """Whether a clause of ``changed`` is among those ``h`` is judged given."""
+        key = self._key(h)
+        hit = self._touched.get(key)
+        if hit is None:
+            hit = self._touched[key] = any(map(_bears(key, self.fixed), self.changed or ()))
+        return hit
 
 
 def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], fixed: frozenset[str],
-          s: BayesSettings, cache: dict, null: Unprompted | None = None) -> Scored:
+          s: BayesSettings, cache: dict, null: Unprompted | None = None,
+          given: tuple[Clause, ...] | None = None) -> Scored:
     """The posterior log-odds that ``h`` belongs to φ, given the accepted clauses among its classes.
 
     Every object of the related class at once (:class:`ClassPlaces`): its places
     keeping φ (``phi``) and keeping h as well, q₀'s masses of both, and the
     log ratio of :func:`object_log_ratio` per object, summed.  With the
     person's unprompted arrangements (``null``), h may instead be a habit of
-    theirs (:func:`parcc.infer.model.rule_log_odds`).
+    theirs (:func:`parcc.infer.model.rule_log_odds`).  ``given``: :func:`_given` of ``accepted``, when known.
     """
-    given = _given(accepted, h, fixed)
+    given = _given(accepted, h, fixed) if given is None else given
     key = ("score", h, given)
     hit = cache.get(key)
     if hit is not None:
@@ -480,11 +532,12 @@ def _score_all(pending: Sequence[Hypothesis], accepted: Sequence[Clause], layout
     """
     stage = f"round {round_no}: scoring rules"
     out: list[Scored] = []
+    givens = _Givens(accepted, fixed, changed, cache.setdefault("bearing keys", {}))
     for n, h in enumerate(pending):
         if n % CHECK_EVERY == 0:
             checkpoint(stage, n, len(pending))
-        if changed is None or h not in current or any(map(_bearing(h, fixed), changed)):
-            current[h] = score(h, accepted, layouts, fixed, s, cache, null)
+        if changed is None or h not in current or givens.touched(h):
+            current[h] = score(h, accepted, layouts, fixed, s, cache, null, givens.of(h))
         out.append(current[h])
     return out
 
