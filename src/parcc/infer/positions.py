@@ -281,17 +281,21 @@ class Layout:
     def _contacts_of(self, ids: np.ndarray, width: float, height: float) -> tuple[np.ndarray, np.ndarray]:
         """(len(ids), G) :meth:`contacts` of objects ``ids`` of a ``width`` x ``height`` size, read: touching any
         object, and touching a fixed one (one table of where each of ``ids`` is touched serves both)."""
-        over_x, face_x, over_y, face_y = (v.T[ids] for v in self._touch_axes(width, height)[:4])
-        # (k, x entries, y entries) each of ids touched at each pair of entries, then at the grid places
-        mine = (over_x[:, :, None] & face_y[:, None, :]) | (face_x[:, :, None] & over_y[:, None, :])
-        mine = np.take(mine.reshape(ids.size, -1), self.axes(width, height)[4], axis=1)
+        over_x, face_x, over_y, face_y, gx, gy = self._touch_axes(width, height)
         placed = self._placed_touch()[ids]
         out = []
         for fixed_only in (False, True):
             counts = self._touch_counts_on_axes(width, height, fixed_only)
             first = (placed[:, self._fixed] if fixed_only else placed).any(axis=1)
-            counted = self._fixed[ids] | (not fixed_only)      # the object itself is among the objects counted
-            rest = counts[None, :] - (mine & counted[:, None]) > 0
+            counted = np.flatnonzero(self._fixed[ids] | (not fixed_only))   # each is among the objects counted
+            # a place touches another than i where the count, less i itself if counted and touched, stays above
+            # zero: where the count is one, that is where i is not the one touched (whole numbers: exact)
+            rest = np.repeat((counts > 0)[None, :], ids.size, axis=0)
+            one = np.flatnonzero(counts == 1)
+            if one.size and counted.size:
+                a, b, me = gx[one][:, None], gy[one][:, None], ids[counted][None, :]
+                mine = (over_x[a, me] & face_y[b, me]) | (face_x[a, me] & over_y[b, me])     # (places, counted)
+                rest[counted[:, None], one[None, :]] = ~mine.T
             out.append(np.concatenate([first[:, None], rest], axis=1))
         return out[0], out[1]
 
