@@ -100,10 +100,10 @@ class ClassPlaces:
         return _words(buf)
 
     def popcount(self, bits: np.ndarray) -> np.ndarray:
-        """(objects,) the set bits of each object's run."""
+        """(objects,) the set bits of each object's run; (k, objects) for ``bits`` (k, words)."""
         if not self.objects:
-            return np.zeros(0, dtype=np.int64)
-        return np.add.reduceat(np.bitwise_count(bits).astype(np.int64), self.start)
+            return np.zeros(bits.shape[:-1] + (0,), dtype=np.int64)
+        return np.add.reduceat(np.bitwise_count(bits).astype(np.int64), self.start, axis=-1)
 
     def first(self, bits: np.ndarray) -> np.ndarray:
         """(objects,) bool: the bit of each object's own place (the first of its run)."""
@@ -115,11 +115,11 @@ class ClassPlaces:
     def mass(self, bits: np.ndarray, habit: float, fixed_only: bool = False) -> np.ndarray:
         """(objects,) q₀'s mass of the places set in ``bits``, per object (module docstring); ``fixed_only``:
         the habit's places are those touching a fixed object."""
-        uniform = self.popcount(bits) / self.G
         if habit <= 0:
-            return uniform
+            return self.popcount(bits) / self.G
         contact, n = (self.contact_fixed, self.n_contact_fixed) if fixed_only else (self.contact, self.n_contact)
-        touching = self.popcount(bits & contact)
+        both = self.popcount(np.stack([bits, bits & contact]))      # the places, and those touching: one count
+        uniform, touching = both[0] / self.G, both[1]
         with np.errstate(divide="ignore", invalid="ignore"):
             mixed = (1.0 - habit) * uniform + habit * touching / n
         return np.where(n > 0, mixed, uniform)

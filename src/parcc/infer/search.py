@@ -180,10 +180,12 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
     if hit is not None:
         return hit
     m_c, m_phi, ok, judged = _masses(h, given, layouts, fixed, cache)
-    shared = _shared(h)
-    total = float(log_ratios(m_c[judged], m_phi[judged], ok[judged], s.noise).sum()) * shared
-    sat, viol = int((ok & judged).sum()), int((~ok & judged).sum())
-    chance = _chance(m_c, m_phi, judged) * shared
+    shared = _traits(h, fixed, cache)[1]
+    pick = judged if given else slice(None)       # given nothing, every object is judged: the same values
+    total = float(log_ratios(m_c[pick], m_phi[pick], ok[pick], s.noise).sum()) * shared
+    sat = int(np.count_nonzero(ok[pick]))
+    viol = (int(np.count_nonzero(judged)) if given else len(judged)) - sat
+    chance = _chance(m_c, m_phi, pick) * shared
     if null is None:
         out = cache[key] = Scored(h, total, total - h.cost, sat, viol, chance=chance)
         return out
@@ -204,9 +206,7 @@ def _masses(h: Hypothesis, given: Sequence[Clause], layouts: Sequence[Layout], f
     own = cp.clause(h.clauses[0])
     for c in h.clauses[1:]:
         own = own & cp.clause(c)
-    # A rule about fixed objects alone is judged with the habit of touching fixed objects: held where
-    # they are, the other movable objects would pull the mass to wherever the person piled them.
-    about_fixed = all(_targets(c) <= fixed and not any(l.negated for l in c.literals) for c in h.clauses)
+    about_fixed = _traits(h, fixed, cache)[0]
     rho = layouts[0].habit_fixed if about_fixed else layouts[0].habit
     if given:
         phi, m_phi, judged = _phi(cp, given, layouts, rho, about_fixed, cache)
@@ -218,7 +218,21 @@ def _masses(h: Hypothesis, given: Sequence[Clause], layouts: Sequence[Layout], f
     return m_c, m_phi, cp.first(own), judged
 
 
-def _chance(m_c: np.ndarray, m_phi: np.ndarray, judged: np.ndarray) -> float:
+def _traits(h: Hypothesis, fixed: frozenset[str], cache: dict) -> tuple[bool, float]:
+    """(about fixed objects alone, :func:`_shared`) of ``h`` (kept: a hypothesis is scored many times).
+
+    A rule about fixed objects alone is judged with the habit of touching fixed objects: held where
+    they are, the other movable objects would pull the mass to wherever the person piled them.
+    """
+    key = ("traits", h)
+    hit = cache.get(key)
+    if hit is None:
+        about = all(_targets(c) <= fixed and not any(l.negated for l in c.literals) for c in h.clauses)
+        hit = cache[key] = (about, _shared(h))
+    return hit
+
+
+def _chance(m_c: np.ndarray, m_phi: np.ndarray, judged: np.ndarray | slice) -> float:
     """log P(every object judged keeps the hypothesis by chance, placed by q₀ where φ holds)."""
     with np.errstate(divide="ignore"):
         return float(np.log(m_c[judged] / m_phi[judged]).sum())
