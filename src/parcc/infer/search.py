@@ -585,13 +585,17 @@ def _prune(accepted: list[Clause], touched: set[str], single: set[Clause], layou
     where the rest holds), not because one misplaced object makes it fit worse alone.
     """
     dropped = 0
+    keys = cache.setdefault("bearing keys", {})
+    givens = _Givens(accepted, fixed, None, keys)
     for n, c in enumerate(sorted(accepted, key=str)):
         if n % CHECK_EVERY == 0:
             checkpoint()
         if not ((c.classes - fixed) & touched) or c in single:
             continue
         rest = [o for o in accepted if o is not c]      # c is one of them (no duplicates)
-        x = score(Hypothesis((c,), "clause", cost_of(c)), rest, layouts, fixed, s, cache, null)
+        h = Hypothesis((c,), "clause", cost_of(c))
+        # c bears on itself: what the rest bears is what φ bears, less c
+        x = score(h, rest, layouts, fixed, s, cache, null, tuple(o for o in givens.of(h) if o is not c))
         last[c] = x
         # Given the rest, the posterior no longer prefers it (the rest explains its objects, or its
         # evidence no longer pays its prior).  A weak but genuine part of an accepted statement of
@@ -599,4 +603,5 @@ def _prune(accepted: list[Clause], touched: set[str], single: set[Clause], layou
         if (x.log_odds <= 0) if c not in block else (x.log_ratio <= 0 and x.violating == 0):
             accepted.remove(c)
             dropped += 1
+            givens = _Givens(accepted, fixed, None, keys)     # φ is another
     return dropped
