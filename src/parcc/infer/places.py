@@ -39,6 +39,8 @@ from .positions import Layout, axis_test
 
 __all__ = ["ClassPlaces"]
 
+_OPPOSITE = {"N": "S", "S": "N", "E": "W", "W": "E"}
+
 
 @dataclass(frozen=True, eq=False)     # a cache key by identity
 class _Axis:
@@ -129,6 +131,10 @@ class ClassPlaces:
         hit = self._lits.get(lit)
         if hit is None and lit.negated:
             hit = self._lits[lit] = ~self.literal(lit.positive) & self.valid
+        if hit is None and lit.kind == "EC" and lit.target != self.cls:
+            # EC_N and EC_S (EC_E and EC_W) share their test across the direction: read together
+            self._lits.update(self._read_faces(lit))
+            hit = self._lits[lit]
         if hit is None:
             hit = self._lits[lit] = self._read(lit)
         return hit
@@ -302,6 +308,26 @@ class ClassPlaces:
         first = words.view(np.uint8)[self.start * 8]     # place 0 is bit 0 of the run's first byte (packbits)
         words.view(np.uint8)[self.start * 8] = (first & 0xFE) | _at_pairs(tests, g.own_x, g.own_y)
         return words & self.valid
+
+    def _read_faces(self, lit: Literal) -> dict[Literal, np.ndarray]:
+        """:meth:`_read` of the positive EC ``lit`` about another class and of its opposite face (N and S, E and W),
+        which test the same overlap across their direction: its places are picked and read once for both
+        (:func:`_faces_at_pairs`)."""
+        g = self._shared
+        pair = (lit, Literal("EC", _OPPOSITE[lit.direction], lit.related, lit.target))
+        tests = [self._entry_tests(x, g.x, g.y) for x in pair]
+        across_x = lit.direction in "NS"          # the overlap is the x test for N and S, the y test for E and W
+        over = tests[0][0] if across_x else tests[0][1]
+        faces = [f for f in (t[1] if across_x else t[0] for t in tests) if f is not None]
+        assert over is not None and len(faces) == 2      # EC tests both axes
+        at_over, at_face = (g.x.at, g.y.at) if across_x else (g.y.at, g.x.at)
+        out: dict[Literal, np.ndarray] = {}
+        for x, t, grid in zip(pair, tests, _faces_at_pairs(over, faces, at_over, at_face), strict=True):
+            words = _words(grid)[g.word_of]
+            first = words.view(np.uint8)[self.start * 8]     # place 0 is bit 0 of the run's first byte (packbits)
+            words.view(np.uint8)[self.start * 8] = (first & 0xFE) | _at_pairs(t, g.own_x, g.own_y)
+            out[x] = words & self.valid
+        return out
 
     def _entry_tests(self, lit: Literal, ax: _Axis, ay: _Axis) -> tuple[np.ndarray | None, np.ndarray | None]:
         """The x and y tests of the positive ``lit`` at the entries of ``ax`` and ``ay`` against their objects'
@@ -520,6 +546,34 @@ def _at_pairs(tests: tuple[np.ndarray | None, np.ndarray | None], at_x: np.ndarr
     out = np.zeros(at_x.size, dtype=bool)
     out[maybe] = hit
     return out
+
+
+def _faces_at_pairs(over: np.ndarray, faces: list[np.ndarray], at_over: np.ndarray,
+                    at_face: np.ndarray) -> list[np.ndarray]:
+    """:func:`_at_pairs` of EC tests that share the bitmask ``over`` across their direction, one bitmask of
+    ``faces`` each along it; ``at_over`` and ``at_face``: each place's entries on those axes.
+
+    The places read are those whose face entry has some target for one of the faces (a place outside them
+    has no target passing both tests for any), and the overlap is taken there once.
+    """
+    if at_over.size < 4096:
+        maybe = np.arange(at_over.size)
+    else:
+        some = (faces[0] != 0).any(axis=0)
+        for f in faces[1:]:
+            some |= (f != 0).any(axis=0)
+        maybe = np.flatnonzero(np.take(some, at_face))
+    sub_o, sub_f = at_over[maybe], at_face[maybe]
+    over_at = [np.take(over[w], sub_o) for w in range(over.shape[0])]
+    outs: list[np.ndarray] = []
+    for f in faces:
+        hit = np.zeros(maybe.size, dtype=bool)
+        for w in range(f.shape[0]):
+            hit |= (over_at[w] & np.take(f[w], sub_f)) != 0
+        out = np.zeros(at_over.size, dtype=bool)
+        out[maybe] = hit
+        outs.append(out)
+    return outs
 
 
 def _both(x: np.ndarray | None, y: np.ndarray | None, at_x: np.ndarray, at_y: np.ndarray) -> np.ndarray:
