@@ -79,6 +79,7 @@ class ClassPlaces:
         self._bounds: dict[tuple[str, str], np.ndarray] = {}
         self._tolerances: dict[_Axis, np.ndarray] = {}
         self._overlaps: dict[tuple[str, _Axis], np.ndarray] = {}
+        self._edges: dict[tuple[str, _Axis, str], tuple[np.ndarray, np.ndarray]] = {}
         self.contact = self.pack(lambda lay, ids: lay.contacts(ids))
         self.valid = self.pack(lambda lay, ids: np.ones((ids.size, lay.count(int(ids[0]))), dtype=bool))  # real places
         self.n_contact = self.popcount(self.contact).astype(float)
@@ -347,9 +348,9 @@ class ClassPlaces:
             return _dr_pair(axis.hi <= bound[axis.owner], lit.direction)
         across, along = ("x", "y") if lit.direction in "NS" else ("y", "x")
         axis = ay if along == "y" else ax
-        tb, _, _ = self._targets(lit.target)
         # the face test reads the targets' facing edge alone (ymax for N, ymin for S, ...)
-        edge = {"N": tb.ymax, "S": tb.ymin, "E": tb.xmax, "W": tb.xmin}[lit.direction][axis.owner]
+        low, high = self._edges_at(lit.target, axis, along)
+        edge = high if lit.direction in "NE" else low
         face = axis_test("EC", lit.direction, along, axis.lo[:, None], axis.hi[:, None], edge, edge, self._t_at(axis))
         assert face is not None
         over = self._overlap(lit.target, ax if across == "x" else ay, across)
@@ -382,12 +383,23 @@ class ClassPlaces:
         key = (cls, axis)
         hit = self._overlaps.get(key)
         if hit is None:
-            tb, _, real = self._targets(cls)
-            lo, hi = (tb.xmin, tb.xmax) if name == "x" else (tb.ymin, tb.ymax)
+            _, _, real = self._targets(cls)
+            lo, hi = self._edges_at(cls, axis, name)
             over = axis_test("EC", "N" if name == "x" else "E", name, axis.lo[:, None], axis.hi[:, None],
-                             lo[axis.owner], hi[axis.owner], self._t_at(axis))
+                             lo, hi, self._t_at(axis))
             assert over is not None
             hit = self._overlaps[key] = _bitmask(over & real[axis.owner])
+        return hit
+
+    def _edges_at(self, cls: str, axis: _Axis, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """(E, M) the low and high edges along ``name`` of the targets of class ``cls`` of each entry's object
+        (:meth:`_targets`), for the entries of ``axis`` (kept: the overlap and two faces read them)."""
+        key = (cls, axis, name)
+        hit = self._edges.get(key)
+        if hit is None:
+            tb, _, _ = self._targets(cls)
+            lo, hi = (tb.xmin, tb.xmax) if name == "x" else (tb.ymin, tb.ymax)
+            hit = self._edges[key] = (np.take(lo, axis.owner, axis=0), np.take(hi, axis.owner, axis=0))
         return hit
 
     def _t_at(self, axis: _Axis) -> np.ndarray:
