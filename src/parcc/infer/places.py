@@ -39,6 +39,8 @@ from .positions import Layout, axis_test
 
 __all__ = ["ClassPlaces"]
 
+_OPPOSITE = {"N": "S", "S": "N", "E": "W", "W": "E"}
+
 
 @dataclass(frozen=True, eq=False)     # a cache key by identity
 class _Axis:
@@ -77,6 +79,7 @@ class ClassPlaces:
         self._bounds: dict[tuple[str, str], np.ndarray] = {}
         self._tolerances: dict[_Axis, np.ndarray] = {}
         self._overlaps: dict[tuple[str, _Axis], np.ndarray] = {}
+        self._edges: dict[tuple[str, _Axis, str], tuple[np.ndarray, np.ndarray]] = {}
         self.contact = self.pack(lambda lay, ids: lay.contacts(ids))
         self.valid = self.pack(lambda lay, ids: np.ones((ids.size, lay.count(int(ids[0]))), dtype=bool))  # real places
         self.n_contact = self.popcount(self.contact).astype(float)
@@ -100,10 +103,10 @@ class ClassPlaces:
         return _words(buf)
 
     def popcount(self, bits: np.ndarray) -> np.ndarray:
-        """(objects,) the set bits of each object's run."""
+        """(objects,) the set bits of each object's run; (k, objects) for ``bits`` (k, words)."""
         if not self.objects:
-            return np.zeros(0, dtype=np.int64)
-        return np.add.reduceat(np.bitwise_count(bits).astype(np.int64), self.start)
+            return np.zeros(bits.shape[:-1] + (0,), dtype=np.int64)
+        return np.add.reduceat(np.bitwise_count(bits).astype(np.int64), self.start, axis=-1)
 
     def first(self, bits: np.ndarray) -> np.ndarray:
         """(objects,) bool: the bit of each object's own place (the first of its run)."""
@@ -115,11 +118,11 @@ class ClassPlaces:
     def mass(self, bits: np.ndarray, habit: float, fixed_only: bool = False) -> np.ndarray:
         """(objects,) q₀'s mass of the places set in ``bits``, per object (module docstring); ``fixed_only``:
         the habit's places are those touching a fixed object."""
-        uniform = self.popcount(bits) / self.G
         if habit <= 0:
-            return uniform
+            return self.popcount(bits) / self.G
         contact, n = (self.contact_fixed, self.n_contact_fixed) if fixed_only else (self.contact, self.n_contact)
-        touching = self.popcount(bits & contact)
+        both = self.popcount(np.stack([bits, bits & contact]))      # the places, and those touching: one count
+        uniform, touching = both[0] / self.G, both[1]
         with np.errstate(divide="ignore", invalid="ignore"):
             mixed = (1.0 - habit) * uniform + habit * touching / n
         return np.where(n > 0, mixed, uniform)
@@ -129,6 +132,10 @@ class ClassPlaces:
         hit = self._lits.get(lit)
         if hit is None and lit.negated:
             hit = self._lits[lit] = ~self.literal(lit.positive) & self.valid
+        if hit is None and lit.kind == "EC" and lit.target != self.cls:
+            # EC_N and EC_S (EC_E and EC_W) share their test across the direction: read together
+            self._lits.update(self._read_faces(lit))
+            hit = self._lits[lit]
         if hit is None:
             hit = self._lits[lit] = self._read(lit)
         return hit
@@ -303,6 +310,26 @@ class ClassPlaces:
         words.view(np.uint8)[self.start * 8] = (first & 0xFE) | _at_pairs(tests, g.own_x, g.own_y)
         return words & self.valid
 
+    def _read_faces(self, lit: Literal) -> dict[Literal, np.ndarray]:
+        """:meth:`_read` of the positive EC ``lit`` about another class and of its opposite face (N and S, E and W),
+        which test the same overlap across their direction: its places are picked and read once for both
+        (:func:`_faces_at_pairs`)."""
+        g = self._shared
+        pair = (lit, Literal("EC", _OPPOSITE[lit.direction], lit.related, lit.target))
+        tests = [self._entry_tests(x, g.x, g.y) for x in pair]
+        across_x = lit.direction in "NS"          # the overlap is the x test for N and S, the y test for E and W
+        over = tests[0][0] if across_x else tests[0][1]
+        faces = [f for f in (t[1] if across_x else t[0] for t in tests) if f is not None]
+        assert over is not None and len(faces) == 2      # EC tests both axes
+        at_over, at_face = (g.x.at, g.y.at) if across_x else (g.y.at, g.x.at)
+        out: dict[Literal, np.ndarray] = {}
+        for x, t, grid in zip(pair, tests, _faces_at_pairs(over, faces, at_over, at_face), strict=True):
+            words = _words(grid)[g.word_of]
+            first = words.view(np.uint8)[self.start * 8]     # place 0 is bit 0 of the run's first byte (packbits)
+            words.view(np.uint8)[self.start * 8] = (first & 0xFE) | _at_pairs(t, g.own_x, g.own_y)
+            out[x] = words & self.valid
+        return out
+
     def _entry_tests(self, lit: Literal, ax: _Axis, ay: _Axis) -> tuple[np.ndarray | None, np.ndarray | None]:
         """The x and y tests of the positive ``lit`` at the entries of ``ax`` and ``ay`` against their objects'
         targets.
@@ -321,9 +348,9 @@ class ClassPlaces:
             return _dr_pair(axis.hi <= bound[axis.owner], lit.direction)
         across, along = ("x", "y") if lit.direction in "NS" else ("y", "x")
         axis = ay if along == "y" else ax
-        tb, _, _ = self._targets(lit.target)
         # the face test reads the targets' facing edge alone (ymax for N, ymin for S, ...)
-        edge = {"N": tb.ymax, "S": tb.ymin, "E": tb.xmax, "W": tb.xmin}[lit.direction][axis.owner]
+        low, high = self._edges_at(lit.target, axis, along)
+        edge = high if lit.direction in "NE" else low
         face = axis_test("EC", lit.direction, along, axis.lo[:, None], axis.hi[:, None], edge, edge, self._t_at(axis))
         assert face is not None
         over = self._overlap(lit.target, ax if across == "x" else ay, across)
@@ -356,12 +383,23 @@ class ClassPlaces:
         key = (cls, axis)
         hit = self._overlaps.get(key)
         if hit is None:
-            tb, _, real = self._targets(cls)
-            lo, hi = (tb.xmin, tb.xmax) if name == "x" else (tb.ymin, tb.ymax)
+            _, _, real = self._targets(cls)
+            lo, hi = self._edges_at(cls, axis, name)
             over = axis_test("EC", "N" if name == "x" else "E", name, axis.lo[:, None], axis.hi[:, None],
-                             lo[axis.owner], hi[axis.owner], self._t_at(axis))
+                             lo, hi, self._t_at(axis))
             assert over is not None
             hit = self._overlaps[key] = _bitmask(over & real[axis.owner])
+        return hit
+
+    def _edges_at(self, cls: str, axis: _Axis, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """(E, M) the low and high edges along ``name`` of the targets of class ``cls`` of each entry's object
+        (:meth:`_targets`), for the entries of ``axis`` (kept: the overlap and two faces read them)."""
+        key = (cls, axis, name)
+        hit = self._edges.get(key)
+        if hit is None:
+            tb, _, _ = self._targets(cls)
+            lo, hi = (tb.xmin, tb.xmax) if name == "x" else (tb.ymin, tb.ymax)
+            hit = self._edges[key] = (np.take(lo, axis.owner, axis=0), np.take(hi, axis.owner, axis=0))
         return hit
 
     def _t_at(self, axis: _Axis) -> np.ndarray:
@@ -520,6 +558,34 @@ def _at_pairs(tests: tuple[np.ndarray | None, np.ndarray | None], at_x: np.ndarr
     out = np.zeros(at_x.size, dtype=bool)
     out[maybe] = hit
     return out
+
+
+def _faces_at_pairs(over: np.ndarray, faces: list[np.ndarray], at_over: np.ndarray,
+                    at_face: np.ndarray) -> list[np.ndarray]:
+    """:func:`_at_pairs` of EC tests that share the bitmask ``over`` across their direction, one bitmask of
+    ``faces`` each along it; ``at_over`` and ``at_face``: each place's entries on those axes.
+
+    The places read are those whose face entry has some target for one of the faces (a place outside them
+    has no target passing both tests for any), and the overlap is taken there once.
+    """
+    if at_over.size < 4096:
+        maybe = np.arange(at_over.size)
+    else:
+        some = (faces[0] != 0).any(axis=0)
+        for f in faces[1:]:
+            some |= (f != 0).any(axis=0)
+        maybe = np.flatnonzero(np.take(some, at_face))
+    sub_o, sub_f = at_over[maybe], at_face[maybe]
+    over_at = [np.take(over[w], sub_o) for w in range(over.shape[0])]
+    outs: list[np.ndarray] = []
+    for f in faces:
+        hit = np.zeros(maybe.size, dtype=bool)
+        for w in range(f.shape[0]):
+            hit |= (over_at[w] & np.take(f[w], sub_f)) != 0
+        out = np.zeros(at_over.size, dtype=bool)
+        out[maybe] = hit
+        outs.append(out)
+    return outs
 
 
 def _both(x: np.ndarray | None, y: np.ndarray | None, at_x: np.ndarray, at_y: np.ndarray) -> np.ndarray:

@@ -105,33 +105,87 @@ def _given(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> 
 
 def _bearing(h: Hypothesis, fixed: frozenset[str]) -> Callable[[Clause], bool]:
     """Whether an accepted clause is among those ``h`` is judged given (:func:`_given`)."""
+    return _bears(_bearing_key(h, fixed), fixed)
+
+
+def _bearing_key(h: Hypothesis, fixed: frozenset[str]) -> tuple[str, str | frozenset[str]]:
+    """What decides which accepted clauses ``h`` is judged given: a rule about the box, its related class;
+    any other, the classes it may mention (its own and the fixed ones)."""
     if all(_targets(x) <= fixed for x in h.clauses):
-        related = h.related
-        return lambda c: c.literals[0].related == related and _targets(c) <= fixed
-    allowed = h.classes | fixed
-    return lambda c: c.classes <= allowed
+        return ("box", h.related)
+    return ("classes", h.classes | fixed)
+
+
+def _bears(key: tuple[str, str | frozenset[str]], fixed: frozenset[str]) -> Callable[[Clause], bool]:
+    """:func:`_bearing` from its :func:`_bearing_key`."""
+    kind, what = key
+    if kind == "box":
+        return lambda c: c.literals[0].related == what and _targets(c) <= fixed
+    assert isinstance(what, frozenset)
+    return lambda c: c.classes <= what
+
+
+class _Givens:
+    """:func:`_given` for many hypotheses and one state of φ: those alike in :func:`_bearing_key` (a round
+    scores hundreds of hypotheses about a few sets of classes) are judged given the same clauses, found once.
+
+    ``changed``: the clauses accepted or dropped last round, and :meth:`touched` whether one bears on ``h``;
+    ``keys``: each hypothesis's :func:`_bearing_key`, kept from round to round.
+    """
+
+    def __init__(self, accepted: Sequence[Clause], fixed: frozenset[str], changed: set[Clause] | None,
+                 keys: dict[Hypothesis, tuple[str, str | frozenset[str]]]):
+        self.accepted, self.fixed, self.changed, self.keys = accepted, fixed, changed, keys
+        self._given: dict[tuple[str, str | frozenset[str]], tuple[Clause, ...]] = {}
+        self._touched: dict[tuple[str, str | frozenset[str]], bool] = {}
+
+    def _key(self, h: Hypothesis) -> tuple[str, str | frozenset[str]]:
+        key = self.keys.get(h)
+        if key is None:
+            key = self.keys[h] = _bearing_key(h, self.fixed)
+        return key
+
+    def of(self, h: Hypothesis) -> tuple[Clause, ...]:
+        """The accepted clauses ``h`` is judged given."""
+        key = self._key(h)
+        hit = self._given.get(key)
+        if hit is None:
+            bears = _bears(key, self.fixed)
+            hit = self._given[key] = tuple(c for c in self.accepted if bears(c))
+        return hit
+
+    def touched(self, h: Hypothesis) -> bool:
+        """Whether a clause of ``changed`` is among those ``h`` is judged given."""
+        key = self._key(h)
+        hit = self._touched.get(key)
+        if hit is None:
+            hit = self._touched[key] = any(map(_bears(key, self.fixed), self.changed or ()))
+        return hit
 
 
 def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], fixed: frozenset[str],
-          s: BayesSettings, cache: dict, null: Unprompted | None = None) -> Scored:
+          s: BayesSettings, cache: dict, null: Unprompted | None = None,
+          given: tuple[Clause, ...] | None = None) -> Scored:
     """The posterior log-odds that ``h`` belongs to φ, given the accepted clauses among its classes.
 
     Every object of the related class at once (:class:`ClassPlaces`): its places
     keeping φ (``phi``) and keeping h as well, q₀'s masses of both, and the
     log ratio of :func:`object_log_ratio` per object, summed.  With the
     person's unprompted arrangements (``null``), h may instead be a habit of
-    theirs (:func:`parcc.infer.model.rule_log_odds`).
+    theirs (:func:`parcc.infer.model.rule_log_odds`).  ``given``: :func:`_given` of ``accepted``, when known.
     """
-    given = _given(accepted, h, fixed)
+    given = _given(accepted, h, fixed) if given is None else given
     key = ("score", h, given)
     hit = cache.get(key)
     if hit is not None:
         return hit
     m_c, m_phi, ok, judged = _masses(h, given, layouts, fixed, cache)
-    shared = _shared(h)
-    total = float(log_ratios(m_c[judged], m_phi[judged], ok[judged], s.noise).sum()) * shared
-    sat, viol = int((ok & judged).sum()), int((~ok & judged).sum())
-    chance = _chance(m_c, m_phi, judged) * shared
+    shared = _traits(h, fixed, cache)[1]
+    pick = judged if given else slice(None)       # given nothing, every object is judged: the same values
+    total = float(log_ratios(m_c[pick], m_phi[pick], ok[pick], s.noise).sum()) * shared
+    sat = int(np.count_nonzero(ok[pick]))
+    viol = (int(np.count_nonzero(judged)) if given else len(judged)) - sat
+    chance = _chance(m_c, m_phi, pick) * shared
     if null is None:
         out = cache[key] = Scored(h, total, total - h.cost, sat, viol, chance=chance)
         return out
@@ -152,9 +206,7 @@ def _masses(h: Hypothesis, given: Sequence[Clause], layouts: Sequence[Layout], f
     own = cp.clause(h.clauses[0])
     for c in h.clauses[1:]:
         own = own & cp.clause(c)
-    # A rule about fixed objects alone is judged with the habit of touching fixed objects: held where
-    # they are, the other movable objects would pull the mass to wherever the person piled them.
-    about_fixed = all(_targets(c) <= fixed and not any(l.negated for l in c.literals) for c in h.clauses)
+    about_fixed = _traits(h, fixed, cache)[0]
     rho = layouts[0].habit_fixed if about_fixed else layouts[0].habit
     if given:
         phi, m_phi, judged = _phi(cp, given, layouts, rho, about_fixed, cache)
@@ -166,7 +218,21 @@ def _masses(h: Hypothesis, given: Sequence[Clause], layouts: Sequence[Layout], f
     return m_c, m_phi, cp.first(own), judged
 
 
-def _chance(m_c: np.ndarray, m_phi: np.ndarray, judged: np.ndarray) -> float:
+def _traits(h: Hypothesis, fixed: frozenset[str], cache: dict) -> tuple[bool, float]:
+    """(about fixed objects alone, :func:`_shared`) of ``h`` (kept: a hypothesis is scored many times).
+
+    A rule about fixed objects alone is judged with the habit of touching fixed objects: held where
+    they are, the other movable objects would pull the mass to wherever the person piled them.
+    """
+    key = ("traits", h)
+    hit = cache.get(key)
+    if hit is None:
+        about = all(_targets(c) <= fixed and not any(l.negated for l in c.literals) for c in h.clauses)
+        hit = cache[key] = (about, _shared(h))
+    return hit
+
+
+def _chance(m_c: np.ndarray, m_phi: np.ndarray, judged: np.ndarray | slice) -> float:
     """log P(every object judged keeps the hypothesis by chance, placed by q₀ where φ holds)."""
     with np.errstate(divide="ignore"):
         return float(np.log(m_c[judged] / m_phi[judged]).sum())
@@ -482,11 +548,12 @@ def _score_all(pending: Sequence[Hypothesis], accepted: Sequence[Clause], layout
     """
     stage = f"round {round_no}: scoring rules"
     out: list[Scored] = []
+    givens = _Givens(accepted, fixed, changed, cache.setdefault("bearing keys", {}))
     for n, h in enumerate(pending):
         if n % CHECK_EVERY == 0:
             checkpoint(stage, n, len(pending))
-        if changed is None or h not in current or any(map(_bearing(h, fixed), changed)):
-            current[h] = score(h, accepted, layouts, fixed, s, cache, null)
+        if changed is None or h not in current or givens.touched(h):
+            current[h] = score(h, accepted, layouts, fixed, s, cache, null, givens.of(h))
         out.append(current[h])
     return out
 
@@ -520,13 +587,17 @@ def _prune(accepted: list[Clause], touched: set[str], single: set[Clause], layou
     where the rest holds), not because one misplaced object makes it fit worse alone.
     """
     dropped = 0
+    keys = cache.setdefault("bearing keys", {})
+    givens = _Givens(accepted, fixed, None, keys)
     for n, c in enumerate(sorted(accepted, key=str)):
         if n % CHECK_EVERY == 0:
             checkpoint()
         if not ((c.classes - fixed) & touched) or c in single:
             continue
         rest = [o for o in accepted if o is not c]      # c is one of them (no duplicates)
-        x = score(Hypothesis((c,), "clause", cost_of(c)), rest, layouts, fixed, s, cache, null)
+        h = Hypothesis((c,), "clause", cost_of(c))
+        # c bears on itself: what the rest bears is what φ bears, less c
+        x = score(h, rest, layouts, fixed, s, cache, null, tuple(o for o in givens.of(h) if o is not c))
         # Given the rest, the posterior no longer prefers it (the rest explains its objects, or its
         # evidence no longer pays its prior).  A weak but genuine part of an accepted statement of
         # several clauses stays unless the rest explains it away: its prior was paid with the statement,
@@ -535,6 +606,7 @@ def _prune(accepted: list[Clause], touched: set[str], single: set[Clause], layou
             accepted.remove(c)
             dropped += 1
             last[c] = x
+            givens = _Givens(accepted, fixed, None, keys)     # φ is another
         elif c not in block:
             last[c] = x
     return dropped
