@@ -8,17 +8,19 @@ object of the clause's class somewhere else.  The demonstration is in the
 bound: its inventory, its sizes and its fixed layout are, and any position
 within the widened space is.  So is the scene with the object moved.
 
-:class:`Witnesses` tries that before the solver.  For each demonstration
-where every clause of the rest holds, and each object of the clause's
-classes (the one it is about first, then its movable targets), the object is
-put at candidate corners: against each side of each other object, where its
-edges meet the space's or another object's (contact is where rules say
-most), and seeded uniform places in the space.  All candidates of one object are read at once, as
-variants of one scene (:meth:`parcc.logic.vector.SceneBatch.moved`), on the
-clause and on the clauses of the rest that name the object's class.  The
-others cannot change: only that object moved.  A witness keeps the clause,
-as the solver's answer would.  Finding none proves nothing, and the solver
-decides.
+:class:`Witnesses` tries that before the solver, first with only the
+objects of the clause's classes (and the fixed ones), then with all of them.
+In each of the first :data:`DEMOS` demonstrations where every clause of the
+rest holds, the first :data:`OBJECTS` objects of each of the clause's
+classes (the one it is about first, then its movable targets) are put at
+candidate corners. The corners lie against each side of each other object,
+where the object's edges meet the space's or another object's (contact is
+where rules say most), and at seeded uniform places in the space. All
+candidates of one object are read at once, as variants of one scene
+(:meth:`parcc.logic.vector.SceneBatch.moved`), on the clause and on the
+clauses of the rest that name the object's class. The others cannot change,
+since only that object moved. A witness keeps the clause, as the solver's
+answer would. Finding none proves nothing, and the solver decides.
 """
 
 from __future__ import annotations
