@@ -183,35 +183,41 @@ class ClassPlaces:
 
     @cached_property
     def _axes(self) -> tuple[_Axis, _Axis]:
-        """The x and y axes of every object's places: its own place (its box's edges), then its size's grid axes."""
-        n_bits = self.n_words * 64
+        """The x and y axes of every object's places: its own place (its box's edges), then its size's grid axes.
+
+        Each object's entries are its own box's edges, then its group's grid's (:attr:`groups`: one
+        demonstration and size, one grid), in the order of :attr:`objects`; each bit names its place's pair.
+        """
+        sizes = [self._size(d, int(ids[0])) for d, _, ids in self.groups]
+        grids = [self.layouts[d].axes(*wh) for (d, _, _), wh in zip(self.groups, sizes, strict=True)]
+        group = np.zeros(len(self), dtype=np.intp)           # each object's group
+        for j, (_, ks, _) in enumerate(self.groups):
+            group[ks] = j
+        boxes, _ = self._boxes
+        own = boxes.take(self._ids)
+        x = _entries([g[0] for g in grids], [g[1] for g in grids], group, own.xmin, own.xmax)
+        y = _entries([g[2] for g in grids], [g[3] for g in grids], group, own.ymin, own.ymax)
         # 32-bit entries: a bit's pair of entries is the largest thing kept per place
-        at_x, at_y = np.zeros(n_bits, dtype=np.int32), np.zeros(n_bits, dtype=np.int32)
-        parts: list[list[np.ndarray]] = [[], [], [], []]      # x lows, x highs, y lows, y highs, object by object
-        sizes: list[tuple[int, int]] = []                     # each object's number of x and y entries
-        grids: dict[tuple[int, float, float], tuple[np.ndarray, ...]] = {}
-        ex = ey = 0                                           # the object's first entries
-        for k, (d, i) in enumerate(self.objects):
-            lay = self.layouts[d]
-            o, b = lay.scene.objects[i], lay.boxes
-            key = (d, o.width, o.height)
-            g = grids.get(key)
-            if g is None:
-                xlo, xhi, ylo, yhi, keep = lay.axes(o.width, o.height)
-                gx, gy = np.divmod(keep, ylo.size)            # grid place -> its pair of axis positions
-                g = grids[key] = (xlo, xhi, ylo, yhi, 1 + gx, 1 + gy)
-            xlo, xhi, ylo, yhi, gx, gy = g
-            for out, own, axis in zip(parts, (b.xmin, b.xmax, b.ymin, b.ymax), (xlo, xhi, ylo, yhi), strict=True):
-                out += [own[i:i + 1], axis]
-            s0, s1 = int(self.start[k]) * 64, int(self.start[k] + self.words[k]) * 64
-            at_x[s0:s1], at_y[s0:s1] = ex, ey                   # the own place, and the run's padding
-            at_x[s0 + 1:s0 + 1 + gx.size] = ex + gx
-            at_y[s0 + 1:s0 + 1 + gy.size] = ey + gy
-            sizes.append((1 + xlo.size, 1 + ylo.size))
-            ex, ey = ex + 1 + xlo.size, ey + 1 + ylo.size
-        n_x = np.array([n for n, _ in sizes], dtype=np.intp)
-        n_y = np.array([n for _, n in sizes], dtype=np.intp)
-        return _axis(parts[0], parts[1], n_x, at_x), _axis(parts[2], parts[3], n_y, at_y)
+        (lo_x, hi_x, n_x, ex), (lo_y, hi_y, n_y, ey) = x, y
+        at_x, at_y = np.repeat(ex, self.words * 64), np.repeat(ey, self.words * 64)   # the own place and padding
+        for (d, ks, _), wh in zip(self.groups, sizes, strict=True):
+            for at, grid in zip((at_x, at_y), self.layouts[d].pairs(*wh), strict=True):
+                self._add_grid(at, ks, grid + 1)
+        return _axis(lo_x, hi_x, n_x, at_x), _axis(lo_y, hi_y, n_y, at_y)
+
+    def _add_grid(self, bits: np.ndarray, ks: np.ndarray, values: np.ndarray) -> None:
+        """Add ``values`` (K,) to the per-bit ``bits`` at the grid places (bits 1 to K) of the runs of the objects
+        ``ks``, of one size (one run length): as one strided block where they are consecutive."""
+        w, s0 = int(self.words[ks[0]]) * 64, int(self.start[ks[0]]) * 64
+        if ks[-1] - ks[0] + 1 == ks.size:
+            bits[s0:s0 + ks.size * w].reshape(ks.size, w)[:, 1:1 + values.size] += values.astype(bits.dtype)
+        else:
+            bits[(self.start[ks] * 64 + 1)[:, None] + np.arange(values.size)] += values.astype(bits.dtype)
+
+    def _size(self, d: int, i: int) -> tuple[float, float]:
+        """Object ``i`` of demonstration ``d``'s width and height."""
+        o = self.layouts[d].scene.objects[i]
+        return o.width, o.height
 
     def _targets(self, cls: str) -> tuple[Boxes, np.ndarray, np.ndarray]:
         """:meth:`_table` of the objects of class ``cls`` (kept)."""
@@ -272,23 +278,23 @@ class ClassPlaces:
         """The objects of one demonstration and size share their grid places, so their readings of a literal about
         another class differ only where each was put: the first of each such group stands for it (:class:`_Shared`)."""
         ax, ay = self._axes
-        first: dict[tuple[int, float, float], int] = {}
-        where: dict[int, int] = {}                  # a group's first object -> its first word among theirs
-        runs: list[np.ndarray] = []
+        firsts = np.array([ks[0] for _, ks, _ in self.groups], dtype=np.intp)     # ascending (:attr:`groups`)
+        w = self.words[firsts]
+        where = np.cumsum(w) - w                    # each group's first word among the first objects' runs
         word_of = np.zeros(self.n_words, dtype=np.intp)
-        n = 0
-        for k, (d, i) in enumerate(self.objects):
-            o = self.layouts[d].scene.objects[i]
-            r = first.setdefault((d, o.width, o.height), k)
-            s0, w = int(self.start[k]), int(self.words[k])
-            if r == k:
-                where[k], n = n, n + w
-                runs.append(np.arange(s0 * 64, (s0 + w) * 64))
-            word_of[s0:s0 + w] = where[r] + np.arange(w)
-        bits = np.concatenate(runs) if runs else np.zeros(0, dtype=np.intp)
+        for (_, ks, _), at, n in zip(self.groups, where.tolist(), w.tolist(), strict=True):
+            runs = np.arange(at, at + n)
+            s0 = int(self.start[ks[0]])
+            if ks[-1] - ks[0] + 1 == ks.size:       # consecutive runs of one length: one block
+                word_of[s0:s0 + ks.size * n].reshape(ks.size, n)[:] = runs
+            else:
+                word_of[self.start[ks][:, None] + np.arange(n)] = runs
+        spans = [(int(self.start[k]) * 64, int(self.start[k] + self.words[k]) * 64) for k in firsts.tolist()]
+        at_x = np.concatenate([ax.at[a:b] for a, b in spans]) if spans else np.zeros(0, dtype=ax.at.dtype)
+        at_y = np.concatenate([ay.at[a:b] for a, b in spans]) if spans else np.zeros(0, dtype=ay.at.dtype)
         own = self.start * 64
-        x, own_x = _entries_at(ax, ax.at[bits], ax.at[own])
-        y, own_y = _entries_at(ay, ay.at[bits], ay.at[own])
+        x, own_x = _entries_at(ax, at_x, ax.at[own])
+        y, own_y = _entries_at(ay, at_y, ay.at[own])
         return _Shared(x, y, word_of, own_x, own_y)
 
     def _read(self, lit: Literal) -> np.ndarray:
@@ -495,12 +501,27 @@ def _entries_at(axis: _Axis, at: np.ndarray, own: np.ndarray) -> tuple[_Axis, np
     return _Axis(axis.lo[used], axis.hi[used], axis.owner[used], renumbered[at]), renumbered[own]
 
 
-def _axis(lows: list[np.ndarray], highs: list[np.ndarray], counts: np.ndarray, at: np.ndarray) -> _Axis:
-    """An :class:`_Axis` from its entries' edges, in pieces, and how many entries each object has, in order."""
+def _axis(lows: np.ndarray, highs: np.ndarray, counts: np.ndarray, at: np.ndarray) -> _Axis:
+    """An :class:`_Axis` from its entries' edges and how many entries each object has, in order."""
     owner = np.repeat(np.arange(counts.size, dtype=np.intp), counts)
-    if not lows:
-        return _Axis(np.zeros(0), np.zeros(0), owner, at)
-    return _Axis(np.concatenate(lows), np.concatenate(highs), owner, at)
+    return _Axis(lows, highs, owner, at)
+
+
+def _entries(lows: list[np.ndarray], highs: list[np.ndarray], group: np.ndarray, own_lo: np.ndarray,
+             own_hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One axis's entries (:meth:`ClassPlaces._axes`): each object's own edges (``own_lo``, ``own_hi``), then
+    its group's grid's (``lows[group]``, ``highs[group]``), object after object, as (lows, highs, each
+    object's number of entries, its first entry (int32))."""
+    sizes = np.array([v.size for v in lows], dtype=np.intp)
+    n = 1 + sizes[group]
+    first = np.cumsum(n) - n
+    # entry e of object k: its own edge at e = first[k], else grid entry e - first[k] - 1 of its group's
+    where = np.cumsum(sizes) - sizes + own_lo.size - 1           # the grid's first entry in the pool, less one
+    pick = np.repeat(where[group] - first, n) + np.arange(int(n.sum()), dtype=np.intp)
+    pick[first] = np.arange(first.size)
+    pool_lo = np.concatenate([own_lo, *lows])
+    pool_hi = np.concatenate([own_hi, *highs])
+    return pool_lo[pick], pool_hi[pick], n, first.astype(np.int32)
 
 
 def _dr_pair(test: np.ndarray, direction: str) -> tuple[np.ndarray | None, np.ndarray | None]:

@@ -116,6 +116,7 @@ class Layout:
         self._weights: dict[tuple[int, bool], np.ndarray] = {}
         self._grids: dict[tuple[float, float], Boxes] = {}
         self._axes: dict[tuple[float, float], tuple[np.ndarray, ...]] = {}
+        self._grid_pairs: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
         self._touch: dict[tuple[float, float], np.ndarray] = {}
         self._touch_ax: dict[tuple[float, float], tuple[np.ndarray, ...]] = {}
         self._size_contacts: dict[tuple[float, float, bool], tuple[np.ndarray, np.ndarray]] = {}
@@ -162,6 +163,7 @@ class Layout:
         kx, ky = np.divmod(keep, ys.size)
         b = Boxes(ax.xmin[kx], ay.ymin[ky], ax.xmax[kx], ay.ymax[ky])
         self._axes[key] = (ax.xmin, ax.xmax, ay.ymin, ay.ymax, keep)
+        self._grid_pairs[key] = (kx, ky)
         self._grids[key] = b
         return b
 
@@ -173,6 +175,11 @@ class Layout:
         """
         self.grid(width, height)
         return self._axes[(width, height)]
+
+    def pairs(self, width: float, height: float) -> tuple[np.ndarray, np.ndarray]:
+        """(G-1,) each grid place's x and y positions on :meth:`axes` (``divmod(keep, len(y lows))``)."""
+        self.grid(width, height)
+        return self._grid_pairs[(width, height)]
 
     def read_grid(self, lit: Literal, width: float, height: float, b: np.ndarray) -> np.ndarray:
         """(G-1,) :meth:`_read` of ``lit`` at the grid places of a ``width`` x ``height`` object.
@@ -352,7 +359,7 @@ class Layout:
 
             over_x, over_y = ec("N", "x"), ec("E", "y")
             face_x, face_y = ec("E", "x") | ec("W", "x"), ec("N", "y") | ec("S", "y")
-            hit = self._touch_ax[key] = (over_x, face_x, over_y, face_y, *np.divmod(keep, ylo.size))
+            hit = self._touch_ax[key] = (over_x, face_x, over_y, face_y, *self.pairs(width, height))
         return hit
 
     def _touch_grid(self, width: float, height: float) -> np.ndarray:
