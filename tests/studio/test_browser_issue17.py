@@ -284,7 +284,7 @@ def test_the_default_method_is_bayes_and_answers_within_3_s_with_progress(page, 
 
 
 def test_infer_runs_once_shows_progress_and_can_be_cancelled(page, live, tmp_path):
-    workbench_with_examples(page, live, tmp_path, times=12)  # 96: a bayes run of a few seconds
+    workbench_with_examples(page, live, tmp_path, times=40)  # 320: a bayes run of a few seconds (96 took 1.2 s)
     posts: list[str] = []
     page.on("request", lambda r: posts.append(r.url) if r.method == "POST" and r.url.endswith("/infer") else None)
     page.click("#infer")
