@@ -246,14 +246,14 @@ _LIT = st.builds(Literal, st.sampled_from(["DR", "EC"]), st.sampled_from("NSEW")
 @given(st.lists(st.lists(_LIT, min_size=1, max_size=2), min_size=1, max_size=4), st.lists(_LIT, min_size=1, max_size=2))
 def test_a_witness_of_the_own_classes_first_answers_as_the_whole_bound(rest_lits, c_lits):
     """The proof tries the clause's own classes first; its answer is the whole bound's whenever that one decides."""
-    from parcc.infer.minimal import _can_break, _solve_break
+    from parcc.infer.minimal import Prover, _can_break
 
     demo = _demo(2, 1).with_objects(list(_demo(2, 1).objects) + [Box("c0", "C", 5.0, 8.0, 1.0, 1.0)])
     b = bound_of([demo])
     rest = Spec(tuple(Clause(tuple(x)) for x in rest_lits if len({l.related for l in x}) == 1))
     c = Clause(tuple(l for l in c_lits if l.related == c_lits[0].related))
     classes = set(c.classes) | {k for o in rest.clauses for k in o.classes}
-    whole, _ = _solve_break(rest, c, b, b.layouts[0], 2.0, classes)
+    whole, _ = Prover((*rest.clauses, c), b, b.layouts[0], classes).solve(rest.clauses, c, 2.0)
     got, _ = _can_break(rest, c, b, b.layouts[0], 2.0)
     if whole is not None and got is not None:
         assert got == whole

@@ -18,13 +18,18 @@ Two cheap tests come first, true for every scene:
 * φ is the converse of a unit DR clause in Φ (``DR_E(A, B)`` and
   ``DR_W(B, A)`` say the same): implied.
 
-The rest is a proof with CP-SAT, one model per clause and fixed layout: every
-object of the bound is *optional* (a presence boolean), the rest Φ' is
-enforced and φ is required false (at the scene level: some present object of
-its class satisfies none of its literals).  Infeasible is a proof that Φ'
-implies φ within the bound; a solution, or a solver limit reached, keeps φ.
-The limits are in deterministic solver time and in a number of solves, so the
-result does not depend on the machine.
+Then a breaking scene is looked for without the solver: a demonstration
+with one object moved (:mod:`parcc.infer.witness`).  Such a scene is in the
+bound, so finding one keeps φ as the solver would.
+
+The rest is a proof with CP-SAT (:class:`Prover`, one model per fixed layout
+and set of classes, every clause behind a switch): every object of the bound
+is *optional* (a presence boolean), the rest Φ' is enforced and φ is required
+false (at the scene level: some present object of its class satisfies none
+of its literals).  Infeasible is a proof that Φ' implies φ within the bound;
+a solution, or a solver limit reached, keeps φ.  The limits are in
+deterministic solver time and in a number of solves, so the result does not
+depend on the machine.
 
 Why the grid is enough: every relation compares differences of lower edges
 with sums of extents and fixed edges (``parcc.plan.encode.RELATION_BOUNDS``).
@@ -175,12 +180,6 @@ def can_break(rest: Spec, c: Clause, bound: Bound, layout: Scene, time_limit: fl
 def _can_break(rest: Spec, c: Clause, bound: Bound, layout: Scene, time_limit: float) -> tuple[bool | None, float]:
     """:func:`can_break` and the deterministic time the solver took (:meth:`Provers.can_break`)."""
     return Provers((*rest.clauses, c), bound, layout).can_break(rest.clauses, c, time_limit)
-
-
-def _solve_break(rest: Spec, c: Clause, bound: Bound, layout: Scene, time_limit: float,
-                 classes: set[str]) -> tuple[bool | None, float]:
-    """Whether a scene of the bound with objects of ``classes`` only keeps ``rest`` and breaks ``c``."""
-    return Prover((*rest.clauses, c), bound, layout, classes).solve(rest.clauses, c, time_limit)
 
 
 class Provers:
