@@ -287,15 +287,19 @@ def test_infer_runs_once_shows_progress_and_can_be_cancelled(page, live, tmp_pat
     workbench_with_examples(page, live, tmp_path, times=40)  # 320: a bayes run of a few seconds (96 took 1.2 s)
     posts: list[str] = []
     page.on("request", lambda r: posts.append(r.url) if r.method == "POST" and r.url.endswith("/infer") else None)
+    page.evaluate(WATCH_JS)
     page.click("#infer")
     assert page.is_disabled("#infer")
     page.dblclick("#infer", force=True)  # a double click while it runs starts nothing
-    # The bayes search's own stages are shown.
-    page.wait_for_selector("#infer-progress:has-text('round')", timeout=3_000)
-    assert page.is_visible("#infer-cancel")
-    shot(page, "17-9-infer-progress")
-    page.click("#infer-cancel")
-    page.wait_for_selector("#infer-out:has-text('Inference cancelled')", timeout=2_000)
+    # Cancel as soon as the server says the run is under way (its first poll,
+    # 150 ms in; the run takes seconds). Waiting for a later stage, or taking a
+    # screenshot first, let a quick machine finish the run before the click.
+    page.wait_for_selector("#infer-progress:has-text('Inferring: ')", timeout=3_000)
+    page.click("#infer-cancel", timeout=2_000)
+    page.wait_for_selector("#infer-out:has-text('Inference cancelled')", timeout=5_000)
+    shot(page, "17-9-infer-cancelled")
+    seen = page.evaluate("() => window.seen")
+    assert any(t.startswith("Inferring: ") and "s so far" in t for t in seen), seen  # the run's stage was shown
     assert len(posts) == 1
     assert page.is_enabled("#infer") and not page.is_visible("#infer-cancel")
     assert page.errors == []
