@@ -106,7 +106,7 @@ class ClassPlaces:
         """(objects,) the set bits of each object's run; (k, objects) for ``bits`` (k, words)."""
         if not self.objects:
             return np.zeros(bits.shape[:-1] + (0,), dtype=np.int64)
-        return np.add.reduceat(np.bitwise_count(bits).astype(np.int64), self.start, axis=-1)
+        return np.add.reduceat(np.bitwise_count(bits), self.start, axis=-1, dtype=np.int64)
 
     def first(self, bits: np.ndarray) -> np.ndarray:
         """(objects,) bool: the bit of each object's own place (the first of its run)."""

@@ -27,7 +27,7 @@ have (SPEC.md §8).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -99,13 +99,7 @@ def _given(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> 
     the stack as a whole could sit anywhere.  Any other rule is judged given the
     accepted clauses among its own classes and the fixed ones.
     """
-    bears = _bearing(h, fixed)
-    return tuple(c for c in accepted if bears(c))
-
-
-def _bearing(h: Hypothesis, fixed: frozenset[str]) -> Callable[[Clause], bool]:
-    """Whether an accepted clause is among those ``h`` is judged given (:func:`_given`)."""
-    return _bears(_bearing_key(h, fixed), fixed)
+    return _bearing_on(_bearing_key(h, fixed), fixed, accepted)
 
 
 def _bearing_key(h: Hypothesis, fixed: frozenset[str]) -> tuple[str, str | frozenset[str]]:
@@ -116,13 +110,15 @@ def _bearing_key(h: Hypothesis, fixed: frozenset[str]) -> tuple[str, str | froze
     return ("classes", h.classes | fixed)
 
 
-def _bears(key: tuple[str, str | frozenset[str]], fixed: frozenset[str]) -> Callable[[Clause], bool]:
-    """:func:`_bearing` from its :func:`_bearing_key`."""
+def _bearing_on(key: tuple[str, str | frozenset[str]], fixed: frozenset[str],
+                clauses: Iterable[Clause]) -> tuple[Clause, ...]:
+    """Those of ``clauses`` that a hypothesis of :func:`_bearing_key` ``key`` is judged given (:func:`_given`),
+    in order."""
     kind, what = key
     if kind == "box":
-        return lambda c: c.literals[0].related == what and _targets(c) <= fixed
+        return tuple([c for c in clauses if c.literals[0].related == what and _targets(c) <= fixed])
     assert isinstance(what, frozenset)
-    return lambda c: c.classes <= what
+    return tuple([c for c in clauses if c.classes <= what])
 
 
 class _Givens:
@@ -150,8 +146,7 @@ class _Givens:
         key = self._key(h)
         hit = self._given.get(key)
         if hit is None:
-            bears = _bears(key, self.fixed)
-            hit = self._given[key] = tuple(c for c in self.accepted if bears(c))
+            hit = self._given[key] = _bearing_on(key, self.fixed, self.accepted)
         return hit
 
     def touched(self, h: Hypothesis) -> bool:
@@ -159,7 +154,7 @@ class _Givens:
         key = self._key(h)
         hit = self._touched.get(key)
         if hit is None:
-            hit = self._touched[key] = any(map(_bears(key, self.fixed), self.changed or ()))
+            hit = self._touched[key] = bool(_bearing_on(key, self.fixed, self.changed or ()))
         return hit
 
 
@@ -174,7 +169,7 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
     person's unprompted arrangements (``null``), h may instead be a habit of
     theirs (:func:`parcc.infer.model.rule_log_odds`).  ``given``: :func:`_given` of ``accepted``, when known.
     """
-    given = _given(accepted, h, fixed) if given is None else given
+    given = _restricting(h.related, _given(accepted, h, fixed) if given is None else given)
     key = ("score", h, given)
     hit = cache.get(key)
     if hit is not None:
@@ -197,6 +192,19 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
     odds, habit = rule_log_odds(total, before, after, h.cost)
     out = cache[key] = Scored(h, total, odds, sat, viol, habit=habit, unprompted=(k, n), chance=chance)
     return out
+
+
+def _restricting(cls: str, given: tuple[Clause, ...]) -> tuple[Clause, ...]:
+    """The clauses of ``given`` that restrict where an object of class ``cls`` may go (those about the class and
+    those with it as a target), or the first of them when none does.
+
+    φ holds at every place of such an object for any other clause (:meth:`ClassPlaces.holds`), so φ given
+    these is φ given all, and so is a score: the rounds judge one hypothesis given many sets of clauses that
+    differ in those alone.  One is kept when none restricts: given no clause at all, φ is no condition
+    (q₀'s mass one, every object judged), a float apart from q₀'s mass of every place.
+    """
+    mine = tuple(c for c in given if c.literals[0].related == cls or any(lit.target == cls for lit in c.literals))
+    return mine or given[:1]
 
 
 def _masses(h: Hypothesis, given: Sequence[Clause], layouts: Sequence[Layout], fixed: frozenset[str],
@@ -411,7 +419,8 @@ def part_chance(c: Clause, x: Scored, accepted: Sequence[Clause], layouts: Seque
         # the parts have the statement's classes: they are judged given what it is judged given
         given = cache[key] = _given(accepted, h, fixed)
     part = Hypothesis((c,), "clause", 0.0)
-    m_c, m_phi, _, judged = _masses(part, tuple(o for o in given if o != c), layouts, fixed, cache)
+    m_c, m_phi, _, judged = _masses(part, _restricting(h.related, tuple(o for o in given if o != c)), layouts, fixed,
+                                    cache)
     return _chance(m_c, m_phi, judged) * _shared(part)
 
 
