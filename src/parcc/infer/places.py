@@ -20,7 +20,8 @@ The tests are made per entry (for DR, against the extreme target; for EC,
 as bitmasks over the targets) and each bit of the packed rows reads its
 pair's.  The objects of one demonstration and size share their grid, so a
 literal about another class is read once per such group and each object's
-own place apart.  The same comparisons of the same floats as
+own place apart; its EC tests are made once against every object of the
+demonstration, and each target class keeps its own columns.  The same comparisons of the same floats as
 :meth:`Layout.own` and :meth:`Layout.others_hold`, which read one object at a
 time (the reference, tests/infer/test_places.py).
 """
@@ -71,6 +72,7 @@ class ClassPlaces:
             first += m.size
         words = self.words = -(-counts // 64)
         self.start = (np.cumsum(words) - words).astype(np.intp)                      # first word of each run
+        self._own_byte = self.start * 8               # the byte of each run's first bit (packbits: its bit 0)
         self.n_words = int(words.sum())
         self.G = counts.astype(float)
         self._lits: dict[Literal, np.ndarray] = {}
@@ -80,11 +82,16 @@ class ClassPlaces:
         self._tolerances: dict[_Axis, np.ndarray] = {}
         self._overlaps: dict[tuple[str, _Axis], np.ndarray] = {}
         self._edges: dict[tuple[str, _Axis, str], tuple[np.ndarray, np.ndarray]] = {}
+        self._class_columns: dict[str, np.ndarray] = {}
         self.contact = self.pack(lambda lay, ids: lay.contacts(ids))
         self.valid = self.pack(lambda lay, ids: np.ones((ids.size, lay.count(int(ids[0]))), dtype=bool))  # real places
         self.n_contact = self.popcount(self.contact).astype(float)
         self.contact_fixed = self.pack(lambda lay, ids: lay.contacts(ids, fixed_only=True))
         self.n_contact_fixed = self.popcount(self.contact_fixed).astype(float)
+        # q₀'s habit places (all contacts, contacts with fixed objects): the bits, their counts, the counts to
+        # divide by (one where there are none: mass() takes the uniform mass there), and whether all have some
+        self._habit_places = {only: (bits, n, np.where(n > 0, n, 1.0), bool((n > 0).all())) for only, bits, n in (
+            (False, self.contact, self.n_contact), (True, self.contact_fixed, self.n_contact_fixed))}
 
     def __len__(self) -> int:
         return len(self.objects)
@@ -113,19 +120,18 @@ class ClassPlaces:
         if not self.objects:
             return np.zeros(0, dtype=bool)
         # the first byte of the run, whatever the machine's byte order: packbits put place 0 in its bit 0
-        return (bits.view(np.uint8)[self.start * 8] & 1).astype(bool)
+        return (bits.view(np.uint8)[self._own_byte] & 1).view(bool)
 
     def mass(self, bits: np.ndarray, habit: float, fixed_only: bool = False) -> np.ndarray:
         """(objects,) q₀'s mass of the places set in ``bits``, per object (module docstring); ``fixed_only``:
         the habit's places are those touching a fixed object."""
         if habit <= 0:
             return self.popcount(bits) / self.G
-        contact, n = (self.contact_fixed, self.n_contact_fixed) if fixed_only else (self.contact, self.n_contact)
+        contact, n, divisor, everywhere = self._habit_places[fixed_only]
         both = self.popcount(np.stack([bits, bits & contact]))      # the places, and those touching: one count
-        uniform, touching = both[0] / self.G, both[1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            mixed = (1.0 - habit) * uniform + habit * touching / n
-        return np.where(n > 0, mixed, uniform)
+        uniform = both[0] / self.G
+        mixed = (1.0 - habit) * uniform + habit * both[1] / divisor
+        return mixed if everywhere else np.where(n > 0, mixed, uniform)
 
     def literal(self, lit: Literal) -> np.ndarray:
         """The per-object reading of ``lit`` at every place of every object (packed; kept)."""
@@ -312,29 +318,76 @@ class ClassPlaces:
         g = self._shared
         tests = self._entry_tests(lit, g.x, g.y)
         words = _words(_at_pairs(tests, g.x.at, g.y.at))[g.word_of]
-        first = words.view(np.uint8)[self.start * 8]     # place 0 is bit 0 of the run's first byte (packbits)
-        words.view(np.uint8)[self.start * 8] = (first & 0xFE) | _at_pairs(tests, g.own_x, g.own_y)
+        first = words.view(np.uint8)[self._own_byte]     # place 0 is bit 0 of the run's first byte (packbits)
+        words.view(np.uint8)[self._own_byte] = (first & 0xFE) | _at_pairs(tests, g.own_x, g.own_y)
         return words & self.valid
 
     def _read_faces(self, lit: Literal) -> dict[Literal, np.ndarray]:
         """:meth:`_read` of the positive EC ``lit`` about another class and of its opposite face (N and S, E and W),
         which test the same overlap across their direction: its places are picked and read once for both
-        (:func:`_faces_at_pairs`)."""
-        g = self._shared
+        (:func:`_faces_at_pairs`), on the tests against every object (:attr:`_contacts`) kept to the target's."""
+        g, tests = self._shared, self._contacts
         pair = (lit, Literal("EC", _OPPOSITE[lit.direction], lit.related, lit.target))
-        tests = [self._entry_tests(x, g.x, g.y) for x in pair]
         across_x = lit.direction in "NS"          # the overlap is the x test for N and S, the y test for E and W
-        over = tests[0][0] if across_x else tests[0][1]
-        faces = [f for f in (t[1] if across_x else t[0] for t in tests) if f is not None]
-        assert over is not None and len(faces) == 2      # EC tests both axes
-        at_over, at_face = (g.x.at, g.y.at) if across_x else (g.y.at, g.x.at)
+        (over_axis, face_axis), (own_over, own_face) = ((g.x, g.y), (g.own_x, g.own_y)) if across_x else \
+            ((g.y, g.x), (g.own_y, g.own_x))
+        mine = self._columns_of(lit.target)
+        over = tests.over["x" if across_x else "y"] & np.take(mine, over_axis.owner, axis=1)
+        faces = [tests.face[x.direction] & np.take(mine, face_axis.owner, axis=1) for x in pair]
         out: dict[Literal, np.ndarray] = {}
-        for x, t, grid in zip(pair, tests, _faces_at_pairs(over, faces, at_over, at_face), strict=True):
+        grids = _faces_at_pairs(over, faces, over_axis.at, face_axis.at)
+        for x, grid, own in zip(pair, grids, _faces_at_pairs(over, faces, own_over, own_face), strict=True):
             words = _words(grid)[g.word_of]
-            first = words.view(np.uint8)[self.start * 8]     # place 0 is bit 0 of the run's first byte (packbits)
-            words.view(np.uint8)[self.start * 8] = (first & 0xFE) | _at_pairs(t, g.own_x, g.own_y)
+            first = words.view(np.uint8)[self._own_byte]     # place 0 is bit 0 of the run's first byte (packbits)
+            words.view(np.uint8)[self._own_byte] = (first & 0xFE) | own
             out[x] = words & self.valid
         return out
+
+    @cached_property
+    def _contacts(self) -> _Contacts:
+        """The EC tests of the shared entries (:attr:`_shared`) against every object of their demonstration, as
+        bitmasks over its objects (:func:`_bitmask`, the columns of :meth:`_table`): each axis's overlap, each
+        direction's face test on its axis (``axis_test``'s comparisons, made once for every target class)."""
+        g = self._shared
+        tb, _, _ = self._everyone_table
+        over: dict[str, np.ndarray] = {}
+        face: dict[str, np.ndarray] = {}
+        for name, axis, lo, hi, low_dirs in (("x", g.x, tb.xmin, tb.xmax, "W"), ("y", g.y, tb.ymin, tb.ymax, "S")):
+            lo_e, hi_e, t = _rows(lo, axis.owner), _rows(hi, axis.owner), self._t_at(axis)
+            a_lo, a_hi = axis.lo[:, None], axis.hi[:, None]
+            test = axis_test("EC", "N" if name == "x" else "E", name, a_lo, a_hi, lo_e, hi_e, t)
+            assert test is not None
+            over[name] = _bitmask(test)
+            for d in ("EW" if name == "x" else "NS"):
+                edge = lo_e if d in low_dirs else hi_e     # the face test reads the targets' facing edge alone
+                test = axis_test("EC", d, name, a_lo, a_hi, edge, edge, t)
+                assert test is not None
+                face[d] = _bitmask(test)
+        return _Contacts(over, face)
+
+    @cached_property
+    def _everyone_table(self) -> tuple[Boxes, np.ndarray, np.ndarray]:
+        """:meth:`_table` of every object."""
+        return self._table(np.arange(self._boxes[1][-1], dtype=np.intp))
+
+    @cached_property
+    def _column_classes(self) -> tuple[dict[str, int], np.ndarray]:
+        """Each class's number, and (objects, M) the number of the class of each column of
+        :attr:`_everyone_table` (-1 where none is real)."""
+        classes, _ = self._everyone
+        number = {c: k for k, c in enumerate(dict.fromkeys(classes.tolist()))}
+        codes = np.array([number[c] for c in classes.tolist()], dtype=np.intp)
+        _, ids, real = self._everyone_table
+        return number, np.where(real, codes[ids], -1)
+
+    def _columns_of(self, cls: str) -> np.ndarray:
+        """(W, objects) the columns of :attr:`_everyone_table` that are real objects of class ``cls``, per object,
+        as :func:`_bitmask` words (kept)."""
+        hit = self._class_columns.get(cls)
+        if hit is None:
+            number, columns = self._column_classes
+            hit = self._class_columns[cls] = _bitmask(columns == number.get(cls, -2))
+        return hit
 
     def _entry_tests(self, lit: Literal, ax: _Axis, ay: _Axis) -> tuple[np.ndarray | None, np.ndarray | None]:
         """The x and y tests of the positive ``lit`` at the entries of ``ax`` and ``ay`` against their objects'
@@ -394,7 +447,7 @@ class ClassPlaces:
             over = axis_test("EC", "N" if name == "x" else "E", name, axis.lo[:, None], axis.hi[:, None],
                              lo, hi, self._t_at(axis))
             assert over is not None
-            hit = self._overlaps[key] = _bitmask(over & real[axis.owner])
+            hit = self._overlaps[key] = _bitmask(over & _rows(real, axis.owner))
         return hit
 
     def _edges_at(self, cls: str, axis: _Axis, name: str) -> tuple[np.ndarray, np.ndarray]:
@@ -405,7 +458,7 @@ class ClassPlaces:
         if hit is None:
             tb, _, _ = self._targets(cls)
             lo, hi = (tb.xmin, tb.xmax) if name == "x" else (tb.ymin, tb.ymax)
-            hit = self._edges[key] = (np.take(lo, axis.owner, axis=0), np.take(hi, axis.owner, axis=0))
+            hit = self._edges[key] = (_rows(lo, axis.owner), _rows(hi, axis.owner))
         return hit
 
     def _t_at(self, axis: _Axis) -> np.ndarray:
@@ -440,18 +493,18 @@ class ClassPlaces:
                 continue
             free = "x" if lit.direction in "NS" else "y"     # DR has no test across its direction
             rel_x = None if lit.kind == "DR" and free == "x" else axis_test(
-                lit.kind, lit.direction, "x", who.xmin[ax.owner], who.xmax[ax.owner], ax.lo[:, None], ax.hi[:, None],
-                self._t_at(ax))
+                lit.kind, lit.direction, "x", _rows(who.xmin, ax.owner), _rows(who.xmax, ax.owner), ax.lo[:, None],
+                ax.hi[:, None], self._t_at(ax))
             rel_y = None if lit.kind == "DR" and free == "y" else axis_test(
-                lit.kind, lit.direction, "y", who.ymin[ay.owner], who.ymax[ay.owner], ay.lo[:, None], ay.hi[:, None],
-                self._t_at(ay))
+                lit.kind, lit.direction, "y", _rows(who.ymin, ay.owner), _rows(who.ymax, ay.owner), ay.lo[:, None],
+                ay.hi[:, None], self._t_at(ay))
             if lit.kind == "DR":      # base ∧ rel, rel a test on one axis
                 if rel_x is not None:
-                    rel_x = rel_x & base[ax.owner]
+                    rel_x = rel_x & _rows(base, ax.owner)
                 else:
-                    rel_y = rel_y & base[ay.owner]
+                    rel_y = rel_y & _rows(base, ay.owner)
             else:
-                rel_x, rel_y = rel_x | base[ax.owner], rel_y | base[ay.owner]
+                rel_x, rel_y = rel_x | _rows(base, ax.owner), rel_y | _rows(base, ay.owner)
             terms.append((None if rel_x is None else _bitmask(rel_x), None if rel_y is None else _bitmask(rel_y),
                           lit.negated))
         one = {"x" if my is None else "y" if mx is None else "both" for mx, my, _ in terms}
@@ -459,8 +512,8 @@ class ClassPlaces:
             # every test on one axis (DR about this class): each bit reads its entry on that axis, so read per entry
             axis = ax if one == {"x"} else ay
             on_axis = [(mx if one == {"x"} else my, negated) for mx, my, negated in terms]
-            return _words(np.take(_all_kept(on_axis, need[axis.owner]), axis.at)) & self.valid
-        need_x = _bitmask(need[ax.owner])
+            return _words(np.take(_all_kept(on_axis, _rows(need, axis.owner)), axis.at)) & self.valid
+        need_x = _bitmask(_rows(need, ax.owner))
         ok = np.ones(ax.at.size, dtype=bool)
         for w in range(need_x.shape[0]):
             kept = np.zeros(ax.at.size, dtype=need_x.dtype)
@@ -490,6 +543,14 @@ class _Shared:
     word_of: np.ndarray   # (words,) each object's words among the packed runs of ``x.at``
     own_x: np.ndarray     # (objects,) the entries of each object's own place
     own_y: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Contacts:
+    """:attr:`ClassPlaces._contacts`: bitmasks (W, E) over the objects of each entry's demonstration."""
+
+    over: dict[str, np.ndarray]   # "x", "y": the entry overlaps the object along the axis by more than the tolerance
+    face: dict[str, np.ndarray]   # "N", "S" (y entries), "E", "W" (x entries): the face test of EC_d
 
 
 def _entries_at(axis: _Axis, at: np.ndarray, own: np.ndarray) -> tuple[_Axis, np.ndarray]:
@@ -522,6 +583,11 @@ def _entries(lows: list[np.ndarray], highs: list[np.ndarray], group: np.ndarray,
     pool_lo = np.concatenate([own_lo, *lows])
     pool_hi = np.concatenate([own_hi, *highs])
     return pool_lo[pick], pool_hi[pick], n, first.astype(np.int32)
+
+
+def _rows(table: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``table[index]``, rows gathered (``np.take`` along axis 0: several times quicker than indexing for rows)."""
+    return np.take(table, index, axis=0)
 
 
 def _dr_pair(test: np.ndarray, direction: str) -> tuple[np.ndarray | None, np.ndarray | None]:

@@ -283,7 +283,7 @@ class Layout:
                 self._size_contacts[(o.width, o.height, only)] = (same, rows)
             hit = self._size_contacts[key]
         same, rows = hit
-        return rows[np.searchsorted(same, ids)]
+        return np.take(rows, np.searchsorted(same, ids), axis=0)      # rows: take is the quicker
 
     def _contacts_of(self, ids: np.ndarray, width: float, height: float) -> tuple[np.ndarray, np.ndarray]:
         """(len(ids), G) :meth:`contacts` of objects ``ids`` of a ``width`` x ``height`` size, read: touching any

@@ -177,10 +177,11 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
     m_c, m_phi, ok, judged = _masses(h, given, layouts, fixed, cache)
     shared = _traits(h, fixed, cache)[1]
     pick = judged if given else slice(None)       # given nothing, every object is judged: the same values
-    total = float(log_ratios(m_c[pick], m_phi[pick], ok[pick], s.noise).sum()) * shared
-    sat = int(np.count_nonzero(ok[pick]))
+    mc, mp, keeps = m_c[pick], m_phi[pick], ok[pick]
+    total = float(log_ratios(mc, mp, keeps, s.noise).sum()) * shared
+    sat = int(np.count_nonzero(keeps))
     viol = (int(np.count_nonzero(judged)) if given else len(judged)) - sat
-    chance = _chance(m_c, m_phi, pick) * shared
+    chance = _chance(mc, mp, slice(None)) * shared
     if null is None:
         out = cache[key] = Scored(h, total, total - h.cost, sat, viol, chance=chance)
         return out
