@@ -119,6 +119,8 @@ class Layout:
         self._grid_pairs: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
         self._touch: dict[tuple[float, float], np.ndarray] = {}
         self._touch_ax: dict[tuple[float, float], tuple[np.ndarray, ...]] = {}
+        self._lines: dict[tuple[str, float], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._line_floats: dict[tuple[str, float, bool], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._size_contacts: dict[tuple[float, float, bool], tuple[np.ndarray, np.ndarray]] = {}
         self._touch_placed: np.ndarray | None = None
         self._touch_counts: dict[tuple, np.ndarray] = {}
@@ -142,30 +144,41 @@ class Layout:
         hit = self._grids.get(key)
         if hit is not None:
             return hit
-        sp = self.scene.space
-        bx = self.boxes
-        xs = _with_faces(_axis(sp.xmin, sp.xmax, width, self.step), bx.xmin, bx.xmax, width, sp.xmin, sp.xmax,
-                         self.cells)
-        ys = _with_faces(_axis(sp.ymin, sp.ymax, height, self.step), bx.ymin, bx.ymax, height, sp.ymin, sp.ymax,
-                         self.cells)
         # the grid's two axes (the same floats as the places' edges) and which of their pairs are places
-        ax = Boxes.from_centres(xs, np.zeros(xs.size), np.full(xs.size, width), np.zeros(xs.size))
-        ay = Boxes.from_centres(np.zeros(ys.size), ys, np.zeros(ys.size), np.full(ys.size, height))
-        blocked = np.zeros((xs.size, ys.size), dtype=bool)
+        (xlo, xhi, over_x, _), (ylo, yhi, over_y, _) = self._line("x", width), self._line("y", height)
+        blocked = np.zeros((xlo.size, ylo.size), dtype=bool)
         fixed = self._fixed
         if fixed.any():
             # a place overlaps a fixed object where its x extent and its y extent both do: per axis, then paired
-            ob, t = self.boxes.take(np.flatnonzero(fixed)), self.t
-            ox = (np.minimum(ax.xmax[:, None], ob.xmax[None, :]) - np.maximum(ax.xmin[:, None], ob.xmin[None, :])) > t
-            oy = (np.minimum(ay.ymax[:, None], ob.ymax[None, :]) - np.maximum(ay.ymin[:, None], ob.ymin[None, :])) > t
-            blocked = ox @ oy.T
+            blocked = over_x[:, fixed] @ over_y[:, fixed].T
         keep = np.flatnonzero(~blocked.ravel())
-        kx, ky = np.divmod(keep, ys.size)
-        b = Boxes(ax.xmin[kx], ay.ymin[ky], ax.xmax[kx], ay.ymax[ky])
-        self._axes[key] = (ax.xmin, ax.xmax, ay.ymin, ay.ymax, keep)
+        kx, ky = np.divmod(keep, ylo.size)
+        b = Boxes(xlo[kx], ylo[ky], xhi[kx], yhi[ky])
+        self._axes[key] = (xlo, xhi, ylo, yhi, keep)
         self._grid_pairs[key] = (kx, ky)
         self._grids[key] = b
         return b
+
+    def _line(self, name: str, extent: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One axis of the grids of objects ``extent`` long along ``name`` ("x" or "y"), shared by the sizes of
+        that extent (kept): the places' low and high edges along it, and (entries, n) against each object the
+        overlap by more than the tolerance and a face within it (:func:`axis_test`; one side's, both faces)."""
+        key = (name, extent)
+        hit = self._lines.get(key)
+        if hit is None:
+            sp, bx, t = self.scene.space, self.boxes, self.t
+            start, stop = (sp.xmin, sp.xmax) if name == "x" else (sp.ymin, sp.ymax)
+            b_lo, b_hi = (bx.xmin, bx.xmax) if name == "x" else (bx.ymin, bx.ymax)
+            c = _with_faces(_axis(start, stop, extent, self.step), b_lo, b_hi, extent, start, stop, self.cells)
+            zero, ext = np.zeros(c.size), np.full(c.size, extent)
+            edges = Boxes.from_centres(c, zero, ext, zero) if name == "x" else Boxes.from_centres(zero, c, zero, ext)
+            lo, hi = (edges.xmin, edges.xmax) if name == "x" else (edges.ymin, edges.ymax)
+            # EC_N's test across its direction is on x, EC_E's on y; the faces along the axis are E and W on x
+            over, one, other = (axis_test("EC", d, name, lo[:, None], hi[:, None], b_lo, b_hi, t)
+                                for d in ("NEW" if name == "x" else "ENS"))
+            assert over is not None and one is not None and other is not None     # EC tests both axes
+            hit = self._lines[key] = (lo, hi, over, one | other)
+        return hit
 
     def axes(self, width: float, height: float) -> tuple[np.ndarray, ...]:
         """The grid's two axes for a ``width`` x ``height`` object: (x lows, x highs, y lows, y highs, keep).
@@ -297,13 +310,20 @@ class Layout:
             counted = np.flatnonzero(self._fixed[ids] | (not fixed_only))   # each is among the objects counted
             # a place touches another than i where the count, less i itself if counted and touched, stays above
             # zero: where the count is one, that is where i is not the one touched (whole numbers: exact)
-            rest = np.repeat((counts > 0)[None, :], ids.size, axis=0)
+            rows = np.empty((ids.size, counts.size + 1), dtype=bool)
+            rows[:, 0], rows[:, 1:] = first, counts > 0
             one = np.flatnonzero(counts == 1)
             if one.size and counted.size:
-                a, b, me = gx[one][:, None], gy[one][:, None], ids[counted][None, :]
-                mine = (over_x[a, me] & face_y[b, me]) | (face_x[a, me] & over_y[b, me])     # (places, counted)
-                rest[counted[:, None], one[None, :]] = ~mine.T
-            out.append(np.concatenate([first[:, None], rest], axis=1))
+                a, b, me = gx[one], gy[one], ids[counted]
+                # the tables' columns of the objects counted first (few), then their entries at the places
+                ox, fx, oy, fy = (v[:, me].T for v in (over_x, face_x, over_y, face_y))
+                mine = ((np.take(ox, a, axis=1) & np.take(fy, b, axis=1))
+                        | (np.take(fx, a, axis=1) & np.take(oy, b, axis=1)))              # (counted, places)
+                if counted.size == ids.size:
+                    rows[:, one + 1] = ~mine
+                else:
+                    rows[counted[:, None], one[None, :] + 1] = ~mine
+            out.append(rows)
         return out[0], out[1]
 
     def sizes(self, ids: Sequence[int] | np.ndarray) -> list[np.ndarray]:
@@ -327,11 +347,22 @@ class Layout:
         key = (width, height, fixed_only, "axes")
         hit = self._touch_counts.get(key)
         if hit is None:
-            over_x, face_x, over_y, face_y, _, _ = self._touch_axes(width, height)
-            cols = self._fixed if fixed_only else slice(None)
-            ox, fx, oy, fy = (v[:, cols].astype(float) for v in (over_x, face_x, over_y, face_y))
-            counts = ox @ fy.T + fx @ oy.T - (ox * fx) @ (oy * fy).T          # (x entries, y entries)
+            (ox, fx, oxfx), (oy, fy, oyfy) = self._line_tables("x", width, fixed_only), \
+                self._line_tables("y", height, fixed_only)
+            counts = ox @ fy.T + fx @ oy.T - oxfx @ oyfy.T          # (x entries, y entries)
             hit = self._touch_counts[key] = np.rint(counts).astype(np.int64).ravel()[self.axes(width, height)[4]]
+        return hit
+
+    def _line_tables(self, name: str, extent: float, fixed_only: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`_line`'s overlap and face tables as 0/1 floats, and their product, against every object
+        (``fixed_only``: the fixed ones), for :meth:`_touch_counts_on_axes` (kept: sizes of one extent share them)."""
+        key = (name, extent, fixed_only)
+        hit = self._line_floats.get(key)
+        if hit is None:
+            _, _, over, face = self._line(name, extent)
+            cols = self._fixed if fixed_only else slice(None)
+            o, f = over[:, cols].astype(float), face[:, cols].astype(float)
+            hit = self._line_floats[key] = (o, f, o * f)
         return hit
 
     def _placed_touch(self) -> np.ndarray:
@@ -347,18 +378,7 @@ class Layout:
         key = (width, height)
         hit = self._touch_ax.get(key)
         if hit is None:
-            xlo, xhi, ylo, yhi, keep = self.axes(width, height)
-            bx, t = self.boxes, self.t
-            extents = {"x": (xlo[:, None], xhi[:, None], bx.xmin, bx.xmax),
-                       "y": (ylo[:, None], yhi[:, None], bx.ymin, bx.ymax)}
-
-            def ec(direction: str, axis: str) -> np.ndarray:
-                v = axis_test("EC", direction, axis, *extents[axis], t)
-                assert v is not None       # EC has a test on both axes
-                return v
-
-            over_x, over_y = ec("N", "x"), ec("E", "y")
-            face_x, face_y = ec("E", "x") | ec("W", "x"), ec("N", "y") | ec("S", "y")
+            (_, _, over_x, face_x), (_, _, over_y, face_y) = self._line("x", width), self._line("y", height)
             hit = self._touch_ax[key] = (over_x, face_x, over_y, face_y, *self.pairs(width, height))
         return hit
 

@@ -196,15 +196,15 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
 
 
 def _restricting(cls: str, given: tuple[Clause, ...]) -> tuple[Clause, ...]:
-    """The clauses of ``given`` that restrict where an object of class ``cls`` may go (those about the class and
-    those with it as a target), or the first of them when none does.
+    """The clauses of ``given`` that may restrict where an object of class ``cls`` goes (those that mention the
+    class: about it, or with it as a target), or the first of them when none does.
 
     φ holds at every place of such an object for any other clause (:meth:`ClassPlaces.holds`), so φ given
     these is φ given all, and so is a score: the rounds judge one hypothesis given many sets of clauses that
     differ in those alone.  One is kept when none restricts: given no clause at all, φ is no condition
     (q₀'s mass one, every object judged), a float apart from q₀'s mass of every place.
     """
-    mine = tuple(c for c in given if c.literals[0].related == cls or any(lit.target == cls for lit in c.literals))
+    mine = tuple([c for c in given if cls in c.classes])
     return mine or given[:1]
 
 
