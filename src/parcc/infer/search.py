@@ -134,6 +134,7 @@ class _Givens:
         self.accepted, self.fixed, self.changed, self.keys = accepted, fixed, changed, keys
         self._given: dict[tuple[str, str | frozenset[str]], tuple[Clause, ...]] = {}
         self._touched: dict[tuple[str, str | frozenset[str]], bool] = {}
+        self._by_related: dict[str, list[int]] | None = None     # the places in ``accepted`` of each class's clauses
 
     def _key(self, h: Hypothesis) -> tuple[str, str | frozenset[str]]:
         key = self.keys.get(h)
@@ -146,8 +147,20 @@ class _Givens:
         key = self._key(h)
         hit = self._given.get(key)
         if hit is None:
-            hit = self._given[key] = _bearing_on(key, self.fixed, self.accepted)
+            hit = self._given[key] = _bearing_on(key, self.fixed, self._about(key))
         return hit
+
+    def _about(self, key: tuple[str, str | frozenset[str]]) -> list[Clause]:
+        """The accepted clauses about a class that a hypothesis of ``key`` may mention, in order: only those can
+        bear on it (:func:`_bearing_on`), and they are a few of φ's."""
+        if self._by_related is None:
+            self._by_related = {}
+            for n, c in enumerate(self.accepted):
+                self._by_related.setdefault(c.literals[0].related, []).append(n)
+        _, what = key
+        names = (what,) if isinstance(what, str) else what       # a box rule's class, or the classes it may mention
+        places = sorted(n for r in names for n in self._by_related.get(r, ()))
+        return [self.accepted[n] for n in places]
 
     def touched(self, h: Hypothesis) -> bool:
         """Whether a clause of ``changed`` is among those ``h`` is judged given."""
@@ -215,16 +228,21 @@ def _masses(h: Hypothesis, given: Sequence[Clause], layouts: Sequence[Layout], f
     own = cp.clause(h.clauses[0])
     for c in h.clauses[1:]:
         own = own & cp.clause(c)
-    about_fixed = _traits(h, fixed, cache)[0]
+    m_c, m_phi, judged = _on_phi(cp, own, given, layouts, _traits(h, fixed, cache)[0], cache)
+    return m_c, m_phi, cp.first(own), judged
+
+
+def _on_phi(cp: ClassPlaces, bits: np.ndarray, given: Sequence[Clause], layouts: Sequence[Layout], about_fixed: bool,
+            cache: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q₀'s mass of the places of ``bits`` where φ holds, that of φ, judged: keeps φ as placed) for the objects
+    of ``cp``, φ the clauses ``given``; ``bits`` (words,), or (k, words) and the first a row for each.
+    ``about_fixed``: :func:`_traits`' first."""
     rho = layouts[0].habit_fixed if about_fixed else layouts[0].habit
     if given:
         phi, m_phi, judged = _phi(cp, given, layouts, rho, about_fixed, cache)
-        m_c = cp.mass(phi & own, rho, about_fixed)
-    else:
-        m_phi = np.ones(len(cp))            # q₀'s weights sum to one
-        m_c = cp.mass(own, rho, about_fixed)
-        judged = np.ones(len(cp), dtype=bool)
-    return m_c, m_phi, cp.first(own), judged
+        return cp.mass(phi & bits, rho, about_fixed), m_phi, judged
+    # q₀'s weights sum to one
+    return cp.mass(bits, rho, about_fixed), np.ones(len(cp)), np.ones(len(cp), dtype=bool)
 
 
 def _traits(h: Hypothesis, fixed: frozenset[str], cache: dict) -> tuple[bool, float]:
@@ -243,8 +261,13 @@ def _traits(h: Hypothesis, fixed: frozenset[str], cache: dict) -> tuple[bool, fl
 
 def _chance(m_c: np.ndarray, m_phi: np.ndarray, judged: np.ndarray | slice) -> float:
     """log P(every object judged keeps the hypothesis by chance, placed by q₀ where φ holds)."""
+    return float(_chance_terms(m_c, m_phi, judged).sum())
+
+
+def _chance_terms(m_c: np.ndarray, m_phi: np.ndarray, judged: np.ndarray | slice) -> np.ndarray:
+    """log(m_c / m_φ) of each object judged, whose sum is :func:`_chance`; a row for each row of ``m_c``."""
     with np.errstate(divide="ignore"):
-        return float(np.log(m_c[judged] / m_phi[judged]).sum())
+        return np.log(m_c[..., judged] / m_phi[judged])
 
 
 def _phi(cp: ClassPlaces, given: Sequence[Clause], layouts: Sequence[Layout], rho: float, about_fixed: bool,
@@ -414,15 +437,36 @@ def part_chance(c: Clause, x: Scored, accepted: Sequence[Clause], layouts: Seque
     h = x.hypothesis
     if len(h.clauses) == 1:
         return x.chance
-    key = ("given", h, len(accepted))      # called once the search is over: accepted no longer changes
-    given = cache.get(key)
-    if given is None:
+    key = ("part chances", h, len(accepted))      # called once the search is over: accepted no longer changes
+    chances = cache.get(key)
+    if chances is None:
         # the parts have the statement's classes: they are judged given what it is judged given
-        given = cache[key] = _given(accepted, h, fixed)
-    part = Hypothesis((c,), "clause", 0.0)
-    m_c, m_phi, _, judged = _masses(part, _restricting(h.related, tuple(o for o in given if o != c)), layouts, fixed,
-                                    cache)
-    return _chance(m_c, m_phi, judged) * _shared(part)
+        givens = cache.get(("givens", len(accepted)))
+        if givens is None:
+            givens = cache[("givens", len(accepted))] = _Givens(accepted, fixed, None, {})
+        chances = cache[key] = _part_chances(h, givens.of(h), layouts, fixed, cache)
+    return chances[c]
+
+
+def _part_chances(h: Hypothesis, given: tuple[Clause, ...], layouts: Sequence[Layout], fixed: frozenset[str],
+                  cache: dict) -> dict[Clause, float]:
+    """:func:`part_chance` of each part of ``h``, judged given ``given`` but itself: the parts left the same
+    clauses (those not among them, most often all) are read together, as the rows of one array."""
+    cp = _places(layouts, h.related, cache)
+    alike: dict[tuple[tuple[Clause, ...], bool], list[Hypothesis]] = {}
+    held = set(given)
+    for c in h.clauses:
+        part = Hypothesis((c,), "clause", 0.0)
+        rest = _restricting(h.related, tuple(o for o in given if o != c) if c in held else given)
+        alike.setdefault((rest, _traits(part, fixed, cache)[0]), []).append(part)
+    out: dict[Clause, float] = {}
+    for (rest, about_fixed), parts in alike.items():
+        bits = np.stack([cp.clause(part.clauses[0]) for part in parts])
+        m_c, m_phi, judged = _on_phi(cp, bits, rest, layouts, about_fixed, cache)
+        # a row per part, each summed as :func:`_chance` sums it
+        for part, row in zip(parts, _chance_terms(m_c, m_phi, judged), strict=True):
+            out[part.clauses[0]] = float(row.sum()) * _shared(part)
+    return out
 
 
 def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[str], s: BayesSettings,
