@@ -317,9 +317,14 @@ class ClassPlaces:
             return _words(_at_pairs(self._entry_tests(lit, ax, ay), ax.at, ay.at)) & self.valid
         g = self._shared
         tests = self._entry_tests(lit, g.x, g.y)
-        words = _words(_at_pairs(tests, g.x.at, g.y.at))[g.word_of]
+        return self._spread(_at_pairs(tests, g.x.at, g.y.at), _at_pairs(tests, g.own_x, g.own_y))
+
+    def _spread(self, grid: np.ndarray, own: np.ndarray) -> np.ndarray:
+        """Packed, from a reading at the bits of :attr:`_shared` (the grid runs of the first object of each group,
+        ``x.at``) and at each object's own place: every object of a group reads its group's grid."""
+        words = _words(grid)[self._shared.word_of]
         first = words.view(np.uint8)[self._own_byte]     # place 0 is bit 0 of the run's first byte (packbits)
-        words.view(np.uint8)[self._own_byte] = (first & 0xFE) | _at_pairs(tests, g.own_x, g.own_y)
+        words.view(np.uint8)[self._own_byte] = (first & 0xFE) | own
         return words & self.valid
 
     def _read_faces(self, lit: Literal) -> dict[Literal, np.ndarray]:
@@ -337,10 +342,7 @@ class ClassPlaces:
         out: dict[Literal, np.ndarray] = {}
         grids = _faces_at_pairs(over, faces, over_axis.at, face_axis.at)
         for x, grid, own in zip(pair, grids, _faces_at_pairs(over, faces, own_over, own_face), strict=True):
-            words = _words(grid)[g.word_of]
-            first = words.view(np.uint8)[self._own_byte]     # place 0 is bit 0 of the run's first byte (packbits)
-            words.view(np.uint8)[self._own_byte] = (first & 0xFE) | own
-            out[x] = words & self.valid
+            out[x] = self._spread(grid, own)
         return out
 
     @cached_property
@@ -483,6 +485,9 @@ class ClassPlaces:
         offset = self._boxes[1]
         keeping = [offset[d] + np.asarray(satisfying(d), dtype=np.intp) for d, _ in self.demos]
         who, wid, real = self._table(np.sort(np.concatenate(keeping)) if keeping else np.zeros(0, dtype=np.intp))
+        lit = c.literals[0]
+        if len(c.literals) == 1 and lit.kind == "DR" and not lit.negated and lit.related != self.cls:
+            return self._others_keep_dr(lit, who, wid, real)
         ax, ay = self._axes
         need = real.copy()            # (objects, P): the a's still to keep c, given the literals read as placed
         terms: list[tuple[np.ndarray | None, np.ndarray | None, bool]] = []
@@ -522,6 +527,28 @@ class ClassPlaces:
                 kept |= ~v if negated else v
             ok &= (np.take(need_x[w], ax.at) & ~kept) == 0
         return _words(ok) & self.valid
+
+    def _others_keep_dr(self, lit: Literal, who: Boxes, wid: np.ndarray, need: np.ndarray) -> np.ndarray:
+        """:meth:`_others_keep` of one DR literal about another class (the a's, ``who``; ``need``: the real ones)
+        with this one as its target, read on the shared grid (:attr:`_shared`).
+
+        An a keeps it with the moved object at an entry where it keeps it against the other targets as
+        placed (``base``, per object) and against the moved one there (``rel``, per entry): ``need ⊆ base ∧
+        rel`` is ``need ⊆ base`` and ``need ⊆ rel``.  The a's of a demonstration are the same for each of its
+        objects (none is of this class), so the second is the same for every object of a group at a grid
+        entry, and the first holds or fails for an object at all its places.
+        """
+        every = ~(need & ~self._placed(lit, who, wid)).any(axis=1)
+        g = self._shared
+        axis, own, name = (g.y, g.own_y, "y") if lit.direction in "NS" else (g.x, g.own_x, "x")
+        lo, hi = (who.ymin, who.ymax) if name == "y" else (who.xmin, who.xmax)
+        rel = axis_test("DR", lit.direction, name, _rows(lo, axis.owner), _rows(hi, axis.owner), axis.lo[:, None],
+                        axis.hi[:, None], self._t_at(axis))
+        assert rel is not None                    # DR tests the axis of its direction
+        kept = ~(_rows(need, axis.owner) & ~rel).any(axis=1)
+        words = self._spread(np.take(kept, axis.at), np.take(kept, own))
+        words[~np.repeat(every, self.words)] = 0
+        return words
 
     def _placed(self, lit: Literal, who: Boxes, wid: np.ndarray) -> np.ndarray:
         """(objects, P) ``lit`` for each of ``who`` as placed, against its targets other than itself and the
