@@ -486,8 +486,8 @@ class ClassPlaces:
         keeping = [offset[d] + np.asarray(satisfying(d), dtype=np.intp) for d, _ in self.demos]
         who, wid, real = self._table(np.sort(np.concatenate(keeping)) if keeping else np.zeros(0, dtype=np.intp))
         lit = c.literals[0]
-        if len(c.literals) == 1 and lit.kind == "DR" and not lit.negated and lit.related != self.cls:
-            return self._others_keep_dr(lit, who, wid, real)
+        if len(c.literals) == 1 and (lit.kind == "DR") != lit.negated and lit.related != self.cls:
+            return self._others_keep_shared(lit, who, wid, real)
         ax, ay = self._axes
         need = real.copy()            # (objects, P): the a's still to keep c, given the literals read as placed
         terms: list[tuple[np.ndarray | None, np.ndarray | None, bool]] = []
@@ -528,27 +528,42 @@ class ClassPlaces:
             ok &= (np.take(need_x[w], ax.at) & ~kept) == 0
         return _words(ok) & self.valid
 
-    def _others_keep_dr(self, lit: Literal, who: Boxes, wid: np.ndarray, need: np.ndarray) -> np.ndarray:
-        """:meth:`_others_keep` of one DR literal about another class (the a's, ``who``; ``need``: the real ones)
-        with this one as its target, read on the shared grid (:attr:`_shared`).
+    def _others_keep_shared(self, lit: Literal, who: Boxes, wid: np.ndarray, need: np.ndarray) -> np.ndarray:
+        """:meth:`_others_keep` of one DR or one negated EC literal about another class (the a's, ``who``;
+        ``need``: the real ones) with this one as its target, read on the shared grid (:attr:`_shared`).
 
-        An a keeps it with the moved object at an entry where it keeps it against the other targets as
-        placed (``base``, per object) and against the moved one there (``rel``, per entry): ``need ⊆ base ∧
-        rel`` is ``need ⊆ base`` and ``need ⊆ rel``.  The a's of a demonstration are the same for each of its
-        objects (none is of this class), so the second is the same for every object of a group at a grid
-        entry, and the first holds or fails for an object at all its places.
+        An a keeps DR with the moved object at a place where it keeps it against the other targets as placed
+        (``base``, per object) and against the moved one there (``rel``): ``need ⊆ base ∧ rel`` is ``need ⊆
+        base`` and ``need ⊆ rel``; it keeps !EC where it touches neither: ``need ∩ (base ∨ rel_x ∧ rel_y) = ∅``
+        is ``need ∩ base = ∅`` and ``need ∩ rel_x ∩ rel_y = ∅``.  The a's of a demonstration are the same for
+        each of its objects (none is of this class), so the second part is the same for every object of a
+        group at a grid place, and the first holds or fails for an object at all its places.
         """
-        every = ~(need & ~self._placed(lit, who, wid)).any(axis=1)
+        base = self._placed(lit, who, wid)
         g = self._shared
-        axis, own, name = (g.y, g.own_y, "y") if lit.direction in "NS" else (g.x, g.own_x, "x")
-        lo, hi = (who.ymin, who.ymax) if name == "y" else (who.xmin, who.xmax)
-        rel = axis_test("DR", lit.direction, name, _rows(lo, axis.owner), _rows(hi, axis.owner), axis.lo[:, None],
-                        axis.hi[:, None], self._t_at(axis))
-        assert rel is not None                    # DR tests the axis of its direction
-        kept = ~(_rows(need, axis.owner) & ~rel).any(axis=1)
-        words = self._spread(np.take(kept, axis.at), np.take(kept, own))
+        if lit.kind == "DR":
+            every = ~(need & ~base).any(axis=1)
+            axis, own, name = (g.y, g.own_y, "y") if lit.direction in "NS" else (g.x, g.own_x, "x")
+            rel = self._moved_test(lit, who, axis, name)
+            kept = ~(_rows(need, axis.owner) & ~rel).any(axis=1)
+            grid, mine = np.take(kept, axis.at), np.take(kept, own)
+        else:
+            every = ~(need & base).any(axis=1)
+            tests = (_bitmask(self._moved_test(lit, who, g.x, "x") & _rows(need, g.x.owner)),
+                     _bitmask(self._moved_test(lit, who, g.y, "y")))
+            grid, mine = ~_at_pairs(tests, g.x.at, g.y.at), ~_at_pairs(tests, g.own_x, g.own_y)
+        words = self._spread(grid, mine)
         words[~np.repeat(every, self.words)] = 0
         return words
+
+    def _moved_test(self, lit: Literal, who: Boxes, axis: _Axis, name: str) -> np.ndarray:
+        """(E, P) the test on axis ``name`` of the positive ``lit`` for each of ``who`` (per entry, its object's row)
+        against the moved object at each entry of ``axis``."""
+        lo, hi = (who.xmin, who.xmax) if name == "x" else (who.ymin, who.ymax)
+        rel = axis_test(lit.kind, lit.direction, name, _rows(lo, axis.owner), _rows(hi, axis.owner), axis.lo[:, None],
+                        axis.hi[:, None], self._t_at(axis))
+        assert rel is not None                    # asked only of an axis the relation tests
+        return rel
 
     def _placed(self, lit: Literal, who: Boxes, wid: np.ndarray) -> np.ndarray:
         """(objects, P) ``lit`` for each of ``who`` as placed, against its targets other than itself and the
