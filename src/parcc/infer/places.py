@@ -138,9 +138,9 @@ class ClassPlaces:
         hit = self._lits.get(lit)
         if hit is None and lit.negated:
             hit = self._lits[lit] = ~self.literal(lit.positive) & self.valid
-        if hit is None and lit.kind == "EC" and lit.target != self.cls:
+        if hit is None and lit.kind == "EC":
             # EC_N and EC_S (EC_E and EC_W) share their test across the direction: read together
-            self._lits.update(self._read_faces(lit))
+            self._lits.update(self._read_faces(lit) if lit.target != self.cls else self._read_own_faces(lit))
             hit = self._lits[lit]
         if hit is None:
             hit = self._lits[lit] = self._read(lit)
@@ -344,6 +344,20 @@ class ClassPlaces:
         for x, grid, own in zip(pair, grids, _faces_at_pairs(over, faces, own_over, own_face), strict=True):
             out[x] = self._spread(grid, own)
         return out
+
+    def _read_own_faces(self, lit: Literal) -> dict[Literal, np.ndarray]:
+        """:meth:`_read` of the positive EC ``lit`` about this class and of its opposite face, on every object's
+        axes (:attr:`_axes`: its targets are the others of its class), their places picked and read once for both
+        (:func:`_faces_at_pairs`)."""
+        ax, ay = self._axes
+        pair = (lit, Literal("EC", _OPPOSITE[lit.direction], lit.related, lit.target))
+        tests = [self._entry_tests(x, ax, ay) for x in pair]
+        across_x = lit.direction in "NS"          # the overlap is the x test for N and S, the y test for E and W
+        over = tests[0][0] if across_x else tests[0][1]
+        faces = [f for f in (t[1] if across_x else t[0] for t in tests) if f is not None]
+        assert over is not None and len(faces) == 2      # EC tests both axes
+        grids = _faces_at_pairs(over, faces, *((ax.at, ay.at) if across_x else (ay.at, ax.at)))
+        return {x: _words(grid) & self.valid for x, grid in zip(pair, grids, strict=True)}
 
     @cached_property
     def _contacts(self) -> _Contacts:
