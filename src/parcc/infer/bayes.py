@@ -110,7 +110,8 @@ def infer_bayes(
     tpl = (template or Template.named("paper")).with_negation(False)
     k = 1 if len(demos) >= 6 else 0
     checkpoint("candidate clauses")
-    cands = without_idle(robust_candidates(demos, tpl, related, targets, s.max_length, k), ObjectTruth(demos))
+    truth = ObjectTruth(demos)       # read by both
+    cands = without_idle(robust_candidates(demos, tpl, related, targets, s.max_length, k, truth), truth)
     fixed = frozenset(o.cls for d in demos for o in d.objects if o.fixed)
     checkpoint("the places each object could have taken")
     step = grid_step(list(demos), s.cells)

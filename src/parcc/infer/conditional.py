@@ -136,17 +136,19 @@ def _violation_budget(s: ConditionalSettings, n_demos: int) -> int:
 
 
 def robust_candidates(
-    demos: Sequence[Scene], template: Template, related: Sequence[str], targets: Sequence[str], max_length: int, k: int
+    demos: Sequence[Scene], template: Template, related: Sequence[str], targets: Sequence[str], max_length: int, k: int,
+    truth: ObjectTruth | None = None,
 ) -> list[Clause]:
     """Minimal covering clauses of all demonstrations, or of all but ≤ k of them.
 
     For k = 1 (and a template whose clauses keep to one related class) one
     search over all demonstrations finds them (:func:`spared_minimal_covers`),
     in the order of :func:`leave_out_candidates`, which it equals; the time
-    grows with the demonstrations, not with their square.
+    grows with the demonstrations, not with their square.  ``truth``:
+    ``ObjectTruth(demos)``, when the caller has one.
     """
     if k == 1 and not template.mixes_related and len(demos) > 1:
-        return _spared_candidates(demos, template, related, targets, max_length)
+        return _spared_candidates(demos, template, related, targets, max_length, truth)
     return leave_out_candidates(demos, template, related, targets, max_length, k)
 
 
@@ -176,14 +178,14 @@ def leave_out_candidates(
 
 
 def _spared_candidates(demos: Sequence[Scene], template: Template, related: Sequence[str], targets: Sequence[str],
-                       max_length: int) -> list[Clause]:
+                       max_length: int, truth: ObjectTruth | None = None) -> list[Clause]:
     """:func:`leave_out_candidates` with k = 1, from one search per literal group and related class.
 
     A demonstration may be left out of a class's clauses when at least two
     others have objects of the class (as there); a clause found with
     demonstration s left out comes in s's turn, after those of all of them.
     """
-    truth = ObjectTruth(demos)
+    truth = ObjectTruth(demos) if truth is None else truth
     found: list[tuple[int, int, int, int, tuple[int, ...], Clause]] = []
     for g, lits in enumerate(template.groups(related, targets).values()):
         checkpoint()

@@ -611,11 +611,12 @@ class _Contacts:
 
 def _entries_at(axis: _Axis, at: np.ndarray, own: np.ndarray) -> tuple[_Axis, np.ndarray]:
     """``axis`` with only the entries that ``at`` and ``own`` name, and those two renumbered (at, own)."""
+    at = at.astype(np.intp)          # indexing with 32-bit indices takes the slow path
     used = np.zeros(axis.lo.size, dtype=bool)
     used[at] = True
     used[own] = True
     renumbered = np.cumsum(used) - 1
-    return _Axis(axis.lo[used], axis.hi[used], axis.owner[used], renumbered[at]), renumbered[own]
+    return _Axis(axis.lo[used], axis.hi[used], axis.owner[used], np.take(renumbered, at)), renumbered[own]
 
 
 def _axis(lows: np.ndarray, highs: np.ndarray, counts: np.ndarray, at: np.ndarray) -> _Axis:
