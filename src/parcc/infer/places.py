@@ -672,6 +672,14 @@ def _bitmask(b: np.ndarray) -> np.ndarray:
     e, m = b.shape
     n, dtype = next(((n, t) for n, t in ((8, np.uint8), (16, np.uint16), (32, np.uint32)) if m <= n), (64, np.uint64))
     out = np.zeros((max(1, -(-m // n)), e), dtype=dtype)
+    if m > 8:
+        # the columns padded to whole words and packed, bit k of a row in bit k % 8 of its byte k // 8: the
+        # words read little-endian hold their n columns in order (quicker than the products for many columns)
+        rows = np.zeros((e, out.shape[0] * n), dtype=bool)
+        rows[:, :m] = b
+        words = np.packbits(rows, bitorder="little").view(np.dtype(dtype).newbyteorder("<")).reshape(e, out.shape[0])
+        out[:] = words.T
+        return out
     for w in range(out.shape[0]):
         cols = b[:, n * w:n * (w + 1)]
         # distinct powers of two: their sum is their OR
