@@ -626,7 +626,11 @@ def estimate_habit(layouts: list[Layout], fixed_only: bool = False) -> float:
         return 0.0
     G, n, hit = (np.concatenate([p[k] for p in parts]) for k in range(3))
     rho = np.linspace(0.0, 0.99, 100)[:, None]
+    # each object's log-likelihood at every ρ, each object's case alone: placed on a contact, off one, none
+    on, off, none = hit & (n > 0), ~hit & (n > 0), ~(n > 0)
+    per = np.empty((rho.size, G.size))
     with np.errstate(divide="ignore"):
-        per = np.where(hit & (n > 0), np.log((1 - rho) / G + rho / np.maximum(n, 1)),
-                       np.where(n > 0, np.log((1 - rho) / G), np.log(1 / G)))
+        per[:, on] = np.log((1 - rho) / G[on] + rho / np.maximum(n[on], 1))
+        per[:, off] = np.log((1 - rho) / G[off])
+        per[:, none] = np.log(1 / G[none])
     return float(rho[int(np.argmax(per.sum(axis=1))), 0])
