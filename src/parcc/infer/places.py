@@ -20,7 +20,8 @@ The tests are made per entry (for DR, against the extreme target; for EC,
 as bitmasks over the targets) and each bit of the packed rows reads its
 pair's.  The objects of one demonstration and size share their grid, so a
 literal about another class is read once per such group and each object's
-own place apart.  The same comparisons of the same floats as
+own place apart; its EC tests are made once against every object of the
+demonstration, and each target class keeps its own columns.  The same comparisons of the same floats as
 :meth:`Layout.own` and :meth:`Layout.others_hold`, which read one object at a
 time (the reference, tests/infer/test_places.py).
 """
@@ -71,6 +72,7 @@ class ClassPlaces:
             first += m.size
         words = self.words = -(-counts // 64)
         self.start = (np.cumsum(words) - words).astype(np.intp)                      # first word of each run
+        self._own_byte = self.start * 8               # the byte of each run's first bit (packbits: its bit 0)
         self.n_words = int(words.sum())
         self.G = counts.astype(float)
         self._lits: dict[Literal, np.ndarray] = {}
@@ -80,11 +82,16 @@ class ClassPlaces:
         self._tolerances: dict[_Axis, np.ndarray] = {}
         self._overlaps: dict[tuple[str, _Axis], np.ndarray] = {}
         self._edges: dict[tuple[str, _Axis, str], tuple[np.ndarray, np.ndarray]] = {}
+        self._class_columns: dict[str, np.ndarray] = {}
         self.contact = self.pack(lambda lay, ids: lay.contacts(ids))
         self.valid = self.pack(lambda lay, ids: np.ones((ids.size, lay.count(int(ids[0]))), dtype=bool))  # real places
         self.n_contact = self.popcount(self.contact).astype(float)
         self.contact_fixed = self.pack(lambda lay, ids: lay.contacts(ids, fixed_only=True))
         self.n_contact_fixed = self.popcount(self.contact_fixed).astype(float)
+        # q₀'s habit places (all contacts, contacts with fixed objects): the bits, their counts, the counts to
+        # divide by (one where there are none: mass() takes the uniform mass there), and whether all have some
+        self._habit_places = {only: (bits, n, np.where(n > 0, n, 1.0), bool((n > 0).all())) for only, bits, n in (
+            (False, self.contact, self.n_contact), (True, self.contact_fixed, self.n_contact_fixed))}
 
     def __len__(self) -> int:
         return len(self.objects)
@@ -106,35 +113,34 @@ class ClassPlaces:
         """(objects,) the set bits of each object's run; (k, objects) for ``bits`` (k, words)."""
         if not self.objects:
             return np.zeros(bits.shape[:-1] + (0,), dtype=np.int64)
-        return np.add.reduceat(np.bitwise_count(bits).astype(np.int64), self.start, axis=-1)
+        return np.add.reduceat(np.bitwise_count(bits), self.start, axis=-1, dtype=np.int64)
 
     def first(self, bits: np.ndarray) -> np.ndarray:
         """(objects,) bool: the bit of each object's own place (the first of its run)."""
         if not self.objects:
             return np.zeros(0, dtype=bool)
         # the first byte of the run, whatever the machine's byte order: packbits put place 0 in its bit 0
-        return (bits.view(np.uint8)[self.start * 8] & 1).astype(bool)
+        return (bits.view(np.uint8)[self._own_byte] & 1).view(bool)
 
     def mass(self, bits: np.ndarray, habit: float, fixed_only: bool = False) -> np.ndarray:
         """(objects,) q₀'s mass of the places set in ``bits``, per object (module docstring); ``fixed_only``:
         the habit's places are those touching a fixed object."""
         if habit <= 0:
             return self.popcount(bits) / self.G
-        contact, n = (self.contact_fixed, self.n_contact_fixed) if fixed_only else (self.contact, self.n_contact)
+        contact, n, divisor, everywhere = self._habit_places[fixed_only]
         both = self.popcount(np.stack([bits, bits & contact]))      # the places, and those touching: one count
-        uniform, touching = both[0] / self.G, both[1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            mixed = (1.0 - habit) * uniform + habit * touching / n
-        return np.where(n > 0, mixed, uniform)
+        uniform = both[0] / self.G
+        mixed = (1.0 - habit) * uniform + habit * both[1] / divisor
+        return mixed if everywhere else np.where(n > 0, mixed, uniform)
 
     def literal(self, lit: Literal) -> np.ndarray:
         """The per-object reading of ``lit`` at every place of every object (packed; kept)."""
         hit = self._lits.get(lit)
         if hit is None and lit.negated:
             hit = self._lits[lit] = ~self.literal(lit.positive) & self.valid
-        if hit is None and lit.kind == "EC" and lit.target != self.cls:
+        if hit is None and lit.kind == "EC":
             # EC_N and EC_S (EC_E and EC_W) share their test across the direction: read together
-            self._lits.update(self._read_faces(lit))
+            self._lits.update(self._read_faces(lit) if lit.target != self.cls else self._read_own_faces(lit))
             hit = self._lits[lit]
         if hit is None:
             hit = self._lits[lit] = self._read(lit)
@@ -311,30 +317,93 @@ class ClassPlaces:
             return _words(_at_pairs(self._entry_tests(lit, ax, ay), ax.at, ay.at)) & self.valid
         g = self._shared
         tests = self._entry_tests(lit, g.x, g.y)
-        words = _words(_at_pairs(tests, g.x.at, g.y.at))[g.word_of]
-        first = words.view(np.uint8)[self.start * 8]     # place 0 is bit 0 of the run's first byte (packbits)
-        words.view(np.uint8)[self.start * 8] = (first & 0xFE) | _at_pairs(tests, g.own_x, g.own_y)
+        return self._spread(_at_pairs(tests, g.x.at, g.y.at), _at_pairs(tests, g.own_x, g.own_y))
+
+    def _spread(self, grid: np.ndarray, own: np.ndarray) -> np.ndarray:
+        """Packed, from a reading at the bits of :attr:`_shared` (the grid runs of the first object of each group,
+        ``x.at``) and at each object's own place: every object of a group reads its group's grid."""
+        words = _words(grid)[self._shared.word_of]
+        first = words.view(np.uint8)[self._own_byte]     # place 0 is bit 0 of the run's first byte (packbits)
+        words.view(np.uint8)[self._own_byte] = (first & 0xFE) | own
         return words & self.valid
 
     def _read_faces(self, lit: Literal) -> dict[Literal, np.ndarray]:
         """:meth:`_read` of the positive EC ``lit`` about another class and of its opposite face (N and S, E and W),
         which test the same overlap across their direction: its places are picked and read once for both
-        (:func:`_faces_at_pairs`)."""
-        g = self._shared
+        (:func:`_faces_at_pairs`), on the tests against every object (:attr:`_contacts`) kept to the target's."""
+        g, tests = self._shared, self._contacts
         pair = (lit, Literal("EC", _OPPOSITE[lit.direction], lit.related, lit.target))
-        tests = [self._entry_tests(x, g.x, g.y) for x in pair]
+        across_x = lit.direction in "NS"          # the overlap is the x test for N and S, the y test for E and W
+        (over_axis, face_axis), (own_over, own_face) = ((g.x, g.y), (g.own_x, g.own_y)) if across_x else \
+            ((g.y, g.x), (g.own_y, g.own_x))
+        mine = self._columns_of(lit.target)
+        over = tests.over["x" if across_x else "y"] & np.take(mine, over_axis.owner, axis=1)
+        faces = [tests.face[x.direction] & np.take(mine, face_axis.owner, axis=1) for x in pair]
+        out: dict[Literal, np.ndarray] = {}
+        grids = _faces_at_pairs(over, faces, over_axis.at, face_axis.at)
+        for x, grid, own in zip(pair, grids, _faces_at_pairs(over, faces, own_over, own_face), strict=True):
+            out[x] = self._spread(grid, own)
+        return out
+
+    def _read_own_faces(self, lit: Literal) -> dict[Literal, np.ndarray]:
+        """:meth:`_read` of the positive EC ``lit`` about this class and of its opposite face, on every object's
+        axes (:attr:`_axes`: its targets are the others of its class), their places picked and read once for both
+        (:func:`_faces_at_pairs`)."""
+        ax, ay = self._axes
+        pair = (lit, Literal("EC", _OPPOSITE[lit.direction], lit.related, lit.target))
+        tests = [self._entry_tests(x, ax, ay) for x in pair]
         across_x = lit.direction in "NS"          # the overlap is the x test for N and S, the y test for E and W
         over = tests[0][0] if across_x else tests[0][1]
         faces = [f for f in (t[1] if across_x else t[0] for t in tests) if f is not None]
         assert over is not None and len(faces) == 2      # EC tests both axes
-        at_over, at_face = (g.x.at, g.y.at) if across_x else (g.y.at, g.x.at)
-        out: dict[Literal, np.ndarray] = {}
-        for x, t, grid in zip(pair, tests, _faces_at_pairs(over, faces, at_over, at_face), strict=True):
-            words = _words(grid)[g.word_of]
-            first = words.view(np.uint8)[self.start * 8]     # place 0 is bit 0 of the run's first byte (packbits)
-            words.view(np.uint8)[self.start * 8] = (first & 0xFE) | _at_pairs(t, g.own_x, g.own_y)
-            out[x] = words & self.valid
-        return out
+        grids = _faces_at_pairs(over, faces, *((ax.at, ay.at) if across_x else (ay.at, ax.at)))
+        return {x: _words(grid) & self.valid for x, grid in zip(pair, grids, strict=True)}
+
+    @cached_property
+    def _contacts(self) -> _Contacts:
+        """The EC tests of the shared entries (:attr:`_shared`) against every object of their demonstration, as
+        bitmasks over its objects (:func:`_bitmask`, the columns of :meth:`_table`): each axis's overlap, each
+        direction's face test on its axis (``axis_test``'s comparisons, made once for every target class)."""
+        g = self._shared
+        tb, _, _ = self._everyone_table
+        over: dict[str, np.ndarray] = {}
+        face: dict[str, np.ndarray] = {}
+        for name, axis, lo, hi, low_dirs in (("x", g.x, tb.xmin, tb.xmax, "W"), ("y", g.y, tb.ymin, tb.ymax, "S")):
+            lo_e, hi_e, t = _rows(lo, axis.owner), _rows(hi, axis.owner), self._t_at(axis)
+            a_lo, a_hi = axis.lo[:, None], axis.hi[:, None]
+            test = axis_test("EC", "N" if name == "x" else "E", name, a_lo, a_hi, lo_e, hi_e, t)
+            assert test is not None
+            over[name] = _bitmask(test)
+            for d in ("EW" if name == "x" else "NS"):
+                edge = lo_e if d in low_dirs else hi_e     # the face test reads the targets' facing edge alone
+                test = axis_test("EC", d, name, a_lo, a_hi, edge, edge, t)
+                assert test is not None
+                face[d] = _bitmask(test)
+        return _Contacts(over, face)
+
+    @cached_property
+    def _everyone_table(self) -> tuple[Boxes, np.ndarray, np.ndarray]:
+        """:meth:`_table` of every object."""
+        return self._table(np.arange(self._boxes[1][-1], dtype=np.intp))
+
+    @cached_property
+    def _column_classes(self) -> tuple[dict[str, int], np.ndarray]:
+        """Each class's number, and (objects, M) the number of the class of each column of
+        :attr:`_everyone_table` (-1 where none is real)."""
+        classes, _ = self._everyone
+        number = {c: k for k, c in enumerate(dict.fromkeys(classes.tolist()))}
+        codes = np.array([number[c] for c in classes.tolist()], dtype=np.intp)
+        _, ids, real = self._everyone_table
+        return number, np.where(real, codes[ids], -1)
+
+    def _columns_of(self, cls: str) -> np.ndarray:
+        """(W, objects) the columns of :attr:`_everyone_table` that are real objects of class ``cls``, per object,
+        as :func:`_bitmask` words (kept)."""
+        hit = self._class_columns.get(cls)
+        if hit is None:
+            number, columns = self._column_classes
+            hit = self._class_columns[cls] = _bitmask(columns == number.get(cls, -2))
+        return hit
 
     def _entry_tests(self, lit: Literal, ax: _Axis, ay: _Axis) -> tuple[np.ndarray | None, np.ndarray | None]:
         """The x and y tests of the positive ``lit`` at the entries of ``ax`` and ``ay`` against their objects'
@@ -394,7 +463,7 @@ class ClassPlaces:
             over = axis_test("EC", "N" if name == "x" else "E", name, axis.lo[:, None], axis.hi[:, None],
                              lo, hi, self._t_at(axis))
             assert over is not None
-            hit = self._overlaps[key] = _bitmask(over & real[axis.owner])
+            hit = self._overlaps[key] = _bitmask(over & _rows(real, axis.owner))
         return hit
 
     def _edges_at(self, cls: str, axis: _Axis, name: str) -> tuple[np.ndarray, np.ndarray]:
@@ -405,7 +474,7 @@ class ClassPlaces:
         if hit is None:
             tb, _, _ = self._targets(cls)
             lo, hi = (tb.xmin, tb.xmax) if name == "x" else (tb.ymin, tb.ymax)
-            hit = self._edges[key] = (np.take(lo, axis.owner, axis=0), np.take(hi, axis.owner, axis=0))
+            hit = self._edges[key] = (_rows(lo, axis.owner), _rows(hi, axis.owner))
         return hit
 
     def _t_at(self, axis: _Axis) -> np.ndarray:
@@ -430,6 +499,9 @@ class ClassPlaces:
         offset = self._boxes[1]
         keeping = [offset[d] + np.asarray(satisfying(d), dtype=np.intp) for d, _ in self.demos]
         who, wid, real = self._table(np.sort(np.concatenate(keeping)) if keeping else np.zeros(0, dtype=np.intp))
+        lit = c.literals[0]
+        if len(c.literals) == 1 and (lit.kind == "DR") != lit.negated and lit.related != self.cls:
+            return self._others_keep_shared(lit, who, wid, real)
         ax, ay = self._axes
         need = real.copy()            # (objects, P): the a's still to keep c, given the literals read as placed
         terms: list[tuple[np.ndarray | None, np.ndarray | None, bool]] = []
@@ -440,18 +512,18 @@ class ClassPlaces:
                 continue
             free = "x" if lit.direction in "NS" else "y"     # DR has no test across its direction
             rel_x = None if lit.kind == "DR" and free == "x" else axis_test(
-                lit.kind, lit.direction, "x", who.xmin[ax.owner], who.xmax[ax.owner], ax.lo[:, None], ax.hi[:, None],
-                self._t_at(ax))
+                lit.kind, lit.direction, "x", _rows(who.xmin, ax.owner), _rows(who.xmax, ax.owner), ax.lo[:, None],
+                ax.hi[:, None], self._t_at(ax))
             rel_y = None if lit.kind == "DR" and free == "y" else axis_test(
-                lit.kind, lit.direction, "y", who.ymin[ay.owner], who.ymax[ay.owner], ay.lo[:, None], ay.hi[:, None],
-                self._t_at(ay))
+                lit.kind, lit.direction, "y", _rows(who.ymin, ay.owner), _rows(who.ymax, ay.owner), ay.lo[:, None],
+                ay.hi[:, None], self._t_at(ay))
             if lit.kind == "DR":      # base ∧ rel, rel a test on one axis
                 if rel_x is not None:
-                    rel_x = rel_x & base[ax.owner]
+                    rel_x = rel_x & _rows(base, ax.owner)
                 else:
-                    rel_y = rel_y & base[ay.owner]
+                    rel_y = rel_y & _rows(base, ay.owner)
             else:
-                rel_x, rel_y = rel_x | base[ax.owner], rel_y | base[ay.owner]
+                rel_x, rel_y = rel_x | _rows(base, ax.owner), rel_y | _rows(base, ay.owner)
             terms.append((None if rel_x is None else _bitmask(rel_x), None if rel_y is None else _bitmask(rel_y),
                           lit.negated))
         one = {"x" if my is None else "y" if mx is None else "both" for mx, my, _ in terms}
@@ -459,8 +531,8 @@ class ClassPlaces:
             # every test on one axis (DR about this class): each bit reads its entry on that axis, so read per entry
             axis = ax if one == {"x"} else ay
             on_axis = [(mx if one == {"x"} else my, negated) for mx, my, negated in terms]
-            return _words(np.take(_all_kept(on_axis, need[axis.owner]), axis.at)) & self.valid
-        need_x = _bitmask(need[ax.owner])
+            return _words(np.take(_all_kept(on_axis, _rows(need, axis.owner)), axis.at)) & self.valid
+        need_x = _bitmask(_rows(need, ax.owner))
         ok = np.ones(ax.at.size, dtype=bool)
         for w in range(need_x.shape[0]):
             kept = np.zeros(ax.at.size, dtype=need_x.dtype)
@@ -469,6 +541,43 @@ class ClassPlaces:
                 kept |= ~v if negated else v
             ok &= (np.take(need_x[w], ax.at) & ~kept) == 0
         return _words(ok) & self.valid
+
+    def _others_keep_shared(self, lit: Literal, who: Boxes, wid: np.ndarray, need: np.ndarray) -> np.ndarray:
+        """:meth:`_others_keep` of one DR or one negated EC literal about another class (the a's, ``who``;
+        ``need``: the real ones) with this one as its target, read on the shared grid (:attr:`_shared`).
+
+        An a keeps DR with the moved object at a place where it keeps it against the other targets as placed
+        (``base``, per object) and against the moved one there (``rel``): ``need ⊆ base ∧ rel`` is ``need ⊆
+        base`` and ``need ⊆ rel``; it keeps !EC where it touches neither: ``need ∩ (base ∨ rel_x ∧ rel_y) = ∅``
+        is ``need ∩ base = ∅`` and ``need ∩ rel_x ∩ rel_y = ∅``.  The a's of a demonstration are the same for
+        each of its objects (none is of this class), so the second part is the same for every object of a
+        group at a grid place, and the first holds or fails for an object at all its places.
+        """
+        base = self._placed(lit, who, wid)
+        g = self._shared
+        if lit.kind == "DR":
+            every = ~(need & ~base).any(axis=1)
+            axis, own, name = (g.y, g.own_y, "y") if lit.direction in "NS" else (g.x, g.own_x, "x")
+            rel = self._moved_test(lit, who, axis, name)
+            kept = ~(_rows(need, axis.owner) & ~rel).any(axis=1)
+            grid, mine = np.take(kept, axis.at), np.take(kept, own)
+        else:
+            every = ~(need & base).any(axis=1)
+            tests = (_bitmask(self._moved_test(lit, who, g.x, "x") & _rows(need, g.x.owner)),
+                     _bitmask(self._moved_test(lit, who, g.y, "y")))
+            grid, mine = ~_at_pairs(tests, g.x.at, g.y.at), ~_at_pairs(tests, g.own_x, g.own_y)
+        words = self._spread(grid, mine)
+        words[~np.repeat(every, self.words)] = 0
+        return words
+
+    def _moved_test(self, lit: Literal, who: Boxes, axis: _Axis, name: str) -> np.ndarray:
+        """(E, P) the test on axis ``name`` of the positive ``lit`` for each of ``who`` (per entry, its object's row)
+        against the moved object at each entry of ``axis``."""
+        lo, hi = (who.xmin, who.xmax) if name == "x" else (who.ymin, who.ymax)
+        rel = axis_test(lit.kind, lit.direction, name, _rows(lo, axis.owner), _rows(hi, axis.owner), axis.lo[:, None],
+                        axis.hi[:, None], self._t_at(axis))
+        assert rel is not None                    # asked only of an axis the relation tests
+        return rel
 
     def _placed(self, lit: Literal, who: Boxes, wid: np.ndarray) -> np.ndarray:
         """(objects, P) ``lit`` for each of ``who`` as placed, against its targets other than itself and the
@@ -492,13 +601,22 @@ class _Shared:
     own_y: np.ndarray
 
 
+@dataclass(frozen=True)
+class _Contacts:
+    """:attr:`ClassPlaces._contacts`: bitmasks (W, E) over the objects of each entry's demonstration."""
+
+    over: dict[str, np.ndarray]   # "x", "y": the entry overlaps the object along the axis by more than the tolerance
+    face: dict[str, np.ndarray]   # "N", "S" (y entries), "E", "W" (x entries): the face test of EC_d
+
+
 def _entries_at(axis: _Axis, at: np.ndarray, own: np.ndarray) -> tuple[_Axis, np.ndarray]:
     """``axis`` with only the entries that ``at`` and ``own`` name, and those two renumbered (at, own)."""
+    at = at.astype(np.intp)          # indexing with 32-bit indices takes the slow path
     used = np.zeros(axis.lo.size, dtype=bool)
     used[at] = True
     used[own] = True
     renumbered = np.cumsum(used) - 1
-    return _Axis(axis.lo[used], axis.hi[used], axis.owner[used], renumbered[at]), renumbered[own]
+    return _Axis(axis.lo[used], axis.hi[used], axis.owner[used], np.take(renumbered, at)), renumbered[own]
 
 
 def _axis(lows: np.ndarray, highs: np.ndarray, counts: np.ndarray, at: np.ndarray) -> _Axis:
@@ -522,6 +640,11 @@ def _entries(lows: list[np.ndarray], highs: list[np.ndarray], group: np.ndarray,
     pool_lo = np.concatenate([own_lo, *lows])
     pool_hi = np.concatenate([own_hi, *highs])
     return pool_lo[pick], pool_hi[pick], n, first.astype(np.int32)
+
+
+def _rows(table: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``table[index]``, rows gathered (``np.take`` along axis 0: several times quicker than indexing for rows)."""
+    return np.take(table, index, axis=0)
 
 
 def _dr_pair(test: np.ndarray, direction: str) -> tuple[np.ndarray | None, np.ndarray | None]:
@@ -549,6 +672,14 @@ def _bitmask(b: np.ndarray) -> np.ndarray:
     e, m = b.shape
     n, dtype = next(((n, t) for n, t in ((8, np.uint8), (16, np.uint16), (32, np.uint32)) if m <= n), (64, np.uint64))
     out = np.zeros((max(1, -(-m // n)), e), dtype=dtype)
+    if m > 8:
+        # the columns padded to whole words and packed, bit k of a row in bit k % 8 of its byte k // 8: the
+        # words read little-endian hold their n columns in order (quicker than the products for many columns)
+        rows = np.zeros((e, out.shape[0] * n), dtype=bool)
+        rows[:, :m] = b
+        words = np.packbits(rows, bitorder="little").view(np.dtype(dtype).newbyteorder("<")).reshape(e, out.shape[0])
+        out[:] = words.T
+        return out
     for w in range(out.shape[0]):
         cols = b[:, n * w:n * (w + 1)]
         # distinct powers of two: their sum is their OR

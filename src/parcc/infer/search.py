@@ -27,7 +27,7 @@ have (SPEC.md §8).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -99,13 +99,7 @@ def _given(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> 
     the stack as a whole could sit anywhere.  Any other rule is judged given the
     accepted clauses among its own classes and the fixed ones.
     """
-    bears = _bearing(h, fixed)
-    return tuple(c for c in accepted if bears(c))
-
-
-def _bearing(h: Hypothesis, fixed: frozenset[str]) -> Callable[[Clause], bool]:
-    """Whether an accepted clause is among those ``h`` is judged given (:func:`_given`)."""
-    return _bears(_bearing_key(h, fixed), fixed)
+    return _bearing_on(_bearing_key(h, fixed), fixed, accepted)
 
 
 def _bearing_key(h: Hypothesis, fixed: frozenset[str]) -> tuple[str, str | frozenset[str]]:
@@ -116,13 +110,15 @@ def _bearing_key(h: Hypothesis, fixed: frozenset[str]) -> tuple[str, str | froze
     return ("classes", h.classes | fixed)
 
 
-def _bears(key: tuple[str, str | frozenset[str]], fixed: frozenset[str]) -> Callable[[Clause], bool]:
-    """:func:`_bearing` from its :func:`_bearing_key`."""
+def _bearing_on(key: tuple[str, str | frozenset[str]], fixed: frozenset[str],
+                clauses: Iterable[Clause]) -> tuple[Clause, ...]:
+    """Those of ``clauses`` that a hypothesis of :func:`_bearing_key` ``key`` is judged given (:func:`_given`),
+    in order."""
     kind, what = key
     if kind == "box":
-        return lambda c: c.literals[0].related == what and _targets(c) <= fixed
+        return tuple([c for c in clauses if c.literals[0].related == what and _targets(c) <= fixed])
     assert isinstance(what, frozenset)
-    return lambda c: c.classes <= what
+    return tuple([c for c in clauses if c.classes <= what])
 
 
 class _Givens:
@@ -138,6 +134,7 @@ class _Givens:
         self.accepted, self.fixed, self.changed, self.keys = accepted, fixed, changed, keys
         self._given: dict[tuple[str, str | frozenset[str]], tuple[Clause, ...]] = {}
         self._touched: dict[tuple[str, str | frozenset[str]], bool] = {}
+        self._by_related: dict[str, list[int]] | None = None     # the places in ``accepted`` of each class's clauses
 
     def _key(self, h: Hypothesis) -> tuple[str, str | frozenset[str]]:
         key = self.keys.get(h)
@@ -150,16 +147,27 @@ class _Givens:
         key = self._key(h)
         hit = self._given.get(key)
         if hit is None:
-            bears = _bears(key, self.fixed)
-            hit = self._given[key] = tuple(c for c in self.accepted if bears(c))
+            hit = self._given[key] = _bearing_on(key, self.fixed, self._about(key))
         return hit
+
+    def _about(self, key: tuple[str, str | frozenset[str]]) -> list[Clause]:
+        """The accepted clauses about a class that a hypothesis of ``key`` may mention, in order: only those can
+        bear on it (:func:`_bearing_on`), and they are a few of φ's."""
+        if self._by_related is None:
+            self._by_related = {}
+            for n, c in enumerate(self.accepted):
+                self._by_related.setdefault(c.literals[0].related, []).append(n)
+        _, what = key
+        names = (what,) if isinstance(what, str) else what       # a box rule's class, or the classes it may mention
+        places = sorted(n for r in names for n in self._by_related.get(r, ()))
+        return [self.accepted[n] for n in places]
 
     def touched(self, h: Hypothesis) -> bool:
         """Whether a clause of ``changed`` is among those ``h`` is judged given."""
         key = self._key(h)
         hit = self._touched.get(key)
         if hit is None:
-            hit = self._touched[key] = any(map(_bears(key, self.fixed), self.changed or ()))
+            hit = self._touched[key] = bool(_bearing_on(key, self.fixed, self.changed or ()))
         return hit
 
 
@@ -174,7 +182,7 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
     person's unprompted arrangements (``null``), h may instead be a habit of
     theirs (:func:`parcc.infer.model.rule_log_odds`).  ``given``: :func:`_given` of ``accepted``, when known.
     """
-    given = _given(accepted, h, fixed) if given is None else given
+    given = _restricting(h.related, _given(accepted, h, fixed) if given is None else given)
     key = ("score", h, given)
     hit = cache.get(key)
     if hit is not None:
@@ -182,10 +190,11 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
     m_c, m_phi, ok, judged = _masses(h, given, layouts, fixed, cache)
     shared = _traits(h, fixed, cache)[1]
     pick = judged if given else slice(None)       # given nothing, every object is judged: the same values
-    total = float(log_ratios(m_c[pick], m_phi[pick], ok[pick], s.noise).sum()) * shared
-    sat = int(np.count_nonzero(ok[pick]))
+    mc, mp, keeps = m_c[pick], m_phi[pick], ok[pick]
+    total = float(log_ratios(mc, mp, keeps, s.noise).sum()) * shared
+    sat = int(np.count_nonzero(keeps))
     viol = (int(np.count_nonzero(judged)) if given else len(judged)) - sat
-    chance = _chance(m_c, m_phi, pick) * shared
+    chance = _chance(mc, mp, slice(None)) * shared
     if null is None:
         out = cache[key] = Scored(h, total, total - h.cost, sat, viol, chance=chance)
         return out
@@ -199,6 +208,19 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
     return out
 
 
+def _restricting(cls: str, given: tuple[Clause, ...]) -> tuple[Clause, ...]:
+    """The clauses of ``given`` that may restrict where an object of class ``cls`` goes (those that mention the
+    class: about it, or with it as a target), or the first of them when none does.
+
+    φ holds at every place of such an object for any other clause (:meth:`ClassPlaces.holds`), so φ given
+    these is φ given all, and so is a score: the rounds judge one hypothesis given many sets of clauses that
+    differ in those alone.  One is kept when none restricts: given no clause at all, φ is no condition
+    (q₀'s mass one, every object judged), a float apart from q₀'s mass of every place.
+    """
+    mine = tuple([c for c in given if cls in c.classes])
+    return mine or given[:1]
+
+
 def _masses(h: Hypothesis, given: Sequence[Clause], layouts: Sequence[Layout], fixed: frozenset[str],
             cache: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(m_c, m_φ, keeps h as placed, judged: keeps φ as placed) for every object of h's related class."""
@@ -206,16 +228,21 @@ def _masses(h: Hypothesis, given: Sequence[Clause], layouts: Sequence[Layout], f
     own = cp.clause(h.clauses[0])
     for c in h.clauses[1:]:
         own = own & cp.clause(c)
-    about_fixed = _traits(h, fixed, cache)[0]
+    m_c, m_phi, judged = _on_phi(cp, own, given, layouts, _traits(h, fixed, cache)[0], cache)
+    return m_c, m_phi, cp.first(own), judged
+
+
+def _on_phi(cp: ClassPlaces, bits: np.ndarray, given: Sequence[Clause], layouts: Sequence[Layout], about_fixed: bool,
+            cache: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q₀'s mass of the places of ``bits`` where φ holds, that of φ, judged: keeps φ as placed) for the objects
+    of ``cp``, φ the clauses ``given``; ``bits`` (words,), or (k, words) and the first a row for each.
+    ``about_fixed``: :func:`_traits`' first."""
     rho = layouts[0].habit_fixed if about_fixed else layouts[0].habit
     if given:
         phi, m_phi, judged = _phi(cp, given, layouts, rho, about_fixed, cache)
-        m_c = cp.mass(phi & own, rho, about_fixed)
-    else:
-        m_phi = np.ones(len(cp))            # q₀'s weights sum to one
-        m_c = cp.mass(own, rho, about_fixed)
-        judged = np.ones(len(cp), dtype=bool)
-    return m_c, m_phi, cp.first(own), judged
+        return cp.mass(phi & bits, rho, about_fixed), m_phi, judged
+    # q₀'s weights sum to one
+    return cp.mass(bits, rho, about_fixed), np.ones(len(cp)), np.ones(len(cp), dtype=bool)
 
 
 def _traits(h: Hypothesis, fixed: frozenset[str], cache: dict) -> tuple[bool, float]:
@@ -234,8 +261,13 @@ def _traits(h: Hypothesis, fixed: frozenset[str], cache: dict) -> tuple[bool, fl
 
 def _chance(m_c: np.ndarray, m_phi: np.ndarray, judged: np.ndarray | slice) -> float:
     """log P(every object judged keeps the hypothesis by chance, placed by q₀ where φ holds)."""
+    return float(_chance_terms(m_c, m_phi, judged).sum())
+
+
+def _chance_terms(m_c: np.ndarray, m_phi: np.ndarray, judged: np.ndarray | slice) -> np.ndarray:
+    """log(m_c / m_φ) of each object judged, whose sum is :func:`_chance`; a row for each row of ``m_c``."""
     with np.errstate(divide="ignore"):
-        return float(np.log(m_c[judged] / m_phi[judged]).sum())
+        return np.log(m_c[..., judged] / m_phi[judged])
 
 
 def _phi(cp: ClassPlaces, given: Sequence[Clause], layouts: Sequence[Layout], rho: float, about_fixed: bool,
@@ -405,14 +437,36 @@ def part_chance(c: Clause, x: Scored, accepted: Sequence[Clause], layouts: Seque
     h = x.hypothesis
     if len(h.clauses) == 1:
         return x.chance
-    key = ("given", h, len(accepted))      # called once the search is over: accepted no longer changes
-    given = cache.get(key)
-    if given is None:
+    key = ("part chances", h, len(accepted))      # called once the search is over: accepted no longer changes
+    chances = cache.get(key)
+    if chances is None:
         # the parts have the statement's classes: they are judged given what it is judged given
-        given = cache[key] = _given(accepted, h, fixed)
-    part = Hypothesis((c,), "clause", 0.0)
-    m_c, m_phi, _, judged = _masses(part, tuple(o for o in given if o != c), layouts, fixed, cache)
-    return _chance(m_c, m_phi, judged) * _shared(part)
+        givens = cache.get(("givens", len(accepted)))
+        if givens is None:
+            givens = cache[("givens", len(accepted))] = _Givens(accepted, fixed, None, {})
+        chances = cache[key] = _part_chances(h, givens.of(h), layouts, fixed, cache)
+    return chances[c]
+
+
+def _part_chances(h: Hypothesis, given: tuple[Clause, ...], layouts: Sequence[Layout], fixed: frozenset[str],
+                  cache: dict) -> dict[Clause, float]:
+    """:func:`part_chance` of each part of ``h``, judged given ``given`` but itself: the parts left the same
+    clauses (those not among them, most often all) are read together, as the rows of one array."""
+    cp = _places(layouts, h.related, cache)
+    alike: dict[tuple[tuple[Clause, ...], bool], list[Hypothesis]] = {}
+    held = set(given)
+    for c in h.clauses:
+        part = Hypothesis((c,), "clause", 0.0)
+        rest = _restricting(h.related, tuple(o for o in given if o != c) if c in held else given)
+        alike.setdefault((rest, _traits(part, fixed, cache)[0]), []).append(part)
+    out: dict[Clause, float] = {}
+    for (rest, about_fixed), parts in alike.items():
+        bits = np.stack([cp.clause(part.clauses[0]) for part in parts])
+        m_c, m_phi, judged = _on_phi(cp, bits, rest, layouts, about_fixed, cache)
+        # a row per part, each summed as :func:`_chance` sums it
+        for part, row in zip(parts, _chance_terms(m_c, m_phi, judged), strict=True):
+            out[part.clauses[0]] = float(row.sum()) * _shared(part)
+    return out
 
 
 def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[str], s: BayesSettings,
