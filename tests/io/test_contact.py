@@ -79,15 +79,23 @@ def test_exact_contacts_give_the_floor(seed, q):
     assert est.tolerance == q or est.tolerance <= apart.min() + 1e-12, est.describe()
 
 
-@settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 10_000))
-def test_no_contacts_give_the_floor(seed):
-    # Apart only: gaps exponential from 0, no excess of small gaps.
-    rng = np.random.default_rng(seed)
-    gaps = rng.exponential(20.0, 200)
-    est = estimate_tolerance(_scenes([gaps[i:i + 10].tolist() for i in range(0, 200, 10)]))
-    assert not est.found and est.tolerance == 1e-9, est.describe()
-    assert "no excess of small gaps" in est.describe()
+def test_no_contacts_give_the_floor_all_but_rarely():
+    """Apart only: gaps exponential from 0, no excess of small gaps.
+
+    The split must gain more log-likelihood than chance would give, so a contact gap found in such data is
+    rare, not impossible: of seeds 0-1999, only 1428 found one (33 of its 200 gaps fell in [0, 1.39]). As a
+    Hypothesis property over random seeds this failed about one run in seventy; the rate is what is tested.
+    """
+    found = []
+    for seed in range(400):
+        rng = np.random.default_rng(seed)
+        gaps = rng.exponential(20.0, 200)
+        est = estimate_tolerance(_scenes([gaps[i:i + 10].tolist() for i in range(0, 200, 10)]))
+        if est.found:
+            found.append(seed)
+            continue
+        assert est.tolerance == 1e-9 and "no excess of small gaps" in est.describe(), est.describe()
+    assert len(found) <= 4, found          # at most 1 % (seeds 0-1999: 0.05 %)
 
 
 def test_too_few_gaps_keep_the_floor():
