@@ -9,7 +9,13 @@ of its clauses that hold on the truth's arrangements (the same arrangements,
 plans and seeds as ``bench_fidelity.py --generated``), and where the
 confident-but-wrong clauses of the middle bins come from.
 
-Run: ``python bench/bench_confidence.py --seeds 0-79 [--jobs 2] [--out rows.jsonl]``
+With ``--exact`` a clause also counts as holding only where the truth implies
+it: for every evaluation inventory, CP-SAT finds no arrangement of it (the
+planner's grid, no overlaps) that keeps the truth and breaks the clause.  The
+8 arrangements alone give an upper bound: a clause they all keep by chance
+counts as holding.
+
+Run: ``python bench/bench_confidence.py --seeds 0-79 [--jobs 2] [--exact] [--out rows.jsonl]``
 (development seeds only: this is a tool to look with, not a report).
 """
 
@@ -21,6 +27,7 @@ import math
 import sys
 from collections import defaultdict
 from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +44,44 @@ VARIANTS = {
 }
 
 
-def case_rows(seed: int) -> list[dict]:
+def breakable(truth, clause, scene) -> bool | None:
+    """Is there an arrangement of ``scene``'s inventory (its fixed objects kept) that keeps ``truth`` and breaks
+    ``clause``?  None: the solver reached its limit."""
+    from ortools.sat.python import cp_model
+
+    from parcc.plan.encode import Encoding
+    from parcc.plan.grid import Grid, derive_resolution
+
+    movable = [i for i, o in enumerate(scene.objects) if not o.fixed]
+    enc = Encoding(scene, movable, Grid(derive_resolution(scene, movable)))
+    for o in truth.clauses:
+        enc.enforce(o)
+    lit = enc.truth(clause)
+    if isinstance(lit, bool):
+        return not lit
+    enc.model.add_bool_and([enc.negate(lit)])
+    solver = cp_model.CpSolver()
+    solver.parameters.max_deterministic_time = 2.0
+    solver.parameters.num_workers = 1
+    code = solver.solve(enc.model)
+    if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+        return True
+    return False if code == cp_model.INFEASIBLE else None
+
+
+def implied(truth, clause, plans) -> tuple[bool, int]:
+    """(the truth implies ``clause`` on every plan's inventory, how many proofs were undecided: counted as
+    implied)."""
+    undecided = 0
+    for p in plans:
+        b = breakable(truth, clause, p)
+        if b:
+            return False, undecided
+        undecided += b is None
+    return True, undecided
+
+
+def case_rows(seed: int, exact: bool = False) -> list[dict]:
     """One row per clause bayes scored on the generated case of ``seed`` (with unprompted arrangements too)."""
     from parcc.fidelity.generate import generate_case
     from parcc.fidelity.measure import _plan_one
@@ -65,12 +109,15 @@ def case_rows(seed: int) -> list[dict]:
                         "hold": bool(per.all()), "share": float(per.mean()), "accepted": s.kept, "kind": s.null,
                         "negated": lits[0].negated, "movable": any(lit.target in movable for lit in lits),
                         "literals": len(lits)})
+            if exact:
+                out[-1]["exact"], out[-1]["undecided"] = (
+                    implied(case.truth, s.clause, plans) if out[-1]["hold"] else (False, 0))
     return out
 
 
-def table(rows: list[dict]) -> str:
-    """Per variant: how many of the ten bins are within 0.1, and each bin's mean → share that holds."""
-    hold = np.array([r["hold"] for r in rows], dtype=float)
+def table(rows: list[dict], key: str = "hold") -> str:
+    """Per variant: how many of the ten bins are within 0.1, and each bin's mean → share that holds (``key``)."""
+    hold = np.array([r[key] for r in rows], dtype=float)
     lines = []
     for name, conf in VARIANTS.items():
         c = np.array([conf(r) for r in rows])
@@ -109,16 +156,22 @@ def main() -> None:
     ap.add_argument("--seeds", default="0-79")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--out", help="write every clause's row here (JSON lines)")
+    ap.add_argument("--exact", action="store_true", help="also judge against what the truth implies (CP-SAT)")
     args = ap.parse_args()
     seeds = parse_seeds(args.seeds)
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        rows = [row for part in pool.map(case_rows, seeds) for row in part]
+        rows = [row for part in pool.map(partial(case_rows, exact=args.exact), seeds) for row in part]
     if args.out:
         Path(args.out).write_text("".join(json.dumps(r) + "\n" for r in rows))
     plain = [r for r in rows if not r["null"]]
     print(f"{len(plain)} clauses scored by bayes on {len({r['seed'] for r in plain})} cases "
           f"(bin: mean confidence > share that holds on the truth's arrangements)")
     print(table(plain))
+    if args.exact:
+        undecided = sum(r["undecided"] > 0 for r in plain)
+        print(f"\nagainst what the truth implies on every evaluation inventory ({undecided} clauses with an "
+              "undecided proof, counted as implied):")
+        print(table(plain, "exact"))
     print("\nwhere the shipped confidence's 0.4-0.9 bins come from (each: the share of single truth arrangements):")
     print(sources(plain))
     with_null = [r for r in rows if r["null"]]
