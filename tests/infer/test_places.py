@@ -262,7 +262,9 @@ def test_readings_on_the_axes_with_more_than_64_targets():
     lits = [Literal(k, d, "A", t) for k in ("DR", "EC") for d in "NSEW" for t in ("A", "B")]
     clauses = [Clause((Literal("EC", "N", "B", "A"),)),
                Clause((Literal("EC", "E", "A", "A"), Literal("EC", "W", "A", "A"))),
-               Clause((Literal("DR", "N", "B", "A"), Literal("EC", "S", "B", "B", True)))]
+               Clause((Literal("DR", "N", "B", "A"), Literal("EC", "S", "B", "B", True))),
+               # one DR or one negated EC about another class: "the others keep it" read on the shared grid
+               Clause((Literal("DR", "N", "B", "A"),)), Clause((Literal("EC", "S", "B", "A", True),))]
     _check_axes_readings(layouts, lits, clauses)
 
 
