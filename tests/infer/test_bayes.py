@@ -13,10 +13,11 @@ from parcc import Box, Scene, Space, holds, load_scenes, parse
 from parcc.errors import UsageError
 from parcc.geometry import PARCC_SCALAR
 from parcc.infer import infer
+from parcc.infer.bayes import HABIT_INTERVAL
 from parcc.infer.model import BayesSettings, habit_log_ratio, object_log_ratio, rule_log_odds
-from parcc.infer.positions import Layout, estimate_habit
+from parcc.infer.positions import HABIT_GRID, Layout, estimate_habit
 from parcc.infer.progress import Cancelled, Watch, watching
-from parcc.infer.search import Hypothesis, score
+from parcc.infer.search import Hypothesis, habit_profile, score
 from parcc.infer.truth import ObjectTruth
 from parcc.logic.ast import Clause, Literal, Spec
 from parcc.logic.printer import to_text
@@ -239,6 +240,58 @@ def test_the_habit_is_estimated_by_maximum_likelihood():
     G, n = lays[0].count(1), int(lays[0].contact(1).sum())
     expected = (0.5 - n / G) / (1 - n / G)
     assert estimate_habit(lays) == pytest.approx(expected, abs=0.01)
+
+
+@settings(max_examples=40, deadline=None)
+@given(scenes=st.lists(small_scenes(), min_size=1, max_size=3), only=st.booleans())
+def test_the_habit_profile_given_no_rules_is_estimate_habits(scenes, only):
+    """Differential: with no clause found, the model's ρ profile (packed places) is estimate_habit's (per object)."""
+    layouts = [Layout(s, 0.5) for s in scenes]
+    profile = habit_profile((), layouts, ["A", "B"], only, 0.02, {})
+    rho = estimate_habit(layouts, fixed_only=only)
+    at = int(np.argmin(np.abs(HABIT_GRID - rho)))
+    assert profile[at] == pytest.approx(profile.max(), abs=1e-9)
+
+
+def _shelf_demos(floating: bool = False) -> list[Scene]:
+    """Eight demonstrations of three As resting on a shelf (EC_N(A, Shelf)); with ``floating``, one A of the
+    first is put above the shelf, touching nothing (a slip)."""
+    import random
+
+    rng = random.Random(5)
+    shelf = Box("shelf", "Shelf", 6.0, 4.5, 12.0, 1.0, fixed=True)
+    demos = []
+    for d in range(8):
+        xs = rng.sample([0.5 + k for k in range(12)], 3)
+        objs = [Box(f"a{k}", "A", x, 5.5, 1.0, 1.0) for k, x in enumerate(xs)]
+        if floating and d == 0:
+            objs[0] = objs[0].moved(objs[0].x, 9.5)
+        demos.append(Scene(Space(0, 0, 12, 12), (shelf, *objs)))
+    return demos
+
+
+def test_contacts_a_rule_explains_are_no_habit():
+    demos = _shelf_demos()
+    layouts = [Layout(s, 1.0) for s in demos]
+    # Read as draws from q₀ alone, every A touching the shelf says people put things against things ...
+    assert estimate_habit(layouts) == pytest.approx(0.99)
+    # ... but under the rule that they rest on it every place left is a contact: only the chance of a slip
+    # (η, drawn from q₀ alone) still depends on ρ, and too little for the data to reject ρ = 0.
+    rule = parse("EC_N(A, Shelf)").clauses[0]
+    flat = habit_profile((rule,), layouts, ["A"], False, 0.02, {})
+    assert flat.max() - flat.min() < HABIT_INTERVAL
+    assert habit_profile((), layouts, ["A"], False, 0.02, {}).argmax() == HABIT_GRID.size - 1
+    result = infer(demos)
+    assert rule in result.spec.clauses
+    assert "0.00 of it on places touching something (estimated with the rules found" in result.settings.nonspec
+
+
+def test_a_slip_does_not_turn_resting_into_above():
+    # One A of 24 put above the shelf: under a habit estimated from every object as if no rule held
+    # (ρ 0.96), "rests on the shelf" and "above it" left the same mass and the slip chose "above".
+    result = infer(_shelf_demos(floating=True))
+    texts = {to_text(c) for c in result.spec.clauses}
+    assert "EC_N(A, Shelf)" in texts and "DR_N(A, Shelf)" not in texts
 
 
 def _walls():

@@ -274,7 +274,15 @@ def test_the_default_method_is_bayes_and_answers_within_3_s_with_progress(page, 
     answered, seen = page.evaluate("() => [window.answered, window.seen]")
     assert answered < 3_000, f"the answer took {answered:.0f} ms"
     assert any(t.startswith("Inferring: ") and "s so far" in t for t in seen), seen
-    assert "!EC_" in page.text_content("#spec-out")  # its "never touches" rules, on by default
+    # its "never touches" hypotheses, on by default: the candidates the library counts with them
+    from parcc.infer import infer
+    from parcc.infer.model import BayesSettings
+    from parcc.scene import scenes_from_json
+
+    from .test_infer_plan import EXAMPLES
+    with_never = infer(scenes_from_json(EXAMPLES), method="bayes").candidates
+    without = infer(scenes_from_json(EXAMPLES), method="bayes", bayes=BayesSettings(never_touches=False)).candidates
+    assert f"kept of {with_never} candidates" in page.text_content("#infer-out") and with_never > without
     assert "no non-specification scenes" in page.text_content("#infer-out")
     assert page.text_content("#infer-progress") == ""
     page.select_option("#method", "paper")
@@ -315,6 +323,14 @@ def test_the_negation_box_acts_and_an_infeasible_plan_names_its_clauses(page, li
     assert resp.value.request.post_data_json["negation"] is False
     page.wait_for_selector("#spec-out")
     assert "!" not in page.text_content("#spec-out")
+    # no "never touches" hypothesis was even judged: the library's count without them
+    from parcc.infer import infer
+    from parcc.infer.model import BayesSettings
+    from parcc.scene import scenes_from_json
+
+    from .test_infer_plan import EXAMPLES
+    without = infer(scenes_from_json(EXAMPLES), method="bayes", bayes=BayesSettings(never_touches=False)).candidates
+    assert f"kept of {without} candidates" in page.text_content("#infer-out")
     english = page.locator("#english-out li").all_text_contents()
     assert english and not any(e.startswith("No ") or " not " in e for e in english), english
     # Bug 7: the infeasible plan's core, in the server's English.

@@ -220,7 +220,10 @@ def test_the_bayes_method_is_accepted_and_its_options_act(client):
     assert on["settings"]["method"] == "bayes" and on["settings"]["max_length"] == 3
     assert on["nonspec_source"]["kind"] == "none"
     assert on["spec"] == infer(scenes_from_json(EXAMPLES), method="bayes").to_dict()["spec"]
-    assert any(c["clause"].startswith(NEVER) for c in on["clauses"]), on["spec"]
+    # "never touches" hypotheses are judged (the default examples keep none of them: their contacts are the
+    # rules', and a habit of touching is not what they show)
+    scored = infer(scenes_from_json(EXAMPLES), method="bayes").scored
+    assert any(str(s.clause).startswith(NEVER) for s in scored)
     # negation off: no "never touches" rule is even considered.
     off = client.post(url, json={"method": "bayes", "negation": False}, headers=h).json()
     assert off["settings"]["negation"] is False and on["settings"]["negation"] is True

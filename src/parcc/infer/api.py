@@ -339,7 +339,9 @@ def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings, support_by_defa
                       unprompted=unprompted)
     by_clause = {r.clause: r for r in run.scored}
     source = (f"estimated from the {run.unprompted} unprompted arrangements given, against which each rule "
-              "may instead be a habit of the person's" if run.unprompted else "estimated")
+              "may instead be a habit of the person's" if run.unprompted else
+              f"estimated with the rules found, starting from uniform; changed {run.refits} "
+              f"time{'' if run.refits == 1 else 's'}")
     settings = InferenceSettings(
         method="bayes", template=tpl.name, max_length=s.max_length, negation=s.never_touches,
         nonspec=f"no random scenes: q0 on a grid of step {run.step:g} off the fixed objects, "

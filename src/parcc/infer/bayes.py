@@ -11,6 +11,15 @@ those with an idle literal (:func:`parcc.infer.candidates.idle_literals`: one
 that keeps objects only where its target is absent says nothing about where
 they went).
 
+q₀'s contact habit ρ (and ρ_f, for rules about fixed objects alone) is the
+model's too: the demonstrations are draws from q₀ restricted to φ, so ρ is
+estimated with φ, not before it.  q₀ starts uniform (ρ = 0); after a search,
+ρ is re-estimated by maximum likelihood under the clauses found
+(:func:`parcc.infer.search.habit_profile`: the contacts the rules explain are
+no habit), and φ is searched again, until the data no longer reject the
+current ρ (:data:`HABIT_INTERVAL`) or :data:`REFITS` times.  With the
+person's unprompted arrangements ρ is read from them (they keep no rules).
+
 Every number the search decides by comes from the model: no thresholds
 beyond the prior's cost, no cap, no set-aside.  The confidence of a clause is
 the posterior probability that it holds (:func:`holds_probability`): the
@@ -25,20 +34,39 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
 from ..logic.ast import Clause, Spec
 from ..scene import Scene
 from .candidates import without_idle
 from .conditional import robust_candidates
 from .model import BayesSettings, posterior, prior_cost
-from .positions import Layout, estimate_habit, grid_step
+from .positions import HABIT_GRID, Layout, estimate_habit, grid_step
 from .progress import checkpoint
 from .result import Preference, ScoredClause
-from .search import Hypothesis, Scored, Unprompted, never_touches, part_chance, scene_share, search
+from .search import (
+    Hypothesis,
+    Scored,
+    SearchTrace,
+    Unprompted,
+    habit_profile,
+    never_touches,
+    part_chance,
+    scene_share,
+    search,
+)
 from .support import scene_name
 from .templates import Template
 from .truth import ObjectTruth
 
 __all__ = ["BayesRun", "infer_bayes"]
+
+#: The most times ρ is estimated again under the clauses found and φ searched again (a bound on time: on
+#: development seeds 0-79 ρ was stable after at most two).
+REFITS = 3
+#: ρ moves only when the data reject its current value: its log-likelihood this far below the best (nats;
+#: the half-nat likelihood interval, about one standard error of a regular estimate).
+HABIT_INTERVAL = 0.5
 
 
 @dataclass(frozen=True)
@@ -57,6 +85,7 @@ class BayesRun:
     preferences: list[Preference] = field(default_factory=list)   # habits, with unprompted arrangements
     unprompted: int = 0      # how many unprompted arrangements were given
     habit_fixed: float = 0.0  # ρ_f: the same on places touching a fixed object (rules about fixed objects alone)
+    refits: int = 0          # how many times ρ was estimated again under the clauses found, and φ searched again
 
 
 def _hypotheses(cands: Sequence[Clause], related: Sequence[str], targets: Sequence[str], fixed: frozenset[str],
@@ -117,13 +146,11 @@ def infer_bayes(
     step = grid_step(list(demos), s.cells)
     layouts = [Layout(d, step, s.cells) for d in demos]
     null = Unprompted([Layout(d, step, s.cells) for d in unprompted]) if unprompted else None
-    source = list(null.layouts) if null else layouts
-    habit, habit_fixed = estimate_habit(source), estimate_habit(source, fixed_only=True)
-    for lay in layouts + list(null.layouts if null else []):
-        lay.habit, lay.habit_fixed = habit, habit_fixed
+    # unprompted, the person kept no rules: ρ is theirs; else q₀ starts uniform and ρ is estimated with φ
+    habit = (estimate_habit(null.layouts), estimate_habit(null.layouts, fixed_only=True)) if null else (0.0, 0.0)
+    _set_habit(layouts + list(null.layouts if null else []), habit)
     hyps = _hypotheses(cands, related, targets, fixed, negation, s)
-    cache: dict = {}
-    accepted, last, trace = search(hyps, layouts, fixed, s, lambda c: prior_cost(len(c), s), null=null, cache=cache)
+    accepted, last, trace, habit, cache, refits = _search_with_habit(hyps, layouts, fixed, related, s, null, habit)
     kept = set(accepted)
     # the search's cache: its packed readings give each demonstration's objects that keep a clause at once
     rows = [_audited(_row(c, last[c], c in kept, trace.stated.get(c),
@@ -131,8 +158,44 @@ def infer_bayes(
             for c in sorted(last, key=str)]
     spec = Spec(tuple(sorted(kept, key=str)))
     prefs = _habits(last, kept, layouts, cache) if null else []
-    return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit, s.noise,
-                    prefs, len(unprompted or ()), habit_fixed)
+    return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit[0],
+                    s.noise, prefs, len(unprompted or ()), habit[1], refits)
+
+
+def _set_habit(layouts: Sequence[Layout], habit: tuple[float, float]) -> None:
+    for lay in layouts:
+        lay.habit, lay.habit_fixed = habit
+
+
+def _search_with_habit(hyps: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: frozenset[str],
+                       related: Sequence[str], s: BayesSettings, null: Unprompted | None,
+                       habit: tuple[float, float]
+                       ) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace, tuple[float, float], dict, int]:
+    """φ and ρ by turns (module docstring): (accepted, last scores, trace, (ρ, ρ_f), the last search's cache,
+    how many times ρ moved)."""
+    cache: dict = {}
+    refits = 0
+    while True:
+        accepted, last, trace = search(hyps, layouts, fixed, s, lambda c: prior_cost(len(c), s), null=null,
+                                       cache=cache)
+        if null is not None or refits == REFITS:
+            return accepted, last, trace, habit, cache, refits
+        again = tuple(_refit(h, habit_profile(accepted, layouts, related, only, s.noise, cache))
+                      for h, only in zip(habit, (False, True), strict=True))
+        if again == habit:
+            return accepted, last, trace, habit, cache, refits
+        habit, refits = (again[0], again[1]), refits + 1
+        _set_habit(layouts, habit)
+        # what does not depend on ρ is kept: the places, the readings, where φ holds
+        cache = {k: v for k, v in cache.items() if k[0] not in ("score", "part chances")}
+
+
+def _refit(current: float, profile: np.ndarray) -> float:
+    """The ρ of :data:`HABIT_GRID` that ``profile`` (log-likelihoods) favours, or ``current`` while the data
+    do not reject it (:data:`HABIT_INTERVAL`)."""
+    at = int(np.argmin(np.abs(HABIT_GRID - current)))
+    best = int(np.argmax(profile))
+    return current if profile[best] - profile[at] <= HABIT_INTERVAL else float(HABIT_GRID[best])
 
 
 def _habits(last: dict[Clause, Scored], kept: set[Clause], layouts: Sequence[Layout],

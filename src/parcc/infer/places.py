@@ -133,6 +133,21 @@ class ClassPlaces:
         mixed = (1.0 - habit) * uniform + habit * both[1] / divisor
         return mixed if everywhere else np.where(n > 0, mixed, uniform)
 
+    def shares(self, bits: np.ndarray, fixed_only: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """(uniform, contact): per object, the share of its places set in ``bits``, and of its habit's places
+        (the uniform share where it has none); q₀'s mass of ``bits`` at habit ρ is ``(1-ρ)·uniform + ρ·contact``
+        (:meth:`mass`, for many ρ at once)."""
+        contact, n, divisor, everywhere = self._habit_places[fixed_only]
+        both = self.popcount(np.stack([bits, bits & contact]))
+        uniform = both[0] / self.G
+        return uniform, (both[1] / divisor if everywhere else np.where(n > 0, both[1] / divisor, uniform))
+
+    def own_shares(self, fixed_only: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`shares` of each object's own place alone (where it was put)."""
+        contact, n, divisor, _ = self._habit_places[fixed_only]
+        uniform = 1.0 / self.G
+        return uniform, np.where(n > 0, self.first(contact) / divisor, uniform)
+
     def literal(self, lit: Literal) -> np.ndarray:
         """The per-object reading of ``lit`` at every place of every object (packed; kept)."""
         hit = self._lits.get(lit)

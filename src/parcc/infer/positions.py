@@ -604,7 +604,11 @@ def _with_faces(axis: np.ndarray, lo: np.ndarray, hi: np.ndarray, extent: float,
     return axis if out.size - axis.size > most else out
 
 
-def estimate_habit(layouts: list[Layout], fixed_only: bool = False) -> float:
+#: The values of ρ that its estimates choose from.
+HABIT_GRID = np.linspace(0.0, 0.99, 100)
+
+
+def estimate_habit(layouts: Sequence[Layout], fixed_only: bool = False) -> float:
     """ρ, q₀'s share of mass on contact places, by maximum likelihood over every movable object as placed.
 
     Under q₀ alone an object lands on a contact place with chance
@@ -625,7 +629,7 @@ def estimate_habit(layouts: list[Layout], fixed_only: bool = False) -> float:
     if not any(p[0].size for p in parts):
         return 0.0
     G, n, hit = (np.concatenate([p[k] for p in parts]) for k in range(3))
-    rho = np.linspace(0.0, 0.99, 100)[:, None]
+    rho = HABIT_GRID[:, None]
     # each object's log-likelihood at every ρ, each object's case alone: placed on a contact, off one, none
     on, off, none = hit & (n > 0), ~hit & (n > 0), ~(n > 0)
     per = np.empty((rho.size, G.size))

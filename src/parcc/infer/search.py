@@ -36,7 +36,7 @@ import numpy as np
 from ..logic.ast import Clause, Literal
 from .model import BayesSettings, habit_log_ratio, log_ratios, rule_log_odds
 from .places import ClassPlaces
-from .positions import Layout
+from .positions import HABIT_GRID, Layout
 from .progress import checkpoint
 
 __all__ = ["Hypothesis", "Scored", "Unprompted", "part_chance", "scene_share", "score", "search"]
@@ -283,6 +283,37 @@ def _phi(cp: ClassPlaces, given: Sequence[Clause], layouts: Sequence[Layout], rh
         # an object that breaks φ as placed is misplaced under φ already: no evidence either way
         hit = cache[key] = (phi, cp.mass(phi, rho, about_fixed), cp.first(phi))
     return hit
+
+
+def habit_profile(accepted: Sequence[Clause], layouts: Sequence[Layout], classes: Sequence[str], fixed_only: bool,
+                  noise: float, cache: dict) -> np.ndarray:
+    """The log-likelihood of every movable object of ``classes`` as placed, at each ρ of :data:`HABIT_GRID`.
+
+    The model's, one object at a time with the others where they are (the pseudo-likelihood of
+    :func:`score`): with chance 1 - η the object is drawn from q₀ restricted to φ, the accepted clauses
+    that mention its class, else from q₀ alone.  An object that a rule makes touch (every place φ leaves it
+    is a contact) says nothing about ρ: the contacts the rules explain are no habit.  Given no clauses it
+    is :func:`parcc.infer.positions.estimate_habit`'s, up to a constant.  ``fixed_only``: ρ_f's, the habit of
+    touching fixed objects.  Constant terms (an object that breaks φ) are left out.
+    """
+    rho = HABIT_GRID[:, None]
+    total = np.zeros(HABIT_GRID.size)
+    for cls in classes:
+        cp = _places(layouts, cls, cache)
+        if not len(cp):
+            continue
+        given = _restricting(cls, tuple(accepted))
+        if given:
+            phi, _, keeps = _phi(cp, given, layouts, 0.0, fixed_only, cache)
+        else:
+            phi, keeps = cp.valid, np.ones(len(cp), dtype=bool)
+        own = cp.own_shares(fixed_only)
+        held = cp.shares(phi, fixed_only)
+        with np.errstate(divide="ignore"):
+            placed = np.log((1 - rho) * own[0] + rho * own[1])
+            kept = np.log((1 - noise) / ((1 - rho) * held[0] + rho * held[1]) + noise)
+        total += placed.sum(axis=1) + np.where(keeps, kept, 0.0).sum(axis=1)
+    return total
 
 
 @dataclass
