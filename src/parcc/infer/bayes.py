@@ -21,7 +21,8 @@ current ρ (:data:`HABIT_INTERVAL`) or :data:`REFITS` times.  With the
 person's unprompted arrangements ρ is read from them (they keep no rules).
 
 Every number the search decides by comes from the model: no thresholds
-beyond the prior's cost, no cap, no set-aside.  The confidence of a clause is
+beyond the prior's cost (and ρ's likelihood interval), no evidence cap, no
+set-aside.  The confidence of a clause is
 the posterior probability that it holds (:func:`holds_probability`): the
 logistic of its posterior log-odds when last judged, or, if it is no rule,
 the chance that its objects keep it anyway.

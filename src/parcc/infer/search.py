@@ -294,7 +294,7 @@ def habit_profile(accepted: Sequence[Clause], layouts: Sequence[Layout], classes
     that mention its class, else from q₀ alone.  An object that a rule makes touch (every place φ leaves it
     is a contact) says nothing about ρ: the contacts the rules explain are no habit.  Given no clauses it
     is :func:`parcc.infer.positions.estimate_habit`'s, up to a constant.  ``fixed_only``: ρ_f's, the habit of
-    touching fixed objects.  Constant terms (an object that breaks φ) are left out.
+    touching fixed objects.  The constant log η of an object that breaks φ as placed is left out.
     """
     rho = HABIT_GRID[:, None]
     total = np.zeros(HABIT_GRID.size)
