@@ -127,20 +127,25 @@ class ClassPlaces:
         the habit's places are those touching a fixed object."""
         if habit <= 0:
             return self.popcount(bits) / self.G
-        contact, n, divisor, everywhere = self._habit_places[fixed_only]
-        both = self.popcount(np.stack([bits, bits & contact]))      # the places, and those touching: one count
-        uniform = both[0] / self.G
-        mixed = (1.0 - habit) * uniform + habit * both[1] / divisor
+        uniform, touching, divisor, n, everywhere = self._counts(bits, fixed_only)
+        mixed = (1.0 - habit) * uniform + habit * touching / divisor
         return mixed if everywhere else np.where(n > 0, mixed, uniform)
 
     def shares(self, bits: np.ndarray, fixed_only: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """(uniform, contact): per object, the share of its places set in ``bits``, and of its habit's places
         (the uniform share where it has none); q₀'s mass of ``bits`` at habit ρ is ``(1-ρ)·uniform + ρ·contact``
         (:meth:`mass`, for many ρ at once)."""
+        uniform, touching, divisor, n, everywhere = self._counts(bits, fixed_only)
+        share = touching / divisor
+        return uniform, (share if everywhere else np.where(n > 0, share, uniform))
+
+    def _counts(self, bits: np.ndarray, fixed_only: bool
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+        """Per object: (share of all its places set in ``bits``, how many of its habit's places are set, what to
+        divide those by, how many habit places it has, whether every object has some): one count for both."""
         contact, n, divisor, everywhere = self._habit_places[fixed_only]
         both = self.popcount(np.stack([bits, bits & contact]))
-        uniform = both[0] / self.G
-        return uniform, (both[1] / divisor if everywhere else np.where(n > 0, both[1] / divisor, uniform))
+        return both[0] / self.G, both[1], divisor, n, everywhere
 
     def own_shares(self, fixed_only: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`shares` of each object's own place alone (where it was put)."""

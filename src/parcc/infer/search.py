@@ -304,7 +304,9 @@ def habit_profile(accepted: Sequence[Clause], layouts: Sequence[Layout], classes
             continue
         given = _restricting(cls, tuple(accepted))
         if given:
-            phi, _, keeps = _phi(cp, given, layouts, 0.0, fixed_only, cache)
+            # at the ρ the search just used: its readings of φ are kept
+            rho_now = layouts[0].habit_fixed if fixed_only else layouts[0].habit
+            phi, _, keeps = _phi(cp, given, layouts, rho_now, fixed_only, cache)
         else:
             phi, keeps = cp.valid, np.ones(len(cp), dtype=bool)
         own = cp.own_shares(fixed_only)
