@@ -20,6 +20,13 @@ no habit), and φ is searched again, until the data no longer reject the
 current ρ (:data:`HABIT_INTERVAL`) or :data:`REFITS` times.  With the
 person's unprompted arrangements ρ is read from them (they keep no rules).
 
+The search reads evidence one object at a time, with the others where the
+person put them.  For a clause between movable classes that counts one
+configuration of the targets once per related object, so every accepted one
+is judged again on whole arrangements drawn from q₀ restricted to the rest of
+φ (:mod:`parcc.infer.joint`, the size principle per scene) and dropped when it
+does not pay its prior there.
+
 Every number the search decides by comes from the model: no thresholds
 beyond the prior's cost (and ρ's likelihood interval), no evidence cap, no
 set-aside.  The confidence of a clause is
@@ -41,6 +48,7 @@ from ..logic.ast import Clause, Spec
 from ..scene import Scene
 from .candidates import without_idle
 from .conditional import robust_candidates
+from .joint import SceneDraws, judge
 from .model import BayesSettings, posterior, prior_cost
 from .positions import HABIT_GRID, Layout, estimate_habit, grid_step
 from .progress import checkpoint
@@ -50,6 +58,7 @@ from .search import (
     Scored,
     SearchTrace,
     Unprompted,
+    given_for,
     habit_profile,
     never_touches,
     part_chance,
@@ -87,6 +96,7 @@ class BayesRun:
     unprompted: int = 0      # how many unprompted arrangements were given
     habit_fixed: float = 0.0  # ρ_f: the same on places touching a fixed object (rules about fixed objects alone)
     refits: int = 0          # how many times ρ was estimated again under the clauses found, and φ searched again
+    scene_dropped: int = 0   # accepted clauses between movable classes that their scene-level evidence refused
 
 
 def _hypotheses(cands: Sequence[Clause], related: Sequence[str], targets: Sequence[str], fixed: frozenset[str],
@@ -152,6 +162,8 @@ def infer_bayes(
     _set_habit(layouts + list(null.layouts if null else []), habit)
     hyps = _hypotheses(cands, related, targets, fixed, negation, s)
     accepted, last, trace, habit, cache, refits = _search_with_habit(hyps, layouts, fixed, related, s, null, habit)
+    checked = len(accepted)
+    accepted = _scene_check(accepted, last, trace, layouts, fixed, s)
     kept = set(accepted)
     # the search's cache: its packed readings give each demonstration's objects that keep a clause at once
     rows = [_audited(_row(c, last[c], c in kept, trace.stated.get(c),
@@ -160,7 +172,34 @@ def infer_bayes(
     spec = Spec(tuple(sorted(kept, key=str)))
     prefs = _habits(last, kept, layouts, cache) if null else []
     return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit[0],
-                    s.noise, prefs, len(unprompted or ()), habit[1], refits)
+                    s.noise, prefs, len(unprompted or ()), habit[1], refits, checked - len(accepted))
+
+
+def _between_movable(c: Clause, fixed: frozenset[str]) -> bool:
+    return all(lit.target not in fixed and not lit.negated for lit in c.literals)
+
+
+def _scene_check(accepted: list[Clause], last: dict[Clause, Scored], trace: SearchTrace,
+                 layouts: Sequence[Layout], fixed: frozenset[str], s: BayesSettings) -> list[Clause]:
+    """Every accepted clause between movable classes judged again by its scene-level evidence given the rest
+    (:mod:`parcc.infer.joint`); those that do not pay their prior there are dropped."""
+    checked = [c for c in accepted if c not in trace.stated and _between_movable(c, fixed)]
+    if not checked:
+        return accepted
+    draws = SceneDraws(layouts, [c for c in accepted if all(lit.target in fixed for lit in c.literals)])
+    checks = []
+    for c in checked:
+        h = Hypothesis((c,), "clause", prior_cost(len(c), s))
+        rest = [x for x in given_for([x for x in accepted if x != c], h, fixed)
+                if any(lit.target not in fixed for lit in x.literals)]
+        checks.append((c, rest, h.cost))
+    out = list(accepted)
+    for v, (c, _, cost) in zip(judge(checks, draws, s.noise), checks, strict=True):
+        if v.kept is False:
+            # the evidence read (all of it could not pay the prior): the confidence is at most this
+            last[c] = replace(last[c], log_ratio=v.log_ratio, log_odds=v.log_ratio - cost)
+            out.remove(c)
+    return out
 
 
 def _set_habit(layouts: Sequence[Layout], habit: tuple[float, float]) -> None:

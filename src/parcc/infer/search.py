@@ -102,6 +102,11 @@ def _given(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> 
     return _bearing_on(_bearing_key(h, fixed), fixed, accepted)
 
 
+def given_for(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> tuple[Clause, ...]:
+    """The accepted clauses ``h`` is judged given (:func:`_given`), for a judge outside the search."""
+    return _given(accepted, h, fixed)
+
+
 def _bearing_key(h: Hypothesis, fixed: frozenset[str]) -> tuple[str, str | frozenset[str]]:
     """What decides which accepted clauses ``h`` is judged given: a rule about the box, its related class;
     any other, the classes it may mention (its own and the fixed ones)."""

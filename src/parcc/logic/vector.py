@@ -107,6 +107,27 @@ class SceneBatch:
         out._cache = {}
         return out
 
+    @classmethod
+    def arranged(cls, scene: Scene, edges: NDArray[np.float64]) -> "SceneBatch":
+        """K arrangements of ``scene``'s objects: in arrangement k object i has the edges ``edges[:, k, i]``
+        (xmin, ymin, xmax, ymax; ``edges`` is (4, K, n), the objects in scene order).
+
+        As with :meth:`moved`, the arrangements' ``scenes`` are ``scene`` itself.
+        """
+        k = edges.shape[1]
+        out = SceneBatch.__new__(SceneBatch)
+        out.scenes = [scene] * k
+        out.tolerance = np.full(k, scene.tolerance)
+        out.blocks = {}
+        columns: dict[str, list[int]] = {}
+        for i, o in enumerate(scene.objects):
+            columns.setdefault(o.cls, []).append(i)
+        for name, idx in columns.items():
+            index = np.broadcast_to(np.array(idx, dtype=np.int64), (k, len(idx))).copy()
+            out.blocks[name] = ClassBlock(Boxes(*edges[:, :, idx]), np.ones((k, len(idx)), dtype=bool), index)
+        out._cache = {}
+        return out
+
     def block(self, cls: str) -> ClassBlock:
         """The block of a class; an empty block (width 0) if no scene has one."""
         b = self.blocks.get(cls)

@@ -1,0 +1,253 @@
+"""Scene-level evidence for a rule between movable classes: the whole scene drawn anew from q₀.
+
+The search reads a clause's evidence one object at a time, with every other
+object where the person put it (a pseudo-likelihood, :mod:`parcc.infer.search`).
+For a clause whose target is a movable class that reading counts one thing
+many times: every related object of a scene reads the same configuration of
+its targets, and a coincidence of where the targets happen to lie is news for
+each of them.  The model itself says a demonstration is one draw of the whole
+arrangement from q₀ restricted to φ, so the size principle is a statement
+about scenes (the issue's "per scene rather than per object where objects are
+not independent"):
+
+    log P(d | φ ∧ c) / P(d | φ) = −log P(c | φ),  P under q₀ restricted to φ, on d's inventory,
+
+for a demonstration ``d`` that keeps ``c``.  :class:`SceneDraws` estimates
+``P(c | φ)`` per demonstration from whole arrangements of its inventory: the
+movable objects put down one at a time in a random order, each on its q₀
+places (ρ included) restricted to the accepted rules about its class and the
+fixed objects alone, and off the objects already down (q₀'s arrangements do
+not overlap; a draw that leaves some object no place is left out).  The
+accepted rules among the clause's classes that name a movable class condition
+by rejection:
+
+    P(c | φ) ≈ (k(c ∧ φ) + ½) / (k(φ) + 1)
+
+(the ½ keeps a count of none finite: the evidence of one demonstration is at
+most log(2 (k(φ) + 1))).  An object that breaks ``c`` must have been
+misplaced: it counts log η, and the chance is that of the others keeping ``c``
+(each object is misplaced independently, as in :mod:`parcc.infer.model`).  Which accepted rules condition is the
+search's choice (:func:`parcc.infer.search.given_for`), so that nothing is
+explained away by a class a new inventory may lack.
+
+:func:`judge` reads the demonstrations one at a time and stops as soon as
+every clause's verdict is settled: the evidence still to come from a
+demonstration is at least the log η of its breaking objects (a keeping
+demonstration adds a positive amount) and at most log(2 (M + 1)) more, so
+once the sum so far is past the prior's cost whatever the rest may say, the
+rest is not drawn (the verdict is the one that reading them all would give,
+with the same draws).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..logic.ast import Clause
+from ..logic.vector import SceneBatch
+from .positions import Layout
+
+__all__ = ["ENOUGH", "SAMPLES", "SceneDraws", "Verdict", "judge"]
+
+#: Arrangements drawn per demonstration.
+SAMPLES = 128
+#: The fewest draws keeping φ from which a demonstration's chance is estimated: with fewer (the rules among
+#: the clause's classes leave the draws little room), the scene-level reading is not made.
+ENOUGH = 16
+#: Places drawn for an object, one after another while the last overlaps an object already down, before
+#: the whole conditional is computed (a bound on time, not on what is drawn: both draw from the same).
+TRIES = 8
+#: Draws that share one order of putting the objects down (the orders are drawn per block).
+BLOCK = 32
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """A clause's scene-level judgement: ``kept`` (it pays its prior, whatever the demonstrations not read
+    say), dropped, or ``None`` when the draws could not say (fewer than :data:`ENOUGH` kept φ)."""
+
+    clause: Clause
+    kept: bool | None
+    log_ratio: float          # the evidence of the demonstrations read (nats)
+    read: int                 # demonstrations read (with an object of the clause's related class)
+    smallest: int             # the fewest draws that kept φ in a demonstration read
+
+
+class SceneDraws:
+    """Whole arrangements of each demonstration's inventory drawn from q₀ restricted to ``rules`` (the
+    accepted rules about fixed objects alone), made once per demonstration when first asked for."""
+
+    def __init__(self, layouts: Sequence[Layout], rules: Sequence[Clause], samples: int = SAMPLES,
+                 seed: int = 0):
+        self.layouts = layouts
+        self.rules = list(rules)
+        self.samples = samples
+        self.seed = seed
+        self._made: dict[int, tuple[SceneBatch, np.ndarray] | None] = {}
+
+    def batch(self, d: int) -> tuple[SceneBatch, np.ndarray] | None:
+        """Demonstration ``d`` as placed (row 0), then its draws; and which rows are draws in which every
+        object found a place.  None when it has no movable object."""
+        if d not in self._made:
+            self._made[d] = self._draw(d)
+        return self._made[d]
+
+    def chances(self, c: Clause, moving: Sequence[Clause], d: int) -> tuple[int, int, int] | None:
+        """(draws keeping ``moving`` in which every object that keeps ``c`` as placed keeps it too, draws
+        keeping ``moving``, objects that break ``c`` as placed) in demonstration ``d``; None where it has no
+        object of ``c``'s related class."""
+        if c.literals[0].related not in self.layouts[d].by_class:
+            return None
+        made = self.batch(d)
+        if made is None:
+            return None
+        batch, phi = made
+        phi = phi.copy()
+        for r in moving:
+            phi &= batch.clause(r)
+        keeps = batch.clause_objects(c)[c.literals[0].related]          # (1 + draws, objects)
+        kept = keeps[0]
+        return int((phi & np.all(keeps[:, kept], axis=1)).sum()), int(phi.sum()), int((~kept).sum())
+
+    def _draw(self, d: int) -> tuple[SceneBatch, np.ndarray] | None:
+        lay = self.layouts[d]
+        ids = list(lay.movable)
+        if not ids:
+            return None
+        rng = np.random.default_rng([self.seed, d])
+        m = self.samples
+        placed = lay.boxes
+        edges = np.repeat(np.stack(placed)[:, None, :], m + 1, axis=1)       # (4, 1 + draws, objects)
+        whole = np.ones(m + 1, dtype=bool)
+        whole[0] = False                                                      # row 0: as placed
+        weights = {i: _restricted(lay, i, self.rules) for i in ids}
+        for start in range(1, m + 1, BLOCK):
+            rows = np.arange(start, min(start + BLOCK, m + 1))
+            down: list[int] = []
+            for j in rng.permutation(len(ids)):
+                i = ids[j]
+                pick, stuck = _put_down(lay, i, weights[i], edges[:, rows][:, :, down], rng)
+                whole[rows[stuck]] = False
+                p = lay.places(i)
+                edges[:, rows, i] = p.xmin[pick], p.ymin[pick], p.xmax[pick], p.ymax[pick]
+                down.append(i)
+        return SceneBatch.arranged(lay.scene, edges), whole
+
+
+def _put_down(lay: Layout, i: int, w: np.ndarray, down: np.ndarray,
+              rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """For each draw (rows of ``down``: (4, B, k) edges of the objects already down), a place of object ``i``
+    off them, drawn by ``w``; and which draws had none (those get a place by ``w`` alone).
+
+    By rejection (a place drawn by ``w`` again while it overlaps an object
+    down, :data:`TRIES` times), then for the draws left by the whole
+    conditional (:func:`_free`).
+    """
+    p, t = lay.places(i), lay.t
+    cdf = np.cumsum(w)
+    x0, y0, x1, y1 = down
+
+    def draw(k: int) -> np.ndarray:
+        return np.minimum(np.searchsorted(cdf, rng.random(k) * cdf[-1], side="right"), w.size - 1)
+
+    pick = draw(x0.shape[0])
+    todo = np.arange(x0.shape[0])
+    for _ in range(TRIES):
+        q = pick[todo]
+        bad = ((np.minimum(p.xmax[q][:, None], x1[todo]) - np.maximum(p.xmin[q][:, None], x0[todo]) > t)
+               & (np.minimum(p.ymax[q][:, None], y1[todo]) - np.maximum(p.ymin[q][:, None], y0[todo]) > t)).any(axis=1)
+        todo = todo[bad]
+        if not todo.size:
+            return pick, np.zeros(pick.size, dtype=bool)
+        pick[todo] = draw(todo.size)
+    stuck = np.zeros(pick.size, dtype=bool)
+    pick[todo], stuck[todo] = _free(lay, i, w, down[:, todo], rng)
+    return pick, stuck
+
+
+def _free(lay: Layout, i: int, w: np.ndarray, down: np.ndarray,
+          rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_put_down` by the whole conditional: every place of object ``i`` tested against the objects
+    down in each draw.  A grid place is a pair of an x and a y entry (:meth:`Layout.axes`) and overlaps an
+    object where both its extents do: the pairs that overlap some object are a matrix product of the two
+    axes' tests over the objects down."""
+    o, t = lay.scene.objects[i], lay.t
+    xlo, xhi, ylo, yhi, _ = lay.axes(o.width, o.height)
+    kx, ky = lay.pairs(o.width, o.height)
+    x0, y0, x1, y1 = down                                                  # (B, k) each
+
+    def over(lo: np.ndarray, hi: np.ndarray, a0: np.ndarray, a1: np.ndarray) -> np.ndarray:
+        return (np.minimum(hi[None, None, :], a1[:, :, None]) - np.maximum(lo[None, None, :], a0[:, :, None])
+                > t).astype(np.float32)                                   # (B, k, entries)
+
+    grid = np.matmul(over(xlo, xhi, x0, x1).transpose(0, 2, 1), over(ylo, yhi, y0, y1)) > 0   # (B, X, Y)
+    own = lay.places(i).take(slice(0, 1))
+    own_clash = ((np.minimum(own.xmax, x1) - np.maximum(own.xmin, x0) > t)
+                 & (np.minimum(own.ymax, y1) - np.maximum(own.ymin, y0) > t)).any(axis=1)
+    clash = np.concatenate([own_clash[:, None], grid[:, kx, ky]], axis=1)  # (B, G)
+    probs = np.where(clash, 0.0, w[None, :])
+    stuck = probs.sum(axis=1) <= 0
+    probs[stuck] = w
+    cum = np.cumsum(probs, axis=1)
+    u = rng.random(x0.shape[0]) * cum[:, -1]
+    pick = np.minimum((cum < u[:, None]).sum(axis=1), w.size - 1)
+    return pick, stuck
+
+
+def _restricted(lay: Layout, i: int, rules: Sequence[Clause]) -> np.ndarray:
+    """q₀'s weights of object ``i``'s places, restricted to those of ``rules`` about its class (normalised)."""
+    w = lay.weights(i).copy()
+    for r in rules:
+        if r.literals[0].related == lay.cls[i]:
+            w *= lay.clause_own(r, i)
+    total = w.sum()
+    return lay.weights(i) if total <= 0 else w / total
+
+
+def judge(checks: Sequence[tuple[Clause, Sequence[Clause], float]], draws: SceneDraws,
+          noise: float) -> list[Verdict]:
+    """The scene-level verdict on each (clause, the accepted rules naming a movable class it is judged given,
+    its prior cost) of ``checks`` (module docstring): demonstrations are read in order, and only while some
+    verdict is open."""
+    n = len(checks)
+    total, read, smallest = np.zeros(n), np.zeros(n, dtype=int), np.full(n, draws.samples)
+    verdict: list[bool | None] = [None] * n
+    open_ = set(range(n))
+    # what the demonstrations not read yet may still add: their breaking objects' log η at least, and at
+    # most log(2 (M + 1)) more each
+    floor = np.zeros((n, len(draws.layouts) + 1))
+    for j, (c, _, _) in enumerate(checks):
+        for d in reversed(range(len(draws.layouts))):
+            lay = draws.layouts[d]
+            a = lay.by_class.get(c.literals[0].related)
+            broken = 0 if a is None else a.size - lay.satisfies(c).size
+            floor[j, d] = floor[j, d + 1] + broken * math.log(noise)
+    room = math.log(2 * (draws.samples + 1))
+    for d in range(len(draws.layouts)):
+        for j in sorted(open_):
+            c, moving, cost = checks[j]
+            counts = draws.chances(c, moving, d)
+            if counts is not None:
+                k, m, broken = counts
+                read[j] += 1
+                smallest[j] = min(smallest[j], m)
+                if m < ENOUGH:
+                    open_.discard(j)            # the draws cannot say: no verdict
+                    continue
+                total[j] += broken * math.log(noise) - math.log((k + 0.5) / (m + 1))
+            later = sum(1 for e in range(d + 1, len(draws.layouts))
+                        if c.literals[0].related in draws.layouts[e].by_class)
+            if total[j] + floor[j, d + 1] > cost:
+                verdict[j] = True
+            elif total[j] + floor[j, d + 1] + later * room <= cost:
+                verdict[j] = False
+            if verdict[j] is not None:
+                open_.discard(j)
+        if not open_:
+            break
+    return [Verdict(c, verdict[j], float(total[j]), int(read[j]), int(smallest[j]))
+            for j, (c, _, _) in enumerate(checks)]
