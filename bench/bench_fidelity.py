@@ -257,6 +257,20 @@ def run_case(seed: int, style: str, demos: int, noise: str, methods: list[str], 
     return rows
 
 
+def _or_exit(results, jobs):
+    """``results``, one per job, or a clear exit naming the case whose worker died."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    it = iter(results)
+    for seed, style, n, nz, *_ in jobs:
+        try:
+            yield next(it)
+        except BrokenProcessPool:
+            sys.exit(f"seed {seed} ({style}, {n} demonstrations, noise {nz}): a worker process died while measuring "
+                     "it or a case after it (a native library aborted: run that seed with --jobs 1 to see "
+                     "its message); the cases before it are in --out")
+
+
 def _run_job(job) -> list[dict]:
     return run_case(*job)
 
@@ -323,14 +337,17 @@ def main_generated(args, methods: list[str]) -> None:
              args.plan_effort) for seed in seeds for n in counts for nz in noises]
     if args.jobs > 1:
         import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
 
-        pool = multiprocessing.get_context("fork").Pool(args.jobs)
-        results = pool.imap(_run_job, jobs)
+        # not multiprocessing.Pool: a worker that dies (a native library aborting the process) leaves its
+        # imap waiting for ever; an executor reports it (BrokenProcessPool)
+        pool = ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("fork"))
+        results = pool.map(_run_job, jobs)
     else:
         pool = None
         results = map(_run_job, jobs)
     try:
-        for (seed, style, n, nz, *_), got in zip(jobs, results, strict=True):   # a result per job
+        for (seed, style, n, nz, *_), got in zip(jobs, _or_exit(results, jobs), strict=True):   # one per job
             rows += got
             if args.out:   # after every case, so that a run cut short keeps what it measured
                 Path(args.out).write_text(json.dumps(rows))
@@ -340,8 +357,7 @@ def main_generated(args, methods: list[str]) -> None:
                 print(line, file=sys.stdout if text else sys.stderr, flush=True)
     finally:
         if pool is not None:
-            pool.close()
-            pool.join()
+            pool.shutdown(cancel_futures=True)
     if args.out:
         Path(args.out).write_text(json.dumps(rows))
     if text:

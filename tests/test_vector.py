@@ -138,3 +138,23 @@ def test_moved_variants_read_as_the_scenes_with_the_object_moved(ss, f, data):
     moved = [ss[s].with_objects([o.moved(x + o.width / 2, y + o.height / 2) if k == i else o
                                  for k, o in enumerate(ss[s].objects)]) for x, y in zip(xs, ys, strict=True)]
     assert got == [semantics.holds(f, m) for m in moved]
+
+
+@settings(max_examples=40)
+@given(scene_lists(CLASSES, min_size=1, max_size=1, max_objects=6), specs(CLASSES, max_clauses=5), st.data())
+def test_arrangements_read_as_the_scenes_with_every_object_moved(ss, f, data):
+    """SceneBatch.arranged (one scene, every object somewhere else in each arrangement) against the reference."""
+    scene = ss[0]
+    n = len(scene.objects)
+    k = data.draw(st.integers(1, 5))
+    corners = data.draw(st.lists(st.tuples(st.integers(-2, 24), st.integers(-2, 24)), min_size=n * k,
+                                 max_size=n * k))
+    xs = np.array([a / 2 for a, _ in corners]).reshape(k, n)
+    ys = np.array([b / 2 for _, b in corners]).reshape(k, n)
+    w = np.array([o.width for o in scene.objects])
+    h = np.array([o.height for o in scene.objects])
+    edges = np.stack([xs, ys, xs + w, ys + h])
+    got = compile_formula(f)(SceneBatch.arranged(scene, edges)).tolist()
+    want = [semantics.holds(f, scene.with_objects([o.moved(xs[r, i] + o.width / 2, ys[r, i] + o.height / 2)
+                                                    for i, o in enumerate(scene.objects)])) for r in range(k)]
+    assert got == want

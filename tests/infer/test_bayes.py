@@ -496,3 +496,19 @@ def test_an_accepted_rule_reports_the_judgement_it_was_kept_on(seed):
     if seed == 0:
         can = next(s for s in kept if to_text(s.clause) == "DR_S(Can, WallS)")
         assert can.confidence > 0.99
+
+
+def test_an_order_the_objects_keep_only_one_at_a_time_is_refused_on_the_whole_scene():
+    """Development seed 3: read one ball at a time with the dice, jars and plates where the person put them,
+    "every ball is south of every die or every jar, or west of every plate" pays its prior of 9 nats; on
+    whole arrangements drawn from q₀ it does not (the balls share one configuration of their targets).
+    The true "every card north of every ball" stands."""
+    from parcc.fidelity.generate import generate_case
+
+    r = infer(generate_case(3).demos, progress=False, minimal=False)
+    kept = {to_text(c) for c in r.spec.clauses}
+    assert "DR_N(Card, Ball)" in kept
+    assert "DR_S(Ball, Dice) | DR_S(Ball, Jar) | DR_W(Ball, Plate)" not in kept
+    row = next(s for s in r.scored if to_text(s.clause) == "DR_S(Ball, Dice) | DR_S(Ball, Jar) | DR_W(Ball, Plate)")
+    assert row.score < 0 and not row.kept                  # the scene-level log-odds is what the row reports
+    assert "(1 refused)" in r.settings.nonspec

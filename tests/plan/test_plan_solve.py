@@ -223,3 +223,29 @@ def test_unknown_from_the_command_line(tmp_path, capsys):
     assert rc == (0 if d["ok"] else 1)
     if d["status"] == "unknown":
         assert "time limit" in d["message"] and "core" not in d
+
+
+def test_a_model_that_aborts_cp_sat_with_probing_is_solved():
+    """A placement model from generated benchmark seed 1197 on which OR-Tools 9.15's presolve probing fails
+    an internal check and aborts the process; the planner's parameters (``solve._guard``) keep clear of
+    it.  Run in a child process: an abort would take the test run with it."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    model = Path(__file__).parent / "data" / "cpsat_probing_abort.pb.txt.gz"
+    code = f"""
+import gzip
+from ortools.sat.python import cp_model
+from parcc.plan.solve import _guard
+m = cp_model.CpModel()
+m.proto.parse_text_format(gzip.open({str(model)!r}, "rt").read())
+solver = cp_model.CpSolver()
+p = solver.parameters
+p.max_time_in_seconds, p.random_seed, p.num_workers, p.max_deterministic_time = 20, 9479043, 1, 0.05
+_guard(p)
+print(solver.status_name(solver.solve(m)))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() in ("OPTIMAL", "FEASIBLE")

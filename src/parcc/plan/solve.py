@@ -323,6 +323,7 @@ def _solve(model, seed: int, deadline: float, workers: int, *, improve: bool, ef
     p.max_time_in_seconds = remaining
     p.random_seed = seed % (2**31 - 1)
     p.num_workers = workers
+    _guard(p)
     if improve and effort == 0:
         # No improvement wanted: the first arrangement found (hints steer it).
         p.stop_after_first_solution = True
@@ -338,8 +339,17 @@ def _solve(model, seed: int, deadline: float, workers: int, *, improve: bool, ef
         p.random_seed = seed % (2**31 - 1)
         p.num_workers = workers
         p.stop_after_first_solution = True
+        _guard(p)
         code = solver.solve(model)
     return code, solver
+
+
+def _guard(p) -> None:
+    """CP-SAT parameters that keep clear of a solver defect: with probing in presolve (levels 1 and 2),
+    OR-Tools 9.15 aborts the whole process on some placement models ("Infeasible solution! source:
+    'main'", a failed internal check, not an exception; found on a generated benchmark case, with 1 and
+    2 workers).  Without probing the same model solves to optimality."""
+    p.cp_model_probing_level = 0
 
 
 def _decode(enc: Encoding, solver) -> tuple[Scene, dict[str, tuple[int, int]]]:
