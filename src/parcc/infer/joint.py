@@ -125,12 +125,13 @@ class SceneDraws:
         whole = np.ones(m + 1, dtype=bool)
         whole[0] = False                                                      # row 0: as placed
         weights = {i: _restricted(lay, i, self.rules) for i in ids}
+        cdfs = {i: np.cumsum(w) for i, w in weights.items()}
         for start in range(1, m + 1, BLOCK):
             rows = np.arange(start, min(start + BLOCK, m + 1))
             down: list[int] = []
             for j in rng.permutation(len(ids)):
                 i = ids[j]
-                pick, stuck = _put_down(lay, i, weights[i], edges[:, rows][:, :, down], rng)
+                pick, stuck = _put_down(lay, i, weights[i], cdfs[i], edges[:, rows][:, :, down], rng)
                 whole[rows[stuck]] = False
                 p = lay.places(i)
                 edges[:, rows, i] = p.xmin[pick], p.ymin[pick], p.xmax[pick], p.ymax[pick]
@@ -138,17 +139,17 @@ class SceneDraws:
         return SceneBatch.arranged(lay.scene, edges), whole
 
 
-def _put_down(lay: Layout, i: int, w: np.ndarray, down: np.ndarray,
+def _put_down(lay: Layout, i: int, w: np.ndarray, cdf: np.ndarray, down: np.ndarray,
               rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """For each draw (rows of ``down``: (4, B, k) edges of the objects already down), a place of object ``i``
-    off them, drawn by ``w``; and which draws had none (those get a place by ``w`` alone).
+    off them, drawn by ``w`` (``cdf``: its running sum); and which draws had none (those get a place by ``w``
+    alone).
 
     By rejection (a place drawn by ``w`` again while it overlaps an object
     down, :data:`TRIES` times), then for the draws left by the whole
     conditional (:func:`_free`).
     """
     p, t = lay.places(i), lay.t
-    cdf = np.cumsum(w)
     x0, y0, x1, y1 = down
 
     def draw(k: int) -> np.ndarray:
@@ -220,12 +221,11 @@ def judge(checks: Sequence[tuple[Clause, Sequence[Clause], float]], draws: Scene
     # what the demonstrations not read yet may still add: their breaking objects' log η at least, and at
     # most log(2 (M + 1)) more each
     floor = np.zeros((n, len(draws.layouts) + 1))
+    placed = SceneBatch([lay.scene for lay in draws.layouts])             # the demonstrations as placed
     for j, (c, _, _) in enumerate(checks):
-        for d in reversed(range(len(draws.layouts))):
-            lay = draws.layouts[d]
-            a = lay.by_class.get(c.literals[0].related)
-            broken = 0 if a is None else a.size - lay.satisfies(c).size
-            floor[j, d] = floor[j, d + 1] + broken * math.log(noise)
+        rel = c.literals[0].related
+        broken = (~placed.clause_objects(c)[rel] & placed.block(rel).valid).sum(axis=1)     # per demonstration
+        floor[j, :-1] = np.cumsum(broken[::-1])[::-1] * math.log(noise)
     room = math.log(2 * (draws.samples + 1))
     for d in range(len(draws.layouts)):
         for j in sorted(open_):
