@@ -33,7 +33,7 @@ explained away by a class a new inventory may lack.
 :func:`judge` reads the demonstrations one at a time and stops as soon as
 every clause's verdict is settled: the evidence still to come from a
 demonstration is at least the log η of its breaking objects (a keeping
-demonstration adds a positive amount) and at most log(2 (M + 1)) more, so
+demonstration adds a positive amount) and at most log(2 (M + 1)) more (M the draws), so
 once the sum so far is past the prior's cost whatever the rest may say, the
 rest is not drawn (the verdict is the one that reading them all would give,
 with the same draws).
@@ -53,8 +53,10 @@ from .positions import Layout
 
 __all__ = ["ENOUGH", "SAMPLES", "SceneDraws", "Verdict", "judge"]
 
-#: Arrangements drawn per demonstration.
-SAMPLES = 128
+#: Arrangements drawn per demonstration.  256 and 128 gave identical development results; 64 changed two
+#: of 98 rows (every mean within 0.005) and keeps bench_infer's 40-demonstration case within the 10x speed
+#: target (docs/inference.md, "Session 12").
+SAMPLES = 64
 #: The fewest draws keeping φ from which a demonstration's chance is estimated: with fewer (the rules among
 #: the clause's classes leave the draws little room), the scene-level reading is not made.
 ENOUGH = 16
