@@ -23,13 +23,13 @@ from parcc.infer.conditional import robust_candidates
 from parcc.infer.model import BayesSettings, object_log_ratio
 from parcc.infer.places import ClassPlaces
 from parcc.infer.positions import Layout, estimate_habit, grid_step
-from parcc.infer.search import Hypothesis, _given, score
+from parcc.infer.search import Hypothesis, given_for, score
 from parcc.infer.templates import Template
 from parcc.logic.ast import Clause, Literal
 
 
 def plain_score(h: Hypothesis, accepted, layouts, fixed, s: BayesSettings) -> tuple[float, int, int]:
-    given = _given(accepted, h, fixed)
+    given = given_for(accepted, h, fixed)
     total, sat, viol = 0.0, 0, 0
     for lay in layouts:
         for i in lay.by_class.get(h.related, np.zeros(0, np.intp)).tolist():

@@ -8,8 +8,12 @@
 
 The modules: :mod:`.api` (``infer()`` and its input checks), :mod:`.result`
 (what every method returns), :mod:`.templates`, :mod:`.truth` and
-:mod:`.candidates` (Algorithm 1), :mod:`.paper` (the paper's method),
-:mod:`.conditional` (the default method), :mod:`.minimal` (the shortened view).
+:mod:`.candidates` (Algorithm 1), :mod:`.paper` (the paper's method), the
+default method's :mod:`.model` (likelihood and prior), :mod:`.positions` and
+:mod:`.places` (q₀'s places), :mod:`.search`, :mod:`.joint` (the per-scene
+reading of rules between movable classes) and :mod:`.bayes` (the run),
+:mod:`.conditional` (the default before it), :mod:`.minimal` (the shortened
+view).
 """
 
 from .api import DEFAULT_BUDGET, METHODS, count_candidates, infer, with_minimal

@@ -162,7 +162,7 @@ def infer_bayes(
     _set_habit(layouts + list(null.layouts if null else []), habit)
     hyps = _hypotheses(cands, related, targets, fixed, negation, s)
     accepted, last, trace, habit, cache, refits = _search_with_habit(hyps, layouts, fixed, related, s, null, habit)
-    checked = len(accepted)
+    searched = len(accepted)
     accepted = _scene_check(accepted, last, trace, layouts, fixed, s)
     kept = set(accepted)
     # the search's cache: its packed readings give each demonstration's objects that keep a clause at once
@@ -172,7 +172,7 @@ def infer_bayes(
     spec = Spec(tuple(sorted(kept, key=str)))
     prefs = _habits(last, kept, layouts, cache) if null else []
     return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit[0],
-                    s.noise, prefs, len(unprompted or ()), habit[1], refits, checked - len(accepted))
+                    s.noise, prefs, len(unprompted or ()), habit[1], refits, searched - len(accepted))
 
 
 def _between_movable(c: Clause, fixed: frozenset[str]) -> bool:

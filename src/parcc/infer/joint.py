@@ -222,12 +222,17 @@ def judge(checks: Sequence[tuple[Clause, Sequence[Clause], float]], draws: Scene
     open_ = set(range(n))
     # what the demonstrations not read yet may still add: their breaking objects' log η at least, and at
     # most log(2 (M + 1)) more each
+    # (and how many of them have the clause's related class)
     floor = np.zeros((n, len(draws.layouts) + 1))
+    later = np.zeros((n, len(draws.layouts) + 1), dtype=int)
     placed = SceneBatch([lay.scene for lay in draws.layouts])             # the demonstrations as placed
     for j, (c, _, _) in enumerate(checks):
         rel = c.literals[0].related
-        broken = (~placed.clause_objects(c)[rel] & placed.block(rel).valid).sum(axis=1)     # per demonstration
+        valid = placed.block(rel).valid
+        broken = (~placed.clause_objects(c)[rel] & valid).sum(axis=1)    # per demonstration
         floor[j, :-1] = np.cumsum(broken[::-1])[::-1] * math.log(noise)
+        present = np.asarray(valid.any(axis=1), dtype=int)                 # the class is in the demonstration
+        later[j, :-1] = np.cumsum(present[::-1])[::-1]
     room = math.log(2 * (draws.samples + 1))
     for d in range(len(draws.layouts)):
         for j in sorted(open_):
@@ -241,11 +246,9 @@ def judge(checks: Sequence[tuple[Clause, Sequence[Clause], float]], draws: Scene
                     open_.discard(j)            # the draws cannot say: no verdict
                     continue
                 total[j] += broken * math.log(noise) - math.log((k + 0.5) / (m + 1))
-            later = sum(1 for e in range(d + 1, len(draws.layouts))
-                        if c.literals[0].related in draws.layouts[e].by_class)
             if total[j] + floor[j, d + 1] > cost:
                 verdict[j] = True
-            elif total[j] + floor[j, d + 1] + later * room <= cost:
+            elif total[j] + floor[j, d + 1] + later[j, d + 1] * room <= cost:
                 verdict[j] = False
             if verdict[j] is not None:
                 open_.discard(j)

@@ -90,7 +90,7 @@ def _targets(c: Clause) -> set[str]:
     return {lit.target for lit in c.literals}
 
 
-def _given(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> tuple[Clause, ...]:
+def given_for(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> tuple[Clause, ...]:
     """The accepted clauses a hypothesis is judged given.
 
     A rule about the box (fixed targets only) is judged given the class's other
@@ -100,11 +100,6 @@ def _given(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> 
     accepted clauses among its own classes and the fixed ones.
     """
     return _bearing_on(_bearing_key(h, fixed), fixed, accepted)
-
-
-def given_for(accepted: Sequence[Clause], h: Hypothesis, fixed: frozenset[str]) -> tuple[Clause, ...]:
-    """The accepted clauses ``h`` is judged given (:func:`_given`), for a judge outside the search."""
-    return _given(accepted, h, fixed)
 
 
 def _bearing_key(h: Hypothesis, fixed: frozenset[str]) -> tuple[str, str | frozenset[str]]:
@@ -117,7 +112,7 @@ def _bearing_key(h: Hypothesis, fixed: frozenset[str]) -> tuple[str, str | froze
 
 def _bearing_on(key: tuple[str, str | frozenset[str]], fixed: frozenset[str],
                 clauses: Iterable[Clause]) -> tuple[Clause, ...]:
-    """Those of ``clauses`` that a hypothesis of :func:`_bearing_key` ``key`` is judged given (:func:`_given`),
+    """Those of ``clauses`` that a hypothesis of :func:`_bearing_key` ``key`` is judged given (:func:`given_for`),
     in order."""
     kind, what = key
     if kind == "box":
@@ -127,7 +122,7 @@ def _bearing_on(key: tuple[str, str | frozenset[str]], fixed: frozenset[str],
 
 
 class _Givens:
-    """:func:`_given` for many hypotheses and one state of φ: those alike in :func:`_bearing_key` (a round
+    """:func:`given_for` for many hypotheses and one state of φ: those alike in :func:`_bearing_key` (a round
     scores hundreds of hypotheses about a few sets of classes) are judged given the same clauses, found once.
 
     ``changed``: the clauses accepted or dropped last round, and :meth:`touched` whether one bears on ``h``;
@@ -185,9 +180,9 @@ def score(h: Hypothesis, accepted: Sequence[Clause], layouts: Sequence[Layout], 
     keeping φ (``phi``) and keeping h as well, q₀'s masses of both, and the
     log ratio of :func:`object_log_ratio` per object, summed.  With the
     person's unprompted arrangements (``null``), h may instead be a habit of
-    theirs (:func:`parcc.infer.model.rule_log_odds`).  ``given``: :func:`_given` of ``accepted``, when known.
+    theirs (:func:`parcc.infer.model.rule_log_odds`).  ``given``: :func:`given_for` of ``accepted``, when known.
     """
-    given = _restricting(h.related, _given(accepted, h, fixed) if given is None else given)
+    given = _restricting(h.related, given_for(accepted, h, fixed) if given is None else given)
     key = ("score", h, given)
     hit = cache.get(key)
     if hit is not None:
@@ -546,7 +541,7 @@ def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[
                     lays = [layouts[d] for d in where]
                     sub_cache = cache if len(where) == len(layouts) else caches.setdefault(where, {})
                     x = score(h, rest, lays, fixed, s, sub_cache, null)
-                    whole = score(Hypothesis((c,), "clause", cost_of(c)), _given(rest, h, fixed), lays, fixed, s,
+                    whole = score(Hypothesis((c,), "clause", cost_of(c)), given_for(rest, h, fixed), lays, fixed, s,
                                   sub_cache, null)
                     gain = x.log_odds - whole.log_odds
                 if gain > 0 and (best is None or gain > best[1]):
@@ -634,7 +629,7 @@ def _score_all(pending: Sequence[Hypothesis], accepted: Sequence[Clause], layout
     """Every pending hypothesis scored against φ, with a checkpoint every :data:`CHECK_EVERY` of them.
 
     A hypothesis's score depends on φ only through the clauses it is judged
-    given (:func:`_given`): one that none of last round's changes
+    given (:func:`given_for`): one that none of last round's changes
     (``changed``: the clauses accepted or dropped) bears on keeps its score in
     ``current`` exactly.
     """
