@@ -101,7 +101,7 @@ def test_the_reading_stops_once_the_verdict_is_settled():
     c = Clause((Literal("DR", "N", "A", "B"),))
     (v,) = judge([(c, [], 0.1)], draws, noise=0.02)
     assert v.kept is True and v.read == 1
-    assert set(draws._made) == {0}            # the other demonstrations were never drawn
+    assert set(draws._made) == {(0, 200)}     # the other demonstrations were never drawn
     # and a cost that six demonstrations' most could not pay is refused as early
     (w,) = judge([(c, [], 1e6)], SceneDraws([Layout(d, 1.0) for d in demos], [], samples=200), noise=0.02)
     assert w.kept is False and w.read == 1
@@ -112,9 +112,26 @@ def test_rules_that_leave_the_draws_no_room_make_no_verdict():
     # given it
     scene = Scene(SPACE, (FLOOR, Box("a", "A", 4.0, 3.5, 1.0, 1.0), Box("b", "B", 4.0, 2.0, 2.0, 2.0)))
     rest = [Clause((Literal("EC", "N", "A", "B"),))]
-    (v,) = judge([(Clause((Literal("DR", "E", "A", "B"),)), rest, 3.0)], SceneDraws([Layout(scene, 1.0)], [], 64),
-                 noise=0.02)
+    (v,) = judge([(Clause((Literal("DR", "E", "A", "B"),)), rest, 3.0)],
+                 SceneDraws([Layout(scene, 1.0)], [], 64, most=64), noise=0.02)
     assert v.smallest < ENOUGH and v.kept is None
+
+
+def test_rules_that_leave_few_draws_are_read_from_more():
+    # "A north of B" keeps few of 32 draws; drawn again four times as many (and again), the chance of
+    # "A west of B" given it is read where 32 draws alone could not say
+    scene = Scene(SPACE, (FLOOR, Box("a", "A", 1.5, 4.5, 1.0, 1.0), Box("b", "B", 4.0, 1.5, 2.0, 1.0)))
+    rest = [Clause((Literal("DR", "N", "A", "B"),))]
+    c = Clause((Literal("DR", "W", "A", "B"),))
+    few = SceneDraws([Layout(scene, 1.0)], [], samples=32, most=32)
+    assert few.chances(c, rest, 0)[1] < ENOUGH
+    draws = SceneDraws([Layout(scene, 1.0)], [], samples=32, most=2048)
+    k, n, broken = draws.chances(c, rest, 0)
+    assert n >= ENOUGH and 0 < k <= n and broken == 0
+    sizes = sorted(size for _, size in draws._made)
+    assert sizes[0] == 32 and len(sizes) > 1 and sizes[-1] <= 2048
+    (v,) = judge([(c, rest, 3.0)], SceneDraws([Layout(scene, 1.0)], [], samples=32, most=2048), noise=0.02)
+    assert v.kept is not None and v.smallest >= ENOUGH
 
 
 def test_same_input_same_draws():

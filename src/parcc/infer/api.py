@@ -28,7 +28,7 @@ from ..scene import Scene
 from .bayes import infer_bayes
 from .candidates import search_candidates
 from .conditional import ConditionalSettings, infer_conditional
-from .joint import SAMPLES
+from .joint import MOST, SAMPLES
 from .minimal import shorten
 from .model import BayesSettings
 from .paper import sample_rand_demos, score_clauses
@@ -348,7 +348,8 @@ def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings, support_by_defa
         nonspec=f"no random scenes: q0 on a grid of step {run.step:g} off the fixed objects, "
                 f"{run.habit:.2f} of it on places touching something ({source}; "
                 f"{run.habit_fixed:.2f} on places touching a fixed object, for rules about fixed objects); "
-                f"rules between movable classes judged again on {SAMPLES} whole arrangements per demonstration "
+                f"rules between movable classes judged again on {SAMPLES} whole arrangements per demonstration, "
+                f"up to {MOST} where the rules leave few "
                 f"({run.scene_dropped} refused)", seed=seed,
         epsilon=0.0, noise=run.noise, rounds=run.rounds, rechecks=run.dropped, support=s.support,
         notes=_large_corpus_note(demos, s.support) if support_by_default else (),

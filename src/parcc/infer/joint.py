@@ -24,16 +24,18 @@ by rejection:
     P(c | φ) ≈ (k(c ∧ φ) + ½) / (k(φ) + 1)
 
 (the ½ keeps a count of none finite: the evidence of one demonstration is at
-most log(2 (k(φ) + 1))).  An object that breaks ``c`` must have been
-misplaced: it counts log η, and the chance is that of the others keeping ``c``
-(each object is misplaced independently, as in :mod:`parcc.infer.model`).  Which accepted rules condition is the
-search's choice (:func:`parcc.infer.search.given_for`), so that nothing is
+most log(2 (k(φ) + 1))).  Where fewer than :data:`ENOUGH` draws keep φ, the
+demonstration's draws are made again, four times as many, up to :data:`MOST`.
+An object that breaks ``c`` must have been misplaced: it counts log η, and the
+chance is that of the others keeping ``c`` (each object is misplaced
+independently, as in :mod:`parcc.infer.model`).  Which accepted rules condition
+is the search's choice (:func:`parcc.infer.search.given_for`), so that nothing is
 explained away by a class a new inventory may lack.
 
 :func:`judge` reads the demonstrations one at a time and stops as soon as
 every clause's verdict is settled: the evidence still to come from a
 demonstration is at least the log η of its breaking objects (a keeping
-demonstration adds a positive amount) and at most log(2 (M + 1)) more (M the draws), so
+demonstration adds a positive amount) and at most log(2 (M + 1)) more (M the most draws, :data:`MOST`), so
 once the sum so far is past the prior's cost whatever the rest may say, the
 rest is not drawn (the verdict is the one that reading them all would give,
 with the same draws).
@@ -51,7 +53,7 @@ from ..logic.ast import Clause
 from ..logic.vector import SceneBatch
 from .positions import Layout
 
-__all__ = ["ENOUGH", "SAMPLES", "SceneDraws", "Verdict", "judge"]
+__all__ = ["ENOUGH", "MOST", "SAMPLES", "SceneDraws", "Verdict", "judge"]
 
 #: Arrangements drawn per demonstration.  256 and 128 gave identical development results; 64 changed two
 #: of 98 rows (every mean within 0.005) and keeps bench_infer's 40-demonstration case within the 10x speed
@@ -60,6 +62,10 @@ SAMPLES = 64
 #: The fewest draws keeping φ from which a demonstration's chance is estimated: with fewer (the rules among
 #: the clause's classes leave the draws little room), the scene-level reading is not made.
 ENOUGH = 16
+#: The most arrangements drawn for one demonstration: where fewer than :data:`ENOUGH` of :data:`SAMPLES` keep φ,
+#: its draws are made again four times as many, up to this many (rules that leave the draws little room are
+#: read from more of them, not left unread).
+MOST = 256
 #: Places drawn for an object, one after another while the last overlaps an object already down, before
 #: the whole conditional is computed (a bound on time, not on what is drawn: both draw from the same).
 TRIES = 8
@@ -84,44 +90,51 @@ class SceneDraws:
     accepted rules about fixed objects alone), made once per demonstration when first asked for."""
 
     def __init__(self, layouts: Sequence[Layout], rules: Sequence[Clause], samples: int = SAMPLES,
-                 seed: int = 0):
+                 seed: int = 0, most: int | None = None):
         self.layouts = layouts
         self.rules = list(rules)
         self.samples = samples
+        self.most = max(MOST if most is None else most, samples)
         self.seed = seed
-        self._made: dict[int, tuple[SceneBatch, np.ndarray] | None] = {}
+        self._made: dict[tuple[int, int], tuple[SceneBatch, np.ndarray] | None] = {}
 
-    def batch(self, d: int) -> tuple[SceneBatch, np.ndarray] | None:
-        """Demonstration ``d`` as placed (row 0), then its draws; and which rows are draws in which every
-        object found a place.  None when it has no movable object."""
-        if d not in self._made:
-            self._made[d] = self._draw(d)
-        return self._made[d]
+    def batch(self, d: int, size: int | None = None) -> tuple[SceneBatch, np.ndarray] | None:
+        """Demonstration ``d`` as placed (row 0), then ``size`` draws (:attr:`samples`); and which rows are
+        draws in which every object found a place.  None when it has no movable object."""
+        key = (d, size or self.samples)
+        if key not in self._made:
+            self._made[key] = self._draw(*key)
+        return self._made[key]
 
     def chances(self, c: Clause, moving: Sequence[Clause], d: int) -> tuple[int, int, int] | None:
         """(draws keeping ``moving`` in which every object that keeps ``c`` as placed keeps it too, draws
         keeping ``moving``, objects that break ``c`` as placed) in demonstration ``d``; None where it has no
-        object of ``c``'s related class."""
+        object of ``c``'s related class.  Where fewer than :data:`ENOUGH` draws keep ``moving``, they are
+        made again four times as many, up to :attr:`most`."""
         if c.literals[0].related not in self.layouts[d].by_class:
             return None
-        made = self.batch(d)
-        if made is None:
-            return None
-        batch, phi = made
-        phi = phi.copy()
-        for r in moving:
-            phi &= batch.clause(r)
+        size = self.samples
+        while True:
+            made = self.batch(d, size)
+            if made is None:
+                return None
+            batch, whole = made
+            phi = whole.copy()
+            for r in moving:
+                phi &= batch.clause(r)
+            if phi.sum() >= ENOUGH or size >= self.most:
+                break
+            size = min(4 * size, self.most)
         keeps = batch.clause_objects(c)[c.literals[0].related]          # (1 + draws, objects)
         kept = keeps[0]
         return int((phi & np.all(keeps[:, kept], axis=1)).sum()), int(phi.sum()), int((~kept).sum())
 
-    def _draw(self, d: int) -> tuple[SceneBatch, np.ndarray] | None:
+    def _draw(self, d: int, m: int) -> tuple[SceneBatch, np.ndarray] | None:
         lay = self.layouts[d]
         ids = list(lay.movable)
         if not ids:
             return None
-        rng = np.random.default_rng([self.seed, d])
-        m = self.samples
+        rng = np.random.default_rng([self.seed, d] if m == self.samples else [self.seed, d, m])
         placed = lay.boxes
         edges = np.repeat(np.stack(placed)[:, None, :], m + 1, axis=1)       # (4, 1 + draws, objects)
         whole = np.ones(m + 1, dtype=bool)
@@ -217,7 +230,7 @@ def judge(checks: Sequence[tuple[Clause, Sequence[Clause], float]], draws: Scene
     its prior cost) of ``checks`` (module docstring): demonstrations are read in order, and only while some
     verdict is open."""
     n = len(checks)
-    total, read, smallest = np.zeros(n), np.zeros(n, dtype=int), np.full(n, draws.samples)
+    total, read, smallest = np.zeros(n), np.zeros(n, dtype=int), np.full(n, draws.most)
     verdict: list[bool | None] = [None] * n
     open_ = set(range(n))
     # what the demonstrations not read yet may still add: their breaking objects' log η at least, and at
@@ -233,7 +246,7 @@ def judge(checks: Sequence[tuple[Clause, Sequence[Clause], float]], draws: Scene
         floor[j, :-1] = np.cumsum(broken[::-1])[::-1] * math.log(noise)
         present = np.asarray(valid.any(axis=1), dtype=int)                 # the class is in the demonstration
         later[j, :-1] = np.cumsum(present[::-1])[::-1]
-    room = math.log(2 * (draws.samples + 1))
+    room = math.log(2 * (draws.most + 1))
     for d in range(len(draws.layouts)):
         for j in sorted(open_):
             c, moving, cost = checks[j]
