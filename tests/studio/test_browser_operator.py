@@ -5,16 +5,16 @@ and the completion code.  A short study (1 practice, 2 demonstrations) keeps it 
 from __future__ import annotations
 
 import json
-import os
 import re
 
 import pytest
 
-from .conftest import ADMIN, CHROMIUM, Server, http
+from . import test_browser as _tb
+from .conftest import ADMIN, Server, http
 from .test_browser import POSITIONS_JS, TARGETS_JS, browser, keyboard_all, shot  # noqa: F401  (fixtures)
 
-pytestmark = pytest.mark.skipif(not os.path.exists(CHROMIUM),
-                                reason=f"{CHROMIUM} is not installed (apt-get install chromium)")
+# test_browser's skip without chromium
+pytestmark = _tb.pytestmark
 
 CONSENT = ("You are invited to a study about **arranging objects**.\n\n"
            "Read [the information sheet](https://example.org/sheet) first. <script>window.__pwned = 1</script>\n\n"

@@ -134,6 +134,7 @@ class SceneDraws:
         ids = list(lay.movable)
         if not ids:
             return None
+        # each size its own stream; the first size keeps the stream it always had (the same draws as before)
         rng = np.random.default_rng([self.seed, d] if m == self.samples else [self.seed, d, m])
         placed = lay.boxes
         edges = np.repeat(np.stack(placed)[:, None, :], m + 1, axis=1)       # (4, 1 + draws, objects)
