@@ -17,7 +17,7 @@ from parcc.infer.bayes import HABIT_INTERVAL
 from parcc.infer.model import BayesSettings, habit_log_ratio, object_log_ratio, rule_log_odds
 from parcc.infer.positions import HABIT_GRID, Layout, estimate_habit
 from parcc.infer.progress import Cancelled, Watch, watching
-from parcc.infer.search import Hypothesis, habit_profile, score
+from parcc.infer.search import Hypothesis, habit_profile, kin_profile, score
 from parcc.infer.truth import ObjectTruth
 from parcc.logic.ast import Clause, Literal, Spec
 from parcc.logic.printer import to_text
@@ -251,6 +251,28 @@ def test_the_habit_profile_given_no_rules_is_estimate_habits(scenes, only):
     rho = estimate_habit(layouts, fixed_only=only)
     at = int(np.argmin(np.abs(HABIT_GRID - rho)))
     assert profile[at] == pytest.approx(profile.max(), abs=1e-9)
+
+
+def test_the_kin_profile_is_its_closed_form_on_two_kin():
+    """Two As side by side and a lone B, no rules: each A is placed on a kin place, the B has none (its
+    uniform share), so the profile is Σ log((1-ρ_k)·q + ρ_k·k) over the three, q each one's q₀ probability
+    of its own place at ρ and k its kin share (1 / its kin places, or q for the B)."""
+    floor = Box("floor", "Floor", 3.0, 0.5, 6.0, 1.0, fixed=True)
+    scene = Scene(SPACE, (floor, Box("a1", "A", 1.5, 3.5, 1.0, 1.0), Box("a2", "A", 2.5, 3.5, 1.0, 1.0),
+                          Box("b", "B", 4.5, 4.5, 1.0, 1.0)))
+    lay = Layout(scene, 1.0)
+    lay.habit = 0.3
+    kin = kin_profile((), [lay], ["A", "B"], 0.02, {})
+    want = np.zeros(HABIT_GRID.size)
+    for i in lay.movable:
+        q = lay.weights(i)[0]
+        kin_of = [j for j in lay.by_class[lay.cls[i]].tolist() if j != i]
+        near = lay.touching(i, lay.boxes.take(np.array(kin_of, dtype=np.intp))).any(axis=1) if kin_of else None
+        k = 1.0 / near.sum() if near is not None and near.any() else 1.0 / lay.count(i)
+        want += np.log((1 - HABIT_GRID) * q + HABIT_GRID * k)
+    assert kin == pytest.approx(want, rel=1e-9)
+    # the As touch as placed: their kin habit is more likely than none
+    assert kin.argmax() > 0
 
 
 def _shelf_demos(floating: bool = False) -> list[Scene]:
@@ -512,3 +534,18 @@ def test_an_order_the_objects_keep_only_one_at_a_time_is_refused_on_the_whole_sc
     row = next(s for s in r.scored if to_text(s.clause) == "DR_S(Ball, Dice) | DR_S(Ball, Jar) | DR_W(Ball, Plate)")
     assert row.score < 0 and not row.kept                  # the scene-level log-odds is what the row reports
     assert "(1 refused)" in r.settings.nonspec
+
+
+def test_a_rule_a_refused_clause_explained_away_is_found_again():
+    """Development seed 31 (projection): "every tool touches another tool east or west" is accepted and, held
+    where the person put them, the row pins each tool, so the true "every tool is west of every cup" is
+    pruned given it.  The scene reading refuses the row (tools put against their kin already down make rows
+    often enough); φ is then searched again without it, and the order comes back."""
+    from parcc.fidelity.generate import generate_case
+
+    result = infer(generate_case(31).demos, progress=False)
+    got = {to_text(Spec((c,))) for c in result.spec.clauses}
+    assert "DR_W(Tool, Cup)" in got
+    assert "EC_E(Tool, Tool) | EC_W(Tool, Tool)" not in got
+    refused = int(result.settings.nonspec.rsplit("(", 1)[1].split()[0])
+    assert refused >= 1

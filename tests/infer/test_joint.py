@@ -174,3 +174,81 @@ def test_stopping_early_gives_the_verdict_of_reading_everything(cost, spots, dir
         full += broken * math.log(0.02) - math.log((k + 0.5) / (n + 1))
     (v,) = judge([(c, [], cost)], draws, noise=0.02)
     assert v.kept is (full > cost)
+
+
+KIN = Clause(tuple(Literal("EC", d, "A", "A") for d in "NSEW"))
+
+
+def _exact_kin(lay: Layout) -> float:
+    """P(the scene's two As touch) for draws made as :class:`SceneDraws` makes them with a kin habit: in a
+    random order, the first A by its q₀ weights, the second by ``(1-ρ_k)·q₀ + ρ_k·(its places touching the
+    first) / their number`` among its places off the first.  Every pair of places enumerated."""
+    i, j = (int(k) for k in lay.by_class["A"])
+    t, rho = lay.t, lay.habit_kin
+
+    def overlap(p, q):
+        return ((np.minimum(p.xmax, q.xmax) - np.maximum(p.xmin, q.xmin) > t)
+                & (np.minimum(p.ymax, q.ymax) - np.maximum(p.ymin, q.ymin) > t))
+
+    total = 0.0
+    for first, second in ((i, j), (j, i)):
+        pf = lay.places(first)
+        touch = lay.touching(second, pf)                                   # (second's places, first's)
+        free = ~_pairwise(lay.places(second), pf, overlap)
+        n = touch.sum(axis=0, keepdims=True)
+        w = (1 - rho) * lay.weights(second)[:, None] + rho * touch / np.maximum(n, 1)
+        w = np.where(n > 0, w, lay.weights(second)[:, None]) * free
+        w = w / w.sum(axis=0, keepdims=True)                               # the second given the first
+        total += 0.5 * float((lay.weights(first)[None, :] * w * touch).sum())
+    return total
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.sampled_from([0.0, 0.5, 0.9]), st.sampled_from([0.0, 0.6]), st.integers(0, 2**16))
+def test_the_kin_habit_draws_agree_with_exact_enumeration(kin, habit, seed):
+    scene = Scene(SPACE, (FLOOR, Box("a1", "A", 1.5, 1.5, 1.0, 1.0), Box("a2", "A", 4.0, 3.5, 2.0, 1.0)))
+    lay = Layout(scene, 1.0)
+    lay.habit, lay.habit_kin = habit, kin
+    p = _exact_kin(lay)
+    batch, whole = SceneDraws([lay], [], samples=4000, seed=seed).batch(0)
+    k, n = int((batch.clause(KIN) & whole)[1:].sum()), int(whole[1:].sum())
+    assert abs(k / n - p) <= 4.5 * math.sqrt(max(p * (1 - p), 1e-4) / n) + 1e-9
+
+
+def test_without_a_kin_habit_the_draws_are_as_before():
+    # ρ_k = 0 takes the path that has no kin at all: the same random stream, the same draws
+    objs = [Box(f"a{i}", "A", 1.0 + 1.5 * (i % 3), 2.0 + 1.5 * (i // 3), 1.0, 1.0) for i in range(4)]
+    lay = Layout(Scene(SPACE, (FLOOR, *objs)), 0.5)
+    import parcc.infer.joint as joint
+
+    first = SceneDraws([lay], [], samples=64).batch(0)
+    lay.habit_kin = 0.0
+    again = SceneDraws([lay], [], samples=64).batch(0)
+    assert np.array_equal(first[1], again[1]) and np.array_equal(first[0].clause(KIN), again[0].clause(KIN))
+    lay.habit_kin = 0.9
+    kin = SceneDraws([lay], [], samples=256, seed=1).batch(0)
+    # with a strong kin habit the As pile: every A touches another far more often than without
+    plain = SceneDraws([Layout(Scene(SPACE, (FLOOR, *objs)), 0.5)], [], samples=256, seed=1).batch(0)
+    assert kin[0].clause(KIN)[1:].mean() > plain[0].clause(KIN)[1:].mean() + 0.3
+    assert joint.SAMPLES == 64
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.integers(1, 10), st.integers(3, 10), st.sampled_from([(1.0, 1.0), (2.0, 1.0)])),
+                min_size=2, max_size=5), st.sampled_from([0.5, 1.0]), st.integers(0, 2**16))
+def test_kin_contacts_on_the_axes_are_the_relation_at_every_place(spots, step, seed):
+    """joint._touching_kin (axes, a matrix product) against Layout.touching (the EC relations, every place
+    against every box), on boxes put down at random."""
+    import parcc.infer.joint as joint
+
+    objs = [Box(f"a{k}", "A", x / 2 + 0.5, y / 2 + 0.5, w, h) for k, (x, y, (w, h)) in enumerate(spots)]
+    lay = Layout(Scene(SPACE, (FLOOR, *objs)), step)
+    rng = np.random.default_rng(seed)
+    i = int(lay.by_class["A"][0])
+    b, k = 5, len(objs) - 1
+    lo = rng.integers(0, 10, size=(2, b, k)) / 2
+    kin = np.stack([lo[0], lo[1], lo[0] + rng.integers(1, 4, size=(b, k)) / 2,
+                    lo[1] + rng.integers(1, 4, size=(b, k)) / 2])               # (4, B, k)
+    want = lay.touching(i, Boxes(*(v.ravel() for v in kin)))
+    want = want.reshape(want.shape[0], b, k).any(axis=2).T
+    assert np.array_equal(joint._touching_kin(lay, i, kin), want)

@@ -324,3 +324,28 @@ def test_objects_keeping_a_clause_as_placed_packed_and_plain(demos, clauses, ste
         for d, lay in enumerate(layouts):
             assert np.array_equal(packed(d), lay.satisfies(c)), (c, d)
             assert packed(d).dtype == lay.satisfies(c).dtype
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(scenes(), min_size=1, max_size=3), st.lists(LITERALS, min_size=1, max_size=2))
+def test_kin_shares_are_the_per_object_shares_of_places_touching_their_class(demos, lits):
+    """ClassPlaces.kin_shares against each object read alone: its places touching another object of its class
+    (Layout.touching), the share of them a clause keeps, or its own place's; the uniform share where it has
+    none."""
+    layouts = _layouts(demos)
+    cp = ClassPlaces(layouts, "A")
+    c = Clause(tuple(lits))
+    bits = cp.clause(c)
+    got, own = cp.kin_shares(bits), cp.kin_shares()
+    for k, (d, i) in enumerate(cp.objects):
+        lay = layouts[d]
+        kin = [j for j in lay.by_class["A"].tolist() if j != i]
+        near = (lay.touching(i, lay.boxes.take(np.array(kin, dtype=np.intp))).any(axis=1) if kin
+                else np.zeros(lay.count(i), dtype=bool))
+        keeps = lay.clause_own(c, i)
+        if near.any():
+            assert got[k] == pytest.approx((keeps & near).sum() / near.sum())
+            assert own[k] == pytest.approx(near[0] / near.sum())
+        else:
+            assert got[k] == pytest.approx(keeps.sum() / lay.count(i))
+            assert own[k] == pytest.approx(1 / lay.count(i))

@@ -349,8 +349,8 @@ def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings, support_by_defa
                 f"{run.habit:.2f} of it on places touching something ({source}; "
                 f"{run.habit_fixed:.2f} on places touching a fixed object, for rules about fixed objects); "
                 f"rules between movable classes judged again on {SAMPLES} whole arrangements per demonstration, "
-                f"up to {MOST} where the rules leave few "
-                f"({run.scene_dropped} refused)", seed=seed,
+                f"up to {MOST} where the rules leave few, {run.habit_kin:.2f} of each object's mass there on places "
+                f"touching its own class ({run.scene_dropped} refused)", seed=seed,
         epsilon=0.0, noise=run.noise, rounds=run.rounds, rechecks=run.dropped, support=s.support,
         notes=_large_corpus_note(demos, s.support) if support_by_default else (),
     )

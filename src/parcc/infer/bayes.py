@@ -25,7 +25,13 @@ person put them.  For a clause between movable classes that counts one
 configuration of the targets once per related object, so every accepted one
 is judged again on whole arrangements drawn from q₀ restricted to the rest of
 φ (:mod:`parcc.infer.joint`, the size principle per scene) and dropped when it
-does not pay its prior there.
+does not pay its prior there.  Those draws carry q₀'s *kin habit* ρ_k too (an
+object put against another of its class already down): estimated once φ is
+found (:func:`parcc.infer.search.kin_profile`, moving from 0 only when the
+data reject 0 by :data:`HABIT_INTERVAL`), or from the unprompted arrangements.
+The search leaves it out: with the rest of the class held where the person
+piled it, the pile would explain itself, a stack on the floor as well as one
+anywhere (docs/inference.md, "Session 14").
 
 Every number the search decides by comes from the model: no thresholds
 beyond the prior's cost (and ρ's likelihood interval), no evidence cap, no
@@ -60,6 +66,7 @@ from .search import (
     Unprompted,
     given_for,
     habit_profile,
+    kin_profile,
     never_touches,
     part_chance,
     scene_share,
@@ -97,6 +104,7 @@ class BayesRun:
     habit_fixed: float = 0.0  # ρ_f: the same on places touching a fixed object (rules about fixed objects alone)
     refits: int = 0          # how many times ρ was estimated again under the clauses found, and φ searched again
     scene_dropped: int = 0   # accepted clauses between movable classes that their scene-level evidence refused
+    habit_kin: float = 0.0   # ρ_k: the scene draws' share of mass on places touching their kin, estimated
 
 
 def _hypotheses(cands: Sequence[Clause], related: Sequence[str], targets: Sequence[str], fixed: frozenset[str],
@@ -162,8 +170,10 @@ def infer_bayes(
     _set_habit(layouts + list(null.layouts if null else []), habit)
     hyps = _hypotheses(cands, related, targets, fixed, negation, s)
     accepted, last, trace, habit, cache, refits = _search_with_habit(hyps, layouts, fixed, related, s, null, habit)
-    searched = len(accepted)
-    accepted = _scene_check(accepted, last, trace, layouts, fixed, s)
+    kin = _kin_habit(accepted, layouts, related, s, null, cache)
+    for lay in layouts:
+        lay.habit_kin = kin
+    accepted, last, trace, refused = _judged_as_scenes(hyps, accepted, last, trace, layouts, fixed, s, null, cache)
     kept = set(accepted)
     # the search's cache: its packed readings give each demonstration's objects that keep a clause at once
     rows = [_audited(_row(c, last[c], c in kept, trace.stated.get(c),
@@ -172,7 +182,7 @@ def infer_bayes(
     spec = Spec(tuple(sorted(kept, key=str)))
     prefs = _habits(last, kept, layouts, cache) if null else []
     return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit[0],
-                    s.noise, prefs, len(unprompted or ()), habit[1], refits, searched - len(accepted))
+                    s.noise, prefs, len(unprompted or ()), habit[1], refits, refused, kin)
 
 
 def _between_movable(c: Clause, fixed: frozenset[str]) -> bool:
@@ -200,6 +210,49 @@ def _scene_check(accepted: list[Clause], last: dict[Clause, Scored], trace: Sear
             last[c] = replace(last[c], log_ratio=v.log_ratio, log_odds=v.log_ratio - cost)
             out.remove(c)
     return out
+
+
+#: The most times φ is searched again after its scene reading refuses clauses (each time bars at least one).
+AGAIN = 3
+
+
+def _judged_as_scenes(hyps: Sequence[Hypothesis], accepted: list[Clause], last: dict[Clause, Scored],
+                      trace: SearchTrace, layouts: Sequence[Layout], fixed: frozenset[str], s: BayesSettings,
+                      null: Unprompted | None, cache: dict
+                      ) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace, int]:
+    """φ once its clauses between movable classes have been judged on whole scenes (:func:`_scene_check`):
+    (accepted, last scores, trace, how many clauses were refused).
+
+    A refused clause may have explained away a rule while it stood (a row of
+    tools held where it is pins each tool, and "every tool is west of every
+    cup" was pruned given it). So φ is searched again without the hypotheses
+    that name a refused clause, as the search would have gone had the scene
+    reading been its judgement from the start, and the new φ judged again, at
+    most :data:`AGAIN` times.
+    """
+    refused: set[Clause] = set()
+    for passes in range(AGAIN + 1):
+        kept = _scene_check(accepted, last, trace, layouts, fixed, s)
+        now = set(accepted) - set(kept)
+        refused |= now
+        if not now or passes == AGAIN:
+            break
+        barred = [h for h in hyps if not refused & set(h.clauses)]
+        accepted, again, trace2 = search(barred, layouts, fixed, s, lambda c: prior_cost(len(c), s), null=null,
+                                         cache=cache)
+        trace2.rounds += trace.rounds
+        trace2.dropped += trace.dropped
+        last, trace = {**last, **again}, trace2
+    return kept, last, trace, len(refused)
+
+
+def _kin_habit(accepted: Sequence[Clause], layouts: Sequence[Layout], related: Sequence[str], s: BayesSettings,
+               null: Unprompted | None, cache: dict) -> float:
+    """ρ_k, q₀'s kin habit (:func:`parcc.infer.search.kin_profile`): from the unprompted arrangements where
+    there are any (they keep no rules), else from the demonstrations under the clauses found."""
+    if null is not None:
+        return _refit(0.0, kin_profile([], null.layouts, related, s.noise, null.cache))
+    return _refit(0.0, kin_profile(accepted, layouts, related, s.noise, cache))
 
 
 def _set_habit(layouts: Sequence[Layout], habit: tuple[float, float]) -> None:

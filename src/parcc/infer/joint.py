@@ -147,7 +147,13 @@ class SceneDraws:
             down: list[int] = []
             for j in rng.permutation(len(ids)):
                 i = ids[j]
-                pick, stuck = _put_down(lay, i, weights[i], cdfs[i], edges[:, rows][:, :, down], rng)
+                kin = [k for k in down if lay.cls[k] == lay.cls[i]]
+                if lay.habit_kin > 0 and kin:
+                    # q₀'s kin habit: its weights differ from draw to draw, as the kin already down do
+                    w = _with_kin(lay, i, weights[i], edges[:, rows][:, :, kin])
+                    pick, stuck = _put_down(lay, i, w, np.cumsum(w, axis=1), edges[:, rows][:, :, down], rng)
+                else:
+                    pick, stuck = _put_down(lay, i, weights[i], cdfs[i], edges[:, rows][:, :, down], rng)
                 whole[rows[stuck]] = False
                 p = lay.places(i)
                 edges[:, rows, i] = p.xmin[pick], p.ymin[pick], p.xmax[pick], p.ymax[pick]
@@ -158,8 +164,8 @@ class SceneDraws:
 def _put_down(lay: Layout, i: int, w: np.ndarray, cdf: np.ndarray, down: np.ndarray,
               rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """For each draw (rows of ``down``: (4, B, k) edges of the objects already down), a place of object ``i``
-    off them, drawn by ``w`` (``cdf``: its running sum); and which draws had none (those get a place by ``w``
-    alone).
+    off them, drawn by ``w`` (``cdf``: its running sum; (B, G) both for weights that differ from draw to
+    draw); and which draws had none (those get a place by ``w`` alone).
 
     By rejection (a place drawn by ``w`` again while it overlaps an object
     down, :data:`TRIES` times), then for the draws left by the whole
@@ -167,12 +173,16 @@ def _put_down(lay: Layout, i: int, w: np.ndarray, cdf: np.ndarray, down: np.ndar
     """
     p, t = lay.places(i), lay.t
     x0, y0, x1, y1 = down
+    last = w.shape[-1] - 1
 
-    def draw(k: int) -> np.ndarray:
-        return np.minimum(np.searchsorted(cdf, rng.random(k) * cdf[-1], side="right"), w.size - 1)
+    def draw(rows: np.ndarray) -> np.ndarray:
+        if cdf.ndim == 1:
+            return np.minimum(np.searchsorted(cdf, rng.random(rows.size) * cdf[-1], side="right"), last)
+        u = rng.random(rows.size) * cdf[rows, -1]
+        return np.minimum((cdf[rows] <= u[:, None]).sum(axis=1), last)    # a row's own running sum
 
-    pick = draw(x0.shape[0])
     todo = np.arange(x0.shape[0])
+    pick = draw(todo)
     for _ in range(TRIES):
         q = pick[todo]
         bad = ((np.minimum(p.xmax[q][:, None], x1[todo]) - np.maximum(p.xmin[q][:, None], x0[todo]) > t)
@@ -180,18 +190,18 @@ def _put_down(lay: Layout, i: int, w: np.ndarray, cdf: np.ndarray, down: np.ndar
         todo = todo[bad]
         if not todo.size:
             return pick, np.zeros(pick.size, dtype=bool)
-        pick[todo] = draw(todo.size)
+        pick[todo] = draw(todo)
     stuck = np.zeros(pick.size, dtype=bool)
-    pick[todo], stuck[todo] = _free(lay, i, w, down[:, todo], rng)
+    pick[todo], stuck[todo] = _free(lay, i, w if w.ndim == 1 else w[todo], down[:, todo], rng)
     return pick, stuck
 
 
 def _free(lay: Layout, i: int, w: np.ndarray, down: np.ndarray,
           rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """:func:`_put_down` by the whole conditional: every place of object ``i`` tested against the objects
-    down in each draw.  A grid place is a pair of an x and a y entry (:meth:`Layout.axes`) and overlaps an
-    object where both its extents do: the pairs that overlap some object are a matrix product of the two
-    axes' tests over the objects down."""
+    down in each draw (``w``: (G,) weights, or (B, G) one row per draw).  A grid place is a pair of an x and
+    a y entry (:meth:`Layout.axes`) and overlaps an object where both its extents do: the pairs that overlap
+    some object are a matrix product of the two axes' tests over the objects down."""
     o, t = lay.scene.objects[i], lay.t
     xlo, xhi, ylo, yhi, _ = lay.axes(o.width, o.height)
     kx, ky = lay.pairs(o.width, o.height)
@@ -206,13 +216,54 @@ def _free(lay: Layout, i: int, w: np.ndarray, down: np.ndarray,
     own_clash = ((np.minimum(own.xmax, x1) - np.maximum(own.xmin, x0) > t)
                  & (np.minimum(own.ymax, y1) - np.maximum(own.ymin, y0) > t)).any(axis=1)
     clash = np.concatenate([own_clash[:, None], grid[:, kx, ky]], axis=1)  # (B, G)
-    probs = np.where(clash, 0.0, w[None, :])
+    rows = np.broadcast_to(w, clash.shape)                                 # w: (G,), or (B, G) a row per draw
+    probs = np.where(clash, 0.0, rows)
     stuck = probs.sum(axis=1) <= 0
-    probs[stuck] = w
+    probs[stuck] = rows[stuck]
     cum = np.cumsum(probs, axis=1)
     u = rng.random(x0.shape[0]) * cum[:, -1]
-    pick = np.minimum((cum < u[:, None]).sum(axis=1), w.size - 1)
+    pick = np.minimum((cum < u[:, None]).sum(axis=1), clash.shape[1] - 1)
     return pick, stuck
+
+
+def _with_kin(lay: Layout, i: int, w: np.ndarray, kin: np.ndarray) -> np.ndarray:
+    """(B, G) q₀'s weights of object ``i``'s places in each draw, restricted as ``w`` (the restricted weights
+    of :func:`_restricted`) is: ρ_k of q₀'s mass on the places touching its kin already down in that draw
+    (``kin``: (4, B, k) their edges), the rest as ``w`` (where none is touched, ``w`` itself)."""
+    near = _touching_kin(lay, i, kin)
+    allowed = w > 0
+    n = near.sum(axis=1)
+    rho = lay.habit_kin
+    # q₀ = (1-ρ_k)·q + ρ_k·kin restricted to the allowed places: q's share of them, then kin's, in each draw
+    out = (1.0 - rho) * lay.weights(i)[allowed].sum() * w[None, :] + rho * (near & allowed) / np.maximum(n, 1)[:, None]
+    out[n == 0] = w
+    total = out.sum(axis=1, keepdims=True)
+    return np.where(total > 0, out / np.where(total > 0, total, 1.0), w[None, :])
+
+
+def _touching_kin(lay: Layout, i: int, kin: np.ndarray) -> np.ndarray:
+    """(B, G) whether object ``i`` at each of its places touches one of the boxes of each draw (``kin``:
+    (4, B, k) edges), EC on any side: :meth:`Layout.touching`'s tests, made on the places' two axes as
+    :func:`_free` makes its overlaps (an EC side is an overlap on one axis and faces that meet on the other)."""
+    o, t = lay.scene.objects[i], lay.t
+    xlo, xhi, ylo, yhi, _ = lay.axes(o.width, o.height)
+    kx, ky = lay.pairs(o.width, o.height)
+    x0, y0, x1, y1 = (v[:, :, None] for v in kin)                           # (B, k, 1) each
+
+    def over(lo: np.ndarray, hi: np.ndarray, a0: np.ndarray, a1: np.ndarray) -> np.ndarray:
+        return np.minimum(hi, a1) - np.maximum(lo, a0) > t
+
+    def faces(lo: np.ndarray, hi: np.ndarray, a0: np.ndarray, a1: np.ndarray) -> np.ndarray:
+        return (np.abs(lo - a1) <= t) | (np.abs(hi - a0) <= t)
+
+    ox, fx = (f(xlo, xhi, x0, x1).astype(np.float32) for f in (over, faces))  # (B, k, X entries)
+    oy, fy = (f(ylo, yhi, y0, y1).astype(np.float32) for f in (over, faces))  # (B, k, Y entries)
+    grid = (np.matmul(ox.transpose(0, 2, 1), fy) + np.matmul(fx.transpose(0, 2, 1), oy)) > 0   # (B, X, Y)
+    p = lay.places(i)
+    a = [np.asarray(v)[0] for v in (p.xmin, p.xmax, p.ymin, p.ymax)]
+    own = ((over(a[0], a[1], x0, x1) & faces(a[2], a[3], y0, y1))
+           | (faces(a[0], a[1], x0, x1) & over(a[2], a[3], y0, y1))).any(axis=(1, 2))
+    return np.concatenate([own[:, None], grid[:, kx, ky]], axis=1)
 
 
 def _restricted(lay: Layout, i: int, rules: Sequence[Clause]) -> np.ndarray:

@@ -83,6 +83,7 @@ class ClassPlaces:
         self._overlaps: dict[tuple[str, _Axis], np.ndarray] = {}
         self._edges: dict[tuple[str, _Axis, str], tuple[np.ndarray, np.ndarray]] = {}
         self._class_columns: dict[str, np.ndarray] = {}
+        self._kin_places: tuple[np.ndarray, np.ndarray] | None = None
         self.contact = self.pack(lambda lay, ids: lay.contacts(ids))
         self.valid = self.pack(lambda lay, ids: np.ones((ids.size, lay.count(int(ids[0]))), dtype=bool))  # real places
         self.n_contact = self.popcount(self.contact).astype(float)
@@ -146,6 +147,24 @@ class ClassPlaces:
         contact, n, divisor, everywhere = self._habit_places[fixed_only]
         both = self.popcount(np.stack([bits, bits & contact]))
         return both[0] / self.G, both[1], divisor, n, everywhere
+
+    def kin_shares(self, bits: np.ndarray | None = None) -> np.ndarray:
+        """(objects,) per object, the share of its *kin places* (touching another object of its class, as the
+        others were placed) set in ``bits``, or taken by its own place where ``bits`` is None; the uniform
+        share where it has none (q₀'s kin habit, :func:`parcc.infer.search.kin_profile`)."""
+        kin, n = self._kin()
+        if bits is None:
+            return np.where(n > 0, self.first(kin) / np.maximum(n, 1.0), 1.0 / self.G)
+        uniform = self.popcount(bits) / self.G
+        return np.where(n > 0, self.popcount(bits & kin) / np.maximum(n, 1.0), uniform)
+
+    def _kin(self) -> tuple[np.ndarray, np.ndarray]:
+        """(bits, counts): each object's places touching another object of its class (kept)."""
+        hit = self._kin_places
+        if hit is None:
+            bits = self.clause(Clause(tuple(Literal("EC", d, self.cls, self.cls) for d in "NSEW")))
+            hit = self._kin_places = (bits, self.popcount(bits).astype(float))
+        return hit
 
     def own_shares(self, fixed_only: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`shares` of each object's own place alone (where it was put)."""

@@ -128,6 +128,7 @@ class Layout:
         self.cells = cells    # the most face-aligned centres an axis gets (beyond them, the grid alone)
         self.habit = 0.0      # ρ: q₀'s share of mass on places touching something (set by the caller)
         self.habit_fixed = 0.0  # the same for places touching a fixed object (rules about fixed objects alone)
+        self.habit_kin = 0.0    # ρ_k: the share of a whole-scene draw's mass on places touching its kin already down
 
     # -- places -------------------------------------------------------------------
 
@@ -397,6 +398,10 @@ class Layout:
             over_x, face_x, over_y, face_y, gx, gy = self._touch_axes(width, height)
             hit = self._touch[key] = (over_x[gx] & face_y[gy]) | (face_x[gx] & over_y[gy])
         return hit
+
+    def touching(self, i: int, objs: Boxes) -> np.ndarray:
+        """(G, len(objs)) whether object ``i`` at each of its places touches each box of ``objs`` (EC, any side)."""
+        return self._touching(self.places(i), objs)
 
     def _touching(self, places: Boxes, objs: Boxes) -> np.ndarray:
         """(len(places), len(objs)) whether each place touches each object (EC, any side)."""

@@ -318,6 +318,37 @@ def habit_profile(accepted: Sequence[Clause], layouts: Sequence[Layout], classes
     return total
 
 
+def kin_profile(accepted: Sequence[Clause], layouts: Sequence[Layout], classes: Sequence[str], noise: float,
+                cache: dict) -> np.ndarray:
+    """The log-likelihood of every movable object of ``classes`` as placed, at each ρ_k of :data:`HABIT_GRID`.
+
+    q₀'s kin habit: an object goes, with chance ρ_k, to a place touching
+    another object of its class, else where q₀ at the layouts' ρ puts it:
+    ``(1-ρ_k)·((1-ρ)·uniform + ρ·contact) + ρ_k·kin``, read as
+    :func:`habit_profile` reads ρ (one object at a time, restricted to the
+    accepted clauses about its class; an object that breaks them as placed
+    says nothing).  An object with no kin places takes its uniform share.
+    """
+    rho, kin = layouts[0].habit, HABIT_GRID[:, None]
+    total = np.zeros(HABIT_GRID.size)
+    for cls in classes:
+        cp = _places(layouts, cls, cache)
+        if not len(cp):
+            continue
+        given = _restricting(cls, tuple(accepted))
+        if given:
+            phi, _, keeps = _phi(cp, given, layouts, rho, False, cache)
+        else:
+            phi, keeps = cp.valid, np.ones(len(cp), dtype=bool)
+        own, held = cp.own_shares(), cp.shares(phi)
+        with np.errstate(divide="ignore"):
+            placed = np.log((1 - kin) * ((1 - rho) * own[0] + rho * own[1]) + kin * cp.kin_shares())
+            mass = (1 - kin) * ((1 - rho) * held[0] + rho * held[1]) + kin * cp.kin_shares(phi)
+            kept = np.log((1 - noise) / mass + noise)
+        total += placed.sum(axis=1) + np.where(keeps, kept, 0.0).sum(axis=1)
+    return total
+
+
 @dataclass
 class Unprompted:
     """The person's arrangements made with no rules to keep (``--nonspec`` for bayes), laid out as the demos."""
