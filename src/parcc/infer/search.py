@@ -27,7 +27,7 @@ have (SPEC.md §8).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -298,17 +298,7 @@ def habit_profile(accepted: Sequence[Clause], layouts: Sequence[Layout], classes
     """
     rho = HABIT_GRID[:, None]
     total = np.zeros(HABIT_GRID.size)
-    for cls in classes:
-        cp = _places(layouts, cls, cache)
-        if not len(cp):
-            continue
-        given = _restricting(cls, tuple(accepted))
-        if given:
-            # at the ρ the search just used: its readings of φ are kept
-            rho_now = layouts[0].habit_fixed if fixed_only else layouts[0].habit
-            phi, _, keeps = _phi(cp, given, layouts, rho_now, fixed_only, cache)
-        else:
-            phi, keeps = cp.valid, np.ones(len(cp), dtype=bool)
+    for cp, phi, keeps in _under_phi(accepted, layouts, classes, fixed_only, cache):
         own = cp.own_shares(fixed_only)
         held = cp.shares(phi, fixed_only)
         with np.errstate(divide="ignore"):
@@ -316,6 +306,23 @@ def habit_profile(accepted: Sequence[Clause], layouts: Sequence[Layout], classes
             kept = np.log((1 - noise) / ((1 - rho) * held[0] + rho * held[1]) + noise)
         total += placed.sum(axis=1) + np.where(keeps, kept, 0.0).sum(axis=1)
     return total
+
+
+def _under_phi(accepted: Sequence[Clause], layouts: Sequence[Layout], classes: Sequence[str], fixed_only: bool,
+               cache: dict) -> Iterator[tuple[ClassPlaces, np.ndarray, np.ndarray]]:
+    """For each of ``classes`` with objects: (its places, where the accepted clauses about it hold, which of
+    its objects keep them as placed), φ read at the ρ the search just used (its readings are kept)."""
+    for cls in classes:
+        cp = _places(layouts, cls, cache)
+        if not len(cp):
+            continue
+        given = _restricting(cls, tuple(accepted))
+        if given:
+            rho_now = layouts[0].habit_fixed if fixed_only else layouts[0].habit
+            phi, _, keeps = _phi(cp, given, layouts, rho_now, fixed_only, cache)
+        else:
+            phi, keeps = cp.valid, np.ones(len(cp), dtype=bool)
+        yield cp, phi, keeps
 
 
 def kin_profile(accepted: Sequence[Clause], layouts: Sequence[Layout], classes: Sequence[str], noise: float,
@@ -331,15 +338,7 @@ def kin_profile(accepted: Sequence[Clause], layouts: Sequence[Layout], classes: 
     """
     rho, kin = layouts[0].habit, HABIT_GRID[:, None]
     total = np.zeros(HABIT_GRID.size)
-    for cls in classes:
-        cp = _places(layouts, cls, cache)
-        if not len(cp):
-            continue
-        given = _restricting(cls, tuple(accepted))
-        if given:
-            phi, _, keeps = _phi(cp, given, layouts, rho, False, cache)
-        else:
-            phi, keeps = cp.valid, np.ones(len(cp), dtype=bool)
+    for cp, phi, keeps in _under_phi(accepted, layouts, classes, False, cache):
         own, held = cp.own_shares(), cp.shares(phi)
         with np.errstate(divide="ignore"):
             placed = np.log((1 - kin) * ((1 - rho) * own[0] + rho * own[1]) + kin * cp.kin_shares())
