@@ -15,9 +15,11 @@ not independent"):
 for a demonstration ``d`` that keeps ``c``.  :class:`SceneDraws` estimates
 ``P(c | φ)`` per demonstration from whole arrangements of its inventory: the
 movable objects put down one at a time in a random order, each on its q₀
-places (ρ included) restricted to the accepted rules about its class and the
-fixed objects alone, and off the objects already down (q₀'s arrangements do
-not overlap; a draw that leaves some object no place is left out).  The
+places (ρ included, and the kin habit ρ_k: that share of its mass on the
+places touching its own class already down in that draw) restricted to the
+accepted rules about its class and the fixed objects alone, and off the
+objects already down (q₀'s arrangements do not overlap; a draw that leaves
+some object no place is left out).  The
 accepted rules among the clause's classes that name a movable class condition
 by rejection:
 
