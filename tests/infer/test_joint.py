@@ -215,22 +215,17 @@ def test_the_kin_habit_draws_agree_with_exact_enumeration(kin, habit, seed):
     assert abs(k / n - p) <= 4.5 * math.sqrt(max(p * (1 - p), 1e-4) / n) + 1e-9
 
 
-def test_without_a_kin_habit_the_draws_are_as_before():
-    # ρ_k = 0 takes the path that has no kin at all: the same random stream, the same draws
+def test_a_strong_kin_habit_piles_the_class_and_keeps_to_the_rules():
     objs = [Box(f"a{i}", "A", 1.0 + 1.5 * (i % 3), 2.0 + 1.5 * (i // 3), 1.0, 1.0) for i in range(4)]
-    lay = Layout(Scene(SPACE, (FLOOR, *objs)), 0.5)
-    import parcc.infer.joint as joint
-
-    first = SceneDraws([lay], [], samples=64).batch(0)
-    lay.habit_kin = 0.0
-    again = SceneDraws([lay], [], samples=64).batch(0)
-    assert np.array_equal(first[1], again[1]) and np.array_equal(first[0].clause(KIN), again[0].clause(KIN))
-    lay.habit_kin = 0.9
-    kin = SceneDraws([lay], [], samples=256, seed=1).batch(0)
+    scene = Scene(SPACE, (FLOOR, *objs))
+    plain, kin = Layout(scene, 0.5), Layout(scene, 0.5)
+    kin.habit_kin = 0.9
     # with a strong kin habit the As pile: every A touches another far more often than without
-    plain = SceneDraws([Layout(Scene(SPACE, (FLOOR, *objs)), 0.5)], [], samples=256, seed=1).batch(0)
-    assert kin[0].clause(KIN)[1:].mean() > plain[0].clause(KIN)[1:].mean() + 0.3
-    assert joint.SAMPLES == 64
+    piled, apart = (SceneDraws([lay], [], samples=256, seed=1).batch(0) for lay in (kin, plain))
+    assert piled[0].clause(KIN)[1:].mean() > apart[0].clause(KIN)[1:].mean() + 0.3
+    # the kin's places are restricted as the rest of q₀ is: drawn on the floor, every A stays on it
+    batch, whole = SceneDraws([kin], [ON_FLOOR], samples=256, seed=2).batch(0)
+    assert whole[1:].any() and batch.clause(ON_FLOOR)[1:][whole[1:]].all()
 
 
 @settings(max_examples=40, deadline=None)
