@@ -11,7 +11,7 @@ Prints measured numbers only:
 3. a growth table over classes (4, 8, 16, 32) and demonstrations (10, 100, 1000);
 4. the default method (bayes) against the paper's on the scale case's classes, in-process, over
    10, 20 and 40 demonstrations (issue 14's target: within 10x the paper's, near-linear growth),
-   without and with the shortened view.
+   without and with the shortened view; each the best of three runs, the methods' runs interleaved.
 
 Run: ``python bench/bench_infer.py [--quick]``.
 """
@@ -79,6 +79,17 @@ def generated_case(n_classes: int, n_demos: int, seed: int = 0, size: float = 40
                 objs.append(Box(f"{c}_{i}", c, float(x), float(y), w, h))
         scenes.append(Scene(space, tuple(objs)))
     return scenes
+
+
+def interleaved(fns, n: int) -> list[float]:
+    """The best of ``n`` runs of each of ``fns``, run in turn (one of each, ``n`` times)."""
+    times: list[list[float]] = [[] for _ in fns]
+    for _ in range(n):
+        for fn, ts in zip(fns, times, strict=True):
+            t = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t)
+    return [min(ts) for ts in times]
 
 
 def best_of(fn, n: int) -> float:
@@ -167,14 +178,12 @@ def main() -> None:
     for n_demos in (10, 20) if args.quick else (10, 20, 40):
         demos = generated_case(12, n_demos, seed=1)
         n_obj = sum(len(d.objects) for d in demos)
-        tp = best_of(lambda demos=demos: infer(demos, method="paper", max_length=3, random=100, seed=0,
-                                               progress=False), 2)
-        t = time.perf_counter()
-        infer(demos, minimal=False, progress=False)
-        tb = time.perf_counter() - t
-        t = time.perf_counter()
-        infer(demos, progress=False)
-        tm = time.perf_counter() - t
+        # each timed as the best of three, the two methods' runs interleaved: the machine's noise (other
+        # processes, clock changes) then falls on both alike, and the ratio is of two like measurements
+        tp, tb, tm = interleaved([
+            lambda demos=demos: infer(demos, method="paper", max_length=3, random=100, seed=0, progress=False),
+            lambda demos=demos: infer(demos, minimal=False, progress=False),
+            lambda demos=demos: infer(demos, progress=False)], 3)
         print(f"  {n_demos:6d} {n_obj:8d} {tp:8.3f} {tb:8.2f} {tb / tp:6.0f} {tb / n_obj * 1e6:10.0f} {tm:19.2f}")
 
 
