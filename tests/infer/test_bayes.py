@@ -373,6 +373,40 @@ def test_a_disjunction_gives_way_to_its_part_when_the_posterior_prefers_it(broke
     assert (accepted, n) == (([part], 1) if shrinks else ([whole], 0))
 
 
+@pytest.mark.parametrize("broken, c_everywhere, shrinks", [(2, True, True), (6, True, False), (6, False, True)])
+def test_an_accepted_clause_gives_way_to_a_wider_candidate_when_the_posterior_prefers_it(broken, c_everywhere,
+                                                                                         shrinks):
+    """The shrink's cases the other way: "A north of the Bs" accepted, "... or east of every C" a candidate.
+    The wider rule replaces it exactly where the shrink would not have narrowed the wider one: six broken
+    scenes of twelve with a C in each; not for two, nor where a C is in one scene only (there "east of every
+    C" covers the broken scenes for want of a C, and is judged where it can say something)."""
+    from parcc.infer.positions import grid_step
+    from parcc.infer.search import Hypothesis, _widen
+
+    whole = Clause((Literal("DR", "N", "A", "B"), Literal("DR", "E", "A", "C")))
+    part = Clause((Literal("DR", "N", "A", "B"),))
+    demos = [_column(k >= broken, k, c_everywhere) for k in range(12)]
+    step = grid_step(demos, 48)
+    layouts = [Layout(d, step) for d in demos]
+    accepted, last = [part], {}
+    hyps = [Hypothesis((c,), "clause", 3.0 * len(c)) for c in (part, whole)]
+    n = _widen(accepted, hyps, layouts, frozenset(), BayesSettings(), lambda c: 3.0 * len(c), {}, last, set())
+    assert (accepted, n) == (([part], 0) if shrinks else ([whole], 1))
+    assert (whole in last) == (not shrinks)
+
+
+def test_a_narrow_rule_accepted_first_gives_way_to_the_wider_true_one():
+    """Development seed 5 (uniform, a shelf): every fork rests on the low shelf or on another fork.  One fork
+    of the 24 is stacked, past the shelf's end; "every fork rests on the low shelf" is accepted first (it
+    reads that fork as misplaced), after which the true disjunction, which it implies, earned nothing.
+    Judged against the same rest of φ the wider rule is ahead, and replaces it."""
+    from parcc.fidelity.generate import generate_case
+
+    got = {to_text(Spec((c,))) for c in infer(generate_case(5).demos, progress=False).spec.clauses}
+    assert "EC_N(Fork, Fork) | EC_N(Fork, ShelfLow)" in got
+    assert "EC_N(Fork, ShelfLow)" not in got
+
+
 def test_an_object_that_breaks_the_rest_says_nothing_about_a_new_rule():
     """The model's third case: an object that breaks φ as placed is misplaced under φ and under φ ∧ c alike."""
     floor = Box("floor", "Floor", 3.0, 0.5, 6.0, 1.0, fixed=True)

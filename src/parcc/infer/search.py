@@ -18,7 +18,10 @@ clause about the same classes against the rest of φ and drops it when its
 posterior log-odds given the rest is no longer positive (the rest explains
 its objects, or what evidence is left does not pay its prior; a part of a box
 or "never touches" statement only when the rest leaves its objects no place
-that breaks it).  A hypothesis is judged given only the accepted
+that breaks it).  When no hypothesis passes, a disjunction gives way to a
+part of it that the posterior prefers (:func:`_shrink`), and a clause to a
+candidate of one literal more that contains it (:func:`_widen`): a round
+never weighs a clause against one that the accepted implies.  A hypothesis is judged given only the accepted
 clauses among its own classes and the fixed ones: a rule about oranges and
 the walls must not be explained away by cans that a new inventory may not
 have (SPEC.md §8).
@@ -426,6 +429,7 @@ class SearchTrace:
     rounds: int = 0
     dropped: int = 0
     shrunk: int = 0          # disjunctions that gave way to a part of them
+    widened: int = 0         # clauses that gave way to a wider candidate that contains them
     # the clauses accepted as parts of a statement of several ("box", "never touches"), and its kind
     stated: dict[Clause, str] = field(default_factory=dict)
 
@@ -439,7 +443,8 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
            max_rounds: int = 200,
            null: Unprompted | None = None,
            cache: dict | None = None) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace]:
-    """Grow and prune φ; returns (accepted clauses, the last score of every clause, trace).
+    """Grow and prune φ, then narrow and widen its clauses; returns (accepted clauses, the last score of every clause,
+    trace).
 
     ``null``: the person's unprompted arrangements, against which every hypothesis may be a habit.
     ``cache``: the scores and readings kept (the caller may go on with it: :func:`part_chance`).
@@ -481,7 +486,8 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
         changed = before ^ set(accepted)
     before = set(accepted)
     trace.shrunk = _shrink(accepted, layouts, fixed, s, cost_of, cache, last, null)
-    if trace.shrunk:
+    trace.widened = _widen(accepted, hypotheses, layouts, fixed, s, cost_of, cache, last, block, null)
+    if trace.shrunk or trace.widened:
         # what a stronger rule now explains (a longer clause that contains it, say) goes as in a round
         touched = {k for c in before ^ set(accepted) for k in c.classes - fixed}
         trace.dropped += _prune(accepted, touched, set(), layouts, fixed, s, cost_of, cache, last, block, null)
@@ -587,6 +593,57 @@ def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[
                 again = True
                 break
     return shrunk
+
+
+def _widen(accepted: list[Clause], hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout],
+           fixed: frozenset[str], s: BayesSettings, cost_of: Callable[[Clause], float], cache: dict,
+           last: dict[Clause, Scored], block: set[Clause], null: Unprompted | None = None) -> int:
+    """An accepted clause gives way to a candidate of one literal more that contains it, when the posterior
+    prefers the wider rule; how many did.
+
+    The search adds the best hypothesis of a round, and after it a clause
+    that it implies earns nothing (the size principle).  So once
+    ``EC_N(Fork, ShelfLow)`` is in, ``EC_N(Fork, Fork) | EC_N(Fork, ShelfLow)``
+    never competes with it, though judged against the same rest of φ it may
+    be ahead: the narrow rule reads as misplaced the one fork the person
+    stacked, and pays for it.  This is :func:`_shrink`'s judgement the other
+    way, made the same way: each clause the search accepted on its own (not a
+    part of a statement of several) against each wider candidate, on the
+    demonstrations where the literal added can say something
+    (:func:`_where_said`); the one that gains most replaces it.
+    """
+    wider: dict[str, list[Clause]] = {}
+    for h in hypotheses:
+        if h.kind == "clause" and len(h.clauses) == 1 and len(h.clauses[0]) > 1:
+            wider.setdefault(h.related, []).append(h.clauses[0])
+    widened = 0
+    caches: dict[tuple[int, ...], dict] = {}
+    for c in sorted(accepted, key=str):
+        lits = set(c.literals)
+        options = [w for w in wider.get(c.literals[0].related, ())
+                   if len(w) == len(c) + 1 and lits < set(w.literals) and w not in accepted]
+        if c in block or not options:
+            continue
+        rest = [o for o in accepted if o != c]
+        best: tuple[Clause, float] | None = None
+        for w in options:
+            where = _where_said(next(x for x in w.literals if x not in lits), layouts)
+            if not where:
+                continue                  # the literal added says nothing anywhere: the narrow rule is the rule
+            lays = [layouts[d] for d in where]
+            sub_cache = cache if len(where) == len(layouts) else caches.setdefault(where, {})
+            h = Hypothesis((w,), "clause", cost_of(w))
+            gain = (score(h, rest, lays, fixed, s, sub_cache, null).log_odds
+                    - score(Hypothesis((c,), "clause", cost_of(c)), given_for(rest, h, fixed), lays, fixed, s,
+                            sub_cache, null).log_odds)
+            if gain > 0 and (best is None or gain > best[1]):
+                best = (w, gain)
+        if best is not None:
+            accepted[accepted.index(c)] = best[0]
+            last[best[0]] = score(Hypothesis((best[0],), "clause", cost_of(best[0])), rest, layouts, fixed, s,
+                                  cache, null)
+            widened += 1
+    return widened
 
 
 def _give_way(c: Clause, rest: list[Clause], accepted: list[Clause], layouts: Sequence[Layout],
