@@ -610,7 +610,8 @@ def _widen(accepted: list[Clause], hypotheses: Sequence[Hypothesis], layouts: Se
     way, made the same way: each clause the search accepted on its own (not a
     part of a statement of several) against each wider candidate, on the
     demonstrations where the literal added can say something
-    (:func:`_where_said`); the one that gains most replaces it.
+    (:func:`_where_said`); the one that gains most replaces it.  With ``--support S`` below 1, a
+    narrow rule that holds on S of them stays, as :func:`_give_way` leaves it.
     """
     wider: dict[str, list[Clause]] = {}
     for h in hypotheses:
@@ -627,9 +628,12 @@ def _widen(accepted: list[Clause], hypotheses: Sequence[Hypothesis], layouts: Se
         rest = [o for o in accepted if o != c]
         best: tuple[Clause, float] | None = None
         for w in options:
-            where = _where_said(next(x for x in w.literals if x not in lits), layouts)
-            if not where:
-                continue                  # the literal added says nothing anywhere: the narrow rule is the rule
+            added = next(x for x in w.literals if x not in lits)
+            where = _where_said(added, layouts)
+            if not where or (s.support < 1 and _part_share(w, added, layouts) >= s.support):
+                # the literal added says nothing anywhere, or covers only the exceptions that the user's
+                # --support allows (:func:`_give_way`): the narrow rule is the rule
+                continue
             lays = [layouts[d] for d in where]
             sub_cache = cache if len(where) == len(layouts) else caches.setdefault(where, {})
             h = Hypothesis((w,), "clause", cost_of(w))
