@@ -569,17 +569,9 @@ def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[
             best: tuple[Clause, float] | None = None
             for lit in c.literals:
                 sub = Clause(tuple(x for x in c.literals if x != lit))
-                h = Hypothesis((sub,), "clause", cost_of(sub))
-                where = _where_said(lit, layouts)
-                if not where:
-                    gain = math.inf
-                else:
-                    lays = [layouts[d] for d in where]
-                    sub_cache = cache if len(where) == len(layouts) else caches.setdefault(where, {})
-                    x = score(h, rest, lays, fixed, s, sub_cache, null)
-                    whole = score(Hypothesis((c,), "clause", cost_of(c)), given_for(rest, h, fixed), lays, fixed, s,
-                                  sub_cache, null)
-                    gain = x.log_odds - whole.log_odds
+                gain = _gain(sub, c, lit, rest, layouts, fixed, s, cost_of, cache, caches, null)
+                if gain is None:
+                    gain = math.inf           # the literal left out says nothing anywhere: the part is the rule
                 if gain > 0 and (best is None or gain > best[1]):
                     best = (sub, gain)
             if best is not None:
@@ -593,6 +585,23 @@ def _shrink(accepted: list[Clause], layouts: Sequence[Layout], fixed: frozenset[
                 again = True
                 break
     return shrunk
+
+
+def _gain(new: Clause, old: Clause, lit: Literal, rest: Sequence[Clause], layouts: Sequence[Layout],
+          fixed: frozenset[str], s: BayesSettings, cost_of: Callable[[Clause], float], cache: dict,
+          caches: dict[tuple[int, ...], dict], null: Unprompted | None) -> float | None:
+    """The posterior log-odds of ``new`` less those of ``old``, which differ by the literal ``lit``, both judged
+    against the same ``rest`` of φ on the demonstrations where ``lit`` can say something (:func:`_where_said`;
+    ``caches`` keeps the readings of each such subset); None where it says nothing anywhere."""
+    where = _where_said(lit, layouts)
+    if not where:
+        return None
+    lays = [layouts[d] for d in where]
+    sub_cache = cache if len(where) == len(layouts) else caches.setdefault(where, {})
+    h = Hypothesis((new,), "clause", cost_of(new))
+    x = score(h, rest, lays, fixed, s, sub_cache, null)
+    was = score(Hypothesis((old,), "clause", cost_of(old)), given_for(rest, h, fixed), lays, fixed, s, sub_cache, null)
+    return x.log_odds - was.log_odds
 
 
 def _widen(accepted: list[Clause], hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout],
@@ -629,18 +638,11 @@ def _widen(accepted: list[Clause], hypotheses: Sequence[Hypothesis], layouts: Se
         best: tuple[Clause, float] | None = None
         for w in options:
             added = next(x for x in w.literals if x not in lits)
-            where = _where_said(added, layouts)
-            if not where or (s.support < 1 and _part_share(w, added, layouts) >= s.support):
-                # the literal added says nothing anywhere, or covers only the exceptions that the user's
-                # --support allows (:func:`_give_way`): the narrow rule is the rule
-                continue
-            lays = [layouts[d] for d in where]
-            sub_cache = cache if len(where) == len(layouts) else caches.setdefault(where, {})
-            h = Hypothesis((w,), "clause", cost_of(w))
-            gain = (score(h, rest, lays, fixed, s, sub_cache, null).log_odds
-                    - score(Hypothesis((c,), "clause", cost_of(c)), given_for(rest, h, fixed), lays, fixed, s,
-                            sub_cache, null).log_odds)
-            if gain > 0 and (best is None or gain > best[1]):
+            if s.support < 1 and _part_share(w, added, layouts) >= s.support:
+                continue         # the literal added covers only the exceptions --support allows (_give_way)
+            gain = _gain(w, c, added, rest, layouts, fixed, s, cost_of, cache, caches, null)
+            # None: the literal added says nothing anywhere, and the narrow rule is the rule
+            if gain is not None and gain > 0 and (best is None or gain > best[1]):
                 best = (w, gain)
         if best is not None:
             accepted[accepted.index(c)] = best[0]
