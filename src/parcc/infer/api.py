@@ -172,6 +172,47 @@ def infer(
     if method not in METHODS:
         raise UsageError(f"unknown method {method!r}: choose one of {', '.join(METHODS)}")
     demos = list(demos)
+    cond, bset, (max_length, random, epsilon, p_cutoff) = _method_settings(
+        method, conditional, bayes, max_length, random, epsilon, p_cutoff)
+    _check_inputs(demos, nonspec)
+    tpl = check_settings(max_length=max_length, seed=seed, random=random, epsilon=epsilon, nonspec=nonspec,
+                         template=template, negation=negation)
+    if method != "paper" and tpl.mixes_related and max_length > 1:
+        raise UsageError(
+            f"the {method} method needs a template whose clauses keep to one related class; "
+            f"'{tpl.name}' mixes them: use --method paper, or --template paper, strict or loose"
+        )
+
+    checkpoint("starting")
+    chosen_support = support
+    support = _support(method, support, demos)
+    if method == "bayes":
+        bset = replace(bset, support=support)
+    movable, classes = _chosen_classes(demos, classes)
+    # The conditional method searches without negated literals ("never touches" is one hypothesis).
+    counted = tpl.with_negation(False) if method != "paper" else tpl
+    total = counted.count(movable, classes, max_length)
+    if total > budget:
+        raise BudgetExceeded(total=total, budget=budget, template=tpl.name, max_length=max_length)
+
+    if method == "conditional":
+        result = _conditional_noted(demos, tpl, movable, classes, nonspec, seed, cond)
+    elif method == "bayes":
+        result = _bayes_shown(demos, tpl, movable, classes, seed, bset, chosen_support is None, nonspec, progress)
+    else:
+        result = _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon, progress,
+                        support)
+    if minimal if minimal is not None else method != "paper":
+        checkpoint("the shortened view")
+        result = with_minimal(result, demos, threads=bset.threads if method == "bayes" else cond.threads)
+    return replace(result, seconds=time.perf_counter() - t0)
+
+
+def _method_settings(method: str, conditional: ConditionalSettings | None, bayes: BayesSettings | None,
+                     max_length: int | None, random: int | None, epsilon: float | None, p_cutoff: float | None
+                     ) -> tuple[ConditionalSettings, BayesSettings, tuple]:
+    """(conditional settings, bayes settings, (max_length, random, epsilon, p_cutoff))
+    as ``method`` reads the arguments, or a :class:`UsageError` for one it does not use."""
     cond = conditional or ConditionalSettings()
     bset = bayes or BayesSettings()
     if method == "bayes":
@@ -184,8 +225,8 @@ def infer(
         if conditional is not None:
             raise UsageError("conditional= settings are for method='conditional'; the bayes method takes bayes=")
         bset = replace(bset, max_length=bset.max_length if max_length is None else max_length)
-        max_length, random, epsilon = bset.max_length, 1, 0.01
-    elif method == "conditional":
+        return cond, bset, (bset.max_length, 1, 0.01, p_cutoff)
+    if method == "conditional":
         if p_cutoff is not None:
             raise UsageError("--p-cutoff is the paper's cut-off (--method paper); the conditional method keeps a "
                              "clause by its evidence, not by a p-value")
@@ -193,20 +234,12 @@ def infer(
                        max_length=cond.max_length if max_length is None else max_length,
                        random=cond.random if random is None else random,
                        epsilon=cond.epsilon if epsilon is None else epsilon)
-        max_length, random, epsilon = cond.max_length, cond.random, cond.epsilon
-    else:
-        max_length, random, epsilon, p_cutoff = paper_settings(max_length, random, epsilon, p_cutoff)
-    _check_inputs(demos, nonspec)
-    tpl = check_settings(max_length=max_length, seed=seed, random=random, epsilon=epsilon, nonspec=nonspec,
-                         template=template, negation=negation)
-    if method != "paper" and tpl.mixes_related and max_length > 1:
-        raise UsageError(
-            f"the {method} method needs a template whose clauses keep to one related class; "
-            f"'{tpl.name}' mixes them: use --method paper, or --template paper, strict or loose"
-        )
+        return cond, bset, (cond.max_length, cond.random, cond.epsilon, p_cutoff)
+    return cond, bset, paper_settings(max_length, random, epsilon, p_cutoff)
 
-    checkpoint("starting")
-    chosen_support = support
+
+def _support(method: str, support: float | None, demos: Sequence[Scene]) -> float:
+    """The support ``method`` runs with: ``support``, or its default (:func:`infer`)."""
     if support is None:
         support = LARGE_SUPPORT if method == "bayes" and _largest_class(demos)[1] >= LARGE else 1.0
     if not (isinstance(support, (int, float)) and 0 < support <= 1):
@@ -214,50 +247,46 @@ def infer(
     if support < 1 and method == "conditional":
         raise UsageError("--support is honoured by the bayes and paper methods; the conditional method already "
                          "allows for a few broken demonstrations by its own evidence (docs/inference.md)")
-    if method == "bayes":
-        bset = replace(bset, support=support)
-    movable, all_classes = classes_of(demos)
-    if classes is not None:
-        chosen = set(classes)
-        unknown = sorted(chosen - set(all_classes))
-        if unknown:
-            raise UsageError(f"no demonstration has the class(es) {', '.join(unknown)} given to --classes; "
-                             f"the classes are {', '.join(all_classes)}")
-        movable = [c for c in movable if c in chosen]
-        all_classes = [c for c in all_classes if c in chosen]
-    classes = all_classes
-    # The conditional method searches without negated literals ("never touches" is one hypothesis).
-    counted = tpl.with_negation(False) if method != "paper" else tpl
-    total = counted.count(movable, classes, max_length)
-    if total > budget:
-        raise BudgetExceeded(total=total, budget=budget, template=tpl.name, max_length=max_length)
+    return support
 
-    if method == "conditional":
-        why = _unplannable(demos) if cond.conditional else None
-        if why is not None:
-            cond = replace(cond, conditional=False)
-        result = _conditional(demos, tpl, movable, classes, nonspec, seed, cond)
-        if why is not None:
-            result = replace(result, settings=replace(result.settings, notes=result.settings.notes + (
-                f"no null scenes could be planned ({why}), so the longer clauses and \"never touches\" were "
-                "judged against uniform scattering only; --method paper does not plan",)))
-    elif method == "bayes":
-        if progress and current() is None:
-            line = StageLine()
-            try:
-                with watching(line):
-                    result = _bayes(demos, tpl, movable, classes, seed, bset, chosen_support is None, nonspec)
-            finally:
-                line.close()
-        else:
-            result = _bayes(demos, tpl, movable, classes, seed, bset, chosen_support is None, nonspec)
-    else:
-        result = _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon, progress,
-                        support)
-    if minimal if minimal is not None else method != "paper":
-        checkpoint("the shortened view")
-        result = with_minimal(result, demos, threads=bset.threads if method == "bayes" else cond.threads)
-    return replace(result, seconds=time.perf_counter() - t0)
+
+def _chosen_classes(demos: Sequence[Scene], classes: Sequence[str] | None) -> tuple[list[str], list[str]]:
+    """(movable classes, all classes) of the demonstrations, kept to ``classes`` when given."""
+    movable, all_classes = classes_of(demos)
+    if classes is None:
+        return movable, all_classes
+    chosen = set(classes)
+    unknown = sorted(chosen - set(all_classes))
+    if unknown:
+        raise UsageError(f"no demonstration has the class(es) {', '.join(unknown)} given to --classes; "
+                         f"the classes are {', '.join(all_classes)}")
+    return [c for c in movable if c in chosen], [c for c in all_classes if c in chosen]
+
+
+def _conditional_noted(demos, tpl, movable, classes, nonspec, seed, cond: ConditionalSettings) -> InferenceResult:
+    """The conditional method, without its planned null scenes (and a note saying so) where none can be planned."""
+    why = _unplannable(demos) if cond.conditional else None
+    if why is not None:
+        cond = replace(cond, conditional=False)
+    result = _conditional(demos, tpl, movable, classes, nonspec, seed, cond)
+    if why is None:
+        return result
+    return replace(result, settings=replace(result.settings, notes=result.settings.notes + (
+        f"no null scenes could be planned ({why}), so the longer clauses and \"never touches\" were "
+        "judged against uniform scattering only; --method paper does not plan",)))
+
+
+def _bayes_shown(demos, tpl, movable, classes, seed, bset: BayesSettings, default_support: bool, nonspec,
+                 progress: bool) -> InferenceResult:
+    """The bayes method, its stages shown on one terminal line when ``progress`` asks and no one else watches."""
+    if not (progress and current() is None):
+        return _bayes(demos, tpl, movable, classes, seed, bset, default_support, nonspec)
+    line = StageLine()
+    try:
+        with watching(line):
+            return _bayes(demos, tpl, movable, classes, seed, bset, default_support, nonspec)
+    finally:
+        line.close()
 
 
 def _unplannable(demos: Sequence[Scene]) -> str | None:
