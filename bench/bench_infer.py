@@ -93,12 +93,8 @@ def interleaved(fns, n: int) -> list[float]:
 
 
 def best_of(fn, n: int) -> float:
-    times = []
-    for _ in range(n):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+    """The best of ``n`` runs of ``fn``."""
+    return interleaved([fn], n)[0]
 
 
 def main() -> None:

@@ -21,7 +21,8 @@ or "never touches" statement only when the rest leaves its objects no place
 that breaks it).  When no hypothesis passes, a disjunction gives way to a
 part of it that the posterior prefers (:func:`_shrink`), and a clause to a
 candidate of one literal more that contains it (:func:`_widen`): a round
-never weighs a clause against one that the accepted implies.  A hypothesis is judged given only the accepted
+never weighs an accepted clause against one that it implies or that implies
+it.  A hypothesis is judged given only the accepted
 clauses among its own classes and the fixed ones: a rule about oranges and
 the walls must not be explained away by cans that a new inventory may not
 have (SPEC.md §8).
