@@ -215,6 +215,18 @@ def _calibration_pairs(result, truth_plans) -> list[list]:
     return [[round(_confidence(s), 4), bool(np.all(batch.clause(s.clause)))] for s in result.scored]
 
 
+def _kept_clauses(result, truth_plans) -> list[list]:
+    """(clause, kind, confidence, score, holds in the truth) for every clause the method kept: which output rules are
+    false, and how sure the method was of them."""
+    from parcc.logic.printer import to_text
+    from parcc.logic.vector import SceneBatch
+
+    plans = [t for t in truth_plans if t is not None]
+    batch = SceneBatch(plans) if plans else None
+    return [[to_text(s.clause), s.null, round(_confidence(s), 4), None if s.score is None else round(float(s.score), 3),
+             None if batch is None else bool(np.all(batch.clause(s.clause)))] for s in result.clauses]
+
+
 def run_case(seed: int, style: str, demos: int, noise: str, methods: list[str], inventories: int,
              plan_time: float = GEN_PLAN_TIME, effort: float | None = GEN_PLAN_EFFORT) -> list[dict]:
     """Rows (one per method) for the generated case of ``seed``."""
@@ -252,6 +264,7 @@ def run_case(seed: int, style: str, demos: int, noise: str, methods: list[str], 
             "mixing": [[round(m.rhat, 3), round(m.ess, 1), round(m.acceptance, 3)] for m in mix],
             "generate_seconds": round(made, 3), "plan_effort": effort,
             "calibration": _calibration_pairs(r, truth_plans),
+            "kept": _kept_clauses(r, truth_plans),
         })
     rows[0]["case_seconds"] = round(time.perf_counter() - t0, 3)
     return rows
