@@ -52,6 +52,8 @@ METHODS = {
     "paper-N3": dict(method="paper", max_length=3),
     "conditional": dict(method="conditional", max_length=3),
     "bayes": dict(method="bayes"),
+    # the model's own optimum near the truth, not a method: bayes begun at the case's truth (generated cases)
+    "bayes+truth": dict(method="bayes", start="truth"),
 }
 # The ablation: the conditional method with one ingredient switched off.
 ABLATION = {
@@ -250,6 +252,7 @@ def run_case(seed: int, style: str, demos: int, noise: str, methods: list[str], 
     mix = [m for m in case.mixing]
     for name, kw, null in runs:
         t = time.perf_counter()
+        kw = {**kw, "start": case.truth} if kw.get("start") == "truth" else kw
         r = infer(case.demos, seed=0, nonspec=null, progress=False, **kw)
         dt = time.perf_counter() - t
         fd = fidelity(r.spec, case.truth, invs, seed=seed, time_limit=plan_time, truth_plans=truth_plans,
@@ -266,6 +269,12 @@ def run_case(seed: int, style: str, demos: int, noise: str, methods: list[str], 
             "calibration": _calibration_pairs(r, truth_plans),
             "kept": _kept_clauses(r, truth_plans),
         })
+        if r.started is not None:
+            # the truth's statements that pay their prior given the others: what the model keeps of it
+            fs = fidelity(r.started, case.truth, invs, seed=seed, time_limit=plan_time, truth_plans=truth_plans,
+                          sparse=sparse, cache=cache, effort=effort)
+            rows[-1].update(truth_kept=to_text(r.started), truth_kept_intent=fs.intent,
+                            truth_kept_sparse_intent=fs.sparse_intent)
     rows[0]["case_seconds"] = round(time.perf_counter() - t0, 3)
     return rows
 
@@ -299,6 +308,11 @@ def print_report(rows: list[dict], out=sys.stdout) -> None:
         for reason in r["redraw_reasons"]:
             kind = reason.split(":")[0]
             why[kind] = why.get(kind, 0) + 1
+    # the truth's statements that pay their prior given the others (bayes+truth rows): a row of their own, a subset
+    # of the truth (acceptance 1 by construction)
+    rows = rows + [{**r, "method": "truth-kept", "intent": r["truth_kept_intent"], "acceptance": 1.0,
+                    "sparse_intent": r["truth_kept_sparse_intent"], "calibration": []}
+                   for r in rows if "truth_kept_intent" in r]
     print(f"cases: {len(per_case)}; truths redrawn before they could be demonstrated: {redraws}"
           + (" (" + ", ".join(f"{k}: {v}" for k, v in sorted(why.items())) + ")" if why else ""), file=out)
     chains = [m for r in per_case.values() for m in r.get("mixing", ())]
@@ -426,6 +440,8 @@ def main() -> None:
     if generated:
         main_generated(args, methods)
         return
+    if "bayes+truth" in methods:
+        sys.exit("bayes+truth begins at a generated case's truth: use it with --generated")
     cases = load_cases(args.split)
     if args.cases:
         keep = set(args.cases.split(","))

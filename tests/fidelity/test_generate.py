@@ -108,12 +108,19 @@ def test_summaries_and_calibration():
     assert cal["m"] == [(0.0, pytest.approx(0.1), 1, 0.0), (pytest.approx(0.9), 1.0, 10, pytest.approx(0.9))]
 
 
-def test_the_bench_writes_one_json_object_per_case_and_method():
-    r = subprocess.run([sys.executable, str(BENCH), "--generated", "--seeds", "3", "--methods", "paper-N2",
+def test_the_bench_writes_one_json_object_per_case_and_method(tmp_path):
+    r = subprocess.run([sys.executable, str(BENCH), "--generated", "--seeds", "3", "--methods", "paper-N2,bayes+truth",
                         "--inventories", "2", "--format", "json"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     rows = json.loads(r.stdout)
-    assert len(rows) == 1
+    assert [x["method"] for x in rows] == ["paper-N2", "bayes+truth"]
+    # begun at the truth: what of it pays its prior is a part of it, measured on its own
+    truth, kept = set(rows[1]["truth"].splitlines()), set(rows[1]["truth_kept"].splitlines())
+    assert kept and kept <= truth and 0.0 <= rows[1]["truth_kept_intent"] <= 1.0
+    (tmp_path / "rows.json").write_text(r.stdout)
+    report = subprocess.run([sys.executable, str(BENCH), "--from", str(tmp_path / "rows.json")], capture_output=True,
+                            text=True, timeout=60)
+    assert report.returncode == 0 and "truth-kept" in report.stdout, report.stderr
     for k in ("seed", "style", "families", "demos", "noise", "method", "intent", "acceptance", "sparse_intent",
               "seconds"):
         assert k in rows[0]

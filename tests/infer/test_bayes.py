@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -13,11 +14,12 @@ from parcc import Box, Scene, Space, holds, load_scenes, parse
 from parcc.errors import UsageError
 from parcc.geometry import PARCC_SCALAR
 from parcc.infer import infer
-from parcc.infer.bayes import HABIT_INTERVAL
+from parcc.infer.api import classes_of
+from parcc.infer.bayes import HABIT_INTERVAL, infer_bayes, statements
 from parcc.infer.model import BayesSettings, habit_log_ratio, object_log_ratio, rule_log_odds
 from parcc.infer.positions import HABIT_GRID, Layout, estimate_habit
 from parcc.infer.progress import Cancelled, Watch, watching
-from parcc.infer.search import Hypothesis, habit_profile, kin_profile, score
+from parcc.infer.search import Hypothesis, habit_profile, kin_profile, never_touches, score
 from parcc.infer.truth import ObjectTruth
 from parcc.logic.ast import Clause, Literal, Spec
 from parcc.logic.printer import to_text
@@ -583,3 +585,72 @@ def test_a_rule_a_refused_clause_explained_away_is_found_again():
     assert "EC_E(Tool, Tool) | EC_W(Tool, Tool)" not in got
     refused = int(result.settings.nonspec.rsplit("(", 1)[1].split()[0])
     assert refused >= 1
+
+
+def test_the_search_started_at_its_own_result_stays_there(fruit):
+    """A fixed point: φ begun at what the search found is judged again clause by clause and kept, and the rounds
+    find nothing more to add."""
+    movable, classes = classes_of(fruit)
+    found = infer_bayes(fruit, movable, classes).spec
+    run = infer_bayes(fruit, movable, classes, start=found)
+    assert run.spec == found
+    assert run.start_kept is not None and set(run.start_kept.clauses) == set(found.clauses)
+
+
+def test_a_start_rule_beyond_the_searchs_reach_is_kept_when_it_pays_its_prior(fruit):
+    """Clauses of one literal only: the oranges' pairing is no hypothesis of the search, but begun with, it pays
+    its prior given the rest and stays."""
+    movable, classes = classes_of(fruit)
+    short = BayesSettings(max_length=1)
+    pair = parse("EC_N(Orange, Orange) | EC_S(Orange, Orange)")
+    assert pair.clauses[0] not in infer_bayes(fruit, movable, classes, settings=short).spec.clauses
+    assert pair.clauses[0] in infer_bayes(fruit, movable, classes, settings=short, start=pair).spec.clauses
+
+
+def test_a_start_clause_the_demonstrations_break_is_dropped_and_the_rest_is_found(fruit):
+    movable, classes = classes_of(fruit)
+    found = infer_bayes(fruit, movable, classes).spec
+    wrong = parse("DR_N(Can, Orange)").clauses[0]
+    assert not all(holds(Spec((wrong,)), d) for d in fruit)
+    run = infer_bayes(fruit, movable, classes, start=Spec((wrong,)))
+    assert run.start_kept == Spec(())
+    assert run.spec == found
+
+
+def test_a_specification_is_stated_as_the_search_states_it():
+    spec = parse("DR_N(A, WallS) & DR_S(A, WallN) & !EC_N(A, B) & !EC_S(A, B) & !EC_E(A, B) & !EC_W(A, B) "
+                 "& (EC_N(B, B) | EC_N(B, WallS)) & !EC_N(B, WallS) & DR_E(B, WallW)")
+    fixed = frozenset({"WallS", "WallN", "WallW"})
+    got = {(h.kind, to_text(Spec(h.clauses)), h.cost) for h in statements(spec, fixed, BayesSettings())}
+    assert got == {
+        ("box", "DR_N(A, WallS)\nDR_S(A, WallN)", 3.0),
+        ("never touches", to_text(Spec(never_touches("A", "B", 3.0).clauses)), 3.0),
+        ("clause", "EC_N(B, B) | EC_N(B, WallS)", 6.0),
+        ("clause", "!EC_N(B, WallS)", 3.0),          # three directions short of "never touches"
+        ("clause", "DR_E(B, WallW)", 3.0),           # alone: no box statement of one clause
+    }
+
+
+def test_the_command_line_starts_from_a_specification_file(run_cli, tmp_path, bench_dir):
+    demos = str(bench_dir / "fruit" / "demos.json")
+    (tmp_path / "start.spec").write_text("EC_N(Orange, Orange) | EC_S(Orange, Orange)\nDR_N(Can, Orange)\n")
+    code, out, err = run_cli("infer", demos, "--start", str(tmp_path / "start.spec"), "--max-length", "1",
+                             "--format", "json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["start"] == {"supported": ["EC_N(Orange, Orange) | EC_S(Orange, Orange)"],
+                          "dropped": ["DR_N(Can, Orange)"]}
+    assert "EC_N(Orange, Orange) | EC_S(Orange, Orange)" in d["spec"].splitlines()
+    assert "of the 2 clauses to start from, 1 paid their prior given the others; dropped: DR_N(Can, Orange)" in err
+
+
+@pytest.mark.parametrize("text, args, said", [
+    ("EC_N(Orange, Orange) |\n", (), "start.spec:1:23:"),
+    ("DR_N(Pear, Orange)\n", (), "no demonstration has a Pear"),
+    ("DR_N(Can, Orange)\n", ("--method", "paper"), "is for the bayes method, not 'paper'"),
+])
+def test_a_bad_specification_to_start_from_is_refused_with_its_place(run_cli, tmp_path, bench_dir, text, args, said):
+    (tmp_path / "start.spec").write_text(text)
+    code, out, err = run_cli("infer", str(bench_dir / "fruit" / "demos.json"), "--start",
+                             str(tmp_path / "start.spec"), *args)
+    assert code == 2 and said in err and "Traceback" not in err

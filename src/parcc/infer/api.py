@@ -134,6 +134,7 @@ def infer(
     minimal: bool | None = None,
     classes: Sequence[str] | None = None,
     support: float | None = None,
+    start: Spec | None = None,
 ) -> InferenceResult:
     """Infer a specification from demonstrations.
 
@@ -167,6 +168,12 @@ def infer(
     break it.  None (the default) is 1, but 0.95 for the bayes method on a
     corpus where :data:`LARGE` or more demonstrations have one class (there
     0.95 first allows a class an exception; a note says so).
+
+    ``start`` (bayes only): a specification the search begins with instead
+    of nothing, such as rules a person wrote down.  Each of its statements
+    stays while it pays its prior given the others, as a rule the search
+    took would; then the demonstrations add, drop and replace rules as usual.
+    ``result.started`` is the part of it that paid its prior.
     """
     t0 = time.perf_counter()
     if method not in METHODS:
@@ -183,6 +190,8 @@ def infer(
             f"'{tpl.name}' mixes them: use --method paper, or --template paper, strict or loose"
         )
 
+    if start is not None and method != "bayes":
+        raise UsageError(f"a specification to start from (--start) is for the bayes method, not '{method}'")
     checkpoint("starting")
     chosen_support = support
     support = _support(method, support, demos)
@@ -198,7 +207,8 @@ def infer(
     if method == "conditional":
         result = _conditional_noted(demos, tpl, movable, classes, nonspec, seed, cond)
     elif method == "bayes":
-        result = _bayes_shown(demos, tpl, movable, classes, seed, bset, chosen_support is None, nonspec, progress)
+        result = _bayes_shown(demos, tpl, movable, classes, seed, bset, chosen_support is None, nonspec, progress,
+                              _checked_start(start, demos))
     else:
         result = _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon, progress,
                         support)
@@ -277,14 +287,14 @@ def _conditional_noted(demos, tpl, movable, classes, nonspec, seed, cond: Condit
 
 
 def _bayes_shown(demos, tpl, movable, classes, seed, bset: BayesSettings, default_support: bool, nonspec,
-                 progress: bool) -> InferenceResult:
+                 progress: bool, start: Spec | None = None) -> InferenceResult:
     """The bayes method, its stages shown on one terminal line when ``progress`` asks and no one else watches."""
     if not (progress and current() is None):
-        return _bayes(demos, tpl, movable, classes, seed, bset, default_support, nonspec)
+        return _bayes(demos, tpl, movable, classes, seed, bset, default_support, nonspec, start)
     line = StageLine()
     try:
         with watching(line):
-            return _bayes(demos, tpl, movable, classes, seed, bset, default_support, nonspec)
+            return _bayes(demos, tpl, movable, classes, seed, bset, default_support, nonspec, start)
     finally:
         line.close()
 
@@ -364,9 +374,9 @@ def _conditional(demos, tpl, movable, classes, nonspec, seed, s: ConditionalSett
 
 
 def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings, support_by_default: bool,
-           unprompted=None) -> InferenceResult:
+           unprompted=None, start: Spec | None = None) -> InferenceResult:
     run = infer_bayes(demos, movable, classes, settings=s, template=tpl, negation=s.never_touches,
-                      unprompted=unprompted)
+                      unprompted=unprompted, start=start)
     by_clause = {r.clause: r for r in run.scored}
     source = (f"estimated from the {run.unprompted} unprompted arrangements given, against which each rule "
               "may instead be a habit of the person's" if run.unprompted else
@@ -384,7 +394,21 @@ def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings, support_by_defa
         notes=_large_corpus_note(demos, s.support) if support_by_default else (),
     )
     return InferenceResult(run.spec, tuple(by_clause[c] for c in run.spec.clauses), run.candidates, settings,
-                           tuple(run.scored), preferences=tuple(run.preferences))
+                           tuple(run.scored), preferences=tuple(run.preferences), start=start,
+                           started=run.start_kept)
+
+
+def _checked_start(start: Spec | None, demos: Sequence[Scene]) -> Spec | None:
+    """``start``, or a :class:`UsageError` naming its first clause about a class no demonstration has."""
+    if start is None:
+        return None
+    present = {o.cls for d in demos for o in d.objects}
+    for c in start.clauses:
+        missing = sorted(c.classes - present)
+        if missing:
+            raise UsageError(f"the specification to start from says {to_text(c)}, but no demonstration has "
+                             f"a {missing[0]}")
+    return start
 
 
 #: The share a rule must hold on by default for the bayes method on a large corpus (docs/inference.md).

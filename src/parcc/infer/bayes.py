@@ -76,7 +76,7 @@ from .support import scene_name
 from .templates import Template
 from .truth import ObjectTruth
 
-__all__ = ["BayesRun", "infer_bayes"]
+__all__ = ["BayesRun", "infer_bayes", "statements"]
 
 #: The most times ρ is estimated again under the clauses found and φ searched again (a bound on time: on
 #: development seeds 0-79 ρ was stable after at most two).
@@ -105,6 +105,8 @@ class BayesRun:
     refits: int = 0          # how many times ρ was estimated again under the clauses found, and φ searched again
     scene_dropped: int = 0   # accepted clauses between movable classes that their scene-level evidence refused
     habit_kin: float = 0.0   # ρ_k: the scene draws' share of mass on places touching their kin, estimated
+    # with ``start``: its statements that each paid their prior given the others, before the rounds
+    start_kept: Spec | None = None
 
 
 def _hypotheses(cands: Sequence[Clause], related: Sequence[str], targets: Sequence[str], fixed: frozenset[str],
@@ -131,6 +133,32 @@ def _hypotheses(cands: Sequence[Clause], related: Sequence[str], targets: Sequen
     return out
 
 
+def statements(spec: Spec, fixed: frozenset[str], s: BayesSettings) -> list[Hypothesis]:
+    """The clauses of ``spec`` as the search states them (:func:`_hypotheses`): a class's unit clauses about
+    fixed objects as one "box" statement, the four ``!EC_d(A, B)`` of one pair as "never touches", every other
+    clause on its own."""
+    box: dict[str, list[Clause]] = {}
+    never: dict[tuple[str, str], list[Clause]] = {}
+    for c in spec.clauses:
+        lit = c.literals[0]
+        if len(c) == 1 and lit.target in fixed and not lit.negated:
+            box.setdefault(lit.related, []).append(c)
+        elif len(c) == 1 and lit.negated and lit.kind == "EC":
+            never.setdefault((lit.related, lit.target), []).append(c)
+    out: list[Hypothesis] = []
+    grouped: set[Clause] = set()
+    for units in box.values():
+        if len(units) > 1:
+            out.append(Hypothesis(tuple(sorted(units, key=str)), "box", prior_cost(1, s)))
+            grouped.update(units)
+    for (a, b), parts in never.items():
+        if len({lit.direction for c in parts for lit in c.literals}) == 4:
+            out.append(never_touches(a, b, prior_cost(1, s)))
+            grouped.update(parts)
+    out += [Hypothesis((c,), "clause", prior_cost(len(c), s)) for c in spec.clauses if c not in grouped]
+    return out
+
+
 def infer_bayes(
     demos: Sequence[Scene],
     related: Sequence[str],
@@ -140,6 +168,7 @@ def infer_bayes(
     template: Template | None = None,
     negation: bool = True,
     unprompted: Sequence[Scene] | None = None,
+    start: Spec | None = None,
 ) -> BayesRun:
     """Run the Bayesian method on the demonstrations.
 
@@ -149,6 +178,10 @@ def infer_bayes(
     be a habit of the person's (:func:`parcc.infer.model.rule_log_odds`): a
     clause they keep unprompted as often as in the demonstrations is reported
     as a preference, not a rule.
+
+    ``start``: a specification φ begins with instead of nothing (:func:`statements`: its clauses as the
+    search states them), judged as the search judges what it took; what the demonstrations add or drop is
+    the result (``bench/bench_ceiling.py`` starts at a generated case's truth).
     """
     t0 = time.perf_counter()
     s = settings or BayesSettings()
@@ -169,11 +202,15 @@ def infer_bayes(
     habit = (estimate_habit(null.layouts), estimate_habit(null.layouts, fixed_only=True)) if null else (0.0, 0.0)
     _set_habit(layouts + list(null.layouts if null else []), habit)
     hyps = _hypotheses(cands, related, targets, fixed, negation, s)
-    accepted, last, trace, habit, cache, refits = _search_with_habit(hyps, layouts, fixed, related, s, null, habit)
+    begin = statements(start, fixed, s) if start is not None else []
+    accepted, last, trace, habit, cache, refits = _search_with_habit(hyps, layouts, fixed, related, s, null, habit,
+                                                                     begin)
+    start_kept = Spec(tuple(trace.started)) if start is not None else None
     kin = _kin_habit(accepted, layouts, related, s, null, cache)
     for lay in layouts:
         lay.habit_kin = kin
-    accepted, last, trace, refused = _judged_as_scenes(hyps, accepted, last, trace, layouts, fixed, s, null, cache)
+    accepted, last, trace, refused = _judged_as_scenes(hyps, accepted, last, trace, layouts, fixed, s, null, cache,
+                                                       begin)
     kept = set(accepted)
     # the search's cache: its packed readings give each demonstration's objects that keep a clause at once
     rows = [_audited(_row(c, last[c], c in kept, trace.stated.get(c),
@@ -182,7 +219,7 @@ def infer_bayes(
     spec = Spec(tuple(sorted(kept, key=str)))
     prefs = _habits(last, kept, layouts, cache) if null else []
     return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit[0],
-                    s.noise, prefs, len(unprompted or ()), habit[1], refits, refused, kin)
+                    s.noise, prefs, len(unprompted or ()), habit[1], refits, refused, kin, start_kept)
 
 
 def _between_movable(c: Clause, fixed: frozenset[str]) -> bool:
@@ -218,7 +255,7 @@ AGAIN = 3
 
 def _judged_as_scenes(hyps: Sequence[Hypothesis], accepted: list[Clause], last: dict[Clause, Scored],
                       trace: SearchTrace, layouts: Sequence[Layout], fixed: frozenset[str], s: BayesSettings,
-                      null: Unprompted | None, cache: dict
+                      null: Unprompted | None, cache: dict, start: Sequence[Hypothesis] = ()
                       ) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace, int]:
     """φ once its clauses between movable classes have been judged on whole scenes (:func:`_scene_check`):
     (accepted, last scores, trace, how many clauses were refused).
@@ -238,8 +275,9 @@ def _judged_as_scenes(hyps: Sequence[Hypothesis], accepted: list[Clause], last: 
         if not now or passes == AGAIN:
             break
         barred = [h for h in hyps if not refused & set(h.clauses)]
+        begin = [h for h in start if not refused & set(h.clauses)]
         accepted, again, trace2 = search(barred, layouts, fixed, s, lambda c: prior_cost(len(c), s), null=null,
-                                         cache=cache)
+                                         cache=cache, start=begin)
         trace2.rounds += trace.rounds
         trace2.dropped += trace.dropped
         last, trace = {**last, **again}, trace2
@@ -262,7 +300,7 @@ def _set_habit(layouts: Sequence[Layout], habit: tuple[float, float]) -> None:
 
 def _search_with_habit(hyps: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: frozenset[str],
                        related: Sequence[str], s: BayesSettings, null: Unprompted | None,
-                       habit: tuple[float, float]
+                       habit: tuple[float, float], start: Sequence[Hypothesis] = ()
                        ) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace, tuple[float, float], dict, int]:
     """φ and ρ by turns (module docstring): (accepted, last scores, trace, (ρ, ρ_f), the last search's cache,
     how many times ρ moved)."""
@@ -270,7 +308,7 @@ def _search_with_habit(hyps: Sequence[Hypothesis], layouts: Sequence[Layout], fi
     refits = 0
     while True:
         accepted, last, trace = search(hyps, layouts, fixed, s, lambda c: prior_cost(len(c), s), null=null,
-                                       cache=cache)
+                                       cache=cache, start=start)
         if null is not None or refits == REFITS:
             return accepted, last, trace, habit, cache, refits
         again = tuple(_refit(h, habit_profile(accepted, layouts, related, only, s.noise, cache))

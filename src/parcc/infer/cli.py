@@ -14,6 +14,7 @@ from ..io.common import parse_class_list
 from ..io.contact import prepare_scenes
 from ..io.corpus import load_corpus
 from ..logic.nl import describe
+from ..logic.parser import load_spec
 from ..logic.printer import to_text
 from ..scale.check import corpus_shards
 from ..scale.counts import check_settings, infer_corpus
@@ -65,6 +66,10 @@ def _add(p: argparse.ArgumentParser) -> None:
                         "with its class, and each kept clause lists those that break it (bayes: a disjunction "
                         "gives way to a part that holds on S of them; paper: also accept such clauses; default "
                         "1, but 0.95 for bayes when 20 or more demonstrations have one class; docs/inference.md)")
+    p.add_argument("--start", metavar="FILE",
+                   help="bayes: begin the search with the rules of this specification file (rules written down, "
+                        "say); each stays while the demonstrations pay its prior given the others, and the "
+                        "output lists those dropped")
     add_tolerance_arguments(p, "scene units (default: the tolerance in the scenes file)")
     add_engine_arguments(p, "one process", "the paper's method (--method paper) as counts per Parquet shard, added up")
 
@@ -173,8 +178,8 @@ def _run(args: argparse.Namespace) -> int:
     if args.support is not None and not 0 < args.support <= 1:
         raise UsageError(f"--support must be a share in (0, 1], like 0.95, got {args.support:g}")
     if args.engine == "dask":
-        if args.classes or args.support is not None or args.tolerance is not None or args.normalize:
-            raise UsageError("--classes, --support, --tolerance and --normalize are for --engine local")
+        if args.classes or args.support is not None or args.tolerance is not None or args.normalize or args.start:
+            raise UsageError("--classes, --support, --start, --tolerance and --normalize are for --engine local")
         result = _run_dask(args)
     else:
         result = _run_local(args)
@@ -203,6 +208,7 @@ def _run_dask(args: argparse.Namespace) -> InferenceResult:
 
 
 def _run_local(args: argparse.Namespace) -> InferenceResult:
+    start = load_spec(args.start, cnf=True) if args.start is not None else None
     demos = load_corpus(args.demos)
     nonspec = load_corpus(args.nonspec) if args.nonspec is not None else None
     demos, est = prepare_scenes(demos, tolerance=args.tolerance, normalize=args.normalize)
@@ -226,6 +232,7 @@ def _run_local(args: argparse.Namespace) -> InferenceResult:
         minimal=True if (args.minimal or args.show_implied) else None,
         classes=sorted(parse_class_list(args.classes)) if args.classes else None,
         support=args.support,
+        start=start,
     )
     if est is not None:
         result = replace(result, settings=replace(result.settings, tolerance=est.describe()))
@@ -235,6 +242,12 @@ def _run_local(args: argparse.Namespace) -> InferenceResult:
 def _print(args: argparse.Namespace, result: InferenceResult) -> None:
     for note in result.settings.notes:
         print(f"parcc: note: {note}", file=sys.stderr)
+    if result.start is not None:
+        kept = set(result.started.clauses if result.started is not None else ())
+        gone = [to_text(c) for c in result.start.clauses if c not in kept]
+        n = len(result.start.clauses)
+        print(f"parcc: of the {n} clauses to start from, {n - len(gone)} paid their prior given the others"
+              + (f"; dropped: {'; '.join(gone)}" if gone else ""), file=sys.stderr)
     if args.output:
         write_text(args.output, to_text(result.spec) + "\n", "the specification")
     if args.format == "json":

@@ -154,6 +154,8 @@ class InferenceResult:
     seconds: float = 0.0
     preferences: tuple[Preference, ...] = ()  # soft rules: most demonstrations, not all
     minimal: Spec | None = None              # the shortened view (None: not computed)
+    start: Spec | None = None                # bayes: the specification the search began with (``start=``)
+    started: Spec | None = None              # the part of ``start`` whose statements paid their prior
 
     @property
     def implied(self) -> tuple[ScoredClause, ...]:
@@ -184,4 +186,8 @@ class InferenceResult:
                         for s in self.implied]
         if self.minimal is not None:
             d["minimal"] = {"spec": to_text(self.minimal), "bound": self.settings.minimal_bound}
+        if self.start is not None:
+            kept = set(self.started.clauses if self.started is not None else ())
+            d["start"] = {"supported": [to_text(c) for c in self.start.clauses if c in kept],
+                          "dropped": [to_text(c) for c in self.start.clauses if c not in kept]}
         return d

@@ -433,6 +433,8 @@ class SearchTrace:
     widened: int = 0         # clauses that gave way to a wider candidate that contains them
     # the clauses accepted as parts of a statement of several ("box", "never touches"), and its kind
     stated: dict[Clause, str] = field(default_factory=dict)
+    # the clauses of the statements begun with (search's ``start``) that paid their prior given the rest
+    started: list[Clause] = field(default_factory=list)
 
 
 #: Hypotheses scored between two checkpoints (a cancelled run stops within a fraction of a second).
@@ -443,20 +445,30 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
            s: BayesSettings, cost_of: Callable[[Clause], float],
            max_rounds: int = 200,
            null: Unprompted | None = None,
-           cache: dict | None = None) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace]:
+           cache: dict | None = None,
+           start: Sequence[Hypothesis] = ()) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace]:
     """Grow and prune φ, then narrow and widen its clauses; returns (accepted clauses, the last score of every clause,
     trace).
 
     ``null``: the person's unprompted arrangements, against which every hypothesis may be a habit.
     ``cache``: the scores and readings kept (the caller may go on with it: :func:`part_chance`).
+    ``start``: statements φ begins with instead of nothing (a known specification, say), kept while each
+    pays its prior given the rest (:func:`_started`), as a round takes a hypothesis.
     """
     cache = {} if cache is None else cache
     accepted: list[Clause] = []
     last: dict[Clause, Scored] = {}
-    pending = list(hypotheses)
     trace = SearchTrace()
     current: dict[Hypothesis, Scored] = {}
     block: set[Clause] = set()          # parts of an accepted statement of several clauses
+    for h, x in _started(start, layouts, fixed, s, cache, null, trace):
+        last.update((c, x) for c in h.clauses)
+        trace.started.extend(h.clauses)
+        accepted.extend(c for c in h.clauses if c not in accepted)
+        if len(h.clauses) > 1:
+            block.update(h.clauses)
+            trace.stated.update((c, h.kind) for c in h.clauses)
+    pending = [h for h in hypotheses if not set(h.clauses) <= set(accepted)]
     changed: set[Clause] | None = None  # the clauses accepted or dropped last round
     while pending and trace.rounds < max_rounds:
         trace.rounds += 1
@@ -493,6 +505,26 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
         touched = {k for c in before ^ set(accepted) for k in c.classes - fixed}
         trace.dropped += _prune(accepted, touched, set(), layouts, fixed, s, cost_of, cache, last, block, null)
     return accepted, last, trace
+
+
+def _started(start: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: frozenset[str], s: BayesSettings,
+             cache: dict, null: Unprompted | None, trace: SearchTrace) -> list[tuple[Hypothesis, Scored]]:
+    """The statements of ``start`` that each pay their prior given the others kept, with that judgement: the
+    one with the lowest posterior log-odds given the rest goes while that is not positive (one at a time,
+    since what one explains may be another's evidence); ``trace.dropped`` counts them."""
+    kept = list(dict.fromkeys(start))
+    judged: list[Scored] = []
+    while kept:
+        judged = []
+        for h in kept:
+            rest = [c for o in kept if o is not h for c in o.clauses if c not in h.clauses]
+            judged.append(score(h, rest, layouts, fixed, s, cache, null))
+        worst = min(judged, key=lambda x: (x.log_odds, [str(c) for c in x.hypothesis.clauses]))
+        if worst.log_odds > 0:
+            break
+        kept.remove(worst.hypothesis)
+        trace.dropped += 1
+    return [(x.hypothesis, x) for x in judged] if kept else []
 
 
 def part_chance(c: Clause, x: Scored, accepted: Sequence[Clause], layouts: Sequence[Layout], fixed: frozenset[str],

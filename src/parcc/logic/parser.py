@@ -18,7 +18,8 @@ from __future__ import annotations
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import IO, Any, Iterable, Iterator
+from typing import IO, Any, Iterable, Iterator, overload
+from typing import Literal as TypingLiteral
 
 from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
@@ -266,8 +267,16 @@ def literal(text: str) -> Literal:
     return parse_literal(text)
 
 
+@overload
+def load_spec(path: str | Path | IO[str], *, cnf: TypingLiteral[True]) -> Spec: ...
+
+
+@overload
+def load_spec(path: str | Path | IO[str], *, cnf: bool = False) -> Formula: ...
+
+
 def load_spec(path: str | Path | IO[str], *, cnf: bool = False) -> Formula:
-    """Read and parse a specification file (``-`` is standard input)."""
+    """Read and parse a specification file (``-`` is standard input); ``cnf``: it must be a CNF (a :class:`Spec`)."""
     try:
         raw, name = read_text(path)
     except Exception as e:  # SceneError from read_text names the file already
