@@ -19,7 +19,9 @@ the project's planner).  Two suites:
   for designing methods; report seeds 1000 and up are for docs/fidelity.md.
   Tidy cases also run ``paper-N2+null`` and ``bayes+null``: the paper's method
   and the default given the same person's unprompted arrangements as their
-  null (``nonspec``).
+  null (``nonspec``).  ``bayes+truth`` begins the default at each case's
+  truth (the model's own optimum near it, and the part of the truth that
+  pays its prior: the ``truth-kept`` rows).
 
 Run: ``python bench/bench_fidelity.py [--methods paper-N2,paper-N3,...] [--cases a,b] [--corrupt]
 [--inventories 20] [--split all|dev|heldout|public]``, or
