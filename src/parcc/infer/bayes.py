@@ -181,7 +181,7 @@ def infer_bayes(
 
     ``start``: a specification φ begins with instead of nothing (:func:`statements`: its clauses as the
     search states them), judged as the search judges what it took; what the demonstrations add or drop is
-    the result (``bench/bench_ceiling.py`` starts at a generated case's truth).
+    the result (``bench/bench_fidelity.py``'s ``bayes+truth`` starts at a generated case's truth).
     """
     t0 = time.perf_counter()
     s = settings or BayesSettings()
