@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -587,32 +588,41 @@ def test_a_rule_a_refused_clause_explained_away_is_found_again():
     assert refused >= 1
 
 
-def test_the_search_started_at_its_own_result_stays_there(fruit):
+#: The fruit example bundled with the package's repository (the public case's demonstrations).
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "fruit" / "demos.json"
+
+
+@pytest.fixture(scope="module")
+def bundled_fruit():
+    return load_scenes(EXAMPLE)
+
+
+def test_the_search_started_at_its_own_result_stays_there(bundled_fruit):
     """A fixed point: φ begun at what the search found is judged again clause by clause and kept, and the rounds
     find nothing more to add."""
-    movable, classes = classes_of(fruit)
-    found = infer_bayes(fruit, movable, classes).spec
-    run = infer_bayes(fruit, movable, classes, start=found)
+    movable, classes = classes_of(bundled_fruit)
+    found = infer_bayes(bundled_fruit, movable, classes).spec
+    run = infer_bayes(bundled_fruit, movable, classes, start=found)
     assert run.spec == found
     assert run.start_kept is not None and set(run.start_kept.clauses) == set(found.clauses)
 
 
-def test_a_start_rule_beyond_the_searchs_reach_is_kept_when_it_pays_its_prior(fruit):
+def test_a_start_rule_beyond_the_searchs_reach_is_kept_when_it_pays_its_prior(bundled_fruit):
     """Clauses of one literal only: the oranges' pairing is no hypothesis of the search, but begun with, it pays
     its prior given the rest and stays."""
-    movable, classes = classes_of(fruit)
+    movable, classes = classes_of(bundled_fruit)
     short = BayesSettings(max_length=1)
     pair = parse("EC_N(Orange, Orange) | EC_S(Orange, Orange)")
-    assert pair.clauses[0] not in infer_bayes(fruit, movable, classes, settings=short).spec.clauses
-    assert pair.clauses[0] in infer_bayes(fruit, movable, classes, settings=short, start=pair).spec.clauses
+    assert pair.clauses[0] not in infer_bayes(bundled_fruit, movable, classes, settings=short).spec.clauses
+    assert pair.clauses[0] in infer_bayes(bundled_fruit, movable, classes, settings=short, start=pair).spec.clauses
 
 
-def test_a_start_clause_the_demonstrations_break_is_dropped_and_the_rest_is_found(fruit):
-    movable, classes = classes_of(fruit)
-    found = infer_bayes(fruit, movable, classes).spec
+def test_a_start_clause_the_demonstrations_break_is_dropped_and_the_rest_is_found(bundled_fruit):
+    movable, classes = classes_of(bundled_fruit)
+    found = infer_bayes(bundled_fruit, movable, classes).spec
     wrong = parse("DR_N(Can, Orange)").clauses[0]
-    assert not all(holds(Spec((wrong,)), d) for d in fruit)
-    run = infer_bayes(fruit, movable, classes, start=Spec((wrong,)))
+    assert not all(holds(Spec((wrong,)), d) for d in bundled_fruit)
+    run = infer_bayes(bundled_fruit, movable, classes, start=Spec((wrong,)))
     assert run.start_kept == Spec(())
     assert run.spec == found
 
@@ -631,8 +641,8 @@ def test_a_specification_is_stated_as_the_search_states_it():
     }
 
 
-def test_the_command_line_starts_from_a_specification_file(run_cli, tmp_path, bench_dir):
-    demos = str(bench_dir / "fruit" / "demos.json")
+def test_the_command_line_starts_from_a_specification_file(run_cli, tmp_path):
+    demos = str(EXAMPLE)
     (tmp_path / "start.spec").write_text("EC_N(Orange, Orange) | EC_S(Orange, Orange)\nDR_N(Can, Orange)\n")
     code, out, err = run_cli("infer", demos, "--start", str(tmp_path / "start.spec"), "--max-length", "1",
                              "--format", "json")
@@ -649,8 +659,8 @@ def test_the_command_line_starts_from_a_specification_file(run_cli, tmp_path, be
     ("DR_N(Pear, Orange)\n", (), "no demonstration has a Pear"),
     ("DR_N(Can, Orange)\n", ("--method", "paper"), "is for the bayes method, not 'paper'"),
 ])
-def test_a_bad_specification_to_start_from_is_refused_with_its_place(run_cli, tmp_path, bench_dir, text, args, said):
+def test_a_bad_specification_to_start_from_is_refused_with_its_place(run_cli, tmp_path, text, args, said):
     (tmp_path / "start.spec").write_text(text)
-    code, out, err = run_cli("infer", str(bench_dir / "fruit" / "demos.json"), "--start",
+    code, out, err = run_cli("infer", str(EXAMPLE), "--start",
                              str(tmp_path / "start.spec"), *args)
     assert code == 2 and said in err and "Traceback" not in err
