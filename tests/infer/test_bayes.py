@@ -664,3 +664,8 @@ def test_a_bad_specification_to_start_from_is_refused_with_its_place(run_cli, tm
     code, out, err = run_cli("infer", str(EXAMPLE), "--start",
                              str(tmp_path / "start.spec"), *args)
     assert code == 2 and said in err and "Traceback" not in err
+
+
+def test_the_specification_to_start_from_and_the_demonstrations_cannot_both_be_standard_input(run_cli):
+    code, out, err = run_cli("infer", "-", "--start", "-")
+    assert code == 2 and "only one input can be read from standard input" in err

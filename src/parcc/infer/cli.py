@@ -171,7 +171,7 @@ def _run(args: argparse.Namespace) -> int:
                              + ("it is a directory" if target.is_dir() else "no such directory"))
     if args.max_length is not None and args.max_length < 1:
         raise UsageError(f"--max-length must be at least 1, got {args.max_length}")
-    if args.nonspec is not None and args.nonspec == args.demos == "-":
+    if [args.demos, args.nonspec, args.start].count("-") > 1:
         raise UsageError("only one input can be read from standard input ('-')")
     if args.engine != "dask" and (args.workers is not None or args.scheduler is not None):
         raise UsageError("--workers and --scheduler are for --engine dask")
