@@ -311,7 +311,7 @@ def print_report(rows: list[dict], out=sys.stdout) -> None:
             kind = reason.split(":")[0]
             why[kind] = why.get(kind, 0) + 1
     # the truth's statements that pay their prior given the others (bayes+truth rows): a row of their own, a subset
-    # of the truth (acceptance 1 by construction)
+    # of the truth (acceptance 1 by construction); its seconds are those of the bayes+truth run that judged them
     rows = rows + [{**r, "method": "truth-kept", "intent": r["truth_kept_intent"], "acceptance": 1.0,
                     "sparse_intent": r["truth_kept_sparse_intent"], "calibration": []}
                    for r in rows if "truth_kept_intent" in r]

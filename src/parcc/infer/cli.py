@@ -243,8 +243,7 @@ def _print(args: argparse.Namespace, result: InferenceResult) -> None:
     for note in result.settings.notes:
         print(f"parcc: note: {note}", file=sys.stderr)
     if result.start is not None:
-        kept = set(result.started.clauses if result.started is not None else ())
-        gone = [to_text(c) for c in result.start.clauses if c not in kept]
+        gone = [to_text(c) for c in result.start_dropped]
         n = len(result.start.clauses)
         print(f"parcc: of the {n} clauses to start from, {n - len(gone)} paid their prior given the others"
               + (f"; dropped: {'; '.join(gone)}" if gone else ""), file=sys.stderr)

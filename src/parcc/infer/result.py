@@ -158,6 +158,12 @@ class InferenceResult:
     started: Spec | None = None              # the part of ``start`` whose statements paid their prior
 
     @property
+    def start_dropped(self) -> tuple[Clause, ...]:
+        """The clauses of ``start`` whose statements did not pay their prior (none without a start)."""
+        kept = set(self.started.clauses if self.started is not None else ())
+        return tuple(c for c in (self.start.clauses if self.start is not None else ()) if c not in kept)
+
+    @property
     def implied(self) -> tuple[ScoredClause, ...]:
         """Accepted clauses that the shortened view leaves out, because the others imply them."""
         return tuple(s for s in self.clauses if s.implied_by)
@@ -187,7 +193,7 @@ class InferenceResult:
         if self.minimal is not None:
             d["minimal"] = {"spec": to_text(self.minimal), "bound": self.settings.minimal_bound}
         if self.start is not None:
-            kept = set(self.started.clauses if self.started is not None else ())
-            d["start"] = {"supported": [to_text(c) for c in self.start.clauses if c in kept],
-                          "dropped": [to_text(c) for c in self.start.clauses if c not in kept]}
+            gone = set(self.start_dropped)
+            d["start"] = {"supported": [to_text(c) for c in self.start.clauses if c not in gone],
+                          "dropped": [to_text(c) for c in self.start_dropped]}
         return d

@@ -468,7 +468,8 @@ def search(hypotheses: Sequence[Hypothesis], layouts: Sequence[Layout], fixed: f
         if len(h.clauses) > 1:
             block.update(h.clauses)
             trace.stated.update((c, h.kind) for c in h.clauses)
-    pending = [h for h in hypotheses if not set(h.clauses) <= set(accepted)]
+    begun = set(accepted)
+    pending = [h for h in hypotheses if not set(h.clauses) <= begun] if begun else list(hypotheses)
     changed: set[Clause] | None = None  # the clauses accepted or dropped last round
     while pending and trace.rounds < max_rounds:
         trace.rounds += 1
