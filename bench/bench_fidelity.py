@@ -208,25 +208,26 @@ def _confidence(s) -> float:
     return float(s.confidence) if getattr(s, "confidence", None) is not None else float(1.0 - s.p)
 
 
-def _calibration_pairs(result, truth_plans) -> list[list]:
-    """(confidence, holds in the truth) for every clause the method scored."""
+def _truth_batch(truth_plans):
+    """The truth's planned arrangements as one batch (None when none was planned)."""
     from parcc.logic.vector import SceneBatch
 
     plans = [t for t in truth_plans if t is not None]
-    if not plans:
+    return SceneBatch(plans) if plans else None
+
+
+def _calibration_pairs(result, batch) -> list[list]:
+    """(confidence, holds in the truth) for every clause the method scored; ``batch``: :func:`_truth_batch`."""
+    if batch is None:
         return []
-    batch = SceneBatch(plans)
     return [[round(_confidence(s), 4), bool(np.all(batch.clause(s.clause)))] for s in result.scored]
 
 
-def _kept_clauses(result, truth_plans) -> list[list]:
+def _kept_clauses(result, batch) -> list[list]:
     """(clause, kind, confidence, score, holds in the truth) for every clause the method kept: which output rules are
     false, and how sure the method was of them."""
     from parcc.logic.printer import to_text
-    from parcc.logic.vector import SceneBatch
 
-    plans = [t for t in truth_plans if t is not None]
-    batch = SceneBatch(plans) if plans else None
     return [[to_text(s.clause), s.null, round(_confidence(s), 4), None if s.score is None else round(float(s.score), 3),
              None if batch is None else bool(np.all(batch.clause(s.clause)))] for s in result.clauses]
 
@@ -245,6 +246,7 @@ def run_case(seed: int, style: str, demos: int, noise: str, methods: list[str], 
     from parcc.fidelity.measure import _plan_one
 
     truth_plans = [_plan_one(case.truth, inv, 7919 * seed + i, plan_time, effort=effort) for i, inv in enumerate(invs)]
+    batch = _truth_batch(truth_plans)
     cache: dict = {}
     runs = [(m, METHODS[m], None) for m in methods]
     for m in ("paper-N2", "bayes"):
@@ -268,8 +270,8 @@ def run_case(seed: int, style: str, demos: int, noise: str, methods: list[str], 
             "redraw_reasons": list(case.reasons), "classes": len(case.sizes),
             "mixing": [[round(m.rhat, 3), round(m.ess, 1), round(m.acceptance, 3)] for m in mix],
             "generate_seconds": round(made, 3), "plan_effort": effort,
-            "calibration": _calibration_pairs(r, truth_plans),
-            "kept": _kept_clauses(r, truth_plans),
+            "calibration": _calibration_pairs(r, batch),
+            "kept": _kept_clauses(r, batch),
         })
         if r.started is not None:
             # the truth's statements that pay their prior given the others: what the model keeps of it

@@ -126,6 +126,6 @@ def test_the_bench_writes_one_json_object_per_case_and_method(tmp_path):
         assert k in rows[0]
     assert rows[0]["seed"] == 3 and rows[0]["style"] == STYLE_NAMES[3] and rows[0]["demos"] == 8
     # one entry per output clause, each saying whether the truth's arrangements keep it
-    kept = rows[0]["kept"]
-    assert sorted(k[0] for k in kept) == sorted(x for x in rows[0]["inferred"].splitlines() if x.strip())
-    assert all(isinstance(k[-1], bool) and 0.0 <= k[2] <= 1.0 for k in kept)
+    entries = rows[0]["kept"]
+    assert sorted(k[0] for k in entries) == sorted(x for x in rows[0]["inferred"].splitlines() if x.strip())
+    assert all(isinstance(k[-1], bool) and 0.0 <= k[2] <= 1.0 for k in entries)
