@@ -31,7 +31,7 @@ from .families import FAMILIES, Draft, locate_default
 from .measure import make_inventories
 from .noise import NOISE
 
-__all__ = ["NAMES", "NOISE_NAMES", "STYLE_NAMES", "Case", "draw_truth", "generate_case"]
+__all__ = ["NAMES", "NOISE_NAMES", "STYLE_NAMES", "Case", "demonstrate", "draw_truth", "generate_case"]
 
 #: The styles, in the order that ``--styles all`` cycles through them by seed.
 STYLE_NAMES = ("uniform", "projection", "tidy", "sequential", "jittered")
@@ -151,26 +151,10 @@ def generate_case(seed: int, *, style: str | None = None, demos: int = 8, noise:
             reasons.append(f"plan {p.status}")
             continue
         srng = _random.Random(f"style:{seed}:{attempt}")
-        base = style if style != "jittered" else srng.choice(("uniform", "projection", "tidy", "sequential"))
-        invs = make_inventories(template, d.sizes, demos, seed=srng.randrange(2**31), counts=d.counts)
-        sseed = srng.randrange(2**31)
+        base = _base(style, srng)
         mixing: list[Mixing] = []
-        null: list[Scene] = []
         try:
-            if base == "uniform":
-                made = _styles.uniform(truth, invs, sseed, mixing=mixing)
-            elif base == "tidy":
-                habit = _styles.Habit(srng.randrange(8))
-                made = _styles.tidy(truth, invs, sseed, habit=habit)
-                null_invs = make_inventories(template, d.sizes, NULL_SCENES, seed=srng.randrange(2**31),
-                                             counts=d.counts)
-                null = _styles.tidy_null(null_invs, sseed, habit=habit)
-            else:
-                made = _styles.STYLES[base](truth, invs, sseed)
-            if style == "jittered":
-                made = _styles.jittered(truth, made, sseed + 1)
-                if null:
-                    null = _styles.jittered(Spec(()), null, sseed + 2)
+            made, null = _demonstrate(truth, template, d.sizes, d.counts, style, base, demos, srng, mixing)
         except _styles.StyleFailed as e:
             reasons.append(f"style {base}: {e}")
             continue
@@ -184,3 +168,47 @@ def generate_case(seed: int, *, style: str | None = None, demos: int = 8, noise:
         return Case(seed, d.domain.name, truth, template, dict(d.sizes), dict(d.counts), made, clean, null,
                     tuple(d.families), style, base, noise, attempt, tuple(reasons), tuple(mixing))
     raise RuntimeError(f"seed {seed}: no demonstrable truth in {MAX_REDRAWS} draws ({'; '.join(reasons[-3:])})")
+
+
+def _base(style: str, srng: _random.Random) -> str:
+    """The style that makes a case's demonstrations: a jittered case's is drawn, first from ``srng``."""
+    return style if style != "jittered" else srng.choice(("uniform", "projection", "tidy", "sequential"))
+
+
+def _demonstrate(truth: Spec, template: Scene, sizes: Mapping[str, tuple[int, int]],
+                 counts: Mapping[str, tuple[int, int]], style: str, base: str, demos: int, srng: _random.Random,
+                 mixing: list[Mixing]) -> tuple[list[Scene], list[Scene]]:
+    """(demonstrations of ``truth`` in ``style`` on ``demos`` inventories, the unprompted arrangements of tidy
+    cases), everything drawn from ``srng`` in one order (:func:`demonstrate` replays it)."""
+    invs = make_inventories(template, sizes, demos, seed=srng.randrange(2**31), counts=counts)
+    sseed = srng.randrange(2**31)
+    null: list[Scene] = []
+    if base == "uniform":
+        made = _styles.uniform(truth, invs, sseed, mixing=mixing)
+    elif base == "tidy":
+        habit = _styles.Habit(srng.randrange(8))
+        made = _styles.tidy(truth, invs, sseed, habit=habit)
+        null_invs = make_inventories(template, sizes, NULL_SCENES, seed=srng.randrange(2**31), counts=counts)
+        null = _styles.tidy_null(null_invs, sseed, habit=habit)
+    else:
+        made = _styles.STYLES[base](truth, invs, sseed)
+    if style == "jittered":
+        made = _styles.jittered(truth, made, sseed + 1)
+        if null:
+            null = _styles.jittered(Spec(()), null, sseed + 2)
+    return made, null
+
+
+def demonstrate(case: Case, truth: Spec) -> list[Scene]:
+    """The demonstrations the case's person would have made under ``truth`` instead: the same inventories,
+    style and random streams, before noise (with ``case.truth`` itself, ``case.clean``).
+
+    What they show is what a rule adds to a style: demonstrations made without one of the truth's
+    statements that keep it anyway carry no sign of it (``bench/bench_identify.py``).  Raises
+    :class:`parcc.fidelity.styles.StyleFailed` when the style cannot demonstrate ``truth``.
+    """
+    srng = _random.Random(f"style:{case.seed}:{case.redraws}")
+    base = _base(case.style, srng)
+    made, _ = _demonstrate(truth, case.template, case.sizes, case.counts, case.style, base, len(case.clean), srng,
+                           [])
+    return made
