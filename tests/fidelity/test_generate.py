@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import random
 import subprocess
 import sys
@@ -14,8 +15,9 @@ from parcc import holds, validate_scene
 from parcc.fidelity import families as fam
 from parcc.fidelity import styles
 from parcc.fidelity.domains import DOMAINS
-from parcc.fidelity.generate import STYLE_NAMES, _largest, generate_case
+from parcc.fidelity.generate import STYLE_NAMES, _largest, demonstrate, generate_case
 from parcc.fidelity.report import calibration, summarise
+from parcc.logic.ast import Spec
 from parcc.logic.parser import parse_spec
 from parcc.logic.printer import to_text
 from parcc.plan import plan
@@ -84,6 +86,20 @@ def test_cases_are_reproducible_and_the_truth_does_not_depend_on_the_style():
     assert all(1 <= lo <= hi <= 5 for lo, hi in a.counts.values())
 
 
+@pytest.mark.parametrize("style", STYLE_NAMES)
+def test_a_case_is_demonstrated_again_under_another_truth_with_the_same_streams(style):
+    c = generate_case(3, style=style, demos=3, noise="move")
+    # under its own truth: its demonstrations before noise, object for object
+    assert [d.to_dict() for d in demonstrate(c, c.truth)] == [d.to_dict() for d in c.clean]
+    # under a truth without its first statement: the same inventories, kept to the rest
+    rest = parse_spec("\n".join(to_text(c.truth).splitlines()[1:]))
+    again = demonstrate(c, rest)
+    assert [sorted(o.id for o in d.objects) for d in again] == [sorted(o.id for o in d.objects) for d in c.clean]
+    assert all(holds(rest, d) for d in again)
+    # under no rules at all the person keeps none of the truth's (this case's truth is not a style's habit)
+    assert not any(holds(c.truth, d) for d in demonstrate(c, Spec(())))
+
+
 def test_noise_kinds():
     c = generate_case(6, style="projection", demos=8, noise="move")
     assert sum(not holds(c.truth, d) for d in c.demos) == 1
@@ -129,3 +145,19 @@ def test_the_bench_writes_one_json_object_per_case_and_method(tmp_path):
     entries = rows[0]["kept"]
     assert sorted(k[0] for k in entries) == sorted(x for x in rows[0]["inferred"].splitlines() if x.strip())
     assert all(isinstance(k[-1], bool) and 0.0 <= k[2] <= 1.0 for k in entries)
+
+
+def test_the_identifiability_bench_replays_each_statement_without_it(tmp_path):
+    bench = BENCH.with_name("bench_identify.py")
+    out = tmp_path / "rows.json"
+    r = subprocess.run([sys.executable, str(bench), "--seeds", "6", "--out", str(out)], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(out.read_text())
+    c = generate_case(6)
+    stated = [c for r in rows for c in r["statement"]]
+    assert sorted(stated) == sorted(str(x) for x in c.truth.clauses)      # every clause, in one statement
+    for row in rows:
+        assert 0 <= row["kept_without"] <= row["n"] == 8
+        assert row["E"] == pytest.approx(-8 * math.log((row["kept_without"] + 0.5) / 9), abs=1e-3)
+    assert "kept by all without" in r.stdout and "all" in r.stdout
