@@ -160,4 +160,7 @@ def test_the_identifiability_bench_replays_each_statement_without_it(tmp_path):
     for row in rows:
         assert 0 <= row["kept_without"] <= row["n"] == 8
         assert row["E"] == pytest.approx(-8 * math.log((row["kept_without"] + 0.5) / 9), abs=1e-3)
-    assert "kept by all without" in r.stdout and "all" in r.stdout
+    lines = r.stdout.splitlines()
+    assert any("kept by all without" in x for x in lines)
+    # the summary over styles counts every statement measured
+    assert sum(int(x.split()[2]) for x in lines if x.startswith("all ")) == len(rows)

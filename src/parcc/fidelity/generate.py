@@ -177,9 +177,10 @@ def _base(style: str, srng: _random.Random) -> str:
 
 def _demonstrate(truth: Spec, template: Scene, sizes: Mapping[str, tuple[int, int]],
                  counts: Mapping[str, tuple[int, int]], style: str, base: str, demos: int, srng: _random.Random,
-                 mixing: list[Mixing]) -> tuple[list[Scene], list[Scene]]:
+                 mixing: list[Mixing], unprompted: bool = True) -> tuple[list[Scene], list[Scene]]:
     """(demonstrations of ``truth`` in ``style`` on ``demos`` inventories, the unprompted arrangements of tidy
-    cases), everything drawn from ``srng`` in one order (:func:`demonstrate` replays it)."""
+    cases unless ``unprompted`` is false), everything drawn from ``srng`` in one order (:func:`demonstrate`
+    replays it; the unprompted arrangements come last, so leaving them out changes nothing before them)."""
     invs = make_inventories(template, sizes, demos, seed=srng.randrange(2**31), counts=counts)
     sseed = srng.randrange(2**31)
     null: list[Scene] = []
@@ -188,8 +189,9 @@ def _demonstrate(truth: Spec, template: Scene, sizes: Mapping[str, tuple[int, in
     elif base == "tidy":
         habit = _styles.Habit(srng.randrange(8))
         made = _styles.tidy(truth, invs, sseed, habit=habit)
-        null_invs = make_inventories(template, sizes, NULL_SCENES, seed=srng.randrange(2**31), counts=counts)
-        null = _styles.tidy_null(null_invs, sseed, habit=habit)
+        if unprompted:
+            null_invs = make_inventories(template, sizes, NULL_SCENES, seed=srng.randrange(2**31), counts=counts)
+            null = _styles.tidy_null(null_invs, sseed, habit=habit)
     else:
         made = _styles.STYLES[base](truth, invs, sseed)
     if style == "jittered":
@@ -210,5 +212,5 @@ def demonstrate(case: Case, truth: Spec) -> list[Scene]:
     srng = _random.Random(f"style:{case.seed}:{case.redraws}")
     base = _base(case.style, srng)
     made, _ = _demonstrate(truth, case.template, case.sizes, case.counts, case.style, base, len(case.clean), srng,
-                           [])
+                           [], unprompted=False)
     return made
