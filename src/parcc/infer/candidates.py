@@ -112,68 +112,98 @@ def _covers(
     usable = np.flatnonzero((code1 != -1) & truth.any(axis=1))
     if max_length < 2 or usable.size < 2:
         return out
-    ub = bits[usable]
-    uc = code1[usable]
-    U = usable.size
-    iu, ju = np.triu_indices(U, k=1)
-    pair_bits = ub[iu] | ub[ju]
-    pc = _codes(pair_bits, spare)
-    pmin = (pc == -1) | ((pc >= 0) & (uc[iu] != pc) & (uc[ju] != pc))
-    out.extend(((int(usable[i]), int(usable[j])), int(c))
-               for i, j, c in zip(iu[pmin], ju[pmin], pc[pmin], strict=True))
+    level = _Level(usable, bits[usable], code1[usable], spare)
+    out.extend(level.pairs())
     if progress:
-        progress(iu.size)
-    if max_length < 3:
-        return _sorted_levels(out)
-    code2 = np.full((U, U), -2, dtype=pc.dtype)
-    code2[iu, ju] = pc
-    code2[ju, iu] = pc
-    # Frontier: sets of the current level that do not cover every object, as local indices (K, n) and OR bits (K, W).
-    front = pc != -1
-    sets = np.stack([iu[front], ju[front]], axis=1)
-    sbits = pair_bits[front]
-    found_local: dict[tuple[int, ...], int] = {}
-    for n in range(3, max_length + 1):
-        new_sets, new_bits = [], []
-        last = sets[:, -1] if sets.size else np.zeros(0, dtype=np.int64)
-        # One extension literal k at a time keeps memory at K × W.
-        for k in range(U):
-            rows = np.flatnonzero(last < k)
-            if rows.size == 0:
-                continue
-            ext = sbits[rows] | ub[k]
-            ec = _codes(ext, spare)
-            cand = ec >= -1
-            if cand.any():
-                hit, hc = rows[cand], ec[cand]
-                if n == 3:
-                    cab, cak, cbk = code2[sets[hit, 0], sets[hit, 1]], code2[sets[hit, 0], k], code2[sets[hit, 1], k]
-                    ok = (cak != -1) & (cbk != -1) & ((hc == -1) | ((cab != hc) & (cak != hc) & (cbk != hc)))
-                    for r, c in zip(hit[ok], hc[ok], strict=True):
-                        loc: tuple[int, ...] = (int(sets[r, 0]), int(sets[r, 1]), k)
-                        found_local[loc] = int(c)
-                        out.append((tuple(int(usable[x]) for x in loc), int(c)))
-                else:
-                    for r, c in zip(hit, hc, strict=True):
-                        loc = tuple(int(x) for x in sets[r]) + (k,)
-                        if not _has_covering_subset(loc, found_local, code2, int(c)):
-                            found_local[loc] = int(c)
-                            out.append((tuple(int(usable[x]) for x in loc), int(c)))
-            if n < max_length:
-                keep = rows[ec != -1]
-                if keep.size:
-                    new_sets.append(np.concatenate([sets[keep], np.full((keep.size, 1), k, dtype=sets.dtype)], axis=1))
-                    new_bits.append(ext[ec != -1])
-        if progress:
-            progress(int(sets.shape[0]) * U)
-        if n >= max_length or not new_sets:
-            break
-        # Sort the next frontier lexicographically so results stay in a stable order.
-        sets = np.concatenate(new_sets)
-        sbits = np.concatenate(new_bits)
-        order = np.lexsort(sets.T[::-1])
-        sets, sbits = sets[order], sbits[order]
+        progress(level.iu.size)
+    if max_length >= 3:
+        out.extend(level.deeper(max_length, progress))
     return _sorted_levels(out)
+
+
+class _Level:
+    """The search of :func:`_covers` from pairs on, over the ``usable`` literals (local indices 0..U-1) with
+    their packed bits ``ub`` and single-literal codes ``uc``."""
+
+    def __init__(self, usable: np.ndarray, ub: np.ndarray, uc: np.ndarray, spare: np.ndarray | None):
+        self.usable, self.ub, self.uc, self.spare = usable, ub, uc, spare
+        U = usable.size
+        self.iu, self.ju = np.triu_indices(U, k=1)
+        self.pair_bits = ub[self.iu] | ub[self.ju]
+        self.pc = _codes(self.pair_bits, spare)
+        self.code2 = np.full((U, U), -2, dtype=self.pc.dtype)
+        self.code2[self.iu, self.ju] = self.pc
+        self.code2[self.ju, self.iu] = self.pc
+        self.found: dict[tuple[int, ...], int] = {}      # minimal sets of three and more, local indices
+
+    def _global(self, loc: tuple[int, ...]) -> tuple[int, ...]:
+        return tuple(int(self.usable[x]) for x in loc)
+
+    def pairs(self) -> list[tuple[tuple[int, ...], int]]:
+        """The minimal pairs: covering, or leaving uncovered less than either literal alone."""
+        iu, ju, pc, uc = self.iu, self.ju, self.pc, self.uc
+        pmin = (pc == -1) | ((pc >= 0) & (uc[iu] != pc) & (uc[ju] != pc))
+        return [((int(self.usable[i]), int(self.usable[j])), int(c))
+                for i, j, c in zip(iu[pmin], ju[pmin], pc[pmin], strict=True)]
+
+    def deeper(self, max_length: int, progress: Callable[[int], None] | None) -> list[tuple[tuple[int, ...], int]]:
+        """The minimal sets of three literals and more, one level at a time from the frontier of sets that do not
+        cover every object (local indices (K, n) and OR bits (K, W))."""
+        out: list[tuple[tuple[int, ...], int]] = []
+        front = self.pc != -1
+        sets = np.stack([self.iu[front], self.ju[front]], axis=1)
+        sbits = self.pair_bits[front]
+        U = self.usable.size
+        for n in range(3, max_length + 1):
+            new_sets, new_bits = [], []
+            last = sets[:, -1] if sets.size else np.zeros(0, dtype=np.int64)
+            # One extension literal k at a time keeps memory at K × W.
+            for k in range(U):
+                rows = np.flatnonzero(last < k)
+                if rows.size == 0:
+                    continue
+                ext = sbits[rows] | self.ub[k]
+                ec = _codes(ext, self.spare)
+                out.extend(self._extended(n, sets, rows, k, ec))
+                if n < max_length:
+                    keep = rows[ec != -1]
+                    if keep.size:
+                        new_sets.append(np.concatenate([sets[keep], np.full((keep.size, 1), k, dtype=sets.dtype)],
+                                                       axis=1))
+                        new_bits.append(ext[ec != -1])
+            if progress:
+                progress(int(sets.shape[0]) * U)
+            if n >= max_length or not new_sets:
+                break
+            # Sort the next frontier lexicographically so results stay in a stable order.
+            sets, sbits = np.concatenate(new_sets), np.concatenate(new_bits)
+            order = np.lexsort(sets.T[::-1])
+            sets, sbits = sets[order], sbits[order]
+        return out
+
+    def _extended(self, n: int, sets: np.ndarray, rows: np.ndarray, k: int,
+                  ec: np.ndarray) -> list[tuple[tuple[int, ...], int]]:
+        """The minimal sets among the frontier's ``rows`` extended by literal ``k`` (their codes ``ec``)."""
+        cand = ec >= -1
+        if not cand.any():
+            return []
+        hit, hc = rows[cand], ec[cand]
+        out: list[tuple[tuple[int, ...], int]] = []
+        if n == 3:
+            code2 = self.code2
+            cab, cak, cbk = code2[sets[hit, 0], sets[hit, 1]], code2[sets[hit, 0], k], code2[sets[hit, 1], k]
+            ok = (cak != -1) & (cbk != -1) & ((hc == -1) | ((cab != hc) & (cak != hc) & (cbk != hc)))
+            for r, c in zip(hit[ok], hc[ok], strict=True):
+                loc: tuple[int, ...] = (int(sets[r, 0]), int(sets[r, 1]), k)
+                self.found[loc] = int(c)
+                out.append((self._global(loc), int(c)))
+            return out
+        for r, c in zip(hit, hc, strict=True):
+            loc = tuple(int(x) for x in sets[r]) + (k,)
+            if not _has_covering_subset(loc, self.found, self.code2, int(c)):
+                self.found[loc] = int(c)
+                out.append((self._global(loc), int(c)))
+        return out
 
 
 def _has_covering_subset(cand: tuple[int, ...], found: dict[tuple[int, ...], int], code2: np.ndarray,
