@@ -570,7 +570,7 @@ def test_an_order_the_objects_keep_only_one_at_a_time_is_refused_on_the_whole_sc
     assert "DR_S(Ball, Dice) | DR_S(Ball, Jar) | DR_W(Ball, Plate)" not in kept
     row = next(s for s in r.scored if to_text(s.clause) == "DR_S(Ball, Dice) | DR_S(Ball, Jar) | DR_W(Ball, Plate)")
     assert row.score < 0 and not row.kept                  # the scene-level log-odds is what the row reports
-    assert "(1 refused)" in r.settings.nonspec
+    assert "(1 refused" in r.settings.nonspec
 
 
 def test_a_rule_a_refused_clause_explained_away_is_found_again():
@@ -595,6 +595,50 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "fruit" / "demos.js
 @pytest.fixture(scope="module")
 def bundled_fruit():
     return load_scenes(EXAMPLE)
+
+
+def test_a_rule_the_scene_draws_cannot_judge_is_named_in_a_note(bundled_fruit, run_cli):
+    """The fruit example: every orange rests against another orange, and so few whole arrangements drawn from q₀
+    keep that pairing that "every can is east of every orange" is not judged on whole scenes. It stands on the
+    one-object reading, and the output says so (a note, and the count beside the refused ones)."""
+    from parcc.infer.bayes import _between_movable
+    from parcc.infer.joint import ENOUGH, SceneDraws
+    from parcc.infer.positions import grid_step
+    from parcc.infer.search import given_for
+
+    movable, classes = classes_of(bundled_fruit)
+    run = infer_bayes(bundled_fruit, movable, classes)
+    order = parse("DR_E(Can, Orange)").clauses[0]
+    assert order in run.scene_unjudged and set(run.scene_unjudged) <= set(run.spec.clauses)
+    fixed = frozenset(o.cls for d in bundled_fruit for o in d.objects if o.fixed)
+    assert all(_between_movable(c, fixed) for c in run.scene_unjudged)
+    # by the definition: in some demonstration fewer than ENOUGH of the most draws keep the rules it is judged given
+    s = BayesSettings()
+    layouts = [Layout(d, grid_step(list(bundled_fruit), s.cells), s.cells) for d in bundled_fruit]
+    draws = SceneDraws(layouts, [c for c in run.spec.clauses if all(lit.target in fixed for lit in c.literals)])
+    h = Hypothesis((order,), "clause", 3.0)
+    rest = [c for c in given_for([c for c in run.spec.clauses if c != order], h, fixed)
+            if any(lit.target not in fixed for lit in c.literals)]
+    assert parse("EC_N(Orange, Orange) | EC_S(Orange, Orange)").clauses[0] in rest
+    assert min(draws.chances(order, rest, d)[1] for d in range(len(layouts))) < ENOUGH
+
+    result = infer(bundled_fruit, progress=False, minimal=False)
+    note = next(n for n in result.settings.notes if "could not be judged on whole arrangements" in n)
+    assert "DR_E(Can, Orange)" in note and note.startswith(f"{len(run.scene_unjudged)} rule")
+    assert f"{len(run.scene_unjudged)} not judged there)" in result.settings.nonspec
+    code, out, err = run_cli("infer", str(EXAMPLE))
+    assert code == 0 and "parcc: note: " in err and "DR_E(Can, Orange)" in err.split("parcc: note: ", 1)[1]
+
+
+def test_no_note_where_every_rule_between_movable_classes_was_judged():
+    """Development seed 3: the draws judge every clause between movable classes (one is refused, the true
+    "every card north of every ball" kept), so no note and no count of unjudged ones."""
+    from parcc.fidelity.generate import generate_case
+
+    r = infer(generate_case(3).demos, progress=False, minimal=False)
+    assert "DR_N(Card, Ball)" in {to_text(c) for c in r.spec.clauses}
+    assert not [n for n in r.settings.notes if "could not be judged" in n]
+    assert r.settings.nonspec.endswith("(1 refused)")
 
 
 def test_the_search_started_at_its_own_result_stays_there(bundled_fruit):

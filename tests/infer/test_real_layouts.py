@@ -178,9 +178,9 @@ def test_a_large_corpus_allows_exceptions_by_default_and_says_so(pages, bench_di
     note = [n for n in r.settings.notes if "--support 0.95, the default here" in n]
     assert note and note[0].startswith("20 demonstrations have a text")
     exact = infer(demos, support=1.0, progress=False, minimal=False)
-    assert exact.settings.support == 1.0 and not exact.settings.notes
+    assert exact.settings.support == 1.0 and not [n for n in exact.settings.notes if "--support" in n]
     assert infer(demos, method="paper", progress=False).settings.support == 1.0     # the paper's, exactly
     from parcc import load_scenes
     fruit = load_scenes(bench_dir / "fruit" / "demos.json")
     small = infer(fruit, progress=False, minimal=False)
-    assert small.settings.support == 1.0 and not small.settings.notes                # 8 demonstrations
+    assert small.settings.support == 1.0 and not [n for n in small.settings.notes if "--support" in n]  # 8 demos

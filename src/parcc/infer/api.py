@@ -25,7 +25,7 @@ from ..logic.ast import Literal, Spec
 from ..logic.printer import to_text
 from ..plan.grid import derive_resolution
 from ..scene import Scene
-from .bayes import infer_bayes
+from .bayes import BayesRun, infer_bayes
 from .candidates import search_candidates
 from .conditional import ConditionalSettings, infer_conditional
 from .joint import MOST, SAMPLES
@@ -389,9 +389,10 @@ def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings, support_by_defa
                 f"{run.habit_fixed:.2f} on places touching a fixed object, for rules about fixed objects); "
                 f"rules between movable classes judged again on {SAMPLES} whole arrangements per demonstration, "
                 f"up to {MOST} where the rules leave few, {run.habit_kin:.2f} of each object's mass there on places "
-                f"touching its own class ({run.scene_dropped} refused)", seed=seed,
+                f"touching its own class ({run.scene_dropped} refused"
+                f"{f', {len(run.scene_unjudged)} not judged there' if run.scene_unjudged else ''})", seed=seed,
         epsilon=0.0, noise=run.noise, rounds=run.rounds, rechecks=run.dropped, support=s.support,
-        notes=_large_corpus_note(demos, s.support) if support_by_default else (),
+        notes=(_large_corpus_note(demos, s.support) if support_by_default else ()) + _unjudged_note(run),
     )
     return InferenceResult(run.spec, tuple(by_clause[c] for c in run.spec.clauses), run.candidates, settings,
                            tuple(run.scored), preferences=tuple(run.preferences), start=start,
@@ -421,6 +422,19 @@ def _largest_class(demos: Sequence[Scene]) -> tuple[str, int]:
     """The movable class that the most demonstrations have, and how many have it."""
     counts = Counter(c for d in demos for c in {o.cls for o in d.objects if not o.fixed})
     return max(counts.items(), key=lambda kv: (kv[1], kv[0]), default=("", 0))
+
+
+def _unjudged_note(run: BayesRun) -> tuple[str, ...]:
+    """Which accepted rules between movable classes the scene reading could not judge, and what that means."""
+    if not run.scene_unjudged:
+        return ()
+    n = len(run.scene_unjudged)
+    one = n == 1
+    return (f"{n} rule{'' if one else 's'} between movable classes could not be judged on whole arrangements "
+            f"(too few of the draws keep the rules {'it is' if one else 'they are'} judged given): "
+            f"{'; '.join(to_text(c) for c in run.scene_unjudged)}. {'Its' if one else 'Their'} confidence is read "
+            "one object at a time, with the other objects where the person put them, which can overstate it "
+            "(docs/inference.md, \"Session 19\")",)
 
 
 def _large_corpus_note(demos: Sequence[Scene], support: float) -> tuple[str, ...]:

@@ -107,6 +107,9 @@ class BayesRun:
     habit_kin: float = 0.0   # ρ_k: the scene draws' share of mass on places touching their kin, estimated
     # with ``start``: its statements that each paid their prior given the others, before the rounds
     start_kept: Spec | None = None
+    # accepted clauses between movable classes that the scene reading could not judge (too few draws keep the
+    # rules they are judged given): they stand on the per-object reading
+    scene_unjudged: tuple[Clause, ...] = ()
 
 
 def _hypotheses(cands: Sequence[Clause], related: Sequence[str], targets: Sequence[str], fixed: frozenset[str],
@@ -209,8 +212,8 @@ def infer_bayes(
     kin = _kin_habit(accepted, layouts, related, s, null, cache)
     for lay in layouts:
         lay.habit_kin = kin
-    accepted, last, trace, refused = _judged_as_scenes(hyps, accepted, last, trace, layouts, fixed, s, null, cache,
-                                                       begin)
+    accepted, last, trace, refused, unjudged = _judged_as_scenes(hyps, accepted, last, trace, layouts, fixed, s,
+                                                                 null, cache, begin)
     kept = set(accepted)
     # the search's cache: its packed readings give each demonstration's objects that keep a clause at once
     rows = [_audited(_row(c, last[c], c in kept, trace.stated.get(c),
@@ -219,7 +222,8 @@ def infer_bayes(
     spec = Spec(tuple(sorted(kept, key=str)))
     prefs = _habits(last, kept, layouts, cache) if null else []
     return BayesRun(spec, rows, len(hyps), trace.rounds, trace.dropped, step, time.perf_counter() - t0, habit[0],
-                    s.noise, prefs, len(unprompted or ()), habit[1], refits, refused, kin, start_kept)
+                    s.noise, prefs, len(unprompted or ()), habit[1], refits, refused, kin, start_kept,
+                    tuple(sorted(unjudged, key=str)))
 
 
 def _between_movable(c: Clause, fixed: frozenset[str]) -> bool:
@@ -227,12 +231,15 @@ def _between_movable(c: Clause, fixed: frozenset[str]) -> bool:
 
 
 def _scene_check(accepted: list[Clause], last: dict[Clause, Scored], trace: SearchTrace,
-                 layouts: Sequence[Layout], fixed: frozenset[str], s: BayesSettings) -> list[Clause]:
+                 layouts: Sequence[Layout], fixed: frozenset[str], s: BayesSettings
+                 ) -> tuple[list[Clause], list[Clause]]:
     """Every accepted clause between movable classes judged again by its scene-level evidence given the rest
-    (:mod:`parcc.infer.joint`); those that do not pay their prior there are dropped."""
+    (:mod:`parcc.infer.joint`): (the clauses kept, those it kept without a verdict).  Those that do not pay
+    their prior there are dropped; those the draws cannot judge (too few keep the rules they are judged
+    given) stand on the per-object reading."""
     checked = [c for c in accepted if c not in trace.stated and _between_movable(c, fixed)]
     if not checked:
-        return accepted
+        return accepted, []
     draws = SceneDraws(layouts, [c for c in accepted if all(lit.target in fixed for lit in c.literals)])
     checks = []
     for c in checked:
@@ -240,13 +247,15 @@ def _scene_check(accepted: list[Clause], last: dict[Clause, Scored], trace: Sear
         rest = [x for x in given_for([x for x in accepted if x != c], h, fixed)
                 if any(lit.target not in fixed for lit in x.literals)]
         checks.append((c, rest, h.cost))
-    out = list(accepted)
+    out, unjudged = list(accepted), []
     for v, (c, _, cost) in zip(judge(checks, draws, s.noise), checks, strict=True):
         if v.kept is False:
             # the evidence read (all of it could not pay the prior): the confidence is at most this
             last[c] = replace(last[c], log_ratio=v.log_ratio, log_odds=v.log_ratio - cost)
             out.remove(c)
-    return out
+        elif v.kept is None:
+            unjudged.append(c)
+    return out, unjudged
 
 
 #: The most times φ is searched again after its scene reading refuses clauses (each time bars at least one).
@@ -256,9 +265,9 @@ AGAIN = 3
 def _judged_as_scenes(hyps: Sequence[Hypothesis], accepted: list[Clause], last: dict[Clause, Scored],
                       trace: SearchTrace, layouts: Sequence[Layout], fixed: frozenset[str], s: BayesSettings,
                       null: Unprompted | None, cache: dict, start: Sequence[Hypothesis] = ()
-                      ) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace, int]:
+                      ) -> tuple[list[Clause], dict[Clause, Scored], SearchTrace, int, list[Clause]]:
     """φ once its clauses between movable classes have been judged on whole scenes (:func:`_scene_check`):
-    (accepted, last scores, trace, how many clauses were refused).
+    (accepted, last scores, trace, how many clauses were refused, the accepted ones the draws could not judge).
 
     A refused clause may have explained away a rule while it stood (a row of
     tools held where it is pins each tool, and "every tool is west of every
@@ -269,7 +278,7 @@ def _judged_as_scenes(hyps: Sequence[Hypothesis], accepted: list[Clause], last: 
     """
     refused: set[Clause] = set()
     for passes in range(AGAIN + 1):
-        kept = _scene_check(accepted, last, trace, layouts, fixed, s)
+        kept, unjudged = _scene_check(accepted, last, trace, layouts, fixed, s)
         now = set(accepted) - set(kept)
         refused |= now
         if not now or passes == AGAIN:
@@ -281,7 +290,7 @@ def _judged_as_scenes(hyps: Sequence[Hypothesis], accepted: list[Clause], last: 
         trace2.rounds += trace.rounds
         trace2.dropped += trace.dropped
         last, trace = {**last, **again}, trace2
-    return kept, last, trace, len(refused)
+    return kept, last, trace, len(refused), unjudged
 
 
 def _kin_habit(accepted: Sequence[Clause], layouts: Sequence[Layout], related: Sequence[str], s: BayesSettings,
