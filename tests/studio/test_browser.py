@@ -264,6 +264,33 @@ def test_workbench_infer_and_plan(page, live, tmp_path):
     assert page.errors == []
 
 
+def test_workbench_lists_what_the_method_says_of_its_result(page, live):
+    """The bundled fruit example: "every can is east of every orange" could not be judged on whole arrangements
+    (the oranges rest in pairs, which the draws hardly ever make). The workbench lists the method's notes
+    beside its result, as the command line prints them."""
+    from pathlib import Path
+
+    from parcc import load_scenes
+    from parcc.infer import infer
+
+    from .test_infer_plan import EXAMPLES  # noqa: F401  (skips without infer/plan)
+
+    fruit = Path(__file__).resolve().parents[2] / "examples" / "fruit" / "demos.json"
+    page.goto(live.url + "/workbench")
+    page.wait_for_selector(".editor-svg g.obj")
+    page.set_input_files("#upload", str(fruit))
+    page.wait_for_selector("#demo-count:has-text('8 demonstrations stored')")
+    page.click("#infer")
+    page.wait_for_selector("#spec-out")
+    want = infer(load_scenes(fruit), progress=False)
+    assert page.inner_text("#spec-out").strip() == str(want.spec).strip()
+    notes = page.locator("#infer-notes li")
+    assert want.settings.notes and notes.count() == len(want.settings.notes)
+    assert "DR_E(Can, Orange)" in notes.first.inner_text() and "could not be judged" in notes.first.inner_text()
+    shot(page, "09-workbench-notes")
+    assert page.errors == []
+
+
 def test_workbench_reads_the_persons_unprompted_arrangements_as_habits(page, live, tmp_path):
     import json
 

@@ -204,8 +204,11 @@ async function start() {
       const scored = r.clauses.some((c) => c.confidence !== undefined);
       const table = h("table", { class: "clauses" }, h("tr", {}, h("th", { text: "clause" }), h("th", { text: scored ? "confidence" : "p" }), h("th", { text: "f" })));
       for (const c of r.clauses) table.append(h("tr", {}, h("td", { text: c.clause }), h("td", { text: scored ? Number(c.confidence).toFixed(3) : Number(c.p).toPrecision(3) }), h("td", { text: c.f === null ? "-" : Number(c.f).toFixed(3) })));
+      const notes = (r.settings && r.settings.notes) || [];
       inferOut.replaceChildren(
         h("p", { text: `${r.clauses.length} clauses kept of ${r.candidates} candidates (${sourceText(r.nonspec_source)}).` }),
+        // what the method says about its own result (rules it could not check on whole arrangements, say)
+        ...(notes.length ? [h("ul", { id: "infer-notes" }, ...notes.map((n) => h("li", { text: n })))] : []),
         h("pre", { id: "spec-out", text: r.spec || "(empty: no rule was found)" }),
         h("ol", { id: "english-out" }, ...r.english.map((t) => h("li", { text: t }))),
         ...(r.clauses.length ? [table] : []), ...habits(r.preferences || []));
