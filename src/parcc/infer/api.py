@@ -434,7 +434,7 @@ def _unjudged_note(run: BayesRun) -> tuple[str, ...]:
             f"(too few of the draws keep the rules {'it is' if one else 'they are'} judged given): "
             f"{'; '.join(to_text(c) for c in run.scene_unjudged)}. {'Its' if one else 'Their'} confidence is read "
             "one object at a time, with the other objects where the person put them, which can overstate it "
-            "(docs/inference.md, \"Session 19\")",)
+            "(docs/inference.md, \"How P(c | φ) is read\")",)
 
 
 def _large_corpus_note(demos: Sequence[Scene], support: float) -> tuple[str, ...]:
