@@ -36,6 +36,17 @@ def test_plan_writes_a_scenes_file(files, capsys):
     assert main(["check", str(files / "s.spec"), str(out)]) == 0
 
 
+def test_plan_warns_of_rules_about_classes_the_inventory_lacks(files, capsys):
+    (files / "other.spec").write_text(SPEC + "DR_N(Apple, O)\n")
+    assert main(["plan", str(files / "other.spec"), "--objects", str(files / "inv.json"), "--format", "json"]) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out)["absent_classes"] == ["Apple"]
+    assert "warning: the specification names Apple, of which the inventory has no object (a misspelt" in out.err
+    assert main(["plan", str(files / "s.spec"), "--objects", str(files / "inv.json"), "--format", "json"]) == 0
+    out = capsys.readouterr()
+    assert "absent_classes" not in json.loads(out.out) and "warning" not in out.err
+
+
 def test_plan_json_format_and_stdout(files, capsys):
     assert main(["plan", str(files / "s.spec"), "--objects", str(files / "inv.json"), "--format", "json"]) == 0
     d = json.loads(capsys.readouterr().out)

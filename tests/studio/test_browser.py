@@ -288,6 +288,26 @@ def test_workbench_lists_what_the_method_says_of_its_result(page, live):
     assert want.settings.notes and notes.count() == len(want.settings.notes)
     assert "DR_E(Can, Orange)" in notes.first.inner_text() and "could not be judged" in notes.first.inner_text()
     shot(page, "09-workbench-notes")
+    # The fruit's classes are not the editor's: each is drawn in a fill of its own, not the walls' grey,
+    # and named beside the count.
+    assert page.inner_text("#demo-legend").endswith("Apple Can Orange")
+    # each object's colour: its fill, or the first rect of the pattern its fill names
+    fills = page.eval_on_selector("#demo-list svg.scene", """svg => [...svg.querySelectorAll('g rect')].slice(1)
+        .map((r) => { const f = r.getAttribute('fill'); const m = /^url\\(#(.+)\\)$/.exec(f);
+          return [r.querySelector('title').textContent, m ? svg.getElementById(m[1]).querySelector('rect')
+            .getAttribute('fill') : f]; })""")
+    colour = {}
+    for cls, fill in fills:
+        colour.setdefault(cls, set()).add(fill)
+    assert all(len(v) == 1 for v in colour.values())
+    movable = [next(iter(colour[c])) for c in ("Apple", "Can", "Orange")]
+    walls = {next(iter(v)) for c, v in colour.items() if c.startswith("Wall")}
+    assert len(set(movable)) == 3 and not set(movable) & walls
+    # Planning the editor's objects (other classes) with the fruit's rules says that those rules hold vacuously.
+    page.click("#plan")
+    page.wait_for_selector("#plan-absent")
+    assert "Apple, Can, Orange" in page.inner_text("#plan-absent")
+    shot(page, "10-workbench-other-classes")
     assert page.errors == []
 
 

@@ -138,6 +138,11 @@ def test_plan_endpoint(client):
     infeasible = client.post(f"/api/sessions/{sid}/plan", json={"spec": "EC_S(R, G)\nDR_N(R, G)", "objects": inv},
                              headers=h).json()
     assert infeasible["status"] == "infeasible" and infeasible["scenes"] == []
+    assert out["absent_classes"] == []
+    # Classes the specification names and the inventory lacks (a misspelt name, or another inventory's): named.
+    vacuous = client.post(f"/api/sessions/{sid}/plan", json={"spec": "DR_N(Apple, R)\nDR_S(R, Can)", "objects": inv},
+                          headers=h).json()
+    assert vacuous["status"] == "feasible" and vacuous["absent_classes"] == ["Apple", "Can"]
 
 
 def test_comparison_and_likert_record_the_sides(client):

@@ -58,7 +58,8 @@ def test_random_scenes_get_201_or_a_located_422(client, value):
          b'"objects": []}}', 422, "finite"),
         (b'{"phase": "t", "scene": {"space": {"xmin": 1e999, "ymin": 0, "xmax": 1, "ymax": 1}, '
          b'"objects": []}}', 422, "finite"),
-        (b'{"phase": "t"', 422, ""),
+        (b'{"phase": "t"', 400, "the body is not JSON: Expecting ',' delimiter at line 1, column 14"),
+        (b'{"phase":\n  }', 400, "Expecting value at line 2, column 3"),
     ],
 )
 def test_hostile_bodies_are_refused_not_crashed_on(client, body, status, words):

@@ -243,6 +243,11 @@ class And:
 
     args: tuple["Formula", ...]
 
+    @property
+    def classes(self) -> frozenset[str]:
+        """Every class the formula mentions."""
+        return frozenset(c for a in self.args for c in a.classes)
+
     def __str__(self) -> str:
         return to_text(self)
 
@@ -252,6 +257,11 @@ class Or:
     """Scene-level disjunction; its literals are merged into one leading clause."""
 
     args: tuple["Formula", ...]
+
+    @property
+    def classes(self) -> frozenset[str]:
+        """Every class the formula mentions."""
+        return frozenset(c for a in self.args for c in a.classes)
 
     def __str__(self) -> str:
         return to_text(self)
@@ -267,6 +277,11 @@ class Not:
         if isinstance(self.arg, Clause) and len(self.arg.literals) == 1:
             # Not of one class relation is the paper's negation: a negated literal.
             raise UsageError("negate a single literal with neg() or ~literal, not Not()")
+
+    @property
+    def classes(self) -> frozenset[str]:
+        """Every class the formula mentions."""
+        return self.arg.classes
 
     def __str__(self) -> str:
         return to_text(self)

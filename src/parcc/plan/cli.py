@@ -83,6 +83,10 @@ def _report(args, res) -> int:
         for c, ids in res.violated:
             who = ", ".join(ids) if ids else "(the scene as a whole)"
             print(f"  violated: {to_text(c).replace(chr(10), ' & ')}: {who}", file=sys.stderr)
+    if res.absent:
+        # a rule about every object of a class holds when there is none, and one that needs one to touch fails
+        print(f"parcc: warning: the specification names {', '.join(res.absent)}, of which the inventory has no "
+              f"object (a misspelt class, or another inventory's?)", file=sys.stderr)
     return 0 if res.ok else 1
 
 

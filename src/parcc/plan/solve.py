@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import random as _random
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from typing import Any, Mapping, Sequence
 
@@ -82,6 +82,10 @@ class PlanResult:
     instances: int | None = None
     core_minimal: bool = True
     completions: list[Scene] = field(default_factory=list)
+    #: classes the specification names that no object of the inventory has (a misspelt class, or another
+    #: inventory's): a rule about every object of such a class holds whatever is placed, and one that needs
+    #: an object of it to touch cannot hold
+    absent: tuple[str, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -100,6 +104,8 @@ class PlanResult:
             d["violated"] = [{"clause": _text(c), "objects": list(ids)} for c, ids in self.violated]
         if self.completions:
             d["completions"] = [s.to_dict() for s in self.completions]
+        if self.absent:
+            d["absent_classes"] = list(self.absent)
         d["resolution"] = self.resolution
         d["time"] = round(self.elapsed, 4)
         return d
@@ -141,9 +147,10 @@ def plan(
     if not isinstance(inventory, Scene):
         inventory = inventory_from_dict(inventory)
     movable = [i for i, o in enumerate(inventory.objects) if not o.fixed]
-    return solve_placement(formula, inventory, movable, count=count, seed=seed, time_limit=time_limit,
-                           soft=soft, resolution=resolution, workers=workers, style=style,
-                           effort=effort)
+    result = solve_placement(formula, inventory, movable, count=count, seed=seed, time_limit=time_limit,
+                             soft=soft, resolution=resolution, workers=workers, style=style,
+                             effort=effort)
+    return replace(result, absent=tuple(sorted(formula.classes - {o.cls for o in inventory.objects})))
 
 
 def as_formula(spec):
@@ -290,10 +297,12 @@ def solve_placement(
         if not core:
             msg = "the objects do not fit in the space without overlapping, whatever the specification"
         else:
-            msg = ("no arrangement satisfies the specification; " + (
+            # proven on the grid: contacts between movable objects may need places between its steps
+            msg = (f"no arrangement on the planner's grid (step {float(r):g}) satisfies the specification; " + (
                    f"these {len(core)} conjuncts cannot hold together" if len(core) > 1 else
-                   "this conjunct cannot hold") + " for this inventory"
-                   + ("" if minimal else " (not minimised within the time limit)"))
+                   "this conjunct cannot hold") + " there for this inventory"
+                   + ("" if minimal else " (not minimised within the time limit)")
+                   + f"; a finer --resolution (such as {float(r) / 2:g}) may find one")
         return PlanResult("infeasible", core=tuple(core), core_minimal=minimal, message=msg, elapsed=elapsed, **base)
     if soft:
         first = scenes[0]

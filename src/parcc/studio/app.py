@@ -30,7 +30,7 @@ from .config import StudioConfig, load_config
 from .db import Database
 from .middleware import BodyLimit, SecurityHeaders
 from .openapi import install_openapi
-from .problems import parcc_error_items, problem_body, validation_items
+from .problems import not_json, parcc_error_items, problem_body, validation_items
 from .study import Conflict, NotFound, Runs
 
 __all__ = ["create_app"]
@@ -45,7 +45,12 @@ ROUTERS = (api_pages.router, api_sessions.router, api_study.router, api_specs.ro
 
 async def _validation_error(request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, RequestValidationError)
-    return JSONResponse({"detail": validation_items(exc.errors())}, status_code=422)
+    errors = exc.errors()
+    bad = next((e for e in errors if e.get("type") == "json_invalid"), None)
+    if bad is not None:
+        # A body that is not JSON could not be read at all: 400, with where it stops being JSON.
+        return JSONResponse({"detail": [not_json(bad, await request.body())]}, status_code=400)
+    return JSONResponse({"detail": validation_items(errors)}, status_code=422)
 
 
 async def _parcc_error(request: Request, exc: Exception) -> JSONResponse:

@@ -278,6 +278,8 @@ class PlanOut(BaseModel):
     status: str
     core: list[str] | None = Field(default=None, description="infeasible: the clauses that cannot hold together")
     core_english: list[str] | None = Field(default=None, description="infeasible: the core's clauses in English")
+    absent_classes: list[str] = Field(default=[], description="classes the specification names that no object of "
+                                      "the inventory has (a misspelt class, or another inventory's)")
 
 
 class ValidateIn(BaseModel):

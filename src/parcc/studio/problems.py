@@ -32,7 +32,7 @@ from ..errors import BudgetExceeded, ParccError, ParseError, SceneError
 
 __all__ = [
     "ErrorItem", "Error", "CODES", "problem", "problem_body", "validation_items",
-    "parcc_error_items", "responses",
+    "not_json", "parcc_error_items", "responses",
 ]
 
 #: The codes of ``type`` that the studio itself sets; FastAPI's request
@@ -114,6 +114,24 @@ def validation_items(errors: Sequence[Any]) -> list[dict[str, Any]]:
         msg = str(e.get("msg", "invalid"))
         out.append(_item(loc, f"{where}: {msg}" if where else msg, str(e.get("type", "invalid_value"))))
     return out or [_item(["body"], "invalid request", "invalid_value")]
+
+
+def not_json(error: Any, body: bytes) -> dict[str, Any]:
+    """pydantic's ``json_invalid`` error as a located ``bad_request``: what is wrong, at which line and column.
+
+    >>> e = not_json({"loc": ("body", 10), "ctx": {"error": "Expecting value"}}, b'{"phase": ')
+    >>> e["msg"], e["type"], e["line"], e["column"]
+    ('the body is not JSON: Expecting value at line 1, column 11', 'bad_request', 1, 11)
+    """
+    loc = error.get("loc", ())
+    at = loc[1] if len(loc) > 1 and isinstance(loc[1], int) else None
+    why = str((error.get("ctx") or {}).get("error") or "not valid JSON")
+    if at is None:
+        return _item(["body"], f"the body is not JSON: {why}", "bad_request")
+    before = body[:at].decode("utf-8", errors="replace")
+    line = before.count("\n") + 1
+    column = len(before) - (before.rfind("\n") + 1) + 1
+    return _item(["body"], f"the body is not JSON: {why} at line {line}, column {column}", "bad_request", line, column)
 
 
 def parcc_error_items(e: ParccError) -> list[dict[str, Any]]:

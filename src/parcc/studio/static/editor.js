@@ -25,12 +25,27 @@ const PATTERNS = {
 
 let uid = 0;
 
+// Classes the config does not have (an uploaded file's): a colour and a pattern of their own, the same
+// for a class in every picture (read from its name), so that they are told apart from each other and
+// from the walls.
+const OTHER_COLOURS = ["#e69f00", "#56b4e9", "#009e73", "#f0e442", "#0072b2", "#d55e00", "#cc79a7", "#999933"];
+const OTHER_PATTERNS = ["diagonal", "horizontal", "vertical", "cross", "dots", "none"];
+export function otherStyle(cls) {
+  let n = 0;
+  for (const ch of cls) n = (n * 31 + ch.codePointAt(0)) >>> 0;
+  return { colour: OTHER_COLOURS[n % OTHER_COLOURS.length],
+    pattern: OTHER_PATTERNS[Math.floor(n / OTHER_COLOURS.length) % OTHER_PATTERNS.length] };
+}
+
 // <defs> with one <pattern> per class: colour plus a line pattern, so that
-// classes can be told apart without colour vision.
-function addDefs(svg, env, prefix) {
+// classes can be told apart without colour vision.  ``others``: classes not in
+// the config, each [pattern id, class].
+function addDefs(svg, env, prefix, others = []) {
   const defs = el("defs", {}, svg);
-  for (const [cls, c] of Object.entries(env.classes)) {
-    const p = el("pattern", { id: `${prefix}-${cls}`, width: 0.6, height: 0.6, patternUnits: "userSpaceOnUse" }, defs);
+  const styles = [...Object.entries(env.classes).map(([cls, c]) => [`${prefix}-${cls}`, c]),
+    ...others.map(([id, cls]) => [id, otherStyle(cls)])];
+  for (const [id, c] of styles) {
+    const p = el("pattern", { id, width: 0.6, height: 0.6, patternUnits: "userSpaceOnUse" }, defs);
     el("rect", { x: 0, y: 0, width: 0.6, height: 0.6, fill: c.colour }, p);
     for (const [x1, y1, x2, y2] of PATTERNS[c.pattern] || []) {
       el("line", { x1, y1, x2, y2, stroke: "rgba(255,255,255,0.75)", "stroke-width": 0.14 }, p);
@@ -44,8 +59,9 @@ function addDefs(svg, env, prefix) {
 export function swatch(env, cls) {
   const prefix = `sw${++uid}`;
   const svg = el("svg", { viewBox: "0 0 2 1.2", width: 30, height: 18, class: "swatch", "aria-hidden": "true" });
-  addDefs(svg, env, prefix);
-  el("rect", { x: 0.05, y: 0.05, width: 1.9, height: 1.1, fill: `url(#${prefix}-${cls})`, stroke: "#222", "stroke-width": 0.06 }, svg);
+  const id = env.classes[cls] ? `${prefix}-${cls}` : `${prefix}-other`;
+  addDefs(svg, env, prefix, env.classes[cls] ? [] : [[id, cls]]);
+  el("rect", { x: 0.05, y: 0.05, width: 1.9, height: 1.1, fill: `url(#${id})`, stroke: "#222", "stroke-width": 0.06 }, svg);
   return svg;
 }
 
@@ -65,12 +81,17 @@ export function drawScene(container, scene, env, { label = "arrangement", width 
   const svg = el("svg", { viewBox: `${sp.xmin} ${-sp.ymax} ${sp.xmax - sp.xmin} ${sp.ymax - sp.ymin}`, width, role: "img", class: "scene" });
   const title = el("title", {}, svg);
   title.textContent = label;
-  addDefs(svg, env, prefix);
+  const others = [...new Set(scene.objects.filter((o) => !o.fixed && !env.classes[o.class]).map((o) => o.class))]
+    .map((cls, i) => [`${prefix}-other${i}`, cls]);
+  addDefs(svg, env, prefix, others);
+  const otherId = new Map(others.map(([id, cls]) => [cls, id]));
   const g = el("g", { transform: "scale(1,-1)" }, svg);
   el("rect", { x: sp.xmin, y: sp.ymin, width: sp.xmax - sp.xmin, height: sp.ymax - sp.ymin, fill: (env.appearance && env.appearance.table) || "#a0522d" }, g);
   for (const o of scene.objects) {
-    const fill = o.fixed || !env.classes[o.class] ? fixedFill(env) : `url(#${prefix}-${o.class})`;
-    el("rect", { x: o.x - o.width / 2, y: o.y - o.height / 2, width: o.width, height: o.height, fill, stroke: "#222", "stroke-width": 0.08 }, g);
+    const fill = o.fixed ? fixedFill(env) : `url(#${env.classes[o.class] ? `${prefix}-${o.class}` : otherId.get(o.class)})`;
+    const r = el("rect", { x: o.x - o.width / 2, y: o.y - o.height / 2, width: o.width, height: o.height, fill, stroke: "#222", "stroke-width": 0.08 }, g);
+    // the class on hover, whatever its colour
+    el("title", {}, r).textContent = classLabel(env, o.class);
   }
   container.appendChild(svg);
   return svg;

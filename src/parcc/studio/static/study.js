@@ -101,15 +101,30 @@ function forget() {
   code = null;
 }
 
+// The server no longer knows this session (withdrawn, deleted, or another study's): start anew.
+// Anything else (the network down, the server restarting, a proxy's 502) keeps the session.
+function gone(e) { return e instanceof ApiError && [401, 403, 404].includes(e.status); }
+
 async function next() {
   if (!api.session) return showStep(cfg.study.steps[0], null);
   let info;
   try { info = await api.call("GET", api.s("")); } catch (e) {
+    if (!gone(e)) return unreachable(e);
     forget();
     return showStep(cfg.study.steps[0], null);
   }
   const step = cfg.study.steps.find((s) => !done(s, info.progress)) || { kind: "thanks" };
   return showStep(step, info);
+}
+
+// The session is kept, and so is everything stored in it: the participant tries again.
+function unreachable(e) {
+  current = null;
+  document.body.dataset.step = "unreachable";
+  page("The study server cannot be reached",
+    h("p", { text: "Nothing you have done so far is lost: it is stored with your session. Please check your connection and try again in a moment." }));
+  fail(e);
+  document.getElementById("message").append(h("button", { type: "button", id: "retry", onclick: () => next() }, "Try again"));
 }
 
 function logEvent(kind, data) {
@@ -154,14 +169,19 @@ function consent() {
     document.body.dataset.step = "declined";
     page("You have declined", h("div", { class: "consent-text" }, ...tree(cfg.study.decline)));
   });
+  // One consent, however often Start is pressed: a retry after a failed request reuses the session
+  // already made (a second one would be refused for a recruitment id, or left behind without one).
+  const submission = submissionId();
   start.addEventListener("click", async () => {
     start.disabled = true;
     try {
-      const s = await api.call("POST", "/api/sessions", { mode: "study", ...(pid ? { participant: pid } : {}) });
-      api = new Api({ id: s.id, token: s.token });
-      code = s.code;
-      localStorage.setItem(KEY, JSON.stringify({ id: s.id, token: s.token, code: s.code }));
-      await answer("consent", true, submissionId());
+      if (!api.session) {
+        const s = await api.call("POST", "/api/sessions", { mode: "study", ...(pid ? { participant: pid } : {}) });
+        api = new Api({ id: s.id, token: s.token });
+        code = s.code;
+        localStorage.setItem(KEY, JSON.stringify({ id: s.id, token: s.token, code: s.code }));
+      }
+      await answer("consent", true, submission);
       next();
     } catch (e) {
       if (e instanceof ApiError && e.status === 409 && Array.isArray(e.detail) && e.detail.some((d) => d && d.type === "duplicate_participant")) {

@@ -1,7 +1,7 @@
 // Everyday mode: make or upload demonstrations, infer a specification, read it
 // as text and in English, plan arrangements, download everything.
-import { Api, ApiError, h, errorText, download } from "./common.js";
-import { Editor, drawScene, randomCounts, classLabel } from "./editor.js";
+import { Api, ApiError, h, errorText, download, submissionId } from "./common.js";
+import { Editor, drawScene, randomCounts, classLabel, swatch } from "./editor.js";
 
 const KEY = "parcc-workbench-session";
 const main = document.getElementById("app");
@@ -40,7 +40,14 @@ async function ensureSession() {
       api = new Api(JSON.parse(saved));
       await api.call("GET", api.s(""));
       return;
-    } catch { localStorage.removeItem(KEY); }
+    } catch (e) {
+      // Only a session the server no longer knows is dropped; a failed request (the network, a restart)
+      // keeps it and its demonstrations for the next reload.
+      if (!(e instanceof SyntaxError) && !(e instanceof ApiError && [401, 403, 404].includes(e.status))) {
+        throw new Error(`the studio server cannot be reached (${errorText(e)}); your stored demonstrations are kept: reload the page to try again`);
+      }
+      localStorage.removeItem(KEY);
+    }
   }
   const s = await api.call("POST", "/api/sessions", { mode: "everyday" });
   api = new Api({ id: s.id, token: s.token });
@@ -68,6 +75,13 @@ async function refreshDemos(list, count) {
   count.textContent = `${n} demonstration${n === 1 ? "" : "s"} stored`
     + (unpromptedCount ? `, ${unpromptedCount} unprompted arrangement${unpromptedCount === 1 ? "" : "s"}` : "");
   onUnprompted();
+  // Classes of uploaded scenes that the editor does not have: drawn in colours of their own, named here.
+  const env = cfg.environment;
+  const others = [...new Set(demos.flatMap((d) => d.scene.objects.filter((o) => !o.fixed && !env.classes[o.class]).map((o) => o.class)))].sort();
+  if (others.length) {
+    count.append(h("span", { class: "legend", id: "demo-legend" }, "; classes the editor does not have: ",
+      ...others.map((c) => h("span", { class: "chip" }, swatch(env, c), ` ${c}`))));
+  }
   for (const d of demos) {
     const fig = h("figure", {});
     drawScene(fig, d.scene, cfg.environment, { label: `demonstration ${d.id}`, width: 140 });
@@ -106,14 +120,19 @@ async function start() {
     const c = {};
     for (const [cls, inp] of countInputs) c[cls] = Math.max(0, Math.min(20, Number(inp.value) || 0));
     editor.setInventory(c);
+    submission = submissionId();
   });
+  // One arrangement is stored once, however often Save is pressed (a double click, a retry).
+  let submission = submissionId();
   saveBtn.addEventListener("click", async () => {
+    saveBtn.disabled = true;
     try {
-      await api.call("POST", api.s("/demonstrations"), { phase: savePhase.value, scene: editor.toScene() });
+      await api.call("POST", api.s("/demonstrations"), { phase: savePhase.value, scene: editor.toScene(), submission });
+      submission = submissionId();
       msg(demoMsg, "Saved.");
       await refreshDemos(list, count);
       editor.setInventory(editor.counts);
-    } catch (e) { msg(demoMsg, errorText(e), "error"); }
+    } catch (e) { msg(demoMsg, errorText(e), "error"); } finally { saveBtn.disabled = false; }
   });
   const file = h("input", { type: "file", accept: ".json,application/json", id: "upload", "aria-label": "upload a scenes file" });
   file.addEventListener("change", async () => {
@@ -239,6 +258,11 @@ async function start() {
           why.push(h("ul", { id: "plan-core" }, ...r.core.map((c, i) => h("li", {}, h("code", { text: c }), ` ${r.core_english[i]}.`))));
         }
         if (r.core_minimal === false) why.push(h("p", { text: "(Some of these may not be needed for the conflict: the planner ran out of time making the list shorter.)" }));
+      }
+      // Classes the rules name and the editor's objects lack (an uploaded file's, say): the plan shows nothing of those rules.
+      const absent = r.absent_classes || [];
+      if (absent.length) {
+        why.push(h("p", { class: "error", id: "plan-absent", text: `The specification names ${absent.join(", ")}, of which the editor has no object: these arrangements show nothing of its rules about ${absent.length === 1 ? "that class" : "those classes"}.` }));
       }
       planOut.replaceChildren(h("p", { text: `status: ${r.status}; ${r.scenes.length} arrangement${r.scenes.length === 1 ? "" : "s"} (objects as in the editor)` }), ...why, grid);
     } catch (e) { msg(planOut, errorText(e), "error"); }
