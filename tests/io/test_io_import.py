@@ -108,7 +108,8 @@ def test_clean_class_names_and_option_parsers():
         (lambda d: d["annotations"][2].__setitem__("bbox", [1, 2, 3]), "annotations[2] (id 3), field 'bbox'"),
         (lambda d: d["annotations"][0].__setitem__("image_id", 9), "annotations[0] (id 1), field 'image_id'"),
         (lambda d: d["annotations"][0].__setitem__("category_id", 7), "annotations[0] (id 1), field 'category_id'"),
-        (lambda d: d["annotations"][0].__setitem__("bbox", [1, "x", 3, 4]), "annotations[0] (id 1), field 'bbox'"),
+        (lambda d: d["annotations"][0].__setitem__("bbox", [1, "x", 3, 4]),
+         "annotations[0] (id 1), field 'bbox[1] (y)'"),
         (lambda d: d["images"][0].pop("height"), "images[0], field 'height'"),
         (lambda d: d["categories"][1].__setitem__("name", ""), "categories[1], field 'name'"),
         (lambda d: d.pop("images"), "field 'images'"),
@@ -358,3 +359,48 @@ def test_tolerance_decides_whether_noisy_boxes_touch():
     # The paper's method: its positive literals show the contacts directly.
     assert kinds(infer(exact, method="paper")) == {"DR"}
     assert "EC" in kinds(infer(noisy_ok, method="paper"))
+
+
+@pytest.mark.parametrize(
+    "mutate, where",
+    [
+        (lambda d: d.pop("annotations"), "field 'annotations': missing"),
+        (lambda d: d.pop("categories"), "field 'categories': missing"),
+        (lambda d: d["annotations"][0].__setitem__("bbox", [0, "15", 3, 4]),
+         "annotations[0] (id 1), field 'bbox[1] (y)': must be a number, got the string '15'"),
+        (lambda d: d["images"][0].__setitem__("width", "100"), "images[0], field 'width': must be a number"),
+    ],
+)
+def test_coco_that_is_not_quite_coco_is_refused(tmp_path, capsys, mutate, where):
+    """A file without boxes or names was read as empty scenes, and numbers written as strings were read as
+    numbers: JSON tells the two apart, and such a file is seldom what was meant."""
+    data = coco()
+    mutate(data)
+    code, _, err = run(["import", "--from", "coco", write(tmp_path, "bad.json", data), "-o", tmp_path / "o.json"],
+                       capsys)
+    assert code == 2 and where in err
+    assert not (tmp_path / "o.json").exists()
+
+
+@pytest.mark.parametrize("option", ["--only", "--fixed"])
+def test_a_class_named_in_only_or_fixed_that_no_object_has_is_refused(tmp_path, capsys, option):
+    src = write(tmp_path, "c.json", coco())
+    code, _, err = run(["import", "--from", "coco", src, option, "Cup", "-o", tmp_path / "o.json"], capsys)
+    assert code == 2 and f"{option}: no object read has the class 'Cup'" in err and "are cup, dining_table, mug" in err
+    code, _, _ = run(["import", "--from", "coco", src, option, "cup", "-o", tmp_path / "o.json"], capsys)
+    assert code == 0
+
+
+@pytest.mark.parametrize("to, extra", [("yolo", []), ("parquet", ["--shard-size", "1"])])
+def test_export_into_a_folder_that_holds_earlier_exports_is_refused(tmp_path, capsys, to, extra):
+    """Old label files or shards left beside the new ones were read back with them, as scenes never exported."""
+    pytest.importorskip("pyarrow") if to == "parquet" else None
+    three = write(tmp_path, "three.json", {"scenes": [
+        {"space": {"xmin": 0, "ymin": 0, "xmax": 10, "ymax": 10},
+         "objects": [{"id": "a", "class": "A", "x": k + 1, "y": 5, "width": 1, "height": 1}]} for k in range(3)]})
+    out = tmp_path / "out"
+    assert run(["export", "--to", to, three, *extra, "-o", out], capsys)[0] == 0
+    before = sorted(p.name for p in out.iterdir())
+    code, _, err = run(["export", "--to", to, three, *extra, "-o", out], capsys)
+    assert code == 2 and "export into a new or empty folder" in err
+    assert sorted(p.name for p in out.iterdir()) == before

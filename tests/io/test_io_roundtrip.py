@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from parcc import Scene, load_scenes
+from parcc import Scene, dump_scenes, load_scenes
 from parcc.geometry import DIRECTIONS, KINDS, PARCC_SCALAR
 from parcc.io import (
     ImportOptions,
@@ -185,3 +185,40 @@ def test_coco_keeps_a_non_default_tolerance():
     assert b.tolerance == 0.5
     (c,) = coco_to_scenes(scenes_to_coco([s]), ImportOptions(tolerance=2.0))
     assert c.tolerance == 2.0
+
+
+def test_yolo_round_trip_of_a_whole_number_scene_needs_no_tolerance(tmp_path):
+    """Whole numbers on a round-sized space come out as short decimals (50/100 is 0.5): written in their
+    shortest form, they read back as values rounded to tenths, a tolerance of 2 units, and a gap of one
+    unit became a contact."""
+    s = Scene.from_dict({"space": {"xmin": 0, "ymin": 0, "xmax": 100, "ymax": 100}, "objects": [
+        {"id": "a", "class": "A", "x": 45, "y": 50, "width": 10, "height": 10},
+        {"id": "b", "class": "B", "x": 56, "y": 50, "width": 10, "height": 10}]})
+    export_yolo([s], tmp_path)
+    (b,) = load_yolo(tmp_path, classes=tmp_path / "classes.txt", image_size_=(100, 100))
+    assert b.tolerance < 1e-9
+    assert [v for o in b.objects for v in (o.x, o.y, o.width, o.height)] == pytest.approx(
+        [v for o in s.objects for v in (o.x, o.y, o.width, o.height)], abs=1e-12)
+    ids = {o.id: p.id for o, p in zip(s.objects, b.objects, strict=True)}
+    assert {(ids[x], ids[y], k, d): v for (x, y, k, d), v in relations(s).items()} == relations(b)
+
+
+def test_yolo_export_prints_the_options_that_read_it_back(tmp_path, capsys):
+    """Followed literally, the import options the export prints give back every relation: YOLO keeps
+    neither fixedness nor tolerance, so they are among them."""
+    from parcc.cli import main
+
+    shelves = Scene.from_dict({"space": {"xmin": 0, "ymin": 0, "xmax": 64, "ymax": 48}, "tolerance": 0.5, "objects": [
+        {"id": "shelf", "class": "shelf", "x": 32, "y": 5, "width": 60, "height": 2, "fixed": True},
+        {"id": "jar", "class": "jar", "x": 10, "y": 10.5, "width": 4, "height": 8},
+        {"id": "box", "class": "box", "x": 20, "y": 8.5, "width": 6, "height": 3}]})
+    src = tmp_path / "s.json"
+    dump_scenes([shelves], src)
+    assert main(["export", "--to", "yolo", str(src), "-o", str(tmp_path / "y")]) == 0
+    options = capsys.readouterr().err.split("import them with ")[1].split()
+    assert "--fixed" in options and "--tolerance" in options
+    assert main(["import", "--from", "yolo", str(tmp_path / "y"), *options, "-o", str(tmp_path / "back.json")]) == 0
+    (back,) = load_scenes(tmp_path / "back.json")
+    assert back.tolerance == 0.5 and [o.fixed for o in back.objects] == [o.fixed for o in shelves.objects]
+    ids = {o.id: p.id for o, p in zip(shelves.objects, back.objects, strict=True)}
+    assert {(ids[x], ids[y], k, d): v for (x, y, k, d), v in relations(shelves).items()} == relations(back)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from ..cliutil import add_command, add_tolerance_arguments
@@ -117,16 +118,19 @@ def _run_import(args) -> int:
         tolerance=args.tolerance if isinstance(args.tolerance, float) else None,
     )
     size = parse_image_size(args.image_size)
-    if args.fmt == "coco":
-        scenes = load_coco(args.input, opts, image_size=size)
-    elif args.fmt == "yolo":
-        scenes = load_yolo(args.input, opts, classes=args.classes, image_size_=size)
-    elif args.fmt == "voc":
-        scenes = load_voc(args.input, opts, image_size=size)
-    elif args.fmt == "parquet":
-        scenes = load_corpus(args.input)
-    else:
-        scenes = load_csv(args.input, opts, space=parse_space(args.space))
+
+    def load(opts: ImportOptions):
+        if args.fmt == "coco":
+            return load_coco(args.input, opts, image_size=size)
+        if args.fmt == "yolo":
+            return load_yolo(args.input, opts, classes=args.classes, image_size_=size)
+        if args.fmt == "voc":
+            return load_voc(args.input, opts, image_size=size)
+        if args.fmt == "parquet":
+            return load_corpus(args.input)
+        return load_csv(args.input, opts, space=parse_space(args.space))
+    scenes = load(opts)
+    _named_classes_exist(opts, scenes, lambda: load(replace(opts, only=None)))
     # A number is already in opts (set while reading); 'auto' and --normalize act on what was read.
     scenes, est = prepare_scenes(scenes, tolerance="auto" if args.tolerance == "auto" else None,
                                  normalize=args.normalize)
@@ -139,6 +143,20 @@ def _run_import(args) -> int:
         print(f"parcc: wrote {len(scenes)} scene{'s' if len(scenes) != 1 else ''}, {n} objects, "
               f"classes {', '.join(classes) or '(none)'} to {args.output}", file=sys.stderr)
     return 0
+
+
+def _named_classes_exist(opts: ImportOptions, scenes, unfiltered) -> None:
+    """Refuse a class named in --only or --fixed that no object read has: a misspelt name would otherwise
+    drop every object (--only) or leave the fixed ones movable (--fixed), and say nothing.  ``unfiltered``:
+    the scenes read without --only (read again only to name the classes there are)."""
+    have = {o.cls for s in scenes for o in s.objects}
+    for option, named in (("--only", opts.only or frozenset()), ("--fixed", opts.fixed)):
+        missing = sorted(named - have)
+        if missing:
+            every = {o.cls for s in unfiltered() for o in s.objects}
+            raise UsageError(f"{option}: no object read has the class{'es' if len(missing) > 1 else ''} "
+                             f"{', '.join(map(repr, missing))} (names after --rename; the classes read are "
+                             f"{', '.join(sorted(every)) or '(none)'})")
 
 
 def _write_scenes(scenes, output: str, dump) -> None:
@@ -186,8 +204,9 @@ def _run_export(args) -> int:
             w, h = export_yolo(scenes, args.output)
         except OSError as e:
             raise UsageError(f"cannot write {args.output!r}: {e.strerror}") from None
-        print(f"parcc: wrote {len(scenes)} label files and classes.txt to {args.output}; import them with "
-              f"--classes {Path(args.output) / 'classes.txt'} --image-size {w:g}x{h:g}", file=sys.stderr)
+        print(f"parcc: wrote {len(scenes)} label file{'s' if len(scenes) != 1 else ''} and classes.txt to "
+              f"{args.output}; import them with {_yolo_options(scenes, Path(args.output) / 'classes.txt', w, h)}",
+              file=sys.stderr)
         return 0
     text = json.dumps(scenes_to_coco(scenes), indent=1) + "\n" if args.fmt == "coco" else scenes_to_csv(scenes)
     if args.output == "-":
@@ -198,6 +217,19 @@ def _run_export(args) -> int:
         except OSError as e:
             raise UsageError(f"cannot write {args.output!r}: {e.strerror}") from None
     return 0
+
+
+def _yolo_options(scenes, classes: Path, w: float, h: float) -> str:
+    """The options of ``parcc import --from yolo`` that read the exported scenes back as they were: YOLO labels
+    carry neither which objects are fixed nor the scenes' tolerance."""
+    parts = [f"--classes {classes}", f"--image-size {w:g}x{h:g}"]
+    fixed = sorted({o.cls for s in scenes for o in s.objects if o.fixed})
+    if fixed:
+        parts.append(f"--fixed {','.join(fixed)}")
+    tolerances = sorted({s.tolerance for s in scenes})
+    parts.append(f"--tolerance {tolerances[-1]!r}")
+    note = "" if len(tolerances) == 1 else " (the scenes' tolerances differ: this is the largest)"
+    return " ".join(parts) + note
 
 
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:

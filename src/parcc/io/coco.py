@@ -60,6 +60,14 @@ def _key(v: Any) -> Any:
     return v if isinstance(v, (int, str)) and not isinstance(v, bool) else None
 
 
+def _number(value: Any, **where: Any) -> float:
+    """:func:`finite`, for JSON: a number written as a string (``"15"``) is refused, as JSON tells the two apart."""
+    if isinstance(value, str):
+        raise AnnotationError(f"must be a number, got the string {value[:40]!r}", filename=where.get("filename"),
+                              record=where.get("record"), field=where.get("fld"))
+    return finite(value, **where)
+
+
 def coco_to_scenes(
     data: Any, opts: ImportOptions | None = None, *, filename: str | None = None,
     image_size: tuple[float, float] | None = None,
@@ -76,9 +84,16 @@ def coco_to_scenes(
     images = data.get("images")
     if not isinstance(images, list):
         raise err("missing, or not a list", fld="images")
-    anns = data.get("annotations", [])
+    # A file without the key is another kind of file (a list of images, a results file): say so, rather
+    # than read every image as empty.  An empty list is an image set without boxes.
+    if "annotations" not in data:
+        raise err("missing: a COCO file lists its boxes under 'annotations' (an empty list if there are none)",
+                  fld="annotations")
+    anns = data["annotations"]
     if not isinstance(anns, list):
         raise err("must be a list", fld="annotations")
+    if "categories" not in data and anns:
+        raise err("missing: the annotations' category_id are names listed under 'categories'", fld="categories")
     cats = data.get("categories", [])
     if not isinstance(cats, list):
         raise err("must be a list", fld="categories")
@@ -115,11 +130,11 @@ def coco_to_scenes(
             for k in ("width", "height"):
                 if k not in im:
                     raise err("missing (or give --image-size WxH)", rec, k)
-            w = finite(im["width"], filename=fn, record=rec, fld="width", positive=True)
-            h = finite(im["height"], filename=fn, record=rec, fld="height", positive=True)
+            w = _number(im["width"], filename=fn, record=rec, fld="width", positive=True)
+            h = _number(im["height"], filename=fn, record=rec, fld="height", positive=True)
         tol = None
         if "parcc_tolerance" in im:
-            tol = finite(im["parcc_tolerance"], filename=fn, record=rec, fld="parcc_tolerance")
+            tol = _number(im["parcc_tolerance"], filename=fn, record=rec, fld="parcc_tolerance")
             if tol < 0:
                 raise err("must not be negative", rec, "parcc_tolerance")
         image_meta: dict[str, Any] = {"source": "coco", "image_id": iid}
@@ -149,9 +164,10 @@ def coco_to_scenes(
         bbox = a.get("bbox")
         if not isinstance(bbox, list) or len(bbox) != 4:
             raise err("must be a list [x, y, width, height]", rec, "bbox")
-        x, y = (finite(v, filename=fn, record=rec, fld="bbox") for v in bbox[:2])
-        w = finite(bbox[2], filename=fn, record=rec, fld="bbox[2] (width)", positive=True)
-        h = finite(bbox[3], filename=fn, record=rec, fld="bbox[3] (height)", positive=True)
+        x = _number(bbox[0], filename=fn, record=rec, fld="bbox[0] (x)")
+        y = _number(bbox[1], filename=fn, record=rec, fld="bbox[1] (y)")
+        w = _number(bbox[2], filename=fn, record=rec, fld="bbox[2] (width)", positive=True)
+        h = _number(bbox[3], filename=fn, record=rec, fld="bbox[3] (height)", positive=True)
         oid = a.get("parcc_id")
         if oid is not None and (not isinstance(oid, str) or not oid):
             raise err("must be a non-empty string", rec, "parcc_id")
@@ -160,7 +176,7 @@ def coco_to_scenes(
             raise err("must be true or false", rec, "parcc_fixed")
         meta = None
         if "score" in a:
-            meta = {"score": finite(a["score"], filename=fn, record=rec, fld="score")}
+            meta = {"score": _number(a["score"], filename=fn, record=rec, fld="score")}
         im = info[iid]
         im["digits"] = max(im["digits"], *(decimals(v) for v in bbox))
         # Top-left, y down -> centre, y up.

@@ -35,6 +35,7 @@ __all__ = [
     "RawObject",
     "build_scene",
     "clean_class",
+    "fresh_folder",
     "parse_rename",
     "parse_class_list",
     "parse_image_size",
@@ -302,6 +303,23 @@ def finite(value: Any, *, filename: str | None, line: int | None = None, record:
     if positive and v <= 0:
         raise bad(f"must be positive, got {value!r}")
     return v
+
+
+def fresh_folder(path: str | Path, pattern: str, what: str, ignore: Iterable[str] = ()) -> Path:
+    """``path`` as a folder to export into, made if need be; refused when it already holds files of ``pattern``
+    (other than those named in ``ignore``, which the export writes anew).
+
+    An importer reads every such file of a folder: old ones left beside the new would be read with them,
+    as scenes that were never exported (and under the new class names).
+    """
+    out = Path(path)
+    skip = set(ignore)
+    old = sorted(p for p in out.glob(pattern) if p.name not in skip) if out.is_dir() else []
+    if old:
+        raise UsageError(f"{out}: already holds {what} ({old[0].name}, ...): reading the folder back would mix "
+                         f"them with the ones written now; export into a new or empty folder")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
 
 
 # ------------------------------------------------------------------------------

@@ -43,6 +43,7 @@ from ..errors import MissingDependency, SceneError, UsageError
 from ..geometry import Boxes
 from ..logic.vector import ClassBlock, SceneBatch
 from ..scene import DEFAULT_TOLERANCE, Box, Scene, Space
+from .common import fresh_folder
 
 __all__ = [
     "Shard", "read_shard", "iter_shards", "write_parquet", "shard_paths", "is_parquet", "pyarrow_module", "COLUMNS",
@@ -466,7 +467,7 @@ def write_parquet(scenes: Sequence[Scene], path: str | Path, *, shard_size: int 
         return [str(out)]
     if shard_size < 1:
         raise UsageError(f"the shard size must be at least 1 scene, got {shard_size}")
-    out.mkdir(parents=True, exist_ok=True)
+    out = fresh_folder(out, "*.parquet", "Parquet files")
     written = []
     for k, a in enumerate(range(0, max(len(scenes), 1), shard_size)):
         p = out / f"part-{k:05d}.parquet"

@@ -24,7 +24,17 @@ from typing import Sequence
 
 from ..errors import UsageError
 from ..scene import Scene, Space
-from .common import AnnotationError, ImportOptions, RawObject, build_scene, decimals, finite, image_size, quantisation
+from .common import (
+    AnnotationError,
+    ImportOptions,
+    RawObject,
+    build_scene,
+    decimals,
+    finite,
+    fresh_folder,
+    image_size,
+    quantisation,
+)
 
 __all__ = ["load_yolo", "yolo_text_to_scene", "export_yolo", "read_names", "NAMES_FILES", "IMAGE_SUFFIXES"]
 
@@ -174,12 +184,30 @@ def _stems(scenes: Sequence[Scene]) -> list[str]:
     return stems
 
 
+def _exact(v: float) -> str:
+    """``v`` as written to read back as the same double, with at least 12 decimals.
+
+    The importer reads the rounding of a file from the decimals written (:func:`quantisation`): ``0.75``, the
+    shortest form of an exact value, would read as rounded to hundredths, a tolerance of two hundredths of
+    the image.  Zeros added to the shortest form change nothing of the value.
+
+    >>> _exact(0.75), _exact(1 / 3), _exact(2.5e-05)
+    ('0.750000000000', '0.3333333333333333', '0.000025000000000000')
+    """
+    text = repr(v)
+    if "e" in text.lower():
+        text = f"{v:.18f}"
+    whole, _, frac = text.partition(".")
+    return f"{whole}.{frac.ljust(12, '0')}"
+
+
 def export_yolo(scenes: Sequence[Scene], folder: str | Path) -> tuple[float, float]:
     """Write ``classes.txt`` and one label file per scene into ``folder``; returns the image size.
 
     YOLO labels hold no image size, so every scene must have a space of the
-    same size; import them back with ``--image-size WxH``.  Numbers are written
-    at full precision, so relations survive the round trip.
+    same size; import them back with ``--image-size WxH`` (``parcc export``
+    prints the options that read them back as they were).  Numbers are written
+    exactly (:func:`_exact`), so relations survive the round trip.
     """
     if not scenes:
         raise UsageError("there are no scenes to export")
@@ -191,8 +219,7 @@ def export_yolo(scenes: Sequence[Scene], folder: str | Path) -> tuple[float, flo
     (W, H), = sizes
     classes = sorted({o.cls for s in scenes for o in s.objects})
     index = {c: k for k, c in enumerate(classes)}
-    out = Path(folder)
-    out.mkdir(parents=True, exist_ok=True)
+    out = fresh_folder(folder, "*.txt", "label files", ignore=NAMES_FILES)
     (out / "classes.txt").write_text("".join(c + "\n" for c in classes), encoding="utf-8")
     for i, (s, stem) in enumerate(zip(scenes, _stems(scenes), strict=True)):
         lines = []
@@ -202,6 +229,6 @@ def export_yolo(scenes: Sequence[Scene], folder: str | Path) -> tuple[float, flo
                 raise UsageError(f"scene {i}, object {o.id!r}: has no position, so it cannot be exported")
             cx = (o.x - sp.xmin) / W
             cy = (sp.ymax - o.y) / H
-            lines.append(f"{index[o.cls]} {cx!r} {cy!r} {o.width / W!r} {o.height / H!r}\n")
+            lines.append(f"{index[o.cls]} " + " ".join(_exact(v) for v in (cx, cy, o.width / W, o.height / H)) + "\n")
         (out / f"{stem}.txt").write_text("".join(lines), encoding="utf-8")
     return W, H
