@@ -251,3 +251,30 @@ def test_internal_errors_have_no_traceback(capsys, monkeypatch):
     code, _, err = cli(capsys, "check", SPEC, SCENES)
     assert code == 2 and "Traceback" not in err and "internal error: RuntimeError: boom" in err
     assert err.count("\n") == 1
+
+
+def test_a_reader_that_goes_away_is_no_success(capsys, monkeypatch):
+    """``parcc check ... | true`` exited 0 whatever the verdict: a closed pipe ended the command before its
+    verdict, and under ``set -o pipefail`` a failed check then passed."""
+    check_mod = sys.modules["parcc.cli"]
+
+    def closed(*a, **k):
+        raise BrokenPipeError
+
+    monkeypatch.setattr(check_mod, "check", closed)
+    monkeypatch.setattr(sys, "stdout", io.StringIO())
+    code, _, _ = cli(capsys, "check", SPEC, SCENES)
+    assert code == 141
+
+
+def test_check_warns_of_a_class_that_no_scene_has(capsys, tmp_path):
+    """``DR_W(can, Orange)`` held on every fruit scene (there is no ``can``, only ``Can``) and nothing said so."""
+    spec = tmp_path / "s.spec"
+    spec.write_text("DR_W(can, Orange)\n")
+    fruit = Path(__file__).resolve().parents[1] / "examples" / "fruit" / "demos.json"
+    code, out, err = cli(capsys, "check", spec, fruit)
+    assert code == 0 and "holds on 8 of 8 scenes" in out
+    assert "warning: the specification names can, of which no scene has an object" in err
+    spec.write_text("DR_W(Can, Orange)\n")
+    code, _, err = cli(capsys, "check", spec, fruit)
+    assert "warning" not in err

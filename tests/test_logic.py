@@ -220,6 +220,11 @@ def test_load_spec_errors(tmp_path):
     p.write_bytes(b"DR_N(A\xe9, B)")
     with pytest.raises(ParseError, match="UTF-8"):
         load_spec(p)
+    # the bad byte's own line and column, not 1:1 (after a byte-order mark and a character of two bytes)
+    p.write_bytes(b"\xef\xbb\xbfDR_N(A, B)\nDR_S(\xc3\xa9A, B) | EC_N(\xff, B)\n")
+    with pytest.raises(ParseError) as info:
+        load_spec(p)
+    assert (info.value.line, info.value.column) == (2, 20) and "not valid UTF-8" in str(info.value)
 
 
 def test_parse_rejects_non_text():

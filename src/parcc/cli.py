@@ -99,7 +99,18 @@ def _run_check(args: argparse.Namespace) -> int:
         good = sum(s.holds for s in result.scenes)
         lines.append(f"holds on {good} of {len(result.scenes)} scene{'s' if len(result.scenes) != 1 else ''}")
         out("\n".join(lines))
+    _warn_absent(formula, scenes)
     return 0 if result.holds else 1
+
+
+def _warn_absent(formula, scenes) -> None:
+    """A class the specification names and no scene has is often a misspelt one: a rule about every object
+    of it holds with none, so the check would pass and say nothing."""
+    have = {o.cls for s in scenes for o in s.objects}
+    absent = sorted(formula.classes - have)
+    if absent:
+        print(f"parcc: warning: the specification names {', '.join(absent)}, of which no scene has an object "
+              f"(a misspelt class?)", file=sys.stderr)
 
 
 # ------------------------------------------------------------------------------
@@ -210,11 +221,13 @@ def main(argv: list[str] | None = None) -> int:
         print("parcc: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
+        # The reader went away (``| head``): the command did not finish, so its verdict is unknown. 141 is
+        # what a shell reports for a command ended by SIGPIPE; 0 would pass a failed check in a pipeline.
         try:
             sys.stdout = open(os.devnull, "w")
         except OSError:
             pass
-        return 0
+        return 141
     except MemoryError:
         print("parcc: error: out of memory (the input is too large for this machine)", file=sys.stderr)
         return 2

@@ -87,6 +87,18 @@ def test_cli_top_lists_clauses_for_the_paper_method(run_cli, bench_dir):
     assert code == 0 and len(d["top"]) == 2 and "top_specs" not in d
 
 
+def test_the_papers_top_clauses_are_those_of_smallest_p(bench_dir):
+    """Its confidence 1 - p is 1.0 in floats for every p under about 1e-16: ranked by it, such clauses tied and
+    came out by name, and a clause of p 3e-17 was listed above the clauses at the floor (1e-52)."""
+    from parcc import load_scenes
+    from parcc.infer import infer
+
+    r = infer(load_scenes(bench_dir / "fruit" / "demos.json"), method="paper", progress=False)
+    ps = [s.p for s in r.ranked()]
+    assert ps == sorted(ps) and len(r.ranked(3)) == 3
+    assert r.ranked(3)[-1].p == sorted(s.p for s in r.scored)[2]
+
+
 def test_parts_of_a_statement_stay_with_it():
     """A kept part of "no A touches a B" whose own log-odds given the rest is below 0 is no decision of its own."""
     rows = _rows([4.0, -0.4, -6.0], [True, True, False])

@@ -88,6 +88,8 @@ def test_the_bound_is_what_the_demonstrations_saw_plus_one():
     assert b.sizes == {"A": ((2.0, 2.0),), "B": ((1.0, 1.0),)}
     assert len(b.layouts) == 1
     assert "A 0-4" in b.describe() and "overlaps allowed" in b.describe()
+    # the proofs place objects exactly, and the bound says so, with the tolerance it does not search
+    assert "at exact positions" in b.describe() and f"here {_demo().tolerance:g}" in b.describe()
 
 
 # ------------------------------------------------------------------------------

@@ -241,3 +241,23 @@ def test_random_scenes_are_drawn_in_each_demonstrations_own_space():
         o = r.objects[0]
         assert r.space.xmin <= o.xmin and o.xmax <= r.space.xmax
     assert {r.space.xmax for r in sample_rand_demos([small, wide], 50, seed=2)} == {10, 40}
+
+
+@pytest.mark.parametrize("method", ["paper", "bayes"])
+def test_a_class_with_a_fixed_object_and_movable_ones_is_noted(bench_dir, method):
+    """SPEC.md §6: a class with a fixed object is no movable class, so no rule has it as its related class.
+    One object marked fixed by mistake removed every rule about cans, and nothing said so."""
+    from dataclasses import replace as dc_replace
+
+    demos = load_scenes(bench_dir / "fruit" / "demos.json")
+    first = demos[0]
+    can = next(i for i, o in enumerate(first.objects) if o.cls == "Can")
+    objects = list(first.objects)
+    objects[can] = dc_replace(objects[can], fixed=True)
+    demos = [first.with_objects(objects), *demos[1:]]
+    r = infer(demos, method=method, progress=False, minimal=False)
+    notes = [n for n in r.settings.notes if "'Can' has a fixed object" in n]
+    assert len(notes) == 1 and f"{objects[can].id!r} in scene 0" in notes[0]
+    assert not any(lit.related == "Can" for c in r.spec.clauses for lit in c.literals)
+    clean = infer(load_scenes(bench_dir / "fruit" / "demos.json"), method=method, progress=False, minimal=False)
+    assert not any("has a fixed object" in n for n in clean.settings.notes)

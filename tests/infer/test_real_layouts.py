@@ -96,6 +96,8 @@ def test_classes_restrict_the_search_and_unknown_names_are_refused(pages, run_cl
         infer(demos, classes=["figur", "text"])
     code, _, err = run_cli("infer", str(path), "--method", "paper", "--classes", "figure,tabel")
     assert code == 2 and "tabel" in err
+    code, _, err = run_cli("infer", str(path), "--classes", ",")
+    assert code == 2 and "--classes names no class" in err
 
 
 def test_support_reports_rules_with_exceptions_and_who_breaks_them(pages, run_cli):

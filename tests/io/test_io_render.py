@@ -234,6 +234,20 @@ def test_render_cli_errors(tmp_path, capsys, monkeypatch, extra, message):
     assert err.count("\n") == 1 and message in err
 
 
+def test_render_explains_only_scenes_whose_objects_all_have_positions(tmp_path, capsys):
+    """An object without x was read as NaN: the picture judged it (DR_E and DR_W both broken) without drawing it."""
+    inv = tmp_path / "inv.json"
+    inv.write_text('{"space": {"xmin": 0, "ymin": 0, "xmax": 9, "ymax": 9}, "objects": ['
+                   '{"id": "a", "class": "A", "x": 2, "y": 2, "width": 2, "height": 2},'
+                   '{"id": "b", "class": "B", "y": 5, "width": 2, "height": 2}]}')
+    spec = tmp_path / "s.spec"
+    spec.write_text("DR_E(A, B)\n")
+    assert main(["render", str(inv), "-o", str(tmp_path / "x.svg"), "--explain", str(spec)]) == 2
+    err = capsys.readouterr().err
+    assert "object 'b', field 'x': missing" in err and not (tmp_path / "x.svg").exists()
+    assert main(["render", str(inv), "-o", str(tmp_path / "x.svg")]) == 0     # drawn, as an inventory
+
+
 def test_render_cli_bad_spec_is_located(tmp_path, capsys):
     bad = tmp_path / "bad.spec"
     bad.write_text("DR_N(A, B)\nDR_Q(A, B)\n")

@@ -212,10 +212,29 @@ def infer(
     else:
         result = _paper(demos, tpl, movable, classes, max_length, nonspec, random, seed, p_cutoff, epsilon, progress,
                         support)
+    mixed = _mixed_fixed_notes(demos)
+    if mixed:
+        result = replace(result, settings=replace(result.settings, notes=result.settings.notes + mixed))
     if minimal if minimal is not None else method != "paper":
         checkpoint("the shortened view")
         result = with_minimal(result, demos, threads=bset.threads if method == "bayes" else cond.threads)
     return replace(result, seconds=time.perf_counter() - t0)
+
+
+def _mixed_fixed_notes(demos: Sequence[Scene]) -> tuple[str, ...]:
+    """A note for each class with fixed objects and movable ones: it is fixed (SPEC.md §6, a movable class has
+    no fixed object), so no rule says where its objects go, which is seldom what was meant."""
+    first_fixed: dict[str, tuple[int, str]] = {}
+    loose: set[str] = set()
+    for i, d in enumerate(demos):
+        for o in d.objects:
+            if o.fixed:
+                first_fixed.setdefault(o.cls, (i, o.id))
+            else:
+                loose.add(o.cls)
+    return tuple(f"class {c!r} has a fixed object ({first_fixed[c][1]!r} in scene {first_fixed[c][0]}) and movable "
+                 f"ones: a class with a fixed object is fixed, so no rule says where its objects go (mark them "
+                 f"alike to learn its rules)" for c in sorted(set(first_fixed) & loose))
 
 
 def _method_settings(method: str, conditional: ConditionalSettings | None, bayes: BayesSettings | None,
@@ -266,6 +285,8 @@ def _chosen_classes(demos: Sequence[Scene], classes: Sequence[str] | None) -> tu
     if classes is None:
         return movable, all_classes
     chosen = set(classes)
+    if not chosen:
+        raise UsageError(f"--classes names no class; the classes are {', '.join(all_classes)}")
     unknown = sorted(chosen - set(all_classes))
     if unknown:
         raise UsageError(f"no demonstration has the class(es) {', '.join(unknown)} given to --classes; "

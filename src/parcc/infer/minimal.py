@@ -86,9 +86,12 @@ class Bound:
         counts = ", ".join(f"{c} 0-{n}" for c, n in sorted(self.counts.items()))
         layouts = f"{len(self.layouts)} fixed layout" + ("s" if len(self.layouts) != 1 else "")
         grid = f"no proof grid ({self.no_proof})" if self.step is None else f"grid step {float(self.step):g}"
+        # the proofs place objects exactly: a scene whose relations hold only within its tolerance is not one
+        tol = max((lay.tolerance for lay in self.layouts), default=0.0)
         return (f"every inventory with {counts} objects, sizes as seen, the demonstrations' {layouts}, "
                 f"overlaps allowed, objects up to {float(self.margin[0]):g} x {float(self.margin[1]):g} "
-                f"outside the space; {grid}")
+                f"outside the space, at exact positions (not those whose contacts and gaps hold only within a "
+                f"tolerance, here {tol:g}); {grid}")
 
 
 @dataclass(frozen=True)

@@ -169,12 +169,12 @@ class InferenceResult:
         return tuple(s for s in self.clauses if s.implied_by)
 
     def ranked(self, k: int | None = None) -> list[ScoredClause]:
-        """Candidates by confidence, most confident first (``--top K``)."""
-        def key(s: ScoredClause) -> tuple[float, str]:
-            c = s.confidence
-            return (-(c if c is not None else 1.0 - s.p), to_text(s.clause))
-
-        rows = sorted(self.scored, key=key)
+        """Candidates by confidence, most confident first (``--top K``); the paper's method's by p, smallest first
+        (its confidence 1 - p is 1.0 in floats for every p under about 1e-16, which would rank them by name)."""
+        if all(s.confidence is not None for s in self.scored):
+            rows = sorted(self.scored, key=lambda s: (-(s.confidence or 0.0), to_text(s.clause)))
+        else:
+            rows = sorted(self.scored, key=lambda s: (s.p, to_text(s.clause)))
         return rows if k is None else rows[:k]
 
     def to_dict(self) -> dict[str, Any]:

@@ -59,7 +59,8 @@ def _add_render(p: argparse.ArgumentParser) -> None:
 def _run_render(args) -> int:
     if args.explain == "-" and args.scenes == "-":
         raise UsageError("only one input can be read from standard input ('-')")
-    scenes = load_corpus(args.scenes, require_positions=False)
+    # an inventory (objects without positions) can be drawn, not judged: --explain reads scenes as check does
+    scenes = load_corpus(args.scenes, require_positions=args.explain is not None)
     formula = load_spec(args.explain) if args.explain else None
     palette = load_palette(args.palette) if args.palette else None
     opts = dict(ids=args.ids, legend=args.legend, explain=formula, columns=args.columns, size=args.size,

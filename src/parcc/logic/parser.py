@@ -267,6 +267,15 @@ def literal(text: str) -> Literal:
     return parse_literal(text)
 
 
+def _bad_byte(data: bytes) -> int:
+    """The offset of the first byte of ``data`` that is not UTF-8."""
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        return e.start
+    return len(data)
+
+
 @overload
 def load_spec(path: str | Path | IO[str], *, cnf: TypingLiteral[True]) -> Spec: ...
 
@@ -282,9 +291,16 @@ def load_spec(path: str | Path | IO[str], *, cnf: bool = False) -> Formula:
     except Exception as e:  # SceneError from read_text names the file already
         raise ParseError(str(e).split(": ", 1)[-1], line=1, column=1, filename=str(path)) from None
     if isinstance(raw, bytes):
+        data = raw
         try:
             # utf-8-sig: files saved by some Windows editors start with a byte-order mark.
-            raw = raw.decode("utf-8-sig")
+            raw = data.decode("utf-8-sig")
         except UnicodeDecodeError as e:
-            raise ParseError(f"not valid UTF-8 (byte {e.start})", line=1, column=1, filename=name) from None
+            # where the bad byte is: the lines before it, and the characters of its own line before it
+            # (a byte-order mark, which utf-8-sig drops, is no column)
+            body = data[3:] if data.startswith(b"\xef\xbb\xbf") else data
+            before = body[:_bad_byte(body)]
+            line = before.count(b"\n") + 1
+            column = len(before[before.rfind(b"\n") + 1:].decode("utf-8", errors="replace")) + 1
+            raise ParseError(f"not valid UTF-8 (byte {e.start})", line=line, column=column, filename=name) from None
     return parse_spec(raw, name) if cnf else parse(raw, name)
