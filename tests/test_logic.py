@@ -8,7 +8,7 @@ from hypothesis import given
 from parcc import And, Clause, Literal, Not, Or, ParseError, Spec, UsageError, clause, conj, disj, neg, parse, spec
 from parcc.logic.parser import load_spec, parse_clause, parse_literal, parse_spec
 from parcc.logic.printer import to_text
-from parcc.testing import clauses, formulas, literals, specs
+from parcc.testing import clauses, formulas, literals, scenes, specs
 
 DRN = Literal("DR", "N", "A", "B")
 ECS = Literal("EC", "S", "A", "A")
@@ -264,3 +264,18 @@ def test_a_literal_without_a_target_has_the_value_it_says(lit):
     a = Box("a", lit.related, 5.0, 5.0, 1.0, 1.0)
     alone = Scene(Space(0, 0, 10, 10), (a,))
     assert bool(literal_holds(lit, a, alone)) == lit.without_target
+
+
+@given(literals(), literals(), scenes(min_objects=0, max_objects=5))
+def test_a_conjunction_that_repeats_itself_keeps_its_meaning(x, y, scene):
+    """``X & X`` was read as ``X``: under ``!`` that made the paper's negation of X, and under ``|`` it joined
+    the per-object clause, so two texts of one formula got different verdicts."""
+    from parcc import holds
+
+    both = f"{x} & {x}"
+    assert holds(parse(f"!({both})"), scene) == (not holds(parse(str(x)), scene))
+    assert holds(parse(f"({both}) | {y}"), scene) == (holds(parse(str(x)), scene) or holds(parse(str(y)), scene))
+    assert holds(parse(both), scene) == holds(parse(str(x)), scene)
+    for text in (f"!({both})", f"({both}) | {y}"):
+        assert parse(to_text(parse(text))) == parse(text)
+    assert to_text(parse(both)) == to_text(parse(str(x)))   # at the top level the repeat goes

@@ -27,7 +27,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedTok
 from ..errors import ParseError, UsageError
 from ..limits import check_spec_text
 from ..scene import read_text
-from .ast import Clause, Formula, Literal, Spec, conj, disj, neg
+from .ast import And, Clause, Formula, Literal, Spec, conj, disj, neg
 
 __all__ = ["parse", "parse_spec", "parse_clause", "parse_literal", "literal", "load_spec"]
 
@@ -104,7 +104,13 @@ class _ToAst(Transformer[Token, Formula]):
         return disj(*c)
 
     def and_expr(self, c: list[Formula]) -> Formula:
-        return conj(*c)
+        f = conj(*c)
+        if isinstance(f, Spec) and len(f.clauses) == 1:
+            # "X & X" is X as a scene formula, but not as text: under "!" one relation is the paper's negation,
+            # and under "|" one clause joins the per-object reading (SPEC.md §4).  So a conjunction that only
+            # repeats itself stays one, and keeps its meaning there; the file's top level drops the repeat.
+            return And(tuple(c))
+        return f
 
     def start(self, c: list[Formula]) -> Formula:
         return conj(*c) if c else Spec(())
