@@ -141,6 +141,10 @@ def test_importers_default_tolerance_covers_their_rounding():
                            "annotations": []}, ImportOptions(tolerance=3))[0].tolerance == 3
     y = yolo_text_to_scene("0 0.500000 0.250000 0.200000 0.100000\n", ["cup"], (640, 480))
     assert math.isclose(y.tolerance, 2e-6 * 640)
+    # whole pixels written as floats, as many tools write them, are whole pixels (they were read as tenths)
+    floats = coco_to_scenes({"images": [{"id": 1, "width": 10, "height": 10}], "categories": [{"id": 1, "name": "a"}],
+                             "annotations": [{"id": 1, "image_id": 1, "category_id": 1, "bbox": [0.0, 3.0, 2.0, 2.0]}]})
+    assert floats[0].tolerance == 1e-9
 
 
 def test_import_auto_prints_why_and_writes_it(tmp_path, capsys):

@@ -222,3 +222,13 @@ def test_yolo_export_prints_the_options_that_read_it_back(tmp_path, capsys):
     assert back.tolerance == 0.5 and [o.fixed for o in back.objects] == [o.fixed for o in shelves.objects]
     ids = {o.id: p.id for o, p in zip(shelves.objects, back.objects, strict=True)}
     assert {(ids[x], ids[y], k, d): v for (x, y, k, d), v in relations(shelves).items()} == relations(back)
+
+
+def test_coco_round_trip_keeps_a_detectors_score():
+    data = {"images": [{"id": 1, "width": 10, "height": 10}], "categories": [{"id": 1, "name": "cup"}],
+            "annotations": [{"id": 1, "image_id": 1, "category_id": 1, "bbox": [1, 1, 2, 2], "score": 0.875}]}
+    (s,) = coco_to_scenes(data)
+    assert s.objects[0].meta == {"score": 0.875}
+    out = scenes_to_coco([s])
+    assert out["annotations"][0]["score"] == 0.875
+    assert coco_to_scenes(out)[0].objects[0].meta == {"score": 0.875}

@@ -227,6 +227,9 @@ def scenes_to_coco(scenes: Sequence[Scene]) -> dict[str, Any]:
             }
             if o.fixed:
                 a["parcc_fixed"] = True
+            score = (o.meta or {}).get("score")
+            if isinstance(score, (int, float)) and not isinstance(score, bool) and _finite(score):
+                a["score"] = score        # a detector's confidence, which the importer keeps in meta
             anns.append(a)
     return {
         "info": {"description": "exported by parcc"},

@@ -327,8 +327,20 @@ def fresh_folder(path: str | Path, pattern: str, what: str, ignore: Iterable[str
 
 
 def decimals(value: Any) -> int:
-    """Digits after the decimal point of a number as written (``"0.123456"`` -> 6, ``12`` -> 0, at most 12)."""
+    """Digits after the decimal point of a number as written (``"0.123456"`` -> 6, ``12`` -> 0, at most 12).
+
+    A whole number written as a float (``10.0``, as many tools write whole pixels) has none: rounding to
+    whole pixels, not to tenths.
+
+    >>> decimals("0.123456"), decimals(12), decimals(10.0), decimals("10.0"), decimals("10.50")
+    (6, 0, 0, 0, 2)
+    """
     if isinstance(value, int) and not isinstance(value, bool):
+        return 0
+    try:
+        if float(value).is_integer():
+            return 0
+    except (TypeError, ValueError, OverflowError):
         return 0
     text = value.strip() if isinstance(value, str) else repr(float(value))
     try:
