@@ -144,6 +144,9 @@ def test_answers_validation(client):
     assert r.status_code == 422 and "2:" in error_text(r) and "specification" in error_text(r)
     (item,) = r.json()["detail"]
     assert (item["loc"], item["type"], item["line"]) == (["body", "value"], "invalid_spec", 2)
+    # a value of the wrong kind is named in words, not as a Python type ("got NoneType")
+    r = post("specification", {"mode": "text"})
+    assert r.status_code == 422 and "must be text, got nothing (null)" in error_text(r), r.text
     assert post("specification", {"text": "DR_N(R,WallS)", "mode": "text"}).status_code == 201
     assert post("likert", {"q1": 3, "q2": 3, "q3": 3}).status_code == 409  # nothing to rate yet
     answers = client.get(f"/api/sessions/{sid}/answers", headers=h).json()

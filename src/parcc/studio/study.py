@@ -368,7 +368,9 @@ def _text(text: str, cfg: StudioConfig, what: str, loc: tuple[str | int, ...] = 
 def _spec(text: Any, cfg: StudioConfig, what: str = "spec", loc: tuple[str | int, ...] = ()) -> Spec:
     loc = loc or ("body", what)
     if not isinstance(text, str):
-        raise StudyError(f"{what}: must be text, got {type(text).__name__}", loc=loc)
+        got = {type(None): "nothing (null)", bool: "true or false", int: "a number", float: "a number",
+               list: "a list", dict: "an object"}.get(type(text), "another kind of value")
+        raise StudyError(f"{what}: must be text, got {got}", loc=loc)
     try:
         return parse_spec(_text(text, cfg, what, loc))
     except ParseError as e:
