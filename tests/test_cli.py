@@ -278,3 +278,10 @@ def test_check_warns_of_a_class_that_no_scene_has(capsys, tmp_path):
     spec.write_text("DR_W(Can, Orange)\n")
     code, _, err = cli(capsys, "check", spec, fruit)
     assert "warning" not in err
+
+
+def test_check_warns_of_an_empty_specification(capsys, tmp_path):
+    spec = tmp_path / "s.spec"
+    spec.write_text("# nothing yet\n")
+    code, _, err = cli(capsys, "check", spec, SCENES)
+    assert code == 0 and "warning: the specification has no clause" in err

@@ -20,6 +20,7 @@ from .check import check
 from .cliutil import Parser, add_command, add_engine_arguments, out, stdin_once
 from .errors import ParccError, ParseError, UsageError
 from .io.corpus import read_corpus
+from .logic.ast import Spec
 from .logic.nl import describe_lines
 from .logic.parser import load_spec
 from .logic.printer import to_text
@@ -106,6 +107,10 @@ def _run_check(args: argparse.Namespace) -> int:
 def _warn_absent(formula, scenes) -> None:
     """A class the specification names and no scene has is often a misspelt one: a rule about every object
     of it holds with none, so the check would pass and say nothing."""
+    if isinstance(formula, Spec) and not formula.clauses:
+        print("parcc: warning: the specification has no clause (an empty or comment-only file): every scene "
+              "holds", file=sys.stderr)
+        return
     have = {o.cls for s in scenes for o in s.objects}
     absent = sorted(formula.classes - have)
     if absent:

@@ -34,7 +34,9 @@ def _add(p: argparse.ArgumentParser) -> None:
     p.add_argument("--template", choices=tuple(TEMPLATES), default="paper", help="clause template (default: paper)")
     p.add_argument("--max-length", type=int, default=None, metavar="N",
                    help="longest clause (default: 3 for bayes and conditional, 2 for paper)")
-    p.add_argument("--negation", action="store_true", help="also consider negated literals")
+    p.add_argument("--negation", action="store_true",
+                   help="paper: also consider negated literals (bayes and conditional always weigh \"no A touches "
+                        "a B\" as one hypothesis, with or without this)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--nonspec", metavar="FILE",
                    help="non-specification scenes to use as R (nothing random); for bayes, the person's own "
