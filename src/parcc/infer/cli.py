@@ -265,7 +265,9 @@ def _print(args: argparse.Namespace, result: InferenceResult) -> None:
         imp = result.implied
         text += f"\n\nimplied by the others ({len(imp)}), left out of the shortened view:"
         for s in imp:
-            text += f"\n  {to_text(s.clause)}  <= " + " & ".join(to_text(c) for c in s.implied_by[:4]) + (
+            # a clause of several literals in parentheses: "A & B | C" would read as "(A & B) | C"
+            text += f"\n  {to_text(s.clause)}  <= " + " & ".join(
+                f"({to_text(c)})" if len(c) > 1 else to_text(c) for c in s.implied_by[:4]) + (
                 " & ..." if len(s.implied_by) > 4 else "")
         text += f"\nproven for: {result.settings.minimal_bound}"
     if args.top and _probable(result):
