@@ -367,7 +367,7 @@ def infer_conditional(
                 for i, d in enumerate(demos)]
         truth = ObjectTruth(work)
         notes.append("set aside as misplaced (they break an accepted rule): " + ", ".join(
-            f"{demos[i].objects[j].id} in demonstration {i + 1}" for i, j in new))
+            f"{demos[i].objects[j].id} in scene {i}" for i, j in new))  # numbered as check numbers scenes
         return True
 
     if s.set_aside and k > 0:
