@@ -220,6 +220,10 @@ def test_abandoned_sessions_and_withdrawals_are_reported_by_step(tmp_path):
     assert main(["report", "--db", str(tmp_path / "a.db"), "-o", str(out)]) == 0
     md = (out / "summary.md").read_text()
     assert "3 sessions were abandoned (not completed; any still in progress count too): 3 at step 2 (training)." in md
+    # the table counts steps as the summary and the pages do (it gave the database's 1 for step 2)
+    import csv
+    rows = list(csv.DictReader(open(out / "participants.csv", encoding="utf-8")))
+    assert [(r["step"], r["step_kind"]) for r in rows if r["step_kind"]] == [("2", "training")] * 3
     assert "1 participant withdrew" in md
     assert json.loads((out / "results.json").read_text())["withdrawn"] == 1
 

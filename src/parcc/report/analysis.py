@@ -381,5 +381,8 @@ def analyse(
 
 
 def participants_table(participants: list[Participant]) -> list[dict[str, Any]]:
+    """A row per participant (``participants.csv``); ``step`` counted from 1, as the pages and the summary's
+    abandoned steps count them ("Step 2 of 8"), not the database's index from 0."""
     return [{k: v for k, v in asdict(p).items() if k not in ("demonstrations", "flags")}
-            | {"demonstrations": sum(p.demonstrations.values()), "flags": "; ".join(p.flags)} for p in participants]
+            | {"step": None if p.step is None else p.step + 1,
+               "demonstrations": sum(p.demonstrations.values()), "flags": "; ".join(p.flags)} for p in participants]
