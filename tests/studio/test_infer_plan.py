@@ -143,6 +143,12 @@ def test_plan_endpoint(client):
     vacuous = client.post(f"/api/sessions/{sid}/plan", json={"spec": "DR_N(Apple, R)\nDR_S(R, Can)", "objects": inv},
                           headers=h).json()
     assert vacuous["status"] == "feasible" and vacuous["absent_classes"] == ["Apple", "Can"]
+    # a grid too fine for the planner is named as such, without the command line's --resolution
+    huge = {"space": {"xmin": 0, "ymin": 0, "xmax": 1e6, "ymax": 1e6},
+            "objects": [{"class": "R", "width": 0.001, "height": 0.001}]}
+    r = client.post(f"/api/sessions/{sid}/plan", json={"spec": "DR_N(R, R)", "objects": huge}, headers=h)
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "objects"]
+    assert "more than 20000 cells" in error_text(r) and "--resolution" not in error_text(r)
 
 
 def test_comparison_and_likert_record_the_sides(client):

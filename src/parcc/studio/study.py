@@ -34,7 +34,7 @@ from dataclasses import replace
 from functools import partial
 from typing import Any
 
-from ..errors import BudgetExceeded, InferenceError, ParccError, ParseError, SceneError
+from ..errors import BudgetExceeded, InferenceError, ParccError, ParseError, PlanError, SceneError
 from ..infer import METHODS, Cancelled, Watch, watching
 from ..infer import infer as infer_spec
 from ..infer.conditional import ConditionalSettings
@@ -818,8 +818,13 @@ def plan(db: Database, cfg: StudioConfig, session: Session, request: PlanIn) -> 
         raise StudyError(f"count: {request.count}; "
                          f"at most {cfg.limits.max_plan_count} arrangements per request (limits.max_plan_count)",
                          loc=("body", "count"), code="limit")
-    out = _run_plan(cfg, spec, inventory, count=request.count, seed=request.seed, soft=request.soft,
-                    time_limit=request.time_limit)
+    try:
+        out = _run_plan(cfg, spec, inventory, count=request.count, seed=request.seed, soft=request.soft,
+                        time_limit=request.time_limit)
+    except PlanError as e:
+        # The planner's own advice names its --resolution, which the API has not: say what is wrong instead.
+        raise StudyError(f"objects: the planner cannot lay them out: {str(e).split(';')[0]}",
+                         loc=("body", "objects")) from None
     with _gone("planning"):
         db.add_results(session.id, [("plan", {"spec": request.spec, "status": out["status"], "scenes": out["scenes"]})])
     return out
