@@ -693,9 +693,22 @@ def test_the_command_line_starts_from_a_specification_file(run_cli, tmp_path):
     assert code == 0, err
     d = json.loads(out)
     assert d["start"] == {"supported": ["EC_N(Orange, Orange) | EC_S(Orange, Orange)"],
-                          "dropped": ["DR_N(Can, Orange)"]}
+                          "dropped": ["DR_N(Can, Orange)"], "not_in_result": []}
     assert "EC_N(Orange, Orange) | EC_S(Orange, Orange)" in d["spec"].splitlines()
     assert "of the 2 clauses to start from, 1 paid their prior given the others; dropped: DR_N(Can, Orange)" in err
+
+
+def test_a_start_clause_that_paid_its_prior_and_was_narrowed_later_is_named(run_cli, tmp_path):
+    """It was listed as supported while the result held only its narrower part, as though it were kept."""
+    wide = "EC_W(Apple, Apple) | EC_W(Apple, WallE) | EC_N(Apple, WallN)"
+    (tmp_path / "start.spec").write_text(wide + "\n")
+    code, out, err = run_cli("infer", str(EXAMPLE), "--start", str(tmp_path / "start.spec"), "--max-length", "1",
+                             "--format", "json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert wide not in d["spec"].splitlines()
+    assert d["start"]["supported"] == [wide] and d["start"]["not_in_result"] == [wide]
+    assert f"not in the result (the search went on and narrowed, widened or dropped them): {wide}" in err
 
 
 @pytest.mark.parametrize("text, args, said", [

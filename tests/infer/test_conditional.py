@@ -105,7 +105,7 @@ def test_an_object_put_outside_the_box_is_set_aside(fruit):
     rule = parse("EC_W(Apple, Apple) | EC_W(Apple, WallE)")
     assert not holds(rule, bad[2])
     r = infer(bad, method="conditional", conditional=FAST, seed=0)
-    assert any(objs[i].id in n and "demonstration 3" in n for n in r.settings.notes)
+    assert any(objs[i].id in n and "scene 2" in n for n in r.settings.notes)  # numbered as check does
     assert "EC_W(Apple, Apple) | EC_W(Apple, WallE)" in {to_text(c) for c in r.spec.clauses}
     off = infer(bad, method="conditional", conditional=__import__("dataclasses").replace(FAST, set_aside=False),
                 seed=0)

@@ -247,8 +247,11 @@ def _print(args: argparse.Namespace, result: InferenceResult) -> None:
     if result.start is not None:
         gone = [to_text(c) for c in result.start_dropped]
         n = len(result.start.clauses)
+        later = [to_text(c) for c in result.start_not_kept]
         print(f"parcc: of the {n} clauses to start from, {n - len(gone)} paid their prior given the others"
-              + (f"; dropped: {'; '.join(gone)}" if gone else ""), file=sys.stderr)
+              + (f"; dropped: {'; '.join(gone)}" if gone else "")
+              + (f"; not in the result (the search went on and narrowed, widened or dropped them): "
+                 f"{'; '.join(later)}" if later else ""), file=sys.stderr)
     if args.output:
         write_text(args.output, to_text(result.spec) + "\n", "the specification")
     if args.format == "json":

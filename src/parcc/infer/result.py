@@ -164,6 +164,15 @@ class InferenceResult:
         return tuple(c for c in (self.start.clauses if self.start is not None else ()) if c not in kept)
 
     @property
+    def start_not_kept(self) -> tuple[Clause, ...]:
+        """The clauses of ``start`` that paid their prior there and are not in the result: the search went on
+        from them and later narrowed, widened or dropped them."""
+        if self.started is None:
+            return ()
+        final = set(self.spec.clauses)
+        return tuple(c for c in self.started.clauses if c not in final)
+
+    @property
     def implied(self) -> tuple[ScoredClause, ...]:
         """Accepted clauses that the shortened view leaves out, because the others imply them."""
         return tuple(s for s in self.clauses if s.implied_by)
@@ -195,5 +204,6 @@ class InferenceResult:
         if self.start is not None:
             gone = set(self.start_dropped)
             d["start"] = {"supported": [to_text(c) for c in self.start.clauses if c not in gone],
-                          "dropped": [to_text(c) for c in self.start_dropped]}
+                          "dropped": [to_text(c) for c in self.start_dropped],
+                          "not_in_result": [to_text(c) for c in self.start_not_kept]}
         return d
