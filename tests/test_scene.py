@@ -203,6 +203,7 @@ def test_duplicate_id():
         (lambda d: d.pop("objects"), "objects", "missing"),
         (lambda d: d.update(objects={}), "objects", "must be a list"),
         (lambda d: d.update(extra=1), "extra", "unknown field"),
+        (lambda d: d["space"].update(zmax=3), "space.zmax", "unknown field"),   # was ignored
     ],
 )
 def test_scene_errors(change, field, fragment):

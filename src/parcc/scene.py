@@ -241,6 +241,11 @@ def _scene_from_json(data: Any, index: int | None, filename: str | None, require
     if not isinstance(space_d, dict):
         raise _err(f"must be an object with xmin, ymin, xmax, ymax, got {_show(space_d)}", filename, index, None,
                    "space")
+    extra = sorted(set(space_d) - set(_SPACE_FIELDS))
+    if extra:
+        # as for scenes and objects: a misspelt or foreign key is refused, not ignored
+        raise _err(f"unknown field (expected one of {list(_SPACE_FIELDS)})", filename, index, None,
+                   f"space.{extra[0]}")
     vals = []
     for k in _SPACE_FIELDS:
         if k not in space_d:
