@@ -132,7 +132,11 @@ def _(f: Not) -> str:
 
 
 def _nested(f: Formula) -> str:
-    # Only the whole sentence starts with a capital, not a part in parentheses.
+    # Only the whole sentence starts with a capital, not a part in parentheses.  A conjunction of clauses
+    # inside "at least one of" or "it is not the case that" says "all of", as And does: its "; " alone would
+    # read as one more of the alternatives.
+    if isinstance(f, Spec) and len(f.clauses) > 1:
+        return "all of: " + "; ".join(f"({_nested(c)})" for c in f.clauses)
     return _lower(_describe(f))
 
 
