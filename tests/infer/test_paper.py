@@ -261,3 +261,15 @@ def test_a_class_with_a_fixed_object_and_movable_ones_is_noted(bench_dir, method
     assert not any(lit.related == "Can" for c in r.spec.clauses for lit in c.literals)
     clean = infer(load_scenes(bench_dir / "fruit" / "demos.json"), method=method, progress=False, minimal=False)
     assert not any("has a fixed object" in n for n in clean.settings.notes)
+
+
+def test_the_command_line_names_the_file_of_a_bad_non_specification_scene(run_cli, bench_dir, tmp_path):
+    """The library's message said "non-specification scene 3 ..." and not which file it was in."""
+    scenes = json.loads((bench_dir / "fruit" / "nonspec.json").read_text())
+    scenes = scenes["scenes"] if isinstance(scenes, dict) else scenes
+    scenes[3]["objects"][5]["class"] = "Pear"
+    bad = tmp_path / "pear.json"
+    bad.write_text(json.dumps(scenes))
+    code, _, err = run_cli("infer", str(bench_dir / "fruit" / "demos.json"), "--method", "paper", "--nonspec",
+                           str(bad))
+    assert code == 2 and f"{bad}: non-specification scene 3 has classes ['Pear']" in err

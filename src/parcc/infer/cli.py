@@ -9,7 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ..cliutil import add_command, add_engine_arguments, add_tolerance_arguments, out, write_text
-from ..errors import UsageError
+from ..errors import InferenceError, UsageError
 from ..io.common import parse_class_list
 from ..io.contact import prepare_scenes
 from ..io.corpus import load_corpus
@@ -184,9 +184,23 @@ def _run(args: argparse.Namespace) -> int:
             raise UsageError("--classes, --support, --start, --tolerance and --normalize are for --engine local")
         result = _run_dask(args)
     else:
-        result = _run_local(args)
+        try:
+            result = _run_local(args)
+        except InferenceError as e:
+            raise _located(e, args) from None
     _print(args, result)
     return 0
+
+
+def _located(e: InferenceError, args: argparse.Namespace) -> InferenceError:
+    """The library's message about the demonstrations or the non-specification scenes, with the file they came
+    from (the library reads scenes, not files)."""
+    text = str(e)
+    if text.startswith("demonstration "):
+        return InferenceError(f"{args.demos}, {text}")
+    if text.startswith(("non-specification scene", "the non-specification scenes")) and args.nonspec:
+        return InferenceError(f"{args.nonspec}: {text}")
+    return e
 
 
 def _run_dask(args: argparse.Namespace) -> InferenceResult:
