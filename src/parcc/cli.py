@@ -100,11 +100,11 @@ def _run_check(args: argparse.Namespace) -> int:
         good = sum(s.holds for s in result.scenes)
         lines.append(f"holds on {good} of {len(result.scenes)} scene{'s' if len(result.scenes) != 1 else ''}")
         out("\n".join(lines))
-    _warn_absent(formula, scenes)
+    _warn_vacuous(formula, scenes)
     return 0 if result.holds else 1
 
 
-def _warn_absent(formula, scenes) -> None:
+def _warn_vacuous(formula, scenes) -> None:
     """A class the specification names and no scene has is often a misspelt one: a rule about every object
     of it holds with none, so the check would pass and say nothing."""
     if isinstance(formula, Spec) and not formula.clauses:

@@ -16,7 +16,19 @@ __all__ = [
     "PlanError",
     "UsageError",
     "MissingDependency",
+    "line_column",
 ]
+
+
+def line_column(text: str, offset: int) -> tuple[int, int]:
+    r"""The 1-based line and column (in characters) of the character at ``offset`` of ``text``, as every located
+    message gives them.
+
+    >>> line_column("ab\ncd", 4)
+    (2, 2)
+    """
+    head = text[:offset]
+    return head.count("\n") + 1, offset - (head.rfind("\n") + 1) + 1
 
 
 class ParccError(Exception):
@@ -128,7 +140,15 @@ class SceneError(ParccError):
 
 
 class InferenceError(ParccError):
-    """Inference inputs that cannot be used (no demonstrations, mismatched spaces, …)."""
+    """Inference inputs that cannot be used (no demonstrations, mismatched spaces, …).
+
+    ``source``: which input the error is about, when it is one of them (``"demos"`` or ``"nonspec"``), so
+    that a caller that read it from a file can name the file (the library reads scenes, not files).
+    """
+
+    def __init__(self, message: str = "", *, source: str | None = None) -> None:
+        super().__init__(message)
+        self.source = source
 
 
 class BudgetExceeded(InferenceError):
@@ -155,5 +175,11 @@ class PlanError(ParccError):
     """Planner inputs that cannot be used (an unknown class, a bad inventory, …).
 
     An infeasible plan is *not* an error: it is a result with status
-    ``infeasible``.
+    ``infeasible``.  ``reason`` is what is wrong; ``advice``, when there is
+    any, what a command-line user can do about it (``--resolution``), which a
+    caller without that option leaves out.
     """
+
+    def __init__(self, reason: str = "", advice: str | None = None) -> None:
+        super().__init__(f"{reason}; {advice}" if advice else reason)
+        self.reason, self.advice = reason, advice

@@ -27,7 +27,7 @@ import os
 import re
 from dataclasses import dataclass
 
-from .errors import ParseError, SceneError, UsageError
+from .errors import ParseError, SceneError, UsageError, line_column
 
 __all__ = [
     "Limit",
@@ -135,9 +135,9 @@ def json_depth(text: str | bytes, stop: int | None = None) -> tuple[int, int]:
 
 
 def _line_col(data: bytes, offset: int) -> tuple[int, int]:
-    """1-based line and column (in bytes) of a byte offset."""
-    head = data[:offset]
-    return head.count(b"\n") + 1, offset - (head.rfind(b"\n") + 1) + 1
+    """1-based line and column (in characters) of a byte offset."""
+    head = data[:offset].decode("utf-8", "replace")
+    return line_column(head, len(head))
 
 
 def check_json_depth(text: str | bytes, filename: str | None = None) -> None:

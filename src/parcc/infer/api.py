@@ -65,23 +65,23 @@ def _check_inputs(demos: Sequence[Scene], nonspec: Sequence[Scene] | None) -> No
             except UsageError:
                 raise InferenceError(
                     f"demonstration {i}, object {o.id!r}: the class {o.cls!r} cannot be written in a specification "
-                    "(SPEC.md §5: a letter or '_', then letters, digits, '_' or '-'); rename it to infer rules about it"
-                ) from None
+                    "(SPEC.md §5: a letter or '_', then letters, digits, '_' or '-'); "
+                    "rename it to infer rules about it", source="demos") from None
     if nonspec is not None:
         if not nonspec:
-            raise InferenceError("the non-specification scenes are empty")
+            raise InferenceError("the non-specification scenes are empty", source="nonspec")
         want = set(classes_of(demos)[1])
         for i, r in enumerate(nonspec):
             have = set(r.classes)
             if not have <= want:
                 raise InferenceError(
-                    f"non-specification scene {i} has classes {sorted(have - want)} that no demonstration has"
-                )
+                    f"non-specification scene {i} has classes {sorted(have - want)} that no demonstration has",
+                    source="nonspec")
         got = {c for r in nonspec for c in r.classes}
         if got != want:
             raise InferenceError(
-                f"the non-specification scenes lack classes {sorted(want - got)} that the demonstrations have"
-            )
+                f"the non-specification scenes lack classes {sorted(want - got)} that the demonstrations have",
+                source="nonspec")
 
 
 def paper_settings(max_length: int | None, random: int | None, epsilon: float | None,
@@ -326,9 +326,8 @@ def _unplannable(demos: Sequence[Scene]) -> str | None:
         try:
             derive_resolution(d, [j for j, o in enumerate(d.objects) if not o.fixed])
         except PlanError as e:
-            # The planner's own advice names its --resolution, which inference has not: say what is wrong instead.
-            reason = str(e).split(";")[0]
-            return f"demonstration {i}: {reason}"
+            # The planner's advice names its --resolution, which inference has not: say what is wrong instead.
+            return f"demonstration {i}: {e.reason}"
     return None
 
 

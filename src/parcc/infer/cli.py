@@ -193,14 +193,10 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _located(e: InferenceError, args: argparse.Namespace) -> InferenceError:
-    """The library's message about the demonstrations or the non-specification scenes, with the file they came
-    from (the library reads scenes, not files)."""
-    text = str(e)
-    if text.startswith("demonstration "):
-        return InferenceError(f"{args.demos}, {text}")
-    if text.startswith(("non-specification scene", "the non-specification scenes")) and args.nonspec:
-        return InferenceError(f"{args.nonspec}: {text}")
-    return e
+    """The library's error about the demonstrations or the non-specification scenes (``e.source``), with the
+    file they came from (the library reads scenes, not files)."""
+    file = {"demos": args.demos, "nonspec": args.nonspec}.get(e.source or "")
+    return InferenceError(f"{file}, {e}", source=e.source) if file else e
 
 
 def _run_dask(args: argparse.Namespace) -> InferenceResult:

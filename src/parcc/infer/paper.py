@@ -32,7 +32,7 @@ def sample_rand_demos(demos: Sequence[Scene], k: int, seed: int = 0) -> list[Sce
     if k < 0:
         raise InferenceError(f"the number of random scenes must not be negative, got {k}")
     rng = np.random.default_rng(seed)
-    layouts = [_layout(d) for d in demos]
+    layouts = [_layout(d, i) for i, d in enumerate(demos)]
     out = []
     for _ in range(k):
         i = int(rng.integers(len(demos)))
@@ -47,17 +47,16 @@ def sample_rand_demos(demos: Sequence[Scene], k: int, seed: int = 0) -> list[Sce
     return out
 
 
-def _layout(d: Scene):
-    """Indices of the movable objects and the ranges their centres may take."""
+def _layout(d: Scene, index: int):
+    """Indices of the movable objects and the ranges their centres may take (``index``: d's, to name it)."""
     sp = d.space
     movable = [j for j, o in enumerate(d.objects) if not o.fixed]
     for j in movable:
         o = d.objects[j]
         if o.width > sp.width or o.height > sp.height:
             raise InferenceError(
-                f"object {o.id!r} ({o.width} x {o.height}) does not fit in the space "
-                f"({sp.width} x {sp.height}), so no random scene can hold it"
-            )
+                f"demonstration {index}, object {o.id!r} ({o.width} x {o.height}) does not fit in the space "
+                f"({sp.width} x {sp.height}), so no random scene can hold it", source="demos")
     w = np.array([d.objects[j].width for j in movable], dtype=float)
     h = np.array([d.objects[j].height for j in movable], dtype=float)
     return movable, sp.xmin + w / 2, sp.xmax - w / 2, sp.ymin + h / 2, sp.ymax - h / 2

@@ -19,6 +19,7 @@ same folder or in the ``images`` folder next to a ``labels`` folder).
 
 from __future__ import annotations
 
+from decimal import Decimal
 from pathlib import Path
 from typing import Sequence
 
@@ -191,12 +192,11 @@ def _exact(v: float) -> str:
     shortest form of an exact value, would read as rounded to hundredths, a tolerance of two hundredths of
     the image.  Zeros added to the shortest form change nothing of the value.
 
-    >>> _exact(0.75), _exact(1 / 3), _exact(2.5e-05)
-    ('0.750000000000', '0.3333333333333333', '0.000025000000000000')
+    >>> _exact(0.75), _exact(1 / 3), _exact(1.2345678901234567e-05)
+    ('0.750000000000', '0.3333333333333333', '0.000012345678901234568')
     """
-    text = repr(v)
-    if "e" in text.lower():
-        text = f"{v:.18f}"
+    # the shortest form that reads back as v, in positional notation (repr writes tiny values with an exponent)
+    text = format(Decimal(repr(v)), "f")
     whole, _, frac = text.partition(".")
     return f"{whole}.{frac.ljust(12, '0')}"
 

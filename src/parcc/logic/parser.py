@@ -24,7 +24,7 @@ from typing import Literal as TypingLiteral
 from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 
-from ..errors import ParseError, UsageError
+from ..errors import ParseError, UsageError, line_column
 from ..limits import check_spec_text
 from ..scene import read_text
 from .ast import And, Clause, Formula, Literal, Spec, conj, disj, neg
@@ -305,8 +305,7 @@ def load_spec(path: str | Path | IO[str], *, cnf: bool = False) -> Formula:
             # where the bad byte is: the lines before it, and the characters of its own line before it
             # (a byte-order mark, which utf-8-sig drops, is no column)
             body = data[3:] if data.startswith(b"\xef\xbb\xbf") else data
-            before = body[:_bad_byte(body)]
-            line = before.count(b"\n") + 1
-            column = len(before[before.rfind(b"\n") + 1:].decode("utf-8", errors="replace")) + 1
+            before = body[:_bad_byte(body)].decode("utf-8")
+            line, column = line_column(before, len(before))
             raise ParseError(f"not valid UTF-8 (byte {e.start})", line=line, column=column, filename=name) from None
     return parse_spec(raw, name) if cnf else parse(raw, name)

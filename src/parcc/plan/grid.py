@@ -71,10 +71,8 @@ def derive_resolution(scene: Scene, movable: Iterable[int]) -> Fraction:
         for fld, v in (("width", o.width), ("height", o.height)):
             f = as_fraction(v)
             if f is None:
-                raise PlanError(
-                    f"object {o.id!r}, field {fld!r}: {v} is not a multiple of 1/{MAX_DENOMINATOR}; "
-                    "give a resolution (--resolution) that divides it"
-                )
+                raise PlanError(f"object {o.id!r}, field {fld!r}: {v} is not a multiple of 1/{MAX_DENOMINATOR}",
+                                "give a resolution (--resolution) that divides it")
             extents.append(f)
     edges: list[Fraction | None] = []
     sp = scene.space
@@ -92,10 +90,8 @@ def derive_resolution(scene: Scene, movable: Iterable[int]) -> Fraction:
     # are still encoded exactly, but an object may not be able to touch them).
     coarse = gcd_of(extents) or Fraction(1)
     if _cells(scene, coarse) > MAX_CELLS:
-        raise PlanError(
-            f"the derived grid step {float(coarse):g} gives more than {MAX_CELLS} cells across the space; "
-            "give a coarser resolution (--resolution)"
-        )
+        raise PlanError(f"the derived grid step {float(coarse):g} gives more than {MAX_CELLS} cells across the space",
+                        "give a coarser resolution (--resolution)")
     return coarse
 
 

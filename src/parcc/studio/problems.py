@@ -28,7 +28,7 @@ from typing import Any
 from fastapi import HTTPException
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..errors import BudgetExceeded, ParccError, ParseError, SceneError
+from ..errors import BudgetExceeded, ParccError, ParseError, SceneError, line_column
 
 __all__ = [
     "ErrorItem", "Error", "CODES", "problem", "problem_body", "validation_items",
@@ -128,9 +128,8 @@ def not_json(error: Any, body: bytes) -> dict[str, Any]:
     why = str((error.get("ctx") or {}).get("error") or "not valid JSON")
     if at is None:
         return _item(["body"], f"the body is not JSON: {why}", "bad_request")
-    before = body[:at].decode("utf-8", errors="replace")
-    line = before.count("\n") + 1
-    column = len(before) - (before.rfind("\n") + 1) + 1
+    # FastAPI parses the decoded text: the position is a character's
+    line, column = line_column(body.decode("utf-8", errors="replace"), at)
     return _item(["body"], f"the body is not JSON: {why} at line {line}, column {column}", "bad_request", line, column)
 
 

@@ -823,7 +823,7 @@ def plan(db: Database, cfg: StudioConfig, session: Session, request: PlanIn) -> 
                         time_limit=request.time_limit)
     except PlanError as e:
         # The planner's own advice names its --resolution, which the API has not: say what is wrong instead.
-        raise StudyError(f"objects: the planner cannot lay them out: {str(e).split(';')[0]}",
+        raise StudyError(f"objects: the planner cannot lay them out: {e.reason}",
                          loc=("body", "objects")) from None
     with _gone("planning"):
         db.add_results(session.id, [("plan", {"spec": request.spec, "status": out["status"], "scenes": out["scenes"]})])
