@@ -272,4 +272,4 @@ def test_the_command_line_names_the_file_of_a_bad_non_specification_scene(run_cl
     bad.write_text(json.dumps(scenes))
     code, _, err = run_cli("infer", str(bench_dir / "fruit" / "demos.json"), "--method", "paper", "--nonspec",
                            str(bad))
-    assert code == 2 and f"{bad}: non-specification scene 3 has classes ['Pear']" in err
+    assert code == 2 and f"{bad}, non-specification scene 3 has classes ['Pear']" in err

@@ -30,7 +30,7 @@ let uid = 0;
 // from the walls.
 const OTHER_COLOURS = ["#e69f00", "#56b4e9", "#009e73", "#f0e442", "#0072b2", "#d55e00", "#cc79a7", "#999933"];
 const OTHER_PATTERNS = ["diagonal", "horizontal", "vertical", "cross", "dots", "none"];
-export function otherStyle(cls) {
+function otherStyle(cls) {
   let n = 0;
   for (const ch of cls) n = (n * 31 + ch.codePointAt(0)) >>> 0;
   return { colour: OTHER_COLOURS[n % OTHER_COLOURS.length],
