@@ -10,7 +10,7 @@ import re
 import pytest
 
 from . import test_browser as _tb
-from .conftest import ADMIN, Server, http
+from .conftest import ADMIN, Server, http, scene
 from .test_browser import POSITIONS_JS, TARGETS_JS, browser, keyboard_all, shot  # noqa: F401  (fixtures)
 
 # test_browser's skip without chromium
@@ -203,6 +203,64 @@ def test_a_whole_study_as_an_operator_sees_it(pg, ops):
     assert mine["completed"] and mine["step"]["kind"] == "thanks"
     answers = {a["key"]: a["value"] for a in mine["answers"]}
     assert {k: answers["likert"][k] for k in ("q1", "q2", "q3")} == {"q1": 5, "q2": 1, "q3": 3}
+    assert pg.errors == []
+
+
+def _at_thanks(ops, pid: str) -> tuple[str, str, str]:
+    """A session of the short study made through the API up to its closing page; (id, token, code)."""
+    status, s = http("POST", ops.url + "/api/sessions", {"mode": "study", "participant": pid})
+    assert status == 201, s
+
+    def post(path, body=None):
+        st, d = http("POST", f"{ops.url}/api/sessions/{s['id']}{path}", body, token=s["token"])
+        assert st in (200, 201), d
+
+    post("/answers", {"key": "consent", "value": True})
+    post("/demonstrations", {"phase": "training", "scene": scene()})
+    post("/answers", {"key": "examples", "value": {"seen": True}})
+    for _ in range(2):
+        post("/demonstrations", {"phase": "demonstration", "scene": scene()})
+    post("/answers", {"key": "description", "value": "reds on top"})
+    post("/answers", {"key": "specification", "value": {"text": "DR_N(R, WallS)"}})
+    post("/comparison")
+    post("/answers", {"key": "likert", "value": {"q1": 4, "q2": 2, "q3": 1}})
+    return s["id"], s["token"], s["code"]
+
+
+def test_a_reload_of_the_closing_page_shows_the_completion_code_again(pg, ops):
+    """Reloaded before the redirect (or come back to with Back), the closing page keeps the completion code
+    a participant must still copy; it had shown the consent page, and the same recruitment id was then
+    refused.  A new tab, as the next person at a shared computer opens, starts anew."""
+    sid, token, code = _at_thanks(ops, "pid-reload")
+    pg.route("https://example.org/**", lambda route: route.fulfill(body="the recruitment site"))
+    pg.goto(f"{ops.url}/study?PROLIFIC_PID=pid-reload")
+    pg.evaluate("([k, v]) => localStorage.setItem(k, v)",
+                ["parcc-study-session", json.dumps({"id": sid, "token": token, "code": code})])
+    pg.reload()
+    pg.wait_for_selector("#completion-code")
+    pg.reload()   # before the redirect
+    pg.wait_for_selector("#finished-again")
+    assert pg.text_content("#completion-code") == "CX42QZ"
+    assert code in pg.text_content(".withdraw-later")
+    assert _progress(pg) == "All 8 steps done"
+    assert pg.get_attribute("#completion-link", "href") == "https://example.org/complete?cc=CX42QZ"
+    assert pg.evaluate("localStorage.getItem('parcc-study-session')") is None
+    (mine,) = [x for x in _sessions(ops) if x["id"] == sid]
+    assert mine["completed"]
+    shot(pg, "ops-06-thanks-again")
+
+    other = pg.context.new_page()      # a new tab of the same browser: not this tab's closing page
+    other.goto(f"{ops.url}/study?PROLIFIC_PID=someone-else")
+    other.wait_for_selector("#consent-start")
+    other.close()
+    pg.goto(f"{ops.url}/study?PROLIFIC_PID=someone-else")   # another participant's link in this tab
+    pg.wait_for_selector("#consent-start")
+    pg.goto(f"{ops.url}/study?PROLIFIC_PID=pid-reload")
+    pg.wait_for_selector("#finished-again")
+    pg.click("#new-participant")       # the next person, in this tab
+    pg.wait_for_selector("#consent-start")
+    pg.reload()
+    pg.wait_for_selector("#consent-start")
     assert pg.errors == []
 
 

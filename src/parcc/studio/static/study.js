@@ -5,6 +5,9 @@ import { Api, ApiError, h, errorText, SpecInput, submissionId } from "./common.j
 import { Editor, drawScene, randomCounts, classLabel, swatch } from "./editor.js";
 
 const KEY = "parcc-study-session";
+// The closing page of a finished session, kept for this tab only (sessionStorage): a reload shows the
+// completion code again, while a new tab or window (the next person at a shared computer) starts anew.
+const FINISHED = "parcc-study-finished";
 const main = document.getElementById("app");
 let api = new Api();
 let cfg = null;
@@ -466,19 +469,41 @@ async function likert() {
 async function thanks(step) {
   let done = null;
   try { done = await api.call("POST", api.s("/complete")); } catch (e) { page("Thank you"); fail(e); return; }
-  const keep = code;
+  const shown = { text: step.text || null, completion_code: done.completion_code || null, completion_url: done.completion_url || null,
+    code, participant: participantId() };
   localStorage.removeItem(KEY);
-  const parts = [h("p", { text: step.text || "Thank you for taking part. You may close this page now." })];
-  if (done.completion_code) parts.push(h("p", { class: "completion" }, "Your completion code: ", h("strong", { id: "completion-code", text: done.completion_code })));
-  if (keep) parts.push(h("p", { class: "withdraw-later" }, "Your participant code is ", h("strong", { class: "participant-code", text: keep }),
-    ". If you change your mind, you can withdraw later at ", h("a", { href: "/study/withdraw", text: `${location.origin}/study/withdraw` }), " with this code."));
-  if (done.completion_url) {
-    parts.push(h("p", {}, h("a", { href: done.completion_url, id: "completion-link", text: "Finish and return to the recruitment site" }), " (this happens by itself in a few seconds)."));
-    setTimeout(() => location.assign(done.completion_url), 4000);
-  }
+  sessionStorage.setItem(FINISHED, JSON.stringify(shown));
   api = new Api();
   code = null;
+  thanksPage(shown);
+  if (shown.completion_url) setTimeout(() => location.assign(shown.completion_url), 4000);
+}
+
+// The closing page: the completion code, the participant code for a later withdrawal, the way back.
+function thanksPage(shown, again) {
+  const parts = [h("p", { text: shown.text || "Thank you for taking part. You may close this page now." })];
+  if (shown.completion_code) parts.push(h("p", { class: "completion" }, "Your completion code: ", h("strong", { id: "completion-code", text: shown.completion_code })));
+  if (shown.code) parts.push(h("p", { class: "withdraw-later" }, "Your participant code is ", h("strong", { class: "participant-code", text: shown.code }),
+    ". If you change your mind, you can withdraw later at ", h("a", { href: "/study/withdraw", text: `${location.origin}/study/withdraw` }), " with this code."));
+  if (shown.completion_url) {
+    parts.push(h("p", {}, h("a", { href: shown.completion_url, id: "completion-link", text: "Finish and return to the recruitment site" }),
+      again ? "." : " (this happens by itself in a few seconds)."));
+  }
+  if (again) {
+    parts.push(h("p", { id: "finished-again", text: "You have finished the study: your answers are stored, and nothing more is needed." }),
+      h("button", { type: "button", id: "new-participant", class: "small", onclick: () => { sessionStorage.removeItem(FINISHED); next(); } },
+        "Someone else is taking part: start a new session"));
+  }
+  document.body.dataset.step = "thanks";
+  current = { finished: true, of: cfg.study.steps.filter((st) => st.kind !== "thanks").length };
   page("Thank you", ...parts);
+}
+
+// The closing page of the session finished in this tab, if the link is the same participant's.
+function finishedHere() {
+  let shown = null;
+  try { shown = JSON.parse(sessionStorage.getItem(FINISHED) || "null"); } catch { shown = null; }
+  return shown && shown.participant === participantId() ? shown : null;
 }
 
 async function start() {
@@ -488,6 +513,8 @@ async function start() {
   if (saved) {
     try { const d = JSON.parse(saved); api = new Api({ id: d.id, token: d.token }); code = d.code || null; } catch { localStorage.removeItem(KEY); }
   }
+  const finished = api.session ? null : finishedHere();
+  if (finished) { thanksPage(finished, true); return; }
   next();
 }
 
