@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 from hypothesis import given
+from hypothesis import strategies as st
 
 from parcc import And, Clause, Literal, Not, Or, ParseError, Spec, UsageError, clause, conj, disj, neg, parse, spec
 from parcc.logic.parser import load_spec, parse_clause, parse_literal, parse_spec
@@ -151,6 +152,19 @@ def test_reserved_words_are_not_class_names():
         parse("DR_N(and, B)")
     assert parse("DR_N(andy, B)") == spec(Literal("DR", "N", "andy", "B"))
     assert parse("DR_N(A-1, b_2)") == spec(Literal("DR", "N", "A-1", "b_2"))
+
+
+@given(st.text(max_size=12))
+def test_formula_name_gives_a_name_a_formula_can_hold(name):
+    """Every text becomes a class name that a literal takes, prints and reads back; a name that already is
+    one stays as it is (the importers' cleaning, and the name inference suggests)."""
+    from parcc.logic.ast import formula_name
+    new = formula_name(name)
+    lit = Literal("DR", "N", new, "B")
+    assert parse(to_text(spec(lit))) == spec(lit)
+    assert formula_name(new) == new
+    for word in ("and", "or", "not", "DR_N", "EC_W"):
+        assert formula_name(word) == word + "_"
 
 
 def test_parse_spec_rejects_general_formulas():

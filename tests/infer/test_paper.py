@@ -273,3 +273,21 @@ def test_the_command_line_names_the_file_of_a_bad_non_specification_scene(run_cl
     code, _, err = run_cli("infer", str(bench_dir / "fruit" / "demos.json"), "--method", "paper", "--nonspec",
                            str(bad))
     assert code == 2 and f"{bad}, non-specification scene 3 has classes ['Pear']" in err
+
+
+@pytest.mark.parametrize("name, suggested", [("traffic light", "traffic_light"), ("and", "and_")])
+def test_a_class_no_formula_can_name_is_refused_with_a_name_that_can(run_cli, tmp_path, name, suggested):
+    """Scenes may hold any class name (SPEC.md §1), a formula may not (§5): inference names the object and
+    a name to use instead, and that name is one inference takes."""
+    def scenes(cls):
+        objects = [{"id": "a", "class": cls, "x": 1, "y": 1, "width": 1, "height": 1},
+                   {"id": "b", "class": "Car", "x": 4, "y": 4, "width": 1, "height": 1}]
+        return [{"space": {"xmin": 0, "ymin": 0, "xmax": 10, "ymax": 10}, "objects": objects}] * 2
+    bad = tmp_path / "odd.json"
+    bad.write_text(json.dumps(scenes(name)))
+    code, _, err = run_cli("infer", str(bad))
+    assert code == 2 and f"{bad}, demonstration 0, object 'a': the class {name!r} cannot be written" in err
+    assert f"say to {suggested!r}" in err and "Traceback" not in err
+    good = tmp_path / "good.json"
+    good.write_text(json.dumps(scenes(suggested)))
+    assert run_cli("infer", str(good))[0] == 0

@@ -96,6 +96,10 @@ def test_coco_crowd_regions_are_left_out():
 def test_clean_class_names_and_option_parsers():
     assert clean_class("traffic light") == "traffic_light"
     assert clean_class("9lives") == "_9lives"
+    # reserved words of the grammar too: "and" was kept, and no specification could name it; a renamed
+    # "and_" was cleaned back to "and"
+    assert clean_class("and") == clean_class("and_") == "and_"
+    assert clean_class("Apple_") == "Apple_"
     assert parse_rename(["a=b,c=b"]) == {"a": "b", "c": "b"}
     assert parse_image_size("640x480") == (640.0, 480.0)
 

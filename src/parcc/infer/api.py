@@ -21,7 +21,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 
 from ..errors import BudgetExceeded, InferenceError, PlanError, UsageError
-from ..logic.ast import Literal, Spec
+from ..logic.ast import Spec, formula_name
 from ..logic.printer import to_text
 from ..plan.grid import derive_resolution
 from ..scene import Scene
@@ -60,13 +60,12 @@ def _check_inputs(demos: Sequence[Scene], nonspec: Sequence[Scene] | None) -> No
         raise InferenceError("no demonstrations: inference needs at least one scene")
     for i, d in enumerate(demos):
         for o in d.objects:
-            try:
-                Literal("DR", "N", o.cls, o.cls)
-            except UsageError:
+            if (name := formula_name(o.cls)) != o.cls:
                 raise InferenceError(
                     f"demonstration {i}, object {o.id!r}: the class {o.cls!r} cannot be written in a specification "
-                    "(SPEC.md §5: a letter or '_', then letters, digits, '_' or '-'); "
-                    "rename it to infer rules about it", source="demos") from None
+                    "(SPEC.md §5: a letter or '_', then letters, digits, '_' or '-'; not a reserved word); "
+                    f"rename it, say to {name!r}, to infer rules about it (parcc import names classes so)",
+                    source="demos")
     if nonspec is not None:
         if not nonspec:
             raise InferenceError("the non-specification scenes are empty", source="nonspec")

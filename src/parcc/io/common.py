@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 from ..errors import SceneError, UsageError
+from ..logic.ast import formula_name
 from ..scene import DEFAULT_TOLERANCE, Box, Scene, Space
 
 __all__ = [
@@ -108,19 +109,8 @@ class RawObject:
     where: tuple = ()  # (filename, line, record) for errors found after reading
 
 
-_BAD_CHARS = re.compile(r"[^A-Za-z0-9_-]+")
-
-
-def clean_class(name: str) -> str:
-    """A class name usable in formulas (SPEC.md §5).
-
-    >>> clean_class("traffic light"), clean_class("3d-glasses"), clean_class("Apple")
-    ('traffic_light', '_3d-glasses', 'Apple')
-    """
-    out = _BAD_CHARS.sub("_", name.strip()).strip("_") or "_"
-    if not (out[0].isalpha() or out[0] == "_") or not out[0].isascii():
-        out = "_" + out
-    return out
+#: A class name usable in formulas (SPEC.md §5): ``clean_class("traffic light") == "traffic_light"``.
+clean_class = formula_name
 
 
 def _final_class(raw: str, opts: ImportOptions) -> str:

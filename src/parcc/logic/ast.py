@@ -53,6 +53,7 @@ __all__ = [
     "neg",
     "to_text",
     "CLASS_RE",
+    "formula_name",
 ]
 
 #: What a class name may look like (SPEC.md §5).
@@ -60,6 +61,27 @@ CLASS_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_-]*\Z")
 _DIR_ORDER = {d: i for i, d in enumerate(sorted(DIRECTIONS))}
 _RESERVED = frozenset({"and", "or", "not"})
 _RELATION_RE = re.compile(r"(DR|EC)_[NSEW]\Z")
+
+
+def _nameable(name: object) -> bool:
+    return isinstance(name, str) and bool(CLASS_RE.match(name)) and name not in _RESERVED \
+        and not _RELATION_RE.match(name)
+
+
+def formula_name(name: str) -> str:
+    """``name`` if a formula can name the class, else a name it can (SPEC.md §5): each run of other
+    characters made one '_' (and none at either end), a leading '_' before a digit, and a trailing '_'
+    after a reserved word.
+
+    >>> formula_name("traffic light"), formula_name("3d-glasses"), formula_name("and"), formula_name("Apple_")
+    ('traffic_light', '_3d-glasses', 'and_', 'Apple_')
+    """
+    if _nameable(name):
+        return name
+    out = re.sub(r"[^A-Za-z0-9_-]+", "_", name.strip()).strip("_") or "_"
+    if not (out[0].isalpha() or out[0] == "_") or not out[0].isascii():
+        out = "_" + out
+    return out if _nameable(out) else out + "_"
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,6 +106,8 @@ class Literal:
         if self.direction not in DIRECTIONS:
             raise UsageError(f"direction must be one of {DIRECTIONS}, got {self.direction!r}")
         for name in (self.related, self.target):
+            if _nameable(name):
+                continue
             if not isinstance(name, str) or not CLASS_RE.match(name):
                 raise UsageError(f"not a valid class name for a formula: {name!r}")
             if name in _RESERVED or _RELATION_RE.match(name):
