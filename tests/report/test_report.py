@@ -242,7 +242,9 @@ def test_an_empty_specification_and_unknown_classes_are_flagged(tmp_path):
     out = tmp_path / "out"
     assert main(["report", "--db", str(tmp_path / "flags.db"), "-o", str(out)]) == 0
     res = json.loads((out / "results.json").read_text())
-    assert res["flagged"] == {"empty specification": ["p001"], "unknown classes": ["p002"]}
+    assert res["flagged"] == {"empty specification": ["p001"], "unknown classes": ["p002"], "empty Φ_D": [],
+                              "C_D planned with soft constraints": [], "C_S planned with soft constraints": [],
+                              "specification changed after the comparison": []}
     assert res["complete"] == 3  # counted, not dropped
     md = (out / "summary.md").read_text()
     assert "1 participant gave an empty specification" in md and "p001" in md

@@ -21,8 +21,9 @@ def _box(ax, data: Sequence[Sequence[int]], labels: Sequence[str], title: str) -
         for i, d in enumerate(data, 1):
             ax.text(i, 0.65, f"n = {len(d)}", ha="center", fontsize=8)
     else:
+        ax.set_xlim(0.5, len(labels) + 0.5)
         ax.set_xticks(range(1, len(labels) + 1), list(labels))
-        ax.text(0.5, 0.5, "no answers yet", ha="center", va="center", transform=ax.transAxes)
+        ax.text(0.5, 0.75, "no answers yet", ha="center", va="center", transform=ax.transAxes)
 
 
 def likert_boxplots(
@@ -46,7 +47,9 @@ def likert_boxplots(
         fig.tight_layout()
         for ext in ("png", "svg"):
             p = out_dir / f"{name}.{ext}"
-            fig.savefig(p, dpi=150)
+            # no date, and the SVG's ids from a fixed salt: the same data give the same files
+            with matplotlib.rc_context({"svg.hashsalt": "parcc-report"}):
+                fig.savefig(p, dpi=150, metadata={"Date": None} if ext == "svg" else {})
             written.append(p)
         plt.close(fig)
 
