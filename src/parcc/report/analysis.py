@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import math
+from importlib import metadata
 import shutil
 import sqlite3
 import tempfile
@@ -405,9 +406,7 @@ def _method() -> str:
     """The call that gave p, with scipy's version: ``method="auto"`` picks the exact distribution, a
     permutation or the normal approximation by the number of differences and their ties, and the rule
     has changed between scipy's versions."""
-    import scipy
-
-    return (f"scipy {scipy.__version__}: stats.wilcoxon(d, zero_method='wilcox', method='auto'); the answers "
+    return (f"scipy {metadata.version('scipy')}: stats.wilcoxon(d, zero_method='wilcox', method='auto'); the answers "
             "equal to the neutral value are left out of the test")
 
 
