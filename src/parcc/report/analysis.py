@@ -23,12 +23,12 @@ from __future__ import annotations
 
 import json
 import math
-from importlib import metadata
 import shutil
 import sqlite3
 import tempfile
 from contextlib import closing, contextmanager
 from dataclasses import asdict, dataclass, field
+from importlib import metadata
 from pathlib import Path
 from typing import Any, Iterator, Sequence
 
