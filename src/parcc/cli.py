@@ -12,15 +12,15 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import io
 import json
 import os
 import sys
 
 from .check import check
-from .cliutil import Parser, add_command, add_engine_arguments, out, stdin_once
+from .cliutil import Parser, add_command, add_engine_arguments, not_an_input, out, shown, stdin_once, warn_vacuous
 from .errors import ParccError, ParseError, UsageError
 from .io.corpus import read_corpus
-from .logic.ast import Spec
 from .logic.nl import describe_lines
 from .logic.parser import load_spec
 from .logic.printer import to_text
@@ -66,6 +66,7 @@ def _add_check(p: argparse.ArgumentParser) -> None:
 
 def _run_check(args: argparse.Namespace) -> int:
     stdin_once(args.spec, args.scenes)
+    not_an_input(args.output, specification=args.spec, scenes=args.scenes)
     if args.engine != "dask" and (args.workers is not None or args.scheduler is not None):
         raise UsageError("--workers and --scheduler are for --engine dask")
     formula = load_spec(args.spec)
@@ -100,22 +101,8 @@ def _run_check(args: argparse.Namespace) -> int:
         good = sum(s.holds for s in result.scenes)
         lines.append(f"holds on {good} of {len(result.scenes)} scene{'s' if len(result.scenes) != 1 else ''}")
         out("\n".join(lines))
-    _warn_vacuous(formula, scenes)
+    warn_vacuous(formula, scenes)
     return 0 if result.holds else 1
-
-
-def _warn_vacuous(formula, scenes) -> None:
-    """A class the specification names and no scene has is often a misspelt one: a rule about every object
-    of it holds with none, so the check would pass and say nothing."""
-    if isinstance(formula, Spec) and not formula.clauses:
-        print("parcc: warning: the specification has no clause (an empty or comment-only file): every scene "
-              "holds", file=sys.stderr)
-        return
-    have = {o.cls for s in scenes for o in s.objects}
-    absent = sorted(formula.classes - have)
-    if absent:
-        print(f"parcc: warning: the specification names {', '.join(absent)}, of which no scene has an object "
-              f"(a misspelt class?)", file=sys.stderr)
 
 
 # ------------------------------------------------------------------------------
@@ -142,13 +129,13 @@ def _run_validate(args: argparse.Namespace) -> int:
     else:
         lines = []
         for i, (s, r) in enumerate(zip(scenes, reports, strict=True)):
-            classes = ", ".join(f"{c} {n}" for c, n in r.classes.items())
+            classes = ", ".join(f"{shown(c)} {n}" for c, n in r.classes.items())
             status = "ok" if r.ok else "problems"
             lines.append(f"scene {i}: {status}; {len(s.objects)} objects ({classes})")
             for a, b in r.overlaps:
-                lines.append(f"  overlap: {a} and {b}")
+                lines.append(f"  overlap: {shown(a)} and {shown(b)}")
             for o in r.outside:
-                lines.append(f"  outside the space: {o}")
+                lines.append(f"  outside the space: {shown(o)}")
         bad = sum(not r.ok for r in reports)
         lines.append(f"{bad} of {len(reports)} scene{'s' if len(reports) != 1 else ''} with problems")
         out("\n".join(lines))
@@ -176,7 +163,10 @@ def _run_describe(args: argparse.Namespace) -> int:
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
     """The core commands: check, validate, fmt, describe."""
     add_command(sub, "check", "does every scene satisfy the specification", _add_check, _run_check)
-    add_command(sub, "validate", "report overlaps, objects outside the space, classes", _add_validate, _run_validate)
+    v = add_command(sub, "validate", "report overlaps, objects outside the space, classes", _add_validate,
+                    _run_validate)
+    v.epilog = ("Overlaps and objects outside the space (wholly or in part) count beyond each scene's tolerance. "
+                "Exit codes: 0 when every scene is sound, 1 when one has a problem, 2 for bad input.")
     add_command(sub, "fmt", "print a specification in canonical form", _add_spec_only, _run_fmt)
     add_command(sub, "describe", "print each clause in plain English", _add_spec_only, _run_describe)
 
@@ -206,6 +196,10 @@ def _version() -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns (and, as a script, exits with) the exit code."""
+    for stream in (sys.stdout, sys.stderr):
+        # a terminal or pipe that cannot show every character gets escapes (\xe9), not a crash mid-output
+        if isinstance(stream, io.TextIOWrapper) and stream.errors == "strict":
+            stream.reconfigure(errors="backslashreplace")
     try:
         argv = sys.argv[1:] if argv is None else list(argv)
         parser = build_parser(argv)

@@ -7,15 +7,17 @@ commands with :func:`add_command`; its help text is written there once.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NoReturn
 
 from .errors import UsageError
+from .logic.ast import Spec
 
 __all__ = ["Parser", "Run", "add_command", "add_engine_arguments", "add_tolerance_arguments", "tolerance_value", "out",
-           "stdin_once", "write_text"]
+           "not_an_input", "shown", "stdin_once", "warn_vacuous", "write_text"]
 
 #: A command's body: parsed arguments in, exit code out.
 Run = Callable[[argparse.Namespace], int]
@@ -74,10 +76,27 @@ def out(text: str) -> None:
     sys.stdout.write(text if text.endswith("\n") or not text else text + "\n")
 
 
+def shown(name: str) -> str:
+    """A class or id as a line of text shows it: as it is, or quoted with escapes when it holds a newline
+    or another character that would not print (which could fake a line of output)."""
+    return name if name.isprintable() else repr(name)
+
+
 def stdin_once(*paths: str) -> None:
     """Refuse reading more than one input from standard input ('-')."""
     if sum(1 for p in paths if p == "-") > 1:
         raise UsageError("only one input can be read from standard input ('-')")
+
+
+def not_an_input(output: str | None, **inputs: str | None) -> None:
+    """Refuse an output (``-o``) that names one of the command's own inputs: writing it would lose what was
+    read from it (``inputs``: each input's role, e.g. ``spec=args.spec``, and its path; '-' and None skipped)."""
+    if not output or output == "-" or not Path(output).exists():
+        return
+    for role, path in inputs.items():
+        if path and path != "-" and Path(path).exists() and os.path.samefile(output, path):
+            raise UsageError(f"{output}: -o names the {role.replace('_', ' ')} this command reads; write the "
+                             "result to another file (nothing was written)")
 
 
 def write_text(path: str, text: str, what: str) -> None:
@@ -86,3 +105,17 @@ def write_text(path: str, text: str, what: str) -> None:
         Path(path).write_text(text, encoding="utf-8")
     except OSError as e:
         raise UsageError(f"cannot write {what} to {path}: {e.strerror}") from None
+
+
+def warn_vacuous(formula, scenes) -> None:
+    """A class the specification names and no scene has is often a misspelt one: a rule about every object
+    of it holds with none, so the check would pass and say nothing."""
+    if isinstance(formula, Spec) and not formula.clauses:
+        print("parcc: warning: the specification has no clause (an empty or comment-only file): every scene "
+              "holds", file=sys.stderr)
+        return
+    have = {o.cls for s in scenes for o in s.objects}
+    absent = sorted(formula.classes - have)
+    if absent:
+        print(f"parcc: warning: the specification names {', '.join(absent)}, of which no scene has an object "
+              f"(a misspelt class?)", file=sys.stderr)

@@ -8,7 +8,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from ..cliutil import add_command, add_engine_arguments, add_tolerance_arguments, out, write_text
+from ..cliutil import add_command, add_engine_arguments, add_tolerance_arguments, not_an_input, out, write_text
 from ..errors import InferenceError, UsageError
 from ..io.common import parse_class_list
 from ..io.contact import prepare_scenes
@@ -171,6 +171,8 @@ def _run(args: argparse.Namespace) -> int:
         if target.is_dir() or not target.parent.is_dir():
             raise UsageError(f"cannot write the specification to {args.output}: "
                              + ("it is a directory" if target.is_dir() else "no such directory"))
+        not_an_input(args.output, demonstrations=args.demos, non_specification_scenes=args.nonspec,
+                     start_specification=args.start)
     if args.max_length is not None and args.max_length < 1:
         raise UsageError(f"--max-length must be at least 1, got {args.max_length}")
     if [args.demos, args.nonspec, args.start].count("-") > 1:

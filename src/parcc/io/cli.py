@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from dataclasses import replace
 from pathlib import Path
 
-from ..cliutil import add_command, add_tolerance_arguments
+from ..cliutil import add_command, add_tolerance_arguments, not_an_input, warn_vacuous
 from ..errors import UsageError
 from ..logic.parser import load_spec
 from ..scene import dump_scenes
@@ -51,7 +52,7 @@ def _add_render(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-legend", dest="legend", action="store_false", help="leave out the legend")
     p.add_argument("--columns", type=_positive_int, metavar="N", help="scenes per row (default: up to 4)")
     p.add_argument("--size", type=_positive_int, default=240, metavar="PX",
-                   help="pixels for the longer side of each scene (default 240)")
+                   help="pixels for the longer side of each scene, 16 to 4000 (default 240)")
     p.add_argument("--palette", metavar="FILE",
                    help="JSON file of class colours and hatches, overriding the defaults (docs/tutorial.md)")
 
@@ -59,9 +60,17 @@ def _add_render(p: argparse.ArgumentParser) -> None:
 def _run_render(args) -> int:
     if args.explain == "-" and args.scenes == "-":
         raise UsageError("only one input can be read from standard input ('-')")
+    not_an_input(args.output, scenes=args.scenes, specification=args.explain, palette=args.palette)
     # an inventory (objects without positions) can be drawn, not judged: --explain reads scenes as check does
     scenes = load_corpus(args.scenes, require_positions=args.explain is not None)
     formula = load_spec(args.explain) if args.explain else None
+    if formula is not None:
+        warn_vacuous(formula, scenes)
+    unplaced = sum(1 for s in scenes for o in s.objects if not (math.isfinite(o.x) and math.isfinite(o.y)))
+    if unplaced:
+        print(f"parcc: note: {unplaced} object{'s' if unplaced != 1 else ''} without a position "
+              f"{'are' if unplaced != 1 else 'is'} not drawn (an inventory's objects wait to be placed)",
+              file=sys.stderr)
     palette = load_palette(args.palette) if args.palette else None
     opts = dict(ids=args.ids, legend=args.legend, explain=formula, columns=args.columns, size=args.size,
                 palette=palette)
@@ -130,6 +139,7 @@ def _run_import(args) -> int:
         if args.fmt == "parquet":
             return load_corpus(args.input)
         return load_csv(args.input, opts, space=parse_space(args.space))
+    not_an_input(args.output, annotations=args.input, class_names=args.classes)
     scenes = load(opts)
     _named_classes_exist(opts, scenes, lambda: load(replace(opts, only=None)))
     # A number is already in opts (set while reading); 'auto' and --normalize act on what was read.
@@ -187,6 +197,7 @@ def _add_export(p: argparse.ArgumentParser) -> None:
 def _run_export(args) -> int:
     if args.shard_size is not None and args.fmt != "parquet":
         raise UsageError("--shard-size is for --to parquet")
+    not_an_input(args.output, scenes=args.scenes)
     scenes = load_corpus(args.scenes)
     if args.fmt == "parquet":
         if args.output == "-":

@@ -67,6 +67,7 @@ EXPLAIN_LINES = 4
 LEGEND_W = 120
 LEGEND_ROW_H = 20
 FONT = 12
+MIN_SIZE, MAX_SIZE = 16, 4000   # pixels for a scene's longer side
 CHAR_W = 0.56               # average glyph width of a sans-serif font, in ems
 HIGHLIGHT = "#ff00d4"       # violation outline: far from every class colour
 FONT_FAMILY = "DejaVu Sans, Helvetica, Arial, sans-serif"
@@ -172,15 +173,23 @@ def _grid(n_scenes: int, size: int, columns: int | None, titles: bool, explain: 
     """Columns, panel width and panel height of the grid."""
     if n_scenes < 1:
         raise UsageError("there are no scenes to draw")
-    cols = columns if columns else min(n_scenes, 4)
+    # more columns than scenes would only draw empty panels
+    cols = min(columns, n_scenes) if columns else min(n_scenes, 4)
     panel_h = PAD + (TITLE_H if titles else 0) + size + PAD + (LINE_H * explain_lines if explain else 0)
     return cols, size + 2 * PAD, panel_h
 
 
-def _fit(text: str, width_px: float, size: float = FONT) -> str:
-    """``text`` cut with an ellipsis to fit ``width_px`` (estimated glyph widths)."""
+def _fit(text: str, width_px: float, size: float = FONT, *, middle: bool = False) -> str:
+    """``text`` cut with an ellipsis to fit ``width_px`` (estimated glyph widths).  ``middle``: cut in the
+    middle, keeping the end (an id's number, the colour in ``ContainerLargeRed``) that tells names apart."""
     most = max(1, int(width_px / (size * CHAR_W)))
-    return text if len(text) <= most else text[: most - 1] + "…"
+    if len(text) <= most:
+        return text
+    if not middle or most < 3:
+        return text[: most - 1] + "…"
+    digits = len(text) - len(text.rstrip("0123456789"))
+    tail = min(digits or (most - 1) // 2, most - 2)
+    return text[: most - 1 - tail] + "…" + text[-tail:]
 
 
 def _coerce_formula(explain):
@@ -195,8 +204,8 @@ def _layout(scenes: Sequence[Scene], opt: _Options) -> _Picture:
     scenes = list(scenes)
     if not scenes:
         raise UsageError("there are no scenes to draw")
-    if opt.size < 16:
-        raise UsageError(f"size must be at least 16 pixels, got {opt.size}")
+    if not MIN_SIZE <= opt.size <= MAX_SIZE:
+        raise UsageError(f"size must be from {MIN_SIZE} to {MAX_SIZE} pixels, got {opt.size}")
     if opt.columns is not None and opt.columns < 1:
         raise UsageError(f"columns must be at least 1, got {opt.columns}")
     if opt.explain_lines < 1:
@@ -298,8 +307,10 @@ def _scene_group(scene: Scene, index: int, px: float, py: float, opt: _Options, 
             # Tall, narrow boxes get their id written upwards, so that it fits.
             vertical = h > 1.5 * w
             across, along = (w, h) if vertical else (h, w)
-            size = max(6.0, min(10.0, across * 0.7))
-            g.items.append(_Text(x + w / 2, y + h / 2, _fit(o.id, max(along, 2 * size), size), "id", size=size,
+            # a smaller font, down to 6 px, before a cut
+            size = max(6.0, min(10.0, across * 0.7, (along - 4) / (CHAR_W * max(1, len(o.id)))))
+            g.items.append(_Text(x + w / 2, y + h / 2, _fit(o.id, max(along - 4, 2 * size * CHAR_W), size,
+                                                             middle=True), "id", size=size,
                                  anchor="middle", middle=True, vertical=vertical))
     if check is not None:
         _explain_lines(g, check, px + PAD, top + S + PAD, opt)
@@ -334,7 +345,8 @@ def _legend_group(entries, width: int, top: float) -> _Group:
         e = _Group("legend-entry", data={"class": name})
         e.items.append(_Rect(x, y + 3, 14, 14, "swatch", fill=st.fill, hatch=st.hatch, hatch_colour=st.colour,
                              stroke=st.colour))
-        e.items.append(_Text(x + 20, y + 10, _fit(name, LEGEND_W - 24), "legend-label", middle=True))
+        e.items.append(_Text(x + 20, y + 10, _fit(name, LEGEND_W - 24, middle=True), "legend-label",
+                             middle=True))
         g.items.append(e)
     return g
 

@@ -14,7 +14,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..cliutil import add_command, stdin_once
+from ..cliutil import add_command, not_an_input, stdin_once
 from ..errors import SceneError, UsageError
 from ..io.corpus import load_corpus
 from ..logic.parser import load_spec
@@ -34,7 +34,8 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--resolution", type=float, default=None, metavar="R",
                    help="grid step in scene units (default: derived from the sizes and fixed coordinates)")
     p.add_argument("--workers", type=int, default=1, help="CP-SAT search threads (default 1, reproducible)")
-    p.add_argument("-o", "--output", default=None, metavar="FILE", help="write to FILE instead of standard output")
+    p.add_argument("-o", "--output", default=None, metavar="FILE",
+                   help="write to FILE instead of standard output ('-': standard output); never one of the inputs")
     p.add_argument("--format", choices=("scenes", "json"), default="scenes",
                    help="scenes: a scenes file (default); json: the whole result with status and messages")
 
@@ -60,7 +61,7 @@ def add_place_arguments(p: argparse.ArgumentParser) -> None:
 
 def _write(args, payload: dict) -> None:
     text = json.dumps(payload, indent=1) + "\n"
-    if args.output:
+    if args.output and args.output != "-":
         try:
             Path(args.output).write_text(text)
         except OSError as e:
@@ -92,6 +93,7 @@ def _report(args, res) -> int:
 
 def run_plan(args: argparse.Namespace) -> int:
     stdin_once(args.spec, args.objects)
+    not_an_input(args.output, specification=args.spec, inventory=args.objects)
     formula = load_spec(args.spec)
     inventory = load_inventory(args.objects)
     res = plan(formula, inventory, count=args.count, seed=args.seed, time_limit=args.time_limit,
@@ -102,6 +104,7 @@ def run_plan(args: argparse.Namespace) -> int:
 def run_place(args: argparse.Namespace) -> int:
     paths = [args.spec, args.scene] + ([args.inventory] if args.inventory else [])
     stdin_once(*paths)
+    not_an_input(args.output, specification=args.spec, scene=args.scene, inventory=args.inventory)
     formula = load_spec(args.spec)
     scenes = load_corpus(args.scene)
     if len(scenes) != 1:

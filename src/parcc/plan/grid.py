@@ -97,8 +97,9 @@ def derive_resolution(scene: Scene, movable: Iterable[int]) -> Fraction:
 
 def check_resolution(scene: Scene, movable: Iterable[int], resolution: float) -> Fraction:
     """A resolution given by the caller, checked against the movable extents."""
-    if isinstance(resolution, bool) or not isinstance(resolution, (int, float, Fraction)) or not resolution > 0:
-        raise UsageError(f"the resolution must be a positive number, got {resolution!r}")
+    if isinstance(resolution, bool) or not isinstance(resolution, (int, float, Fraction)) \
+            or not 0 < resolution < math.inf:
+        raise UsageError(f"the resolution must be a positive finite number, got {resolution!r}")
     if isinstance(resolution, Fraction):
         r = resolution
     else:

@@ -16,11 +16,13 @@ already taken).
 from __future__ import annotations
 
 import json
+import math
 import re
 from pathlib import Path
 from typing import IO, Any
 
 from ..errors import SceneError, UsageError
+from ..logic.ast import formula_name
 from ..scene import Box, Scene, parse_json_text, read_text
 
 __all__ = ["inventory_from_dict", "load_inventory", "loads_inventory", "parse_object_arg"]
@@ -126,10 +128,14 @@ def parse_object_arg(text: str, taken: set[str] | None = None) -> Box:
     """A new object from ``CLASS:WxH`` (e.g. ``Apple:2x2``), with a fresh id."""
     m = _OBJECT_ARG.match(text.strip())
     if not m:
+        cls = text.strip().partition(":")[0]
+        if ":" in text and cls and formula_name(cls) != cls:
+            raise UsageError(f"--object {text!r}: the class {cls!r} is not a name a specification can hold "
+                             f"(a letter or '_', then letters, digits, '_' or '-'); say {formula_name(cls)!r}")
         raise UsageError(f"--object {text!r}: expected CLASS:WIDTHxHEIGHT, e.g. Apple:2x2")
     w, h = float(m["w"]), float(m["h"])
-    if not (w > 0 and h > 0):
-        raise UsageError(f"--object {text!r}: width and height must be positive")
+    if not (0 < w < math.inf and 0 < h < math.inf):
+        raise UsageError(f"--object {text!r}: width and height must be positive finite numbers")
     taken = taken if taken is not None else set()
     k = 0
     while f"{m['cls']}{k}" in taken:

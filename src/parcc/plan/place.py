@@ -14,7 +14,9 @@ import math
 from typing import Iterable, Sequence
 
 from ..errors import UsageError
-from ..logic.ast import FormulaLike
+from ..logic.ast import Formula, FormulaLike
+from ..logic.printer import to_text
+from ..logic.semantics import violations
 from ..scene import Box, Scene
 from .inventory import parse_object_arg
 from .solve import PlanResult, as_formula, solve_placement
@@ -82,6 +84,15 @@ def place(
     if not new:
         raise UsageError("place needs at least one new object")
     later = _as_boxes(remaining, taken, "remaining object")
+    absent = tuple(sorted(formula.classes - {o.cls for o in (*scene.objects, *new, *later)}))
+    settled = _already_broken(formula, scene, {o.cls for o in (*new, *later)})
+    if settled:
+        return PlanResult("infeasible", core=tuple(c for c, _ in settled), core_minimal=False, absent=absent,
+                          message=f"cannot place {_ids(new)}: the scene's own objects already break "
+                                  + "; ".join(f"{to_text(c).replace(chr(10), ' & ')} ({', '.join(ids) or 'the scene'})"
+                                              for c, ids in settled)
+                                  + ", which no new object can change (no object of "
+                                  + ("their classes" if len(settled) > 1 else "its classes") + " is to be placed)")
     n = len(scene.objects)
     full = scene.with_objects(list(scene.objects) + new + later)
     movable = list(range(n, n + len(new) + len(later)))
@@ -92,16 +103,29 @@ def place(
                           resolution=resolution, workers=workers, roles=roles)
     if not res.ok:
         what = "completed with the remaining objects" if later else "satisfied"
-        msg = f"cannot place {', '.join(o.id for o in new)}: " + (
+        msg = f"cannot place {_ids(new)}: " + (
             f"the specification cannot be {what}; {res.message}" if res.status == "infeasible" else res.message)
         return PlanResult(res.status, core=res.core, core_minimal=res.core_minimal, message=msg,
-                          resolution=res.resolution, elapsed=res.elapsed)
+                          resolution=res.resolution, elapsed=res.elapsed, absent=absent)
     keep = n + len(new)
     scenes = [s.with_objects(s.objects[:keep]) for s in res.scenes]
-    msg = f"placed {', '.join(o.id for o in new)}" + (
+    msg = f"placed {_ids(new)}" + (
         f"; the specification can still be completed with {len(later)} more object{'s' if len(later) != 1 else ''}"
         if later else "; the specification holds")
     if len(scenes) < count:
         msg += f"; only {len(scenes)} distinct placement{'s' if len(scenes) != 1 else ''} found"
     return PlanResult(res.status, scenes, message=msg, resolution=res.resolution, elapsed=res.elapsed,
-                      completions=list(res.scenes) if later else [])
+                      completions=list(res.scenes) if later else [], absent=absent)
+
+
+def _already_broken(formula: Formula, scene: Scene, placing: set[str]) -> list[tuple[Formula, tuple[str, ...]]]:
+    """The conjuncts that the scene's own objects break and that mention no class of an object to be placed:
+    no placement can change their truth (a conjunct's truth depends on the objects of its classes alone)."""
+    return [(c, ids) for c, ids in violations(formula, scene) if not (c.classes & placing)]
+
+
+def _ids(boxes: Sequence[Box]) -> str:
+    """The new objects' ids, or for many of them their number and the first and last."""
+    if len(boxes) <= 12:
+        return ", ".join(o.id for o in boxes)
+    return f"{len(boxes)} new objects ({boxes[0].id}, {boxes[1].id}, … {boxes[-1].id})"
