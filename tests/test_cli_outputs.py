@@ -146,3 +146,15 @@ def test_names_that_do_not_print_cannot_fake_a_line_of_output(tmp_path):
     assert r.returncode == 1 and "internal error" not in r.stderr.decode()
     assert not any(line.startswith("scene 1") for line in text.splitlines()), text
     assert "'x\\ny' and z" in text and "\\xc4pfel" in text
+
+
+def test_place_tells_by_area_when_the_objects_cannot_fit(box, capsys):
+    """5000 unit boxes in a 12 x 12 space: said at once (the time limit was overrun threefold), in a line
+    that names the first and last new ids, not all 5000."""
+    from parcc.plan import place
+
+    (scene,) = load_scenes(box / "scene.json")
+    res = place("DR_N(Z, WallS)", scene, ["Z:1x1"] * 5000, time_limit=5)
+    assert res.status == "infeasible" and res.elapsed < 1.0
+    assert "5000 new objects (Z0, Z1, … Z4999)" in res.message and "cover 5000 square units" in res.message
+    assert "cannot be satisfied" not in res.message and len(res.message) < 400

@@ -124,8 +124,10 @@ _OBJECT_ARG = re.compile(
 )
 
 
-def parse_object_arg(text: str, taken: set[str] | None = None) -> Box:
-    """A new object from ``CLASS:WxH`` (e.g. ``Apple:2x2``), with a fresh id."""
+def parse_object_arg(text: str, taken: set[str] | None = None, counters: dict[str, int] | None = None) -> Box:
+    """A new object from ``CLASS:WxH`` (e.g. ``Apple:2x2``), with a fresh id.  ``counters``: where each class's
+    search for a free number starts, kept between calls (thousands of objects of one class, each found
+    without going through the numbers taken before)."""
     m = _OBJECT_ARG.match(text.strip())
     if not m:
         cls = text.strip().partition(":")[0]
@@ -137,9 +139,11 @@ def parse_object_arg(text: str, taken: set[str] | None = None) -> Box:
     if not (0 < w < math.inf and 0 < h < math.inf):
         raise UsageError(f"--object {text!r}: width and height must be positive finite numbers")
     taken = taken if taken is not None else set()
-    k = 0
+    k = counters.get(m["cls"], 0) if counters is not None else 0
     while f"{m['cls']}{k}" in taken:
         k += 1
     oid = f"{m['cls']}{k}"
     taken.add(oid)
+    if counters is not None:
+        counters[m["cls"]] = k + 1
     return Box(oid, m["cls"], float("nan"), float("nan"), w, h)

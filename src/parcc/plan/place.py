@@ -24,11 +24,12 @@ from .solve import PlanResult, as_formula, solve_placement
 __all__ = ["place"]
 
 
-def _fresh(cls: str, taken: set[str]) -> str:
-    k = 0
+def _fresh(cls: str, taken: set[str], counters: dict[str, int]) -> str:
+    k = counters.get(cls, 0)
     while f"{cls}{k}" in taken:
         k += 1
     taken.add(f"{cls}{k}")
+    counters[cls] = k + 1
     return f"{cls}{k}"
 
 
@@ -38,12 +39,13 @@ def _as_boxes(items, taken: set[str], what: str) -> list[Box]:
     if isinstance(items, Scene):
         items = [o for o in items.objects if not o.fixed]
     out = []
+    counters: dict[str, int] = {}
     for it in items:
         if isinstance(it, str):
-            out.append(parse_object_arg(it, taken))
+            out.append(parse_object_arg(it, taken, counters))
             continue
         if isinstance(it, Box):
-            oid = it.id if it.id not in taken else _fresh(it.cls, taken)
+            oid = it.id if it.id not in taken else _fresh(it.cls, taken, counters)
             taken.add(oid)
             out.append(Box(oid, it.cls, math.nan, math.nan, it.width, it.height, False, it.meta))
             continue
@@ -51,7 +53,7 @@ def _as_boxes(items, taken: set[str], what: str) -> list[Box]:
             cls, w, h = it
             if not isinstance(cls, str) or not all(isinstance(v, (int, float)) and v > 0 for v in (w, h)):
                 raise UsageError(f"{what}: expected (class, width, height), got {it!r}")
-            out.append(Box(_fresh(cls, taken), cls, math.nan, math.nan, float(w), float(h)))
+            out.append(Box(_fresh(cls, taken, counters), cls, math.nan, math.nan, float(w), float(h)))
             continue
         raise UsageError(f"{what}: expected a Box, 'CLASS:WxH' or (class, width, height), got {it!r}")
     return out
@@ -104,16 +106,23 @@ def place(
     if not res.ok:
         what = "completed with the remaining objects" if later else "satisfied"
         msg = f"cannot place {_ids(new)}: " + (
-            f"the specification cannot be {what}; {res.message}" if res.status == "infeasible" else res.message)
+            f"the specification cannot be {what}; {res.message}" if res.status == "infeasible" and res.core
+            else res.message)
         return PlanResult(res.status, core=res.core, core_minimal=res.core_minimal, message=msg,
                           resolution=res.resolution, elapsed=res.elapsed, absent=absent)
     keep = n + len(new)
     scenes = [s.with_objects(s.objects[:keep]) for s in res.scenes]
+    if isinstance(remaining, Scene) and (remaining.space != scene.space or _fixed(remaining) != _fixed(scene)):
+        later_note = "; the inventory's own space and fixed objects are not used (the scene's are)"
+    else:
+        later_note = ""
     msg = f"placed {_ids(new)}" + (
         f"; the specification can still be completed with {len(later)} more object{'s' if len(later) != 1 else ''}"
-        if later else "; the specification holds")
+        if later else "; the specification holds") + later_note
     if len(scenes) < count:
-        msg += f"; only {len(scenes)} distinct placement{'s' if len(scenes) != 1 else ''} found"
+        grid = f" on the planner's grid (step {res.resolution:g}; a finer --resolution has more places)" \
+            if res.resolution is not None else ""
+        msg += f"; only {len(scenes)} distinct placement{'s' if len(scenes) != 1 else ''} found{grid}"
     return PlanResult(res.status, scenes, message=msg, resolution=res.resolution, elapsed=res.elapsed,
                       completions=list(res.scenes) if later else [], absent=absent)
 
@@ -122,6 +131,10 @@ def _already_broken(formula: Formula, scene: Scene, placing: set[str]) -> list[t
     """The conjuncts that the scene's own objects break and that mention no class of an object to be placed:
     no placement can change their truth (a conjunct's truth depends on the objects of its classes alone)."""
     return [(c, ids) for c, ids in violations(formula, scene) if not (c.classes & placing)]
+
+
+def _fixed(scene: Scene) -> list[tuple]:
+    return sorted((o.cls, o.xmin, o.ymin, o.xmax, o.ymax) for o in scene.objects if o.fixed)
 
 
 def _ids(boxes: Sequence[Box]) -> str:

@@ -153,6 +153,42 @@ def plan(
     return replace(result, absent=tuple(sorted(formula.classes - {o.cls for o in inventory.objects})))
 
 
+def _too_much_area(scene: Scene, movable: Sequence[int]) -> str | None:
+    """Why the movable objects cannot fit, told by area alone (before a model is built): what they cover,
+    each shrunk by the tolerance on every side (neighbours may overlap by that much), is more than the space,
+    grown by the tolerance, leaves free of the objects that stay.  None when area cannot tell."""
+    t = scene.tolerance
+    moving = set(movable)
+    need = sum(max(0.0, o.width - 2 * t) * max(0.0, o.height - 2 * t) for o in (scene.objects[i] for i in moving))
+    sp = scene.space
+    room = (sp.xmax - sp.xmin + 2 * t) * (sp.ymax - sp.ymin + 2 * t)
+    if need <= room:
+        return None
+    staying = [o for i, o in enumerate(scene.objects) if i not in moving]
+    if len(staying) <= 200:           # the union of what stays, by coordinate compression
+        room -= _union_area(staying, sp)
+    if need <= room:
+        return None
+    return (f"the objects do not fit in the space without overlapping, whatever the specification: the "
+            f"{len(moving)} to place cover {need:g} square units, and the space leaves {room:g} free")
+
+
+def _union_area(boxes: Sequence[Any], sp: Any) -> float:
+    """The area of the union of ``boxes`` inside the space ``sp``."""
+    if not boxes:
+        return 0.0
+    clip = [(max(o.xmin, sp.xmin), max(o.ymin, sp.ymin), min(o.xmax, sp.xmax), min(o.ymax, sp.ymax)) for o in boxes]
+    clip = [b for b in clip if b[0] < b[2] and b[1] < b[3]]
+    xs = sorted({v for b in clip for v in (b[0], b[2])})
+    ys = sorted({v for b in clip for v in (b[1], b[3])})
+    area = 0.0
+    for x0, x1 in zip(xs, xs[1:], strict=False):
+        for y0, y1 in zip(ys, ys[1:], strict=False):
+            if any(b[0] <= x0 and x1 <= b[2] and b[1] <= y0 and y1 <= b[3] for b in clip):
+                area += (x1 - x0) * (y1 - y0)
+    return area
+
+
 def as_formula(spec):
     """The formula AST of a specification given as text, a Spec or any formula (SPEC.md §4)."""
     if isinstance(spec, str):
@@ -198,6 +234,9 @@ def solve_placement(
 
     # -- data: the grid and the items -------------------------------------------
     movable = sorted(set(movable))
+    crowded = _too_much_area(scene, movable)
+    if crowded:
+        return PlanResult("infeasible", message=crowded, elapsed=time.monotonic() - start)
     r = derive_resolution(scene, movable) if resolution is None else check_resolution(scene, movable, resolution)
     grid = Grid(r)
     # -- variables and the geometric constraints (inside, no overlap): the Encoding
