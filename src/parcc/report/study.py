@@ -97,8 +97,8 @@ def _markdown(res: dict[str, Any], truth_name: str | None, figures: list[Path]) 
     if "table1" in res:
         t = res["table1"]
         L += ["", f"## Inclusion of the true clauses ({truth_name})", "",
-              f"Share of the {_count(t['n'], 'participant')} with both specifications whose Φ_D and whose Φ_S "
-              "include each "
+              f"Share of the {_count(t['n'], 'participant')} with both specifications (whether or not they "
+              f"rated; H1 and H2 count the {res['complete']} who did) whose Φ_D and whose Φ_S include each "
               "clause (a clause of theirs implies it; see `parcc.report.analysis`).", ""]
         L.append("| | " + " | ".join(f"φ{i + 1}" for i in range(len(t["clauses"]))) + " |")
         L.append("|---|" + "---|" * len(t["clauses"]))
