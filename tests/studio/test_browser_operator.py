@@ -6,11 +6,14 @@ from __future__ import annotations
 
 import json
 import re
+from pathlib import Path
 
 import pytest
 
+import parcc.studio
+
 from . import test_browser as _tb
-from .conftest import ADMIN, Server, http, scene
+from .conftest import ADMIN, Server, http
 from .test_browser import POSITIONS_JS, TARGETS_JS, browser, keyboard_all, shot  # noqa: F401  (fixtures)
 
 # test_browser's skip without chromium
@@ -207,7 +210,11 @@ def test_a_whole_study_as_an_operator_sees_it(pg, ops):
 
 
 def _at_thanks(ops, pid: str) -> tuple[str, str, str]:
-    """A session of the short study made through the API up to its closing page; (id, token, code)."""
+    """A session of the short study made through the API up to its closing page; (id, token, code).  Its
+    scenes are the default examples, whose classes every other session's have (a group-B session infers with
+    the other sessions' training scenes as its non-specification scenes, which must hold no other class)."""
+    examples = json.loads((Path(parcc.studio.__file__).parent / "static" / "default_examples.json").read_text())
+    one = examples["scenes"][0]
     status, s = http("POST", ops.url + "/api/sessions", {"mode": "study", "participant": pid})
     assert status == 201, s
 
@@ -216,10 +223,10 @@ def _at_thanks(ops, pid: str) -> tuple[str, str, str]:
         assert st in (200, 201), d
 
     post("/answers", {"key": "consent", "value": True})
-    post("/demonstrations", {"phase": "training", "scene": scene()})
+    post("/demonstrations", {"phase": "training", "scene": one})
     post("/answers", {"key": "examples", "value": {"seen": True}})
     for _ in range(2):
-        post("/demonstrations", {"phase": "demonstration", "scene": scene()})
+        post("/demonstrations", {"phase": "demonstration", "scene": one})
     post("/answers", {"key": "description", "value": "reds on top"})
     post("/answers", {"key": "specification", "value": {"text": "DR_N(R, WallS)"}})
     post("/comparison")
