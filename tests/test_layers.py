@@ -28,6 +28,7 @@ LAYERS: dict[str, int] = {
     "parcc.limits": 0,
     "parcc.geometry": 0,
     "parcc.version": 0,
+    "parcc.arguments": 0,
     "parcc.scene": 1,
     "parcc.logic": 2,
     "parcc.check": 3,

@@ -17,7 +17,7 @@ from typing import Any, Sequence
 from .logic.ast import FormulaLike, _coerce
 from .logic.printer import to_text
 from .logic.vector import SceneBatch, evaluate, explain_batch
-from .scene import Scene
+from .scene import Scene, judged
 
 __all__ = ["check", "CheckResult", "SceneCheck", "Violation"]
 
@@ -57,8 +57,7 @@ class CheckResult:
 
 def check(formula: FormulaLike, scenes: Sequence[Scene] | Scene, *, explain: bool = True) -> CheckResult:
     """Evaluate ``formula`` on every scene (vectorised), with explanations."""
-    if isinstance(scenes, Scene):
-        scenes = [scenes]
+    scenes = judged(scenes)
     f = _coerce(formula)
     batch = SceneBatch(scenes)
     ok = evaluate(f, batch)

@@ -33,7 +33,7 @@ from typing import IO, Any, Callable, ClassVar, Iterable, Mapping, Sequence, cas
 import numpy as np
 
 from . import limits
-from .errors import SceneError
+from .errors import SceneError, UsageError
 from .geometry import Boxes
 
 __all__ = [
@@ -47,6 +47,7 @@ __all__ = [
     "scenes_to_json",
     "dump_scenes",
     "validate_scene",
+    "judged",
     "DEFAULT_TOLERANCE",
 ]
 
@@ -66,15 +67,27 @@ class Space:
     xmax: float
     ymax: float
 
+    def __post_init__(self) -> None:
+        # SPEC.md §1 for a space built in Python, as for one read from JSON
+        for name in _SPACE_FIELDS:
+            if not _finite(getattr(self, name)):
+                raise SceneError(f"space: field {name!r} must be a finite number, got {getattr(self, name)!r}")
+        if not (self.xmin < self.xmax and self.ymin < self.ymax):
+            raise SceneError(f"space: xmin < xmax and ymin < ymax are needed, got ({self.xmin}, {self.ymin}) to "
+                             f"({self.xmax}, {self.ymax})")
+
     @property
     def width(self) -> float:
+        """xmax − xmin."""
         return self.xmax - self.xmin
 
     @property
     def height(self) -> float:
+        """ymax − ymin."""
         return self.ymax - self.ymin
 
     def to_dict(self) -> dict[str, float]:
+        """The space as JSON (SPEC.md §1)."""
         return {"xmin": self.xmin, "ymin": self.ymin, "xmax": self.xmax, "ymax": self.ymax}
 
 
@@ -95,6 +108,29 @@ class Box:
     height: float
     fixed: bool = False
     meta: Mapping[str, Any] | None = field(default=None, compare=False, hash=False, repr=False)
+
+    def __post_init__(self) -> None:
+        # SPEC.md §1 for an object built in Python, as for one read from JSON; a position may be NaN
+        # (an inventory's object, not placed yet), never infinite
+        if not (isinstance(self.id, str) and self.id and isinstance(self.cls, str) and self.cls):
+            raise SceneError(f"object {self.id!r}: the id and the class must be non-empty text, got "
+                             f"{self.id!r} and {self.cls!r}")
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if not (_finite(v) and v > 0):
+                raise SceneError(f"object {self.id!r}: field {name!r} must be a positive finite number, got {v!r}")
+        for name in ("x", "y"):
+            v = getattr(self, name)
+            if not (_finite(v) or (isinstance(v, float) and math.isnan(v))):
+                raise SceneError(f"object {self.id!r}: field {name!r} must be a finite number (or NaN for an "
+                                 f"object not placed yet), got {v!r}")
+        if not isinstance(self.fixed, bool):
+            raise SceneError(f"object {self.id!r}: field 'fixed' must be True or False, got {self.fixed!r}")
+
+    @property
+    def placed(self) -> bool:
+        """Whether the object has a position (an inventory's may not, yet)."""
+        return not (math.isnan(self.x) or math.isnan(self.y))
 
     @property
     def xmin(self) -> float:
@@ -141,6 +177,22 @@ class Scene:
     tolerance: float = DEFAULT_TOLERANCE
     meta: Mapping[str, Any] | None = field(default=None, compare=False, hash=False, repr=False)
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.space, Space):
+            raise SceneError(f"a scene's space must be a Space, got {type(self.space).__name__}")
+        if not isinstance(self.objects, tuple):
+            object.__setattr__(self, "objects", tuple(self.objects))   # hashable, as a frozen scene should be
+        if not all(isinstance(o, Box) for o in self.objects):
+            bad = next(o for o in self.objects if not isinstance(o, Box))
+            raise SceneError(f"a scene's objects must be Boxes, got {type(bad).__name__}")
+        if not (_finite(self.tolerance) and self.tolerance >= 0):
+            raise SceneError(f"field 'tolerance' must be a finite number ≥ 0, got {self.tolerance!r}")
+        ids = {o.id for o in self.objects}
+        if len(ids) != len(self.objects):
+            seen: set[str] = set()
+            dup = next(o.id for o in self.objects if o.id in seen or seen.add(o.id))   # type: ignore[func-returns-value]
+            raise SceneError(f"object id {dup!r} is used twice: ids must be unique within a scene")
+
     # -- views ---------------------------------------------------------------
     @property
     def classes(self) -> tuple[str, ...]:
@@ -152,13 +204,15 @@ class Scene:
         return tuple(o for o in self.objects if o.cls == cls)
 
     def class_counts(self) -> dict[str, int]:
+        """How many objects of each class, in order of first appearance."""
         return dict(Counter(o.cls for o in self.objects))
 
     def by_id(self, id: str) -> Box:
+        """The object with this id (a KeyError naming it, when there is none)."""
         for o in self.objects:
             if o.id == id:
                 return o
-        raise KeyError(id)
+        raise KeyError(f"no object with id {id!r} in this scene")
 
     def with_objects(self, objects: Iterable[Box]) -> "Scene":
         """The same space and tolerance with other objects."""
@@ -194,6 +248,30 @@ class Scene:
     def _repr_svg_(self) -> str | None:
         draw = Scene.notebook_svg
         return None if draw is None else draw(self)
+
+
+def _finite(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def judged(scenes: Any, name: str = "scenes") -> list[Scene]:
+    """``scenes`` (a Scene, or a list or tuple of them) as a list, every object placed: what a formula can be
+    judged on.  A UsageError names what was given instead (a file name: read it with load_scenes), and a
+    SceneError the object without a position (an inventory's, to be placed first)."""
+    one = isinstance(scenes, Scene)
+    items = [scenes] if one else scenes
+    if not isinstance(items, (list, tuple)) or not all(isinstance(s, Scene) for s in items):
+        got = type(scenes).__name__ if not isinstance(items, (list, tuple)) else \
+            f"a list holding {type(next(s for s in items if not isinstance(s, Scene))).__name__}"
+        hint = " (read a file with parcc.load_scenes)" if isinstance(scenes, (str, Path)) else ""
+        raise UsageError(f"{name} must be a Scene or a list of Scenes, got {got}{hint}")
+    for i, s in enumerate(items):
+        for o in s.objects:
+            if not o.placed:
+                where = "" if one else f"scene {i}, "
+                raise SceneError(f"{where}object {o.id!r} has no position (an inventory's object?): a formula is "
+                                 "judged on placed objects; place it first (parcc.plan.plan)")
+    return list(items)
 
 
 def _num_out(v: float) -> float | int:
@@ -251,11 +329,12 @@ def _scene_from_json(data: Any, index: int | None, filename: str | None, require
         if k not in space_d:
             raise _err("missing field", filename, index, None, f"space.{k}")
         vals.append(_number(space_d[k], f"space.{k}", filename, index))
+    xmin, ymin, xmax, ymax = vals
+    if not (xmin < xmax):
+        raise _err(f"xmin must be less than xmax, got {xmin} and {xmax}", filename, index, None, "space")
+    if not (ymin < ymax):
+        raise _err(f"ymin must be less than ymax, got {ymin} and {ymax}", filename, index, None, "space")
     space = Space(*vals)
-    if not (space.xmin < space.xmax):
-        raise _err(f"xmin must be less than xmax, got {space.xmin} and {space.xmax}", filename, index, None, "space")
-    if not (space.ymin < space.ymax):
-        raise _err(f"ymin must be less than ymax, got {space.ymin} and {space.ymax}", filename, index, None, "space")
 
     tol = DEFAULT_TOLERANCE
     if "tolerance" in data:

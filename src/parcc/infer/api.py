@@ -20,11 +20,13 @@ from collections import Counter
 from collections.abc import Sequence
 from dataclasses import replace
 
+from ..arguments import flag, names, number, whole
 from ..errors import BudgetExceeded, InferenceError, PlanError, UsageError
-from ..logic.ast import Spec, formula_name
+from ..logic.ast import Clause, Spec, formula_name
+from ..logic.parser import parse_spec
 from ..logic.printer import to_text
 from ..plan.grid import derive_resolution
-from ..scene import Scene
+from ..scene import Scene, judged
 from .bayes import BayesRun, infer_bayes
 from .candidates import search_candidates
 from .conditional import ConditionalSettings, infer_conditional
@@ -86,9 +88,7 @@ def _check_inputs(demos: Sequence[Scene], nonspec: Sequence[Scene] | None) -> No
 def paper_settings(max_length: int | None, random: int | None, epsilon: float | None,
                    p_cutoff: float | None) -> tuple[int, int, float, float]:
     """The paper's method's settings with their defaults (SPEC.md §6), the cut-off checked."""
-    p_cutoff = 0.05 if p_cutoff is None else p_cutoff
-    if not (0 < p_cutoff <= 1):
-        raise UsageError(f"the p cut-off must be in (0, 1], got {p_cutoff}")
+    p_cutoff = 0.05 if p_cutoff is None else number("p_cutoff", p_cutoff, above=0, most=1)
     return (2 if max_length is None else max_length, 100 if random is None else random,
             0.01 if epsilon is None else epsilon, p_cutoff)
 
@@ -96,14 +96,11 @@ def paper_settings(max_length: int | None, random: int | None, epsilon: float | 
 def check_settings(*, max_length: int, seed: int, random: int, epsilon: float, nonspec: Sequence[Scene] | None,
                    template: str | Template, negation: bool) -> Template:
     """The settings every method shares, refused where out of range; the template they name."""
-    if not isinstance(max_length, int) or max_length < 1:
-        raise InferenceError(f"the maximum clause length must be at least 1, got {max_length}")
-    if not isinstance(seed, int) or seed < 0:
-        raise UsageError(f"the seed must be a whole number ≥ 0, got {seed}")
-    if nonspec is None and random < 1:
-        raise UsageError(f"the number of random scenes must be at least 1, got {random}")
-    if not (0 < epsilon <= 1):
-        raise UsageError(f"epsilon must be in (0, 1], got {epsilon}")
+    whole("max_length (the longest clause)", max_length, least=1)
+    whole("seed", seed)
+    if nonspec is None:
+        whole("random (the number of random scenes)", random, least=1)
+    number("epsilon", epsilon, above=0, most=1)
     tpl = template if isinstance(template, Template) else Template.named(template, negation=negation)
     return tpl.with_negation() if negation and not tpl.negation else tpl
 
@@ -133,7 +130,7 @@ def infer(
     minimal: bool | None = None,
     classes: Sequence[str] | None = None,
     support: float | None = None,
-    start: Spec | None = None,
+    start: Spec | Clause | str | None = None,
 ) -> InferenceResult:
     """Infer a specification from demonstrations.
 
@@ -177,7 +174,12 @@ def infer(
     t0 = time.perf_counter()
     if method not in METHODS:
         raise UsageError(f"unknown method {method!r}: choose one of {', '.join(METHODS)}")
-    demos = list(demos)
+    demos = judged(demos, "demos")
+    nonspec = judged(nonspec, "nonspec") if nonspec is not None else None
+    negation, progress = bool(flag("negation", negation)), bool(flag("progress", progress))
+    minimal = flag("minimal", minimal, optional=True)
+    classes = names("classes", classes)
+    budget = whole("budget", budget, least=1)
     cond, bset, (max_length, random, epsilon, p_cutoff) = _method_settings(
         method, conditional, bayes, max_length, random, epsilon, p_cutoff)
     _check_inputs(demos, nonspec)
@@ -418,10 +420,17 @@ def _bayes(demos, tpl, movable, classes, seed, s: BayesSettings, support_by_defa
                            started=run.start_kept)
 
 
-def _checked_start(start: Spec | None, demos: Sequence[Scene]) -> Spec | None:
-    """``start``, or a :class:`UsageError` naming its first clause about a class no demonstration has."""
+def _checked_start(start: Spec | Clause | str | None, demos: Sequence[Scene]) -> Spec | None:
+    """``start`` (a Spec, a Clause or CNF text), or a :class:`UsageError` naming its first clause about a class
+    no demonstration has."""
     if start is None:
         return None
+    if isinstance(start, str):
+        start = parse_spec(start)
+    elif isinstance(start, Clause):
+        start = Spec((start,))
+    elif not isinstance(start, Spec):
+        raise UsageError(f"start must be a specification (a Spec, a Clause or its text), got {type(start).__name__}")
     present = {o.cls for d in demos for o in d.objects}
     for c in start.clauses:
         missing = sorted(c.classes - present)

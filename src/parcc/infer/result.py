@@ -12,6 +12,7 @@ stated bound (:mod:`parcc.infer.minimal`); it is only a view.
 
 from __future__ import annotations
 
+import html
 import math
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -156,6 +157,22 @@ class InferenceResult:
     minimal: Spec | None = None              # the shortened view (None: not computed)
     start: Spec | None = None                # bayes: the specification the search began with (``start=``)
     started: Spec | None = None              # the part of ``start`` whose statements paid their prior
+
+    def __repr__(self) -> str:
+        # a summary, not the nested reprs of every candidate (tens of thousands of characters in a notebook)
+        return (f"<InferenceResult {self.settings.method}: {len(self.spec.clauses)} clauses from {self.candidates} "
+                f"candidates in {self.seconds:.2f} s; .spec, .clauses, .settings.notes, .to_dict()>")
+
+    def _repr_html_(self) -> str | None:
+        """In a notebook: the specification's table (``Spec``'s own display), under a line that says how it
+        was found."""
+        table = self.spec._repr_html_()
+        if table is None:
+            return None
+        head = html.escape(f"{self.settings.method}: {len(self.spec.clauses)} clauses from {self.candidates} "
+                           f"candidates in {self.seconds:.2f} s")
+        notes = "".join(f"<li>{html.escape(n)}</li>" for n in self.settings.notes)
+        return f"<p>{head}</p>" + (f"<ul>{notes}</ul>" if notes else "") + table
 
     @property
     def start_dropped(self) -> tuple[Clause, ...]:

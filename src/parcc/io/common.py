@@ -26,6 +26,7 @@ from decimal import Decimal, InvalidOperation
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
+from ..arguments import names, number
 from ..errors import SceneError, UsageError
 from ..logic.ast import formula_name
 from ..scene import DEFAULT_TOLERANCE, Box, Scene, Space
@@ -90,7 +91,14 @@ class ImportOptions:
     tolerance: float | None = None  # None: the source's, else the scene default
 
     def __post_init__(self) -> None:
-        if self.tolerance is not None and not (math.isfinite(self.tolerance) and self.tolerance >= 0):
+        # a set of names: a string would be matched as its substrings ("bottlex" made bottles fixed)
+        object.__setattr__(self, "fixed", frozenset(names("fixed", self.fixed) or ()))
+        if self.only is not None:
+            object.__setattr__(self, "only", frozenset(names("only", self.only) or ()))
+        if not isinstance(self.rename, Mapping) or not all(isinstance(k, str) and isinstance(v, str)
+                                                          for k, v in self.rename.items()):
+            raise UsageError(f"rename must map class names to class names, got {self.rename!r}")
+        if self.tolerance is not None and number("tolerance", self.tolerance) < 0:
             raise UsageError(f"tolerance must be a finite number >= 0, got {self.tolerance}")
 
 

@@ -101,6 +101,8 @@ class Literal:
     _hash: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.negated, bool):
+            raise UsageError(f"negated must be True or False, got {self.negated!r}")
         if self.kind not in KINDS:
             raise UsageError(f"relation kind must be one of {KINDS}, got {self.kind!r}")
         if self.direction not in DIRECTIONS:
@@ -267,6 +269,9 @@ class And:
 
     args: tuple["Formula", ...]
 
+    def __post_init__(self) -> None:
+        _formulas("And", self.args)
+
     @property
     def classes(self) -> frozenset[str]:
         """Every class the formula mentions."""
@@ -281,6 +286,9 @@ class Or:
     """Scene-level disjunction; its literals are merged into one leading clause."""
 
     args: tuple["Formula", ...]
+
+    def __post_init__(self) -> None:
+        _formulas("Or", self.args)
 
     @property
     def classes(self) -> frozenset[str]:
@@ -298,9 +306,10 @@ class Not:
     arg: "Formula"
 
     def __post_init__(self) -> None:
-        if isinstance(self.arg, Clause) and len(self.arg.literals) == 1:
+        if isinstance(self.arg, Literal) or (isinstance(self.arg, Clause) and len(self.arg.literals) == 1):
             # Not of one class relation is the paper's negation: a negated literal.
             raise UsageError("negate a single literal with neg() or ~literal, not Not()")
+        _formulas("Not", (self.arg,))
 
     @property
     def classes(self) -> frozenset[str]:
@@ -309,6 +318,15 @@ class Not:
 
     def __str__(self) -> str:
         return to_text(self)
+
+
+def _formulas(node: str, args: Any) -> None:
+    """Refuse a node whose parts are not formulas (``And(("x",))``): evaluating it would fail far from here."""
+    if not isinstance(args, tuple) or not all(isinstance(a, (Clause, Spec, And, Or, Not)) for a in args):
+        bad = args if not isinstance(args, tuple) else next(a for a in args
+                                                            if not isinstance(a, (Clause, Spec, And, Or, Not)))
+        raise UsageError(f"{node}() takes a tuple of formulas (Clause, Spec, And, Or, Not), got {bad!r}"
+                         + (" (a literal becomes a formula as clause(literal))" if isinstance(bad, Literal) else ""))
 
 
 Formula = Union[Clause, Spec, And, Or, Not]

@@ -28,7 +28,7 @@ from functools import singledispatch
 from typing import Sequence
 
 from ..geometry import PARCC_SCALAR
-from ..scene import Box, Scene
+from ..scene import Box, Scene, judged
 from .ast import And, Clause, Formula, FormulaLike, Literal, Not, Or, Spec, _coerce
 
 __all__ = ["literal_holds", "clause_holds", "holds", "violations", "failing_objects"]
@@ -92,7 +92,8 @@ def _(f: Not, scene: Scene) -> bool:
 
 
 def holds(f: FormulaLike, scene: Scene) -> bool:
-    """Does ``scene`` satisfy the formula ``f`` (a literal counts as a clause)?"""
+    """Does ``scene`` satisfy the formula ``f`` (a literal counts as a clause)?  Every object must be placed."""
+    judged(scene, "the scene")
     return _holds(_coerce(f), scene)
 
 
@@ -103,6 +104,7 @@ def violations(f: FormulaLike, scene: Scene) -> list[tuple[Formula, tuple[str, .
     satisfy none of its literals.  A violated conjunct that is a general
     formula has no single culprit and lists none.
     """
+    judged(scene, "the scene")
     g = _coerce(f)
     conjuncts: Sequence[Formula] = g.clauses if isinstance(g, Spec) else g.args if isinstance(g, And) else (g,)
     out: list[tuple[Formula, tuple[str, ...]]] = []

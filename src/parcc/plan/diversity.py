@@ -55,6 +55,7 @@ def scatter_objective(enc: Encoding, rng: _random.Random) -> cp_model.LinearExpr
     and then fixing what breaks a rule, rather than packed against one side.
     """
     m = enc.model
+    m.clear_hints()   # each arrangement of a --count run starts at its own targets (a hint twice is refused)
     parts = []
     for it in enc.movable:
         for axis in (0, 1):

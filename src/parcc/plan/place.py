@@ -51,7 +51,8 @@ def _as_boxes(items, taken: set[str], what: str) -> list[Box]:
             continue
         if isinstance(it, (tuple, list)) and len(it) == 3:
             cls, w, h = it
-            if not isinstance(cls, str) or not all(isinstance(v, (int, float)) and v > 0 for v in (w, h)):
+            if not isinstance(cls, str) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                   and 0 < v < math.inf for v in (w, h)):
                 raise UsageError(f"{what}: expected (class, width, height), got {it!r}")
             out.append(Box(_fresh(cls, taken, counters), cls, math.nan, math.nan, float(w), float(h)))
             continue
@@ -81,6 +82,9 @@ def place(
     remaining objects as well.
     """
     formula = as_formula(spec)
+    if not isinstance(scene, Scene):
+        raise UsageError(f"scene must be a Scene, got {type(scene).__name__}"
+                         + (" (read a file with parcc.load_scenes)" if isinstance(scene, str) else ""))
     taken = {o.id for o in scene.objects}
     new = _as_boxes(new_objects, taken, "new object")
     if not new:

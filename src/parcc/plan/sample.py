@@ -55,6 +55,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from ..arguments import whole
 from ..errors import UsageError
 from ..logic.ast import Clause
 from ..logic.semantics import holds
@@ -489,8 +490,8 @@ def sample(
         return Sample([starts[0]] * n, Mixing(1.0, float(n), 1.0, 0, chains, 0, 0), starts=list(starts))
     r = Fraction(resolution) if resolution is not None else derive_resolution(starts[0], movable)
     m = len(movable)
-    burn_in = 200 * m if burn_in is None else burn_in
-    thin = 25 * m if thin is None else thin
+    burn_in = 200 * m if burn_in is None else whole("burn_in", burn_in)
+    thin = 25 * m if thin is None else whole("thin", thin, least=1)
     per_chain = [len(range(c, n, chains)) for c in range(chains)]
     steps = burn_in + thin * max(per_chain)
     rng = _random.Random(seed)

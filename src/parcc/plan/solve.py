@@ -30,6 +30,7 @@ from typing import Any, Mapping, Sequence
 
 from ortools.sat.python import cp_model
 
+from ..arguments import flag, number, whole
 from ..errors import PlanError, UsageError
 from ..logic.ast import Formula, FormulaLike, _coerce
 from ..logic.parser import parse
@@ -144,6 +145,10 @@ def plan(
     in CP-SAT's deterministic seconds (default ``IMPROVE_DETERMINISTIC_TIME``).
     """
     formula = as_formula(spec)
+    if not isinstance(inventory, (Scene, Mapping)):
+        raise UsageError(f"the inventory must be a Scene (or its JSON as a dict), got {type(inventory).__name__}"
+                         + (" (one scene: the first of a list, or read a file with parcc.plan.load_inventory)"
+                            if isinstance(inventory, (list, tuple, str)) else ""))
     if not isinstance(inventory, Scene):
         inventory = inventory_from_dict(inventory)
     movable = [i for i, o in enumerate(inventory.objects) if not o.fixed]
@@ -196,14 +201,14 @@ def as_formula(spec):
     return _coerce(spec)
 
 
-def _check_args(count, time_limit, workers) -> None:
-    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-        raise UsageError(f"count must be a whole number of at least 1, got {count!r}")
-    if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not time_limit > 0 \
-            or not math.isfinite(time_limit):
-        raise UsageError(f"the time limit must be a positive number of seconds, got {time_limit!r}")
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise UsageError(f"workers must be a whole number of at least 1, got {workers!r}")
+def _check_args(count, time_limit, workers, seed=0, soft=False, effort=None) -> None:
+    whole("count", count, least=1)
+    number("time_limit (seconds)", time_limit, above=0)
+    whole("workers", workers, least=1)
+    whole("seed", seed)
+    flag("soft", soft)
+    if effort is not None and number("effort (deterministic seconds)", effort) < 0:
+        raise UsageError(f"effort (deterministic seconds) must be at least 0, got {effort!r}")
 
 
 # ------------------------------------------------------------------------------
@@ -226,7 +231,7 @@ def solve_placement(
     effort: float | None = None,
 ) -> PlanResult:
     """Place ``scene.objects[i]`` for ``i`` in ``movable``; all others stay."""
-    _check_args(count, time_limit, workers)
+    _check_args(count, time_limit, workers, seed, soft, effort)
     if style not in ("extreme", "scatter"):
         raise PlanError(f"unknown arrangement style {style!r}: use 'extreme' or 'scatter'")
     start = time.monotonic()
