@@ -92,8 +92,9 @@ def fruit():
     ({"start": 3}, "start must be a specification"),
 ])
 def test_infer_refuses_options_of_the_wrong_kind(fruit, kw, said):
+    from parcc.errors import InferenceError
     from parcc.infer import infer
-    with pytest.raises(UsageError, match=said):
+    with pytest.raises((UsageError, InferenceError), match=said):
         infer(fruit[0], progress=kw.pop("progress", False), **kw)
 
 

@@ -96,7 +96,10 @@ def paper_settings(max_length: int | None, random: int | None, epsilon: float | 
 def check_settings(*, max_length: int, seed: int, random: int, epsilon: float, nonspec: Sequence[Scene] | None,
                    template: str | Template, negation: bool) -> Template:
     """The settings every method shares, refused where out of range; the template they name."""
-    whole("max_length (the longest clause)", max_length, least=1)
+    try:
+        whole("max_length (the longest clause)", max_length, least=1)
+    except UsageError as e:
+        raise InferenceError(str(e)) from None     # as before: the length is inference's own question
     whole("seed", seed)
     if nonspec is None:
         whole("random (the number of random scenes)", random, least=1)
