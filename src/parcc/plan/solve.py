@@ -203,7 +203,7 @@ def as_formula(spec):
 
 def _check_args(count, time_limit, workers, seed=0, soft=False, effort=None) -> None:
     whole("count", count, least=1)
-    number("time_limit (seconds)", time_limit, above=0)
+    number("the time limit (seconds)", time_limit, above=0)
     whole("workers", workers, least=1)
     whole("seed", seed)
     flag("soft", soft)
