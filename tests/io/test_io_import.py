@@ -100,6 +100,7 @@ def test_clean_class_names_and_option_parsers():
     # "and_" was cleaned back to "and"
     assert clean_class("and") == clean_class("and_") == "and_"
     assert clean_class("Apple_") == "Apple_"
+    assert clean_class("Äpfel") == "Apfel" and clean_class("crème brûlée") == "creme_brulee"   # was "pfel"
     assert parse_rename(["a=b,c=b"]) == {"a": "b", "c": "b"}
     assert parse_image_size("640x480") == (640.0, 480.0)
 

@@ -30,6 +30,7 @@ Clause(literals=(Literal(kind='DR', direction='N', related='A', target='B', nega
 from __future__ import annotations
 
 import re
+import unicodedata
 from dataclasses import dataclass, field
 from functools import singledispatch
 from typing import Any, Callable, ClassVar, Iterable, Iterator, Sequence, Union
@@ -73,12 +74,14 @@ def formula_name(name: str) -> str:
     characters made one '_' (and none at either end), a leading '_' before a digit, and a trailing '_'
     after a reserved word.
 
-    >>> formula_name("traffic light"), formula_name("3d-glasses"), formula_name("and"), formula_name("Apple_")
-    ('traffic_light', '_3d-glasses', 'and_', 'Apple_')
+    >>> formula_name("traffic light"), formula_name("3d-glasses"), formula_name("and"), formula_name("Äpfel")
+    ('traffic_light', '_3d-glasses', 'and_', 'Apfel')
     """
     if _nameable(name):
         return name
-    out = re.sub(r"[^A-Za-z0-9_-]+", "_", name.strip()).strip("_") or "_"
+    # accents dropped first ("Äpfel" → "Apfel", not "pfel"); other letters are made '_' with the rest
+    plain = "".join(c for c in unicodedata.normalize("NFKD", name) if not unicodedata.combining(c))
+    out = re.sub(r"[^A-Za-z0-9_-]+", "_", plain.strip()).strip("_") or "_"
     if not (out[0].isalpha() or out[0] == "_") or not out[0].isascii():
         out = "_" + out
     return out if _nameable(out) else out + "_"
