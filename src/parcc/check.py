@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 from .logic.ast import FormulaLike, _coerce
-from .logic.printer import to_text
+from .logic.printer import to_line
 from .logic.vector import SceneBatch, evaluate, explain_batch
 from .scene import Scene, judged
 
@@ -30,7 +30,7 @@ class Violation:
     objects: tuple[str, ...]
 
     def to_dict(self) -> dict[str, Any]:
-        return {"clause": to_text(self.clause).replace("\n", " & "), "objects": list(self.objects)}
+        return {"clause": to_line(self.clause), "objects": list(self.objects)}
 
 
 @dataclass(frozen=True, slots=True)

@@ -23,7 +23,7 @@ from .errors import ParccError, ParseError, UsageError
 from .io.corpus import read_corpus
 from .logic.nl import describe_lines
 from .logic.parser import load_spec
-from .logic.printer import to_text
+from .logic.printer import to_line, to_text
 from .scale.check import check_corpus, check_output, corpus_shards, write_verdicts
 from .scale.engine import dask_client
 from .scene import validate_scene
@@ -95,7 +95,7 @@ def _run_check(args: argparse.Namespace) -> int:
             else:
                 lines.append(f"scene {s.index}: violates {n} clause{'s' if n != 1 else ''}")
                 for v in s.violations:
-                    text = to_text(v.clause).replace("\n", " & ")
+                    text = to_line(v.clause)
                     who = ", ".join(v.objects) if v.objects else "(the scene as a whole)"
                     lines.append(f"  {text}: {who}")
         good = sum(s.holds for s in result.scenes)

@@ -111,7 +111,14 @@ class Box:
 
     def __post_init__(self) -> None:
         # SPEC.md §1 for an object built in Python, as for one read from JSON; a position may be NaN
-        # (an inventory's object, not placed yet), never infinite
+        # (an inventory's object, not placed yet), never infinite.  Boxes are made in the samplers' and
+        # planners' loops: the common case is one comparison chain, the messages come after it.
+        w, h, x, y = self.width, self.height, self.x, self.y
+        if type(w) is float and type(h) is float and type(x) is float and type(y) is float \
+                and 0 < w < math.inf and 0 < h < math.inf and (-math.inf < x < math.inf or x != x) \
+                and (-math.inf < y < math.inf or y != y) and type(self.id) is str and self.id \
+                and type(self.cls) is str and self.cls and type(self.fixed) is bool:
+            return
         if not (isinstance(self.id, str) and self.id and isinstance(self.cls, str) and self.cls):
             raise SceneError(f"object {self.id!r}: the id and the class must be non-empty text, got "
                              f"{self.id!r} and {self.cls!r}")
@@ -176,22 +183,23 @@ class Scene:
     objects: tuple[Box, ...]
     tolerance: float = DEFAULT_TOLERANCE
     meta: Mapping[str, Any] | None = field(default=None, compare=False, hash=False, repr=False)
+    #: every object has a position (an inventory's objects may not, yet); found once, when the scene is made
+    placed: bool = field(init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.space, Space):
             raise SceneError(f"a scene's space must be a Space, got {type(self.space).__name__}")
         if not isinstance(self.objects, tuple):
             object.__setattr__(self, "objects", tuple(self.objects))   # hashable, as a frozen scene should be
-        if not all(isinstance(o, Box) for o in self.objects):
-            bad = next(o for o in self.objects if not isinstance(o, Box))
+        bad = next((o for o in self.objects if type(o) is not Box and not isinstance(o, Box)), None)
+        if bad is not None:
             raise SceneError(f"a scene's objects must be Boxes, got {type(bad).__name__}")
         if not (_finite(self.tolerance) and self.tolerance >= 0):
             raise SceneError(f"field 'tolerance' must be a finite number ≥ 0, got {self.tolerance!r}")
-        ids = {o.id for o in self.objects}
-        if len(ids) != len(self.objects):
-            seen: set[str] = set()
-            dup = next(o.id for o in self.objects if o.id in seen or seen.add(o.id))   # type: ignore[func-returns-value]
+        if len({o.id for o in self.objects}) != len(self.objects):
+            dup = next(i for i, k in Counter(o.id for o in self.objects).items() if k > 1)
             raise SceneError(f"object id {dup!r} is used twice: ids must be unique within a scene")
+        object.__setattr__(self, "placed", all(o.x == o.x and o.y == o.y for o in self.objects))   # NaN ≠ NaN
 
     # -- views ---------------------------------------------------------------
     @property
@@ -266,11 +274,11 @@ def judged(scenes: Any, name: str = "scenes") -> list[Scene]:
         hint = " (read a file with parcc.load_scenes)" if isinstance(scenes, (str, Path)) else ""
         raise UsageError(f"{name} must be a Scene or a list of Scenes, got {got}{hint}")
     for i, s in enumerate(items):
-        for o in s.objects:
-            if not o.placed:
-                where = "" if one else f"scene {i}, "
-                raise SceneError(f"{where}object {o.id!r} has no position (an inventory's object?): a formula is "
-                                 "judged on placed objects; place it first (parcc.plan.plan)")
+        if not s.placed:
+            o = next(o for o in s.objects if not o.placed)
+            where = "" if one else f"scene {i}, "
+            raise SceneError(f"{where}object {o.id!r} has no position (an inventory's object?): a formula is "
+                             "judged on placed objects; place it first (parcc.plan.plan)")
     return list(items)
 
 

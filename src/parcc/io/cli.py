@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -66,7 +65,7 @@ def _run_render(args) -> int:
     formula = load_spec(args.explain) if args.explain else None
     if formula is not None:
         warn_vacuous(formula, scenes)
-    unplaced = sum(1 for s in scenes for o in s.objects if not (math.isfinite(o.x) and math.isfinite(o.y)))
+    unplaced = sum(1 for s in scenes for o in s.objects if not o.placed)
     if unplaced:
         print(f"parcc: note: {unplaced} object{'s' if unplaced != 1 else ''} without a position "
               f"{'are' if unplaced != 1 else 'is'} not drawn (an inventory's objects wait to be placed)",

@@ -59,7 +59,7 @@ def facing_gaps(scenes: Sequence[Scene], *, block: int = 1024) -> np.ndarray:
     """
     out: list[float] = []
     for s in scenes:
-        objs = [o for o in s.objects if math.isfinite(o.x) and math.isfinite(o.y)]
+        objs = [o for o in s.objects if o.placed]
         n = len(objs)
         if n < 2:
             continue

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 from pathlib import Path
 from typing import Sequence
 
@@ -123,7 +122,7 @@ def scenes_to_csv(scenes: Sequence[Scene]) -> str:
     w.writerow(COLUMNS + ("fixed",))
     for i, s in enumerate(scenes):
         for o in s.objects:
-            if not (math.isfinite(o.x) and math.isfinite(o.y)):
+            if not o.placed:
                 raise UsageError(f"scene {i}, object {o.id!r}: has no position, so it cannot be exported")
             w.writerow([i, o.id, o.cls, _fmt(o.x), _fmt(o.y), _fmt(o.width), _fmt(o.height),
                         "true" if o.fixed else "false"])

@@ -46,7 +46,7 @@ from ..check import check as check_scenes
 from ..errors import MissingDependency, UsageError
 from ..logic.ast import Formula, Literal
 from ..logic.parser import parse
-from ..logic.printer import to_text
+from ..logic.printer import to_line
 from ..scene import Scene
 from .palette import FIXED_STYLE, Palette, Style
 
@@ -258,7 +258,7 @@ def _scene_group(scene: Scene, index: int, px: float, py: float, opt: _Options, 
         g.items.append(_Text(px + PAD, top + 14, _fit(title, opt.size), "title", bold=True))
         top += TITLE_H
     S = opt.size
-    drawn = [o for o in scene.objects if math.isfinite(o.x) and math.isfinite(o.y)]
+    drawn = [o for o in scene.objects if o.placed]
     sp = scene.space
     # The drawing covers the space and anything sticking out of it.
     exmin = min([sp.xmin] + [o.xmin for o in drawn])
@@ -326,7 +326,7 @@ def _explain_lines(g: _Group, check, x: float, y: float, opt: _Options) -> None:
     room = opt.explain_lines
     shown = vs if len(vs) <= room else vs[: room - 1]
     for k, v in enumerate(shown):
-        text = to_text(v.clause).replace("\n", " & ")
+        text = to_line(v.clause)
         who = ", ".join(v.objects) if v.objects else "the scene"
         full = f"✗ {text}  ({who})"
         g.items.append(_Text(x, y + 12 + k * LINE_H, _fit(full, width, 11), "clause", size=11, colour="#b00020",

@@ -13,6 +13,18 @@ DR_N(A, B)
 
 from __future__ import annotations
 
+from typing import Any
+
 from .ast import to_text
 
-__all__ = ["to_text"]
+__all__ = ["to_text", "to_line"]
+
+
+def to_line(f: Any) -> str:
+    """:func:`to_text` on one line, its conjuncts joined by `` & `` (messages, tables, a line of output).
+
+    >>> from parcc.logic.parser import parse
+    >>> to_line(parse("DR_N(A, B) & EC_S(A, C)"))
+    'DR_N(A, B) & EC_S(A, C)'
+    """
+    return to_text(f).replace("\n", " & ")

@@ -18,7 +18,7 @@ from ..cliutil import add_command, not_an_input, stdin_once
 from ..errors import SceneError, UsageError
 from ..io.corpus import load_corpus
 from ..logic.parser import load_spec
-from ..logic.printer import to_text
+from ..logic.printer import to_line
 from .inventory import load_inventory
 from .place import place
 from .solve import plan
@@ -79,11 +79,11 @@ def _report(args, res) -> int:
     print(f"parcc: {res.status}: {res.message}", file=sys.stderr)
     if res.status == "infeasible":
         for c in res.core:
-            print(f"  {to_text(c).replace(chr(10), ' & ')}", file=sys.stderr)
+            print(f"  {to_line(c)}", file=sys.stderr)
     if res.violated:
         for c, ids in res.violated:
             who = ", ".join(ids) if ids else "(the scene as a whole)"
-            print(f"  violated: {to_text(c).replace(chr(10), ' & ')}: {who}", file=sys.stderr)
+            print(f"  violated: {to_line(c)}: {who}", file=sys.stderr)
     if res.absent:
         # a rule about every object of a class holds when there is none, and one that needs one to touch fails
         print(f"parcc: warning: the specification names {', '.join(res.absent)}, of which the inventory has no "

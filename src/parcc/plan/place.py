@@ -15,11 +15,11 @@ from typing import Iterable, Sequence
 
 from ..errors import UsageError
 from ..logic.ast import Formula, FormulaLike
-from ..logic.printer import to_text
+from ..logic.printer import to_line
 from ..logic.semantics import violations
 from ..scene import Box, Scene
 from .inventory import parse_object_arg
-from .solve import PlanResult, as_formula, solve_placement
+from .solve import PlanResult, absent_classes, as_formula, solve_placement
 
 __all__ = ["place"]
 
@@ -90,12 +90,12 @@ def place(
     if not new:
         raise UsageError("place needs at least one new object")
     later = _as_boxes(remaining, taken, "remaining object")
-    absent = tuple(sorted(formula.classes - {o.cls for o in (*scene.objects, *new, *later)}))
+    absent = absent_classes(formula, (*scene.objects, *new, *later))
     settled = _already_broken(formula, scene, {o.cls for o in (*new, *later)})
     if settled:
         return PlanResult("infeasible", core=tuple(c for c, _ in settled), core_minimal=False, absent=absent,
                           message=f"cannot place {_ids(new)}: the scene's own objects already break "
-                                  + "; ".join(f"{to_text(c).replace(chr(10), ' & ')} ({', '.join(ids) or 'the scene'})"
+                                  + "; ".join(f"{to_line(c)} ({', '.join(ids) or 'the scene'})"
                                               for c, ids in settled)
                                   + ", which no new object can change (no object of "
                                   + ("their classes" if len(settled) > 1 else "its classes") + " is to be placed)")

@@ -26,7 +26,7 @@ import random as _random
 import time
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
-from typing import Any, Mapping, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 from ortools.sat.python import cp_model
 
@@ -34,7 +34,7 @@ from ..arguments import flag, number, whole
 from ..errors import PlanError, UsageError
 from ..logic.ast import Formula, FormulaLike, _coerce
 from ..logic.parser import parse
-from ..logic.printer import to_text
+from ..logic.printer import to_line
 from ..logic.semantics import holds, literal_holds, violations
 from ..scene import Scene, validate_scene
 from .core import find_core
@@ -55,10 +55,6 @@ IMPROVE_DETERMINISTIC_TIME = 0.25
 
 class PlanBug(AssertionError):
     """A decoded arrangement that the evaluator disagrees with: a bug in the encoding."""
-
-
-def _text(f) -> str:
-    return to_text(f).replace("\n", " & ")
 
 
 @dataclass(frozen=True)
@@ -97,12 +93,12 @@ class PlanResult:
         d: dict[str, Any] = {"status": self.status, "ok": self.ok, "message": self.message}
         d["scenes"] = [s.to_dict() for s in self.scenes]
         if self.status == "infeasible":
-            d["core"] = [_text(c) for c in self.core]
+            d["core"] = [to_line(c) for c in self.core]
             d["core_minimal"] = self.core_minimal
         if self.satisfied is not None:
             d["satisfied"] = self.satisfied
             d["instances"] = self.instances
-            d["violated"] = [{"clause": _text(c), "objects": list(ids)} for c, ids in self.violated]
+            d["violated"] = [{"clause": to_line(c), "objects": list(ids)} for c, ids in self.violated]
         if self.completions:
             d["completions"] = [s.to_dict() for s in self.completions]
         if self.absent:
@@ -155,7 +151,12 @@ def plan(
     result = solve_placement(formula, inventory, movable, count=count, seed=seed, time_limit=time_limit,
                              soft=soft, resolution=resolution, workers=workers, style=style,
                              effort=effort)
-    return replace(result, absent=tuple(sorted(formula.classes - {o.cls for o in inventory.objects})))
+    return replace(result, absent=absent_classes(formula, inventory.objects))
+
+
+def absent_classes(formula: Formula, objects: Iterable[Any]) -> tuple[str, ...]:
+    """The classes ``formula`` names and no object has (PlanResult.absent)."""
+    return tuple(sorted(formula.classes - {o.cls for o in objects}))
 
 
 def _too_much_area(scene: Scene, movable: Sequence[int]) -> str | None:
@@ -443,7 +444,7 @@ def _recheck(formula, scene: Scene, enc: Encoding, solver, instances, soft: bool
             want = _value(solver, lit)
             if _instance_truth(c, oid, scene) != want:
                 who = f" for object {oid!r}" if oid else ""
-                raise PlanBug(f"solver says {_text(c)!r}{who} is {want}, the evaluator disagrees")
+                raise PlanBug(f"solver says {to_line(c)!r}{who} is {want}, the evaluator disagrees")
         return
     for c, ids in violations(formula, scene):
-        raise PlanBug(f"planned arrangement violates {_text(c)!r} (objects: {', '.join(ids) or '-'})")
+        raise PlanBug(f"planned arrangement violates {to_line(c)!r} (objects: {', '.join(ids) or '-'})")

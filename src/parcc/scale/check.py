@@ -29,7 +29,7 @@ from ..check import CheckResult
 from ..errors import SceneError, UsageError
 from ..io.parquet import is_parquet, pyarrow_module, read_shard, shard_paths
 from ..logic.ast import And, Formula, FormulaLike, Spec, _coerce
-from ..logic.printer import to_text
+from ..logic.printer import to_line
 from ..logic.vector import evaluate, explain_batch
 from .engine import map_shards
 
@@ -49,7 +49,7 @@ def _conjuncts(f: Formula) -> Sequence[Formula]:
 
 
 def _text(c: Any) -> str:
-    return to_text(c).replace("\n", " & ")
+    return to_line(c)
 
 
 @dataclass
